@@ -1,0 +1,56 @@
+cmake_minimum_required(VERSION 3.25)
+project(ev4wd VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+
+option(EV4WD_WERROR "Treat warnings in ev4wd's own code as errors" ON)
+option(EV4WD_BUILD_BENCH "Build the Google Benchmark targets" ON)
+
+# Dependencies: all Debian 12 packages (tools/dev installs them).
+find_package(CycloneDDS REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(spdlog REQUIRED)
+find_package(fmt REQUIRED)
+find_package(GTest REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
+find_package(Threads REQUIRED)
+if(EV4WD_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+endif()
+
+# Warnings as errors for our own targets only (generated IDL code and third-party headers are exempt).
+function(ev4wd_target_defaults target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion
+                                           -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Wunused
+                                           -Woverloaded-virtual -Wnull-dereference -Wdouble-promotion)
+  if(EV4WD_WERROR)
+    target_compile_options(${target} PRIVATE -Werror)
+  endif()
+endfunction()
+
+include(cmake/Areas.cmake)
+enable_testing()
+include(GoogleTest)
+
+add_subdirectory(idl)
+add_subdirectory(common)
+add_subdirectory(services)
+add_subdirectory(tools)
+add_subdirectory(tests)
+if(EV4WD_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

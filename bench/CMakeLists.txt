@@ -1,0 +1,1 @@
+ev4wd_add_areas(${CMAKE_CURRENT_SOURCE_DIR})

@@ -1,0 +1,8 @@
+# Models: motor circuits, inverter, tires, vehicle plant.
+add_library(ev4wd_model STATIC
+  pmsm.cpp
+  pmsm_control_model.cpp
+)
+target_include_directories(ev4wd_model PUBLIC ${EV4WD_COMMON_DIR})
+target_link_libraries(ev4wd_model PUBLIC Eigen3::Eigen)
+ev4wd_target_defaults(ev4wd_model)
