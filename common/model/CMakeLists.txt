@@ -2,6 +2,8 @@
 add_library(ev4wd_model STATIC
   pmsm.cpp
   pmsm_control_model.cpp
+  tire.cpp
+  vehicle.cpp
 )
 target_include_directories(ev4wd_model PUBLIC ${EV4WD_COMMON_DIR})
 target_link_libraries(ev4wd_model PUBLIC Eigen3::Eigen)

@@ -1,0 +1,27 @@
+// `even`: equal split of the total force plus a left-right difference for the yaw moment, each torque realised by
+// the wheel's FOC. The simplest baseline. With limits active or a wheel lost it redistributes the residual
+// (redistributed pseudo-inverse) and reports what stays unallocated.
+#pragma once
+
+#include "alloc/effectiveness.hpp"
+#include "alloc/strategy.hpp"
+
+namespace ev4wd {
+
+class EvenStrategy final : public AllocationStrategy {
+ public:
+  explicit EvenStrategy(const StrategyContext& ctx);
+  [[nodiscard]] std::string_view name() const override { return "even"; }
+  void reset() override;
+  AllocationOutput allocate(const AllocationInput& in) noexcept override;
+
+ private:
+  WheelEffectiveness eff_;
+  AllocationOutput last_safe_;
+};
+
+/// Torque commands for every wheel from planned torques (lost wheels get the safe mode).
+void torque_commands(const PerWheel<double>& torque_nm, const PerWheel<WheelFeedback>& wheels,
+                     AllocationOutput& out);
+
+}  // namespace ev4wd

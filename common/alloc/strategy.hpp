@@ -1,0 +1,99 @@
+// The allocation-strategy interface: one interface, many strategies, chosen by name (DESIGN.md).
+// A strategy turns the demanded total longitudinal force and yaw moment into four wheel commands. It never throws
+// from allocate() and never emits NaN: bad input is rejected with a status and the last safe command is held.
+// It always reports how much force and moment it could not allocate (PX4 control-allocator style).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "control/wheel_unit.hpp"
+#include "core/types.hpp"
+#include "model/pmsm.hpp"
+#include "model/vehicle_params.hpp"
+
+namespace ev4wd {
+
+/// What the allocator knows of each wheel at the start of a step.
+struct WheelFeedback {
+  double i_d_a = 0.0;          ///< measured stator currents
+  double i_q_a = 0.0;
+  double omega_rad_s = 0.0;
+  double torque_nm = 0.0;      ///< mean torque of the last step
+  TorqueLimits limits;         ///< at the present speed
+  bool alive = true;           ///< false: the wheel is lost; allocate over the others
+};
+
+struct AllocationInput {
+  std::uint64_t step = 0;
+  double t_s = 0.0;
+  double fx_demand_n = 0.0;
+  double mz_demand_nm = 0.0;
+  double vx_m_s = 0.0;
+  double vy_m_s = 0.0;
+  double yaw_rate_rad_s = 0.0;
+  double steer_rad = 0.0;
+  double mu = 1.0;
+  PerWheel<double> fz_n{};     ///< vertical loads (estimated or measured)
+  PerWheel<WheelFeedback> wheels{};
+};
+
+/// Status bits of an allocation.
+namespace alloc_status {
+inline constexpr std::uint32_t kOk = 0;
+inline constexpr std::uint32_t kInputRejected = 1U << 0;   ///< non-finite input: last safe command held
+inline constexpr std::uint32_t kSaturated = 1U << 1;       ///< some demand could not be allocated
+inline constexpr std::uint32_t kFallback = 1U << 2;        ///< solver failed: the static split was used
+inline constexpr std::uint32_t kInaccurate = 1U << 3;      ///< solver stopped before full accuracy
+inline constexpr std::uint32_t kNoWheels = 1U << 4;        ///< no wheel alive
+inline constexpr std::uint32_t kReinitialised = 1U << 5;   ///< warm start discarded (strategy-specific)
+inline constexpr std::uint32_t kLowSpeedFallback = 1U << 6;
+}  // namespace alloc_status
+
+struct AllocationOutput {
+  PerWheel<WheelCommandIn> commands{};
+  PerWheel<double> torque_planned_nm{};  ///< the torque each wheel is expected to give
+  double fx_unallocated_n = 0.0;
+  double mz_unallocated_nm = 0.0;
+  std::uint32_t status = alloc_status::kOk;
+  double solve_time_us = 0.0;            ///< 0 for strategies that do not solve
+  int iterations = 0;
+  PerWheel<bool> saturated{};
+};
+
+struct StrategyContext {
+  VehicleParams vehicle;
+  double ts_s = 1e-3;
+};
+
+class AllocationStrategy {
+ public:
+  virtual ~AllocationStrategy() = default;
+  AllocationStrategy() = default;
+  AllocationStrategy(const AllocationStrategy&) = delete;
+  AllocationStrategy& operator=(const AllocationStrategy&) = delete;
+
+  [[nodiscard]] virtual std::string_view name() const = 0;
+  /// Forget warm starts and filters (new run).
+  virtual void reset() = 0;
+  /// One allocation. noexcept: a strategy reports failure in the status, never by throwing.
+  virtual AllocationOutput allocate(const AllocationInput& in) noexcept = 0;
+  /// Whether allocate() spends time in a solver (solve_time_us meaningful).
+  [[nodiscard]] virtual bool solves() const { return false; }
+};
+
+using StrategyFactory = std::unique_ptr<AllocationStrategy> (*)(const StrategyContext&);
+
+/// Registered strategy names.
+std::vector<std::string> strategy_names();
+
+/// Make a strategy by name. Throws std::invalid_argument for an unknown name (at setup, never in the loop).
+std::unique_ptr<AllocationStrategy> make_strategy(std::string_view name, const StrategyContext& ctx);
+
+/// True if any input field is non-finite.
+bool input_has_non_finite(const AllocationInput& in);
+
+}  // namespace ev4wd

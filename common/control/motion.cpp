@@ -1,0 +1,79 @@
+#include "control/motion.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "model/tire.hpp"
+
+namespace ev4wd {
+
+ReferenceModel::ReferenceModel(const VehicleParams& p, double mu) : l_(p.wheelbase_m()) {
+  (void)mu;  // PAC2002 with lambda_mu keeps the initial slope: the linear model does not change with mu
+  const MagicFormulaTire tire(p.tire);
+  cf_ = tire.cornering_stiffness_n_rad(p.static_load_n(0)) + tire.cornering_stiffness_n_rad(p.static_load_n(1));
+  cr_ = tire.cornering_stiffness_n_rad(p.static_load_n(2)) + tire.cornering_stiffness_n_rad(p.static_load_n(3));
+  k_us_ = p.mass_kg * (p.lr_m / cf_ - p.lf_m / cr_) / l_;
+}
+
+double ReferenceModel::steady_state_yaw_rate(double vx_m_s, double steer_rad) const {
+  return vx_m_s * steer_rad / (l_ + k_us_ * vx_m_s * vx_m_s);
+}
+
+MotionController::MotionController(const VehicleParams& vehicle, const Maneuver& maneuver, const MotionParams& params)
+    : vehicle_(vehicle), maneuver_(maneuver), params_(params), reference_(vehicle, maneuver.mu) {}
+
+double MotionController::driver_steer_rad(double t_s, const VehicleState& s) const {
+  double delta = 0.0;
+  if (maneuver_.path) {
+    // Pure-pursuit driver with preview: aim at the path point one preview distance ahead.
+    const double ld = std::max(std::abs(s.vx_m_s) * maneuver_.preview_time_s, 2.0);
+    const double xt = s.x_m + ld;
+    const double yt = maneuver_.path->y_m(xt);
+    const double dx = (xt - s.x_m) * std::cos(s.yaw_rad) + (yt - s.y_m) * std::sin(s.yaw_rad);
+    const double dy = -(xt - s.x_m) * std::sin(s.yaw_rad) + (yt - s.y_m) * std::cos(s.yaw_rad);
+    const double dist2 = dx * dx + dy * dy;
+    delta = std::atan(2.0 * vehicle_.wheelbase_m() * dy / dist2);
+  } else if (!maneuver_.steering_wheel_rad.empty()) {
+    delta = maneuver_.steering_wheel_rad.value(t_s) / vehicle_.steering_ratio;
+  }
+  return std::clamp(delta, -params_.max_road_wheel_rad, params_.max_road_wheel_rad);
+}
+
+MotionDemandOut MotionController::step(MotionState& state, double t_s, const VehicleState& s, double ts_s) const {
+  MotionDemandOut d;
+  d.vx_ref_m_s = maneuver_.speed_m_s.value(t_s);
+  d.ax_ref_m_s2 = maneuver_.speed_m_s.slope(t_s);
+  d.steer_rad = driver_steer_rad(t_s, s);
+  d.steering_wheel_rad = d.steer_rad * vehicle_.steering_ratio;
+
+  // Reference model: 2-DOF steady-state gain through a first-order lag.
+  const double r_ss = reference_.steady_state_yaw_rate(s.vx_m_s, d.steer_rad);
+  const double blend = ts_s / (params_.yaw_rate_ref_time_constant_s + ts_s);
+  const double r_prev = state.yaw_rate_ref_rad_s;
+  state.yaw_rate_ref_rad_s += blend * (r_ss - state.yaw_rate_ref_rad_s);
+  d.yaw_rate_ref_rad_s = state.yaw_rate_ref_rad_s;
+  const double r_dot_ref = (state.yaw_rate_ref_rad_s - r_prev) / ts_s;
+
+  // Vehicle dynamics controller.
+  const double e_v = d.vx_ref_m_s - s.vx_m_s;
+  state.speed_error_integral_m_s = std::clamp(state.speed_error_integral_m_s + e_v * ts_s,
+                                              -params_.speed_integral_limit_m_s, params_.speed_integral_limit_m_s);
+  const double m_eff = vehicle_.effective_mass_kg();
+  const double drag = 0.5 * vehicle_.air_density_kg_m3 * vehicle_.drag_coefficient * vehicle_.frontal_area_m2 *
+                      s.vx_m_s * std::abs(s.vx_m_s);
+  const double rolling = vehicle_.rolling_coefficient * vehicle_.mass_kg * kGravity_m_s2 *
+                         smooth_sign(std::max(s.vx_m_s, d.vx_ref_m_s), 0.05);
+  d.fx_total_n = m_eff * (d.ax_ref_m_s2 + params_.speed_kp_1_s * e_v +
+                          params_.speed_ki_1_s2 * state.speed_error_integral_m_s) +
+                 drag + rolling;
+  if (d.vx_ref_m_s <= 0.0 && s.vx_m_s < 0.05) {
+    // Standing still with a zero reference: hold, do not creep backwards against rolling resistance.
+    d.fx_total_n = m_eff * params_.speed_kp_1_s * e_v;
+    state.speed_error_integral_m_s = 0.0;
+  }
+  const double e_r = d.yaw_rate_ref_rad_s - s.yaw_rate_rad_s;
+  d.mz_nm = params_.yaw_control ? vehicle_.iz_kg_m2 * (r_dot_ref + params_.yaw_kp_1_s * e_r) : 0.0;
+  return d;
+}
+
+}  // namespace ev4wd

@@ -1,0 +1,60 @@
+#include "control/wheel_unit.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/types.hpp"
+
+namespace ev4wd {
+
+WheelUnit::WheelUnit(const DriveParams& drive, const WheelUnitParams& params)
+    : foc_(drive, params.foc), params_(params) {}
+
+WheelStepOutput WheelUnit::step(WheelUnitState& state, const WheelCommandIn& cmd, double omega_m_rad_s,
+                                double ts_s) const {
+  WheelStepOutput out;
+  out.limits = circuit().torque_limits(omega_m_rad_s);
+  WheelCommandIn c = cmd;
+  const bool finite = all_finite(c.torque_nm, c.u_d_v, c.u_q_v);
+  const bool known_mode = c.mode == WheelMode::kTorque || c.mode == WheelMode::kVoltage || c.mode == WheelMode::kSafe;
+  if (!finite || !known_mode || !std::isfinite(omega_m_rad_s)) {
+    ++state.rejected_commands;
+    out.health |= wheel_health::kCommandRejected;
+    c = WheelCommandIn{};  // safe state
+  }
+  if (c.mode != WheelMode::kSafe) {
+    state.safe_torque_nm = state.torque_mean_nm;  // the ramp starts from wherever the wheel is
+  }
+  double torque_ref = c.torque_nm;
+  if (c.mode == WheelMode::kSafe) {
+    out.health |= wheel_health::kSafeState;
+    const double dt = params_.safe_ramp_rate_nm_s * ts_s;
+    state.safe_torque_nm = std::clamp(0.0, state.safe_torque_nm - dt, state.safe_torque_nm + dt);
+    torque_ref = state.safe_torque_nm;
+  }
+  if (c.mode == WheelMode::kVoltage) {
+    out.applied.u_d_v = c.u_d_v;
+    out.applied.u_q_v = c.u_q_v;
+    out.applied.voltage_limited = clamp_to_circle(out.applied.u_d_v, out.applied.u_q_v, circuit().inverter().u_max_v());
+    state.foc = FocState{};  // the current loop is not in use; restart it clean when torque mode resumes
+  } else {
+    if (torque_ref > out.limits.max_nm || torque_ref < out.limits.min_nm) {
+      out.health |= wheel_health::kTorqueLimited;
+    }
+    out.applied = foc_.step(state.foc, torque_ref, state.i_d_meas_a, state.i_q_meas_a, omega_m_rad_s);
+  }
+  if (out.applied.voltage_limited) {
+    out.health |= wheel_health::kVoltageLimited;
+  }
+  out.motor = circuit().step(state.motor, out.applied.u_d_v, out.applied.u_q_v, omega_m_rad_s, ts_s);
+  state.motor = out.motor.end;
+  state.i_d_meas_a = out.motor.at_end.i_d_a;
+  state.i_q_meas_a = out.motor.at_end.i_q_a;
+  state.torque_mean_nm = out.motor.torque_mean_nm;
+  if (std::hypot(state.i_d_meas_a, state.i_q_meas_a) > 1.02 * circuit().motor().i_max_a) {
+    out.health |= wheel_health::kOverCurrent;
+  }
+  return out;
+}
+
+}  // namespace ev4wd

@@ -1,0 +1,70 @@
+// One wheel's drive as the wheel service sees it: the inverter proxy with its simulated backend (the iron-loss
+// PMSM circuit), the inverter's voltage circle, the FOC for torque commands and the safe-state ramp.
+// On a vehicle the same interface would front the real inverter. Never throws; a non-finite command is rejected
+// (counted, flagged) and the wheel ramps to zero torque instead.
+#pragma once
+
+#include <cstdint>
+
+#include "control/foc.hpp"
+#include "model/pmsm.hpp"
+
+namespace ev4wd {
+
+enum class WheelMode : std::uint8_t { kTorque = 0, kVoltage = 1, kSafe = 2 };
+
+struct WheelCommandIn {
+  WheelMode mode = WheelMode::kSafe;
+  double torque_nm = 0.0;  ///< kTorque
+  double u_d_v = 0.0;      ///< kVoltage
+  double u_q_v = 0.0;
+};
+
+/// Health bits published in WheelState.health.
+namespace wheel_health {
+inline constexpr std::uint32_t kVoltageLimited = 1U << 0;   ///< the command was cut at the voltage circle
+inline constexpr std::uint32_t kOverCurrent = 1U << 1;      ///< stator current above the rated peak
+inline constexpr std::uint32_t kSafeState = 1U << 2;        ///< ramping to / holding zero torque
+inline constexpr std::uint32_t kCommandRejected = 1U << 3;  ///< last command was non-finite or malformed
+inline constexpr std::uint32_t kTorqueLimited = 1U << 4;    ///< torque command clamped to the drive's limits
+inline constexpr std::uint32_t kCommandStale = 1U << 5;     ///< no fresh command within the timeout (service)
+}  // namespace wheel_health
+
+struct WheelUnitParams {
+  FocParams foc;
+  double safe_ramp_rate_nm_s = 2000.0;   ///< torque slope of the safe-state ramp
+};
+
+struct WheelUnitState {
+  PmsmState motor;
+  FocState foc;
+  double i_d_meas_a = 0.0;       ///< stator currents sampled at the start of the step
+  double i_q_meas_a = 0.0;
+  double torque_mean_nm = 0.0;   ///< mean torque of the last step
+  double safe_torque_nm = 0.0;   ///< present value of the safe-state ramp
+  std::uint64_t rejected_commands = 0;
+};
+
+struct WheelStepOutput {
+  PmsmStepResult motor;
+  VoltageCommand applied;
+  TorqueLimits limits;           ///< at the speed of this step
+  std::uint32_t health = 0;
+};
+
+class WheelUnit {
+ public:
+  WheelUnit(const DriveParams& drive, const WheelUnitParams& params);
+
+  /// Apply one command for one step at the given (frozen) rotor speed.
+  WheelStepOutput step(WheelUnitState& state, const WheelCommandIn& cmd, double omega_m_rad_s, double ts_s) const;
+
+  [[nodiscard]] const PmsmCircuit& circuit() const { return foc_.circuit(); }
+  [[nodiscard]] const FocController& foc() const { return foc_; }
+
+ private:
+  FocController foc_;
+  WheelUnitParams params_;
+};
+
+}  // namespace ev4wd

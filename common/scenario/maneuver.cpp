@@ -1,0 +1,299 @@
+#include "scenario/maneuver.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include "core/types.hpp"
+
+namespace ev4wd {
+
+PiecewiseLinear::PiecewiseLinear(std::vector<double> x, std::vector<double> y) : x_(std::move(x)), y_(std::move(y)) {
+  if (x_.size() != y_.size() || x_.empty()) {
+    throw std::invalid_argument("piecewise-linear profile needs equally many x and y values, at least one");
+  }
+  for (std::size_t i = 0; i < x_.size(); ++i) {
+    if (!std::isfinite(x_[i]) || !std::isfinite(y_[i])) {
+      throw std::invalid_argument("piecewise-linear profile: non-finite value at breakpoint " + std::to_string(i));
+    }
+    if (i > 0 && !(x_[i] > x_[i - 1])) {
+      throw std::invalid_argument("piecewise-linear profile: x not strictly increasing at breakpoint " +
+                                  std::to_string(i));
+    }
+  }
+}
+
+std::size_t PiecewiseLinear::segment(double x) const {
+  const auto it = std::upper_bound(x_.begin(), x_.end(), x);
+  const auto i = static_cast<std::size_t>(it - x_.begin());
+  return i == 0 ? 0 : i - 1;
+}
+
+double PiecewiseLinear::value(double x) const {
+  if (x_.empty()) {
+    return 0.0;
+  }
+  if (x <= x_.front()) {
+    return y_.front();
+  }
+  if (x >= x_.back()) {
+    return y_.back();
+  }
+  const std::size_t i = segment(x);
+  const double t = (x - x_[i]) / (x_[i + 1] - x_[i]);
+  return y_[i] + t * (y_[i + 1] - y_[i]);
+}
+
+double PiecewiseLinear::slope(double x) const {
+  if (x_.size() < 2 || x < x_.front() || x >= x_.back()) {
+    return 0.0;
+  }
+  const std::size_t i = segment(x);
+  return (y_[i + 1] - y_[i]) / (x_[i + 1] - x_[i]);
+}
+
+double PiecewiseLinear::integral(double x0, double x1) const {
+  // Exact for a piecewise-linear function: trapezoids between x0, the breakpoints inside, and x1.
+  if (x1 <= x0 || x_.empty()) {
+    return 0.0;
+  }
+  double sum = 0.0;
+  double a = x0;
+  for (double b : x_) {
+    if (b <= a) {
+      continue;
+    }
+    if (b >= x1) {
+      break;
+    }
+    sum += 0.5 * (value(a) + value(b)) * (b - a);
+    a = b;
+  }
+  sum += 0.5 * (value(a) + value(x1)) * (x1 - a);
+  return sum;
+}
+
+double LaneChangePath::y_m(double x_m) const {
+  if (x_m <= x_start_m) {
+    return 0.0;
+  }
+  if (x_m >= x_start_m + length_m) {
+    return offset_m;
+  }
+  return 0.5 * offset_m * (1.0 - std::cos(kPi * (x_m - x_start_m) / length_m));
+}
+
+Maneuver nedc_maneuver() {
+  // ECE-15 breakpoints of the regulation's operation table (reference nedc-ece15.csv; distance 1014.6 m).
+  const std::vector<double> t{0, 11, 15, 23, 25, 28, 49, 54, 56, 61, 85, 93, 96, 117, 122, 124, 133, 135, 143,
+                              155, 163, 176, 178, 185, 188, 195};
+  const std::vector<double> v_kmh{0, 0, 15, 15, 10, 0, 0, 15, 15, 32, 32, 10, 0, 0, 15, 15, 35, 35, 50, 50, 35,
+                                  35, 32, 10, 0, 0};
+  std::vector<double> v(v_kmh.size());
+  std::transform(v_kmh.begin(), v_kmh.end(), v.begin(), [](double k) { return k / 3.6; });
+  Maneuver m;
+  m.name = "nedc";
+  m.description = "NEDC urban cycle (ECE-15), 0-195 s, straight road";
+  m.default_vehicle = "vehicle-a";
+  m.duration_s = 195.0;
+  m.speed_m_s = PiecewiseLinear(t, v);
+  return m;
+}
+
+namespace {
+
+Maneuver accel_lanechange_decel() {
+  // Seed 000 maneuver 1 (its timing is lost in our copy: ours, reference parameters.md): hold 40 km/h for 2 s,
+  // accelerate to 50 km/h by 8 s, single lane change of 3.5 m over 3 s at 50 km/h, decelerate to 40 km/h, hold.
+  Maneuver m;
+  m.name = "accel-lanechange-decel";
+  m.description = "seed 000: 40 -> 50 km/h, single lane change 3.5 m, 50 -> 40 km/h";
+  m.default_vehicle = "vehicle-a";
+  m.duration_s = 20.0;
+  m.initial_speed_m_s = 40.0 / 3.6;
+  m.speed_m_s = PiecewiseLinear({0.0, 2.0, 8.0, 11.5, 17.5, 20.0},
+                                {40.0 / 3.6, 40.0 / 3.6, 50.0 / 3.6, 50.0 / 3.6, 40.0 / 3.6, 40.0 / 3.6});
+  // The lane change starts where the vehicle is at 8 s on the reference profile, and lasts 3 s at 50 km/h.
+  LaneChangePath p;
+  p.x_start_m = m.speed_m_s.integral(0.0, 8.0);
+  p.length_m = 3.0 * 50.0 / 3.6;
+  p.offset_m = 3.5;
+  m.path = p;
+  m.preview_time_s = 0.8;
+  return m;
+}
+
+Maneuver lanechange_80(double mu, std::string name) {
+  // Seed 001: single lane change at 80 km/h, driver with 0.8 s preview. Path: 3.5 m over 55 m after 2 s straight.
+  Maneuver m;
+  m.name = std::move(name);
+  m.description = "seed 001: single lane change 3.5 m at 80 km/h, mu " + std::to_string(mu).substr(0, 4);
+  m.default_vehicle = "vehicle-b";
+  m.duration_s = 8.0;
+  m.initial_speed_m_s = 80.0 / 3.6;
+  m.mu = mu;
+  m.speed_m_s = PiecewiseLinear({0.0}, {80.0 / 3.6});
+  LaneChangePath p;
+  p.x_start_m = 2.0 * 80.0 / 3.6;
+  p.length_m = 55.0;
+  p.offset_m = 3.5;
+  m.path = p;
+  m.preview_time_s = 0.8;
+  return m;
+}
+
+std::vector<std::string> split_csv_line(const std::string& line) {
+  std::vector<std::string> out;
+  std::string cell;
+  std::istringstream ss(line);
+  while (std::getline(ss, cell, ',')) {
+    const auto b = cell.find_first_not_of(" \t\r");
+    const auto e = cell.find_last_not_of(" \t\r");
+    out.push_back(b == std::string::npos ? std::string() : cell.substr(b, e - b + 1));
+  }
+  return out;
+}
+
+}  // namespace
+
+std::vector<std::string> builtin_maneuver_names() {
+  return {"nedc", "accel-lanechange-decel", "lanechange-80-high-mu", "lanechange-80-low-mu"};
+}
+
+Maneuver parse_drive_cycle_csv(std::string_view text, std::string_view source) {
+  const std::string src(source);
+  std::istringstream in{std::string(text)};
+  std::string line;
+  int line_no = 0;
+  std::vector<std::string> header;
+  int col_t = -1;
+  int col_v = -1;
+  int col_s = -1;
+  double v_scale = 1.0;
+  double s_scale = 1.0;
+  std::vector<double> t;
+  std::vector<double> v;
+  std::vector<double> s;
+  auto fail = [&](const std::string& what) { throw std::runtime_error(src + ":" + std::to_string(line_no) + ": " + what); };
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (line.find_first_not_of(" \t\r") == std::string::npos || line[line.find_first_not_of(" \t")] == '#') {
+      continue;
+    }
+    const std::vector<std::string> cells = split_csv_line(line);
+    if (header.empty()) {
+      header = cells;
+      for (std::size_t i = 0; i < header.size(); ++i) {
+        const std::string& h = header[i];
+        const int c = static_cast<int>(i);
+        if (h == "time_s") {
+          col_t = c;
+        } else if (h == "speed_kmh") {
+          col_v = c;
+          v_scale = 1.0 / 3.6;
+        } else if (h == "speed_m_s") {
+          col_v = c;
+        } else if (h == "steering_wheel_rad") {
+          col_s = c;
+        } else if (h == "steering_wheel_deg") {
+          col_s = c;
+          s_scale = kPi / 180.0;
+        }
+      }
+      if (col_t < 0) {
+        fail("missing column time_s (header must name time_s, speed_kmh or speed_m_s, optional steering_wheel_rad "
+             "or steering_wheel_deg)");
+      }
+      if (col_v < 0) {
+        fail("missing column speed_kmh or speed_m_s");
+      }
+      continue;
+    }
+    if (cells.size() != header.size()) {
+      fail("expected " + std::to_string(header.size()) + " fields, found " + std::to_string(cells.size()));
+    }
+    auto number = [&](int col, const char* field) {
+      const std::string& cell = cells[static_cast<std::size_t>(col)];
+      std::size_t used = 0;
+      double x = 0.0;
+      try {
+        x = std::stod(cell, &used);
+      } catch (const std::exception&) {
+        fail(std::string("field ") + field + ": not a number: '" + cell + "'");
+      }
+      if (used != cell.size()) {
+        fail(std::string("field ") + field + ": not a number: '" + cell + "'");
+      }
+      if (!std::isfinite(x)) {
+        fail(std::string("field ") + field + ": not finite: '" + cell + "'");
+      }
+      return x;
+    };
+    const double ti = number(col_t, "time_s");
+    const double vi = number(col_v, header[static_cast<std::size_t>(col_v)].c_str()) * v_scale;
+    if (!t.empty() && !(ti > t.back())) {
+      fail("time_s not strictly increasing (" + cells[static_cast<std::size_t>(col_t)] + " after " +
+           std::to_string(t.back()) + ")");
+    }
+    if (vi < 0.0) {
+      fail("speed must be >= 0");
+    }
+    t.push_back(ti);
+    v.push_back(vi);
+    if (col_s >= 0) {
+      s.push_back(number(col_s, header[static_cast<std::size_t>(col_s)].c_str()) * s_scale);
+    }
+  }
+  if (t.size() < 2) {
+    throw std::runtime_error(src + ": a drive cycle needs at least two samples, found " + std::to_string(t.size()));
+  }
+  if (t.front() != 0.0) {
+    throw std::runtime_error(src + ": the first sample must be at time_s = 0");
+  }
+  Maneuver m;
+  m.name = src;
+  m.description = "drive cycle from " + src;
+  m.default_vehicle = "vehicle-a";
+  m.duration_s = t.back();
+  m.initial_speed_m_s = v.front();
+  m.speed_m_s = PiecewiseLinear(t, v);
+  if (col_s >= 0) {
+    m.steering_wheel_rad = PiecewiseLinear(t, s);
+  }
+  return m;
+}
+
+Maneuver load_maneuver(std::string_view name_or_file) {
+  const std::string n(name_or_file);
+  if (n == "nedc") {
+    return nedc_maneuver();
+  }
+  if (n == "accel-lanechange-decel") {
+    return accel_lanechange_decel();
+  }
+  if (n == "lanechange-80-high-mu") {
+    return lanechange_80(0.85, n);
+  }
+  if (n == "lanechange-80-low-mu") {
+    return lanechange_80(0.45, n);
+  }
+  const bool looks_like_file = n.find('/') != std::string::npos || n.ends_with(".csv");
+  if (!looks_like_file) {
+    std::string known;
+    for (const auto& k : builtin_maneuver_names()) {
+      known += (known.empty() ? "" : ", ") + k;
+    }
+    throw std::runtime_error("unknown scenario '" + n + "' (built-ins: " + known + "; or a CSV drive-cycle file)");
+  }
+  std::ifstream f(n);
+  if (!f) {
+    throw std::runtime_error(n + ": cannot open drive-cycle file");
+  }
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return parse_drive_cycle_csv(ss.str(), n);
+}
+
+}  // namespace ev4wd

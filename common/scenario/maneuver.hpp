@@ -1,0 +1,68 @@
+// Maneuvers as data: a speed profile in time, and either an open-loop steering profile in time or a path that the
+// driver follows. Built-ins (by name) and user drive cycles from CSV.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace ev4wd {
+
+/// Piecewise-linear function of one variable through breakpoints (x strictly increasing), held flat outside.
+class PiecewiseLinear {
+ public:
+  PiecewiseLinear() = default;
+  PiecewiseLinear(std::vector<double> x, std::vector<double> y);  ///< throws std::invalid_argument
+  [[nodiscard]] double value(double x) const;
+  [[nodiscard]] double slope(double x) const;  ///< right-hand derivative
+  [[nodiscard]] double integral(double x0, double x1) const;
+  [[nodiscard]] bool empty() const { return x_.empty(); }
+  [[nodiscard]] double front_x() const { return x_.front(); }
+  [[nodiscard]] double back_x() const { return x_.back(); }
+  [[nodiscard]] const std::vector<double>& xs() const { return x_; }
+  [[nodiscard]] const std::vector<double>& ys() const { return y_; }
+
+ private:
+  [[nodiscard]] std::size_t segment(double x) const;
+  std::vector<double> x_;
+  std::vector<double> y_;
+};
+
+/// A single lane change: lateral offset y(X) rising as a half cosine from 0 to offset over [x_start, x_start + len].
+struct LaneChangePath {
+  double x_start_m = 0.0;
+  double length_m = 40.0;
+  double offset_m = 3.5;
+  [[nodiscard]] double y_m(double x_m) const;
+};
+
+struct Maneuver {
+  std::string name;
+  std::string description;
+  std::string default_vehicle;            ///< "vehicle-a" or "vehicle-b"
+  double duration_s = 0.0;
+  double initial_speed_m_s = 0.0;
+  double mu = 1.0;                        ///< road adhesion
+  PiecewiseLinear speed_m_s;              ///< reference speed over time
+  PiecewiseLinear steering_wheel_rad;     ///< open-loop steering over time (empty: none)
+  std::optional<LaneChangePath> path;     ///< path to follow (driver model with preview)
+  double preview_time_s = 0.8;            ///< driver preview (seed 001: 0.8 s)
+};
+
+/// Names of the built-in maneuvers.
+std::vector<std::string> builtin_maneuver_names();
+
+/// A built-in maneuver by name, or a CSV drive cycle by path (anything with a '/' or ending in .csv).
+/// Throws std::runtime_error naming the scenario, file, line or field on bad input.
+Maneuver load_maneuver(std::string_view name_or_file);
+
+/// Parse a drive-cycle CSV: header with time_s and one of speed_kmh / speed_m_s, optionally one of
+/// steering_wheel_rad / steering_wheel_deg. '#' lines are comments. Time must be strictly increasing, values
+/// finite, speeds >= 0. `source` names the file in error messages.
+Maneuver parse_drive_cycle_csv(std::string_view text, std::string_view source);
+
+/// The NEDC urban cycle (ECE-15), 0-195 s breakpoints, as in reference nedc-ece15.csv.
+Maneuver nedc_maneuver();
+
+}  // namespace ev4wd

@@ -1,0 +1,141 @@
+#include "sim/simulation.hpp"
+
+#include <cmath>
+
+namespace ev4wd {
+
+Simulation::Simulation(const SimConfig& cfg)
+    : cfg_(cfg),
+      plant_(cfg.vehicle),
+      motion_(cfg.vehicle, cfg.maneuver, cfg.motion),
+      strategy_(make_strategy(cfg.strategy, StrategyContext{cfg.vehicle, cfg.ts_s})),
+      ledger_(static_cast<std::size_t>(std::llround(cfg.maneuver.duration_s / cfg.ts_s)) + 1) {
+  for (std::size_t w = 0; w < kWheels; ++w) {
+    wheels_.emplace_back(cfg.vehicle.drives[w], cfg.wheel);
+  }
+  steps_total_ = static_cast<std::uint64_t>(std::llround(cfg.maneuver.duration_s / cfg.ts_s));
+  vehicle_state_ = plant_.rolling_state(cfg.maneuver.initial_speed_m_s);
+  // Start in the steady state that holds the initial speed: each wheel carries a quarter of the resistances.
+  if (cfg.maneuver.initial_speed_m_s > 0.0) {
+    const double f_res = plant_.drag_force_n(cfg.maneuver.initial_speed_m_s);
+    for (std::size_t w = 0; w < kWheels; ++w) {
+      const double fz = cfg.vehicle.static_load_n(w);
+      const double t = cfg.vehicle.wheel_radius_m * (0.25 * f_res + cfg.vehicle.rolling_coefficient * fz);
+      const CurrentReference ref = wheels_[w].foc().reference(t, vehicle_state_.omega_rad_s[w]);
+      wheel_states_[w].motor = PmsmState{ref.i_dt_a, ref.i_qt_a};
+      wheel_states_[w].i_d_meas_a = ref.i_d_a;
+      wheel_states_[w].i_q_meas_a = ref.i_q_a;
+      wheel_states_[w].torque_mean_nm = ref.torque_nm;
+      wheel_states_[w].foc.u_d_prev_v = ref.u_d_ff_v;
+      wheel_states_[w].foc.u_q_prev_v = ref.u_q_ff_v;
+    }
+  }
+  ledger_.set_kinetic_start(plant_.kinetic_energy_j(vehicle_state_));
+}
+
+const StepRecord& Simulation::step() {
+  const double ts = cfg_.ts_s;
+  const double t = static_cast<double>(k_) * ts;
+  StepRecord& r = record_;
+  r = StepRecord{};
+  r.step = k_;
+  r.t_s = t;
+  const VehicleState& s = vehicle_state_;
+  r.x_m = s.x_m;
+  r.y_m = s.y_m;
+  r.yaw_rad = s.yaw_rad;
+  r.vx_m_s = s.vx_m_s;
+  r.vy_m_s = s.vy_m_s;
+  r.yaw_rate_rad_s = s.yaw_rate_rad_s;
+
+  // Motion: driver, reference model, vehicle dynamics controller.
+  const MotionDemandOut d = motion_.step(motion_state_, t, s, ts);
+  r.vx_ref_m_s = d.vx_ref_m_s;
+  r.yaw_rate_ref_rad_s = d.yaw_rate_ref_rad_s;
+  r.steer_rad = d.steer_rad;
+  r.fx_demand_n = d.fx_total_n;
+  r.mz_demand_nm = d.mz_nm;
+
+  // Allocator.
+  AllocationInput in;
+  in.step = k_;
+  in.t_s = t;
+  in.fx_demand_n = d.fx_total_n;
+  in.mz_demand_nm = d.mz_nm;
+  in.vx_m_s = s.vx_m_s;
+  in.vy_m_s = s.vy_m_s;
+  in.yaw_rate_rad_s = s.yaw_rate_rad_s;
+  in.steer_rad = d.steer_rad;
+  in.mu = cfg_.maneuver.mu;
+  in.fz_n = plant_.vertical_loads_n(s.ax_m_s2, s.ay_m_s2);
+  for (std::size_t w = 0; w < kWheels; ++w) {
+    WheelFeedback& f = in.wheels[w];
+    f.i_d_a = wheel_states_[w].i_d_meas_a;
+    f.i_q_a = wheel_states_[w].i_q_meas_a;
+    f.omega_rad_s = s.omega_rad_s[w];
+    f.torque_nm = wheel_states_[w].torque_mean_nm;
+    f.limits = wheels_[w].circuit().torque_limits(s.omega_rad_s[w]);
+    f.alive = true;
+  }
+  const AllocationOutput a = strategy_->allocate(in);
+  r.fx_unallocated_n = a.fx_unallocated_n;
+  r.mz_unallocated_nm = a.mz_unallocated_nm;
+  r.alloc_status = a.status;
+  r.solve_time_us = a.solve_time_us;
+  r.iterations = a.iterations;
+
+  // Wheels: inverter proxy + motor circuit, at the speed measured at the start of the step.
+  VehicleInput vin;
+  vin.steer_rad = d.steer_rad;
+  vin.mu = cfg_.maneuver.mu;
+  for (std::size_t w = 0; w < kWheels; ++w) {
+    const WheelStepOutput o = wheels_[w].step(wheel_states_[w], a.commands[w], s.omega_rad_s[w], ts);
+    vin.torque_nm[w] = o.motor.torque_mean_nm;
+    r.torque_planned_nm[w] = a.torque_planned_nm[w];
+    r.torque_nm[w] = o.motor.torque_mean_nm;
+    r.omega_rad_s[w] = s.omega_rad_s[w];
+    r.i_d_a[w] = o.motor.at_end.i_d_a;
+    r.i_q_a[w] = o.motor.at_end.i_q_a;
+    r.u_d_v[w] = o.applied.u_d_v;
+    r.u_q_v[w] = o.applied.u_q_v;
+    r.p_in_w[w] = o.motor.e_in_j / ts;
+    r.wheel_health[w] = o.health;
+    r.e_in_j += o.motor.e_in_j;
+    r.e_copper_j += o.motor.e_copper_j;
+    r.e_series_j += o.motor.e_series_j;
+    r.e_iron_j += o.motor.e_iron_j;
+    r.e_motor_mech_j += o.motor.e_mech_j;
+    r.e_magnetic_change_j += o.motor.e_magnetic_change_j;
+  }
+
+  // Plant.
+  const VehicleStepResult p = plant_.step(s, vin, ts);
+  for (std::size_t w = 0; w < kWheels; ++w) {
+    r.fz_n[w] = p.contact.fz_n[w];
+    r.fx_n[w] = p.contact.fx_n[w];
+    r.fy_n[w] = p.contact.fy_n[w];
+    r.kappa[w] = p.contact.kappa[w];
+    r.alpha_rad[w] = p.contact.alpha_rad[w];
+  }
+  r.e_drive_j = p.e_drive_j;
+  r.e_slip_long_j = p.e_slip_long_j;
+  r.e_slip_lat_j = p.e_slip_lat_j;
+  r.e_drag_j = p.e_drag_j;
+  r.e_rolling_j = p.e_rolling_j;
+  vehicle_state_ = p.next;
+  r.kinetic_after_j = plant_.kinetic_energy_j(vehicle_state_);
+  ledger_.add(r);
+  ++k_;
+  return r;
+}
+
+void Simulation::run(const std::function<void(const StepRecord&)>& observer) {
+  while (!finished()) {
+    const StepRecord& r = step();
+    if (observer) {
+      observer(r);
+    }
+  }
+}
+
+}  // namespace ev4wd

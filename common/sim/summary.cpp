@@ -1,0 +1,83 @@
+#include "sim/summary.hpp"
+
+#include <cstdio>
+#include <fstream>
+#include <stdexcept>
+
+#include "alloc/strategy.hpp"
+#include "control/wheel_unit.hpp"
+
+namespace ev4wd {
+
+nlohmann::json make_summary(const SummaryMeta& meta, const Ledger& ledger) {
+  const EnergyTotals& e = ledger.energy();
+  const TrackingTotals& t = ledger.tracking();
+  const TorqueExtremes& q = ledger.torques();
+  const Percentiles st = ledger.solve_time_us();
+  nlohmann::json j;
+  j["schema"] = "ev4wd-summary/1";
+  j["scenario"] = meta.scenario;
+  j["strategy"] = meta.strategy;
+  j["vehicle"] = meta.vehicle;
+  j["vehicle_fingerprint"] = meta.vehicle_fingerprint;
+  j["mode"] = meta.mode;
+  j["ts_s"] = meta.ts_s;
+  j["steps"] = ledger.steps();
+  j["sim_time_s"] = static_cast<double>(ledger.steps()) * meta.ts_s;
+  j["wall_s"] = meta.wall_s;
+  j["realtime_factor"] = meta.wall_s > 0.0 ? static_cast<double>(ledger.steps()) * meta.ts_s / meta.wall_s : 0.0;
+  j["energy_kj"] = e.in_j / 1e3;
+  j["energy_drawn_kj"] = e.in_positive_j / 1e3;
+  j["energy_regenerated_kj"] = -e.in_negative_j / 1e3;
+  j["losses_kj"] = {{"copper", e.copper_j / 1e3},          {"iron", e.iron_j / 1e3},
+                    {"series_resistor", e.series_j / 1e3}, {"tire_slip_long", e.slip_long_j / 1e3},
+                    {"tire_slip_lat", e.slip_lat_j / 1e3}};
+  j["resistance_kj"] = {{"drag", e.drag_j / 1e3}, {"rolling", e.rolling_j / 1e3}};
+  j["stored_change_kj"] = {{"kinetic", (e.kinetic_end_j - e.kinetic_start_j) / 1e3},
+                           {"magnetic", e.magnetic_change_j / 1e3}};
+  j["motor_mech_kj"] = e.motor_mech_j / 1e3;
+  j["energy_balance_residual_kj"] = e.balance_residual_j() / 1e3;
+  j["energy_balance_rel_error"] = e.balance_rel_error();
+  j["tracking_sse"] = {{"vx", t.sse_vx_m2_s2}, {"yaw_rate", t.sse_yaw_rate_rad2_s2}};
+  j["tracking_max_abs"] = {{"vx_kmh", t.max_abs_vx_kmh}, {"yaw_rate", t.max_abs_yaw_rate_rad_s}};
+  j["torque_max_nm"] = {{"front_drive", q.front_drive_nm},
+                        {"front_regen", q.front_regen_nm},
+                        {"rear_drive", q.rear_drive_nm},
+                        {"rear_regen", q.rear_regen_nm},
+                        {"front_rear_diff_drive", q.max_front_rear_diff_drive_nm},
+                        {"front_rear_diff_regen", q.max_front_rear_diff_regen_nm}};
+  j["peak_power_kw"] = ledger.peak_power_w() / 1e3;
+  j["unallocated_max"] = {{"fx_n", ledger.max_unallocated_fx_n()}, {"mz_nm", ledger.max_unallocated_mz_nm()}};
+  j["solve_time_us"] = {{"mean", st.mean}, {"p50", st.p50}, {"p99", st.p99}, {"max", st.max}};
+  j["allocator_status_steps"] = {{"input_rejected", ledger.status_count(alloc_status::kInputRejected)},
+                                 {"saturated", ledger.status_count(alloc_status::kSaturated)},
+                                 {"fallback", ledger.status_count(alloc_status::kFallback)},
+                                 {"inaccurate", ledger.status_count(alloc_status::kInaccurate)},
+                                 {"reinitialised", ledger.status_count(alloc_status::kReinitialised)},
+                                 {"low_speed_fallback", ledger.status_count(alloc_status::kLowSpeedFallback)}};
+  j["wheel_health_wheel_steps"] = {{"voltage_limited", ledger.wheel_health_count(wheel_health::kVoltageLimited)},
+                                   {"over_current", ledger.wheel_health_count(wheel_health::kOverCurrent)},
+                                   {"torque_limited", ledger.wheel_health_count(wheel_health::kTorqueLimited)},
+                                   {"command_rejected", ledger.wheel_health_count(wheel_health::kCommandRejected)},
+                                   {"safe_state", ledger.wheel_health_count(wheel_health::kSafeState)}};
+  return j;
+}
+
+void write_json_file(const std::string& path, const nlohmann::json& j) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream f(tmp);
+    if (!f) {
+      throw std::runtime_error(path + ": cannot write");
+    }
+    f << j.dump(2) << '\n';
+    if (!f) {
+      throw std::runtime_error(path + ": write failed");
+    }
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    throw std::runtime_error(path + ": cannot rename from " + tmp);
+  }
+}
+
+}  // namespace ev4wd

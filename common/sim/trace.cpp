@@ -1,0 +1,129 @@
+#include "sim/trace.hpp"
+
+#include <fmt/format.h>
+#include <matio.h>
+
+#include <stdexcept>
+
+namespace ev4wd {
+
+const std::vector<std::string>& trace_columns() {
+  static const std::vector<std::string> cols = [] {
+    std::vector<std::string> c{"t_s",          "x_m",          "y_m",          "yaw_rad",
+                               "vx_m_s",       "vy_m_s",       "yaw_rate_rad_s", "vx_ref_m_s",
+                               "yaw_rate_ref_rad_s", "steer_rad", "fx_demand_n", "mz_demand_nm",
+                               "fx_unallocated_n", "mz_unallocated_nm", "alloc_status", "solve_time_us",
+                               "iterations"};
+    for (const char* q : {"torque_planned_nm", "torque_nm", "omega_rad_s", "i_d_a", "i_q_a", "u_d_v", "u_q_v",
+                          "p_in_w", "fz_n", "fx_n", "fy_n", "kappa", "alpha_rad", "health"}) {
+      for (const auto& w : kWheelNames) {
+        c.push_back(std::string(q) + "_" + std::string(w));
+      }
+    }
+    for (const char* e : {"e_in_j", "e_copper_j", "e_series_j", "e_iron_j", "e_slip_long_j", "e_slip_lat_j",
+                          "e_drag_j", "e_rolling_j"}) {
+      c.emplace_back(e);
+    }
+    return c;
+  }();
+  return cols;
+}
+
+void trace_row(const StepRecord& r, std::vector<double>& row) {
+  row.resize(trace_columns().size());
+  std::size_t i = 0;
+  for (double v : {r.t_s, r.x_m, r.y_m, r.yaw_rad, r.vx_m_s, r.vy_m_s, r.yaw_rate_rad_s, r.vx_ref_m_s,
+                   r.yaw_rate_ref_rad_s, r.steer_rad, r.fx_demand_n, r.mz_demand_nm, r.fx_unallocated_n,
+                   r.mz_unallocated_nm, static_cast<double>(r.alloc_status), r.solve_time_us,
+                   static_cast<double>(r.iterations)}) {
+    row[i++] = v;
+  }
+  for (const PerWheel<double>* q : {&r.torque_planned_nm, &r.torque_nm, &r.omega_rad_s, &r.i_d_a, &r.i_q_a,
+                                    &r.u_d_v, &r.u_q_v, &r.p_in_w, &r.fz_n, &r.fx_n, &r.fy_n, &r.kappa,
+                                    &r.alpha_rad}) {
+    for (double v : *q) {
+      row[i++] = v;
+    }
+  }
+  for (std::uint32_t h : r.wheel_health) {
+    row[i++] = static_cast<double>(h);
+  }
+  for (double v : {r.e_in_j, r.e_copper_j, r.e_series_j, r.e_iron_j, r.e_slip_long_j, r.e_slip_lat_j, r.e_drag_j,
+                   r.e_rolling_j}) {
+    row[i++] = v;
+  }
+}
+
+TraceWriter::TraceWriter(const std::string& csv_path, const std::string& mat_path, int every)
+    : csv_path_(csv_path), mat_path_(mat_path), every_(every < 1 ? 1 : every) {
+  csv_ = std::fopen(csv_path.c_str(), "w");
+  if (csv_ == nullptr) {
+    throw std::runtime_error(csv_path + ": cannot open trace for writing");
+  }
+  std::string header;
+  for (const auto& c : trace_columns()) {
+    header += (header.empty() ? "" : ",") + c;
+  }
+  header += '\n';
+  std::fputs(header.c_str(), csv_);
+  if (!mat_path_.empty()) {
+    columns_.resize(trace_columns().size());
+  }
+  row_.resize(trace_columns().size());
+}
+
+TraceWriter::~TraceWriter() {
+  if (csv_ != nullptr) {
+    std::fclose(csv_);
+  }
+}
+
+void TraceWriter::add(const StepRecord& r) {
+  if (r.step % static_cast<std::uint64_t>(every_) != 0) {
+    return;
+  }
+  trace_row(r, row_);
+  line_.clear();
+  for (std::size_t i = 0; i < row_.size(); ++i) {
+    fmt::format_to(std::back_inserter(line_), "{}{:.9g}", i == 0 ? "" : ",", row_[i]);
+  }
+  line_ += '\n';
+  std::fputs(line_.c_str(), csv_);
+  for (std::size_t i = 0; i < columns_.size(); ++i) {
+    columns_[i].push_back(row_[i]);
+  }
+}
+
+void TraceWriter::close() {
+  if (csv_ != nullptr) {
+    const bool ok = std::fflush(csv_) == 0;
+    std::fclose(csv_);
+    csv_ = nullptr;
+    if (!ok) {
+      throw std::runtime_error(csv_path_ + ": write failed");
+    }
+  }
+  if (mat_path_.empty()) {
+    return;
+  }
+  mat_t* mat = Mat_CreateVer(mat_path_.c_str(), nullptr, MAT_FT_MAT5);
+  if (mat == nullptr) {
+    throw std::runtime_error(mat_path_ + ": cannot create MAT file");
+  }
+  const auto& names = trace_columns();
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    std::size_t dims[2] = {columns_[i].size(), 1};
+    matvar_t* v = Mat_VarCreate(names[i].c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, columns_[i].data(), 0);
+    if (v == nullptr || Mat_VarWrite(mat, v, MAT_COMPRESSION_NONE) != 0) {
+      if (v != nullptr) {
+        Mat_VarFree(v);
+      }
+      Mat_Close(mat);
+      throw std::runtime_error(mat_path_ + ": cannot write variable " + names[i]);
+    }
+    Mat_VarFree(v);
+  }
+  Mat_Close(mat);
+}
+
+}  // namespace ev4wd
