@@ -80,12 +80,11 @@ VoltageCommand FocController::step(FocState& state, double torque_nm, double i_d
   Eigen::Matrix2d g;
   Eigen::Vector2d h;
   circuit_.linear_model(w, f, g, h);
-  Eigen::Matrix<double, 2, 3> gin;
-  gin << g, h;
   Eigen::Matrix2d a;
-  Eigen::Matrix<double, 2, 3> b;
-  zoh_discretise<2, 3>(f, gin, params_.ts_s, a, b);
-  const Eigen::Vector2d u = b.leftCols<2>().partialPivLu().solve(target - a * x - b.col(2));
+  Eigen::Matrix2d psi;
+  zoh_2x2(f, params_.ts_s, a, psi);
+  const Eigen::Matrix2d b = psi * g;
+  const Eigen::Vector2d u = b.partialPivLu().solve(target - a * x - psi * h);
   VoltageCommand cmd;
   cmd.u_d_v = u(0);
   cmd.u_q_v = u(1);

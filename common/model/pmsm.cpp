@@ -70,14 +70,14 @@ PmsmStepResult PmsmCircuit::step(const PmsmState& x, double u_d_v, double u_q_v,
   Mat2 g;
   Vec2 h;
   linear_model(w, f, g, h);
-  // Constant input over the step: augment the state with the constant forcing c = G u + h.
-  Eigen::Matrix3d aug = Eigen::Matrix3d::Zero();
-  aug.topLeftCorner<2, 2>() = f * (0.5 * ts_s);
-  aug.topRightCorner<2, 1>() = (g * Vec2(u_d_v, u_q_v) + h) * (0.5 * ts_s);
-  const Eigen::Matrix3d half = expm<3>(aug);
-  const Eigen::Vector3d x0(x.i_dt_a, x.i_qt_a, 1.0);
-  const Eigen::Vector3d xm = half * x0;
-  const Eigen::Vector3d x1 = half * xm;
+  // Constant input over the step: the constant forcing c = G u + h as one input column, half a step at a time.
+  Mat2 a_half;
+  Mat2 psi_half;
+  zoh_2x2(f, 0.5 * ts_s, a_half, psi_half);
+  const Vec2 b_half = psi_half * (g * Vec2(u_d_v, u_q_v) + h);
+  const Vec2 x0(x.i_dt_a, x.i_qt_a);
+  const Vec2 xm = a_half * x0 + b_half;
+  const Vec2 x1 = a_half * xm + b_half;
 
   const PmsmState sm{xm(0), xm(1)};
   PmsmStepResult res;

@@ -23,16 +23,12 @@ PmsmDiscreteModel PmsmControlModel::discretise(double omega_e_rad_s, double ts_s
   Eigen::Matrix2d g;
   Eigen::Vector2d h;
   continuous(omega_e_rad_s, f, g, h);
-  // Inputs (u_d, u_q, 1): the constant back-EMF forcing is discretised with the voltages.
-  Eigen::Matrix<double, 2, 3> gin;
-  gin << g, h;
-  Eigen::Matrix2d a;
-  Eigen::Matrix<double, 2, 3> bin;
-  zoh_discretise<2, 3>(f, gin, ts_s, a, bin);
+  // A = exp(F Ts), B = Psi G, c = Psi h with Psi = int_0^Ts exp(F s) ds (equal to F^-1 (A - I) of eq. 13).
+  Eigen::Matrix2d integral;
   PmsmDiscreteModel m;
-  m.a = a;
-  m.b = bin.leftCols<2>();
-  m.c = bin.col(2);
+  zoh_2x2(f, ts_s, m.a, integral);
+  m.b = integral * g;
+  m.c = integral * h;
   const double pn = motor().pole_pairs;
   const double psi = motor().psi_f_wb;
   const double rf = circuit_.iron_resistance_ohm(omega_e_rad_s);

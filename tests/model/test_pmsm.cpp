@@ -142,6 +142,21 @@ TEST(PmsmControlModel, MatchesCircuitInSteadyStateWithinItsApproximation) {
   EXPECT_NEAR(t_model, cm.torque_nm(x(0), x(1), 8 * omega_m), 1e-9);
 }
 
+TEST(Expm, ClosedFormZohMatchesTheAugmentedExponential) {
+  for (double w : {0.0, 50.0, 900.0}) {
+    Eigen::Matrix2d f;
+    f << -120.0, w, -w, -120.0;
+    Eigen::Matrix2d a;
+    Eigen::Matrix2d psi;
+    zoh_2x2(f, 1e-3, a, psi);
+    Eigen::Matrix2d a_ref;
+    Eigen::Matrix2d psi_ref;
+    zoh_discretise<2, 2>(f, Eigen::Matrix2d::Identity(), 1e-3, a_ref, psi_ref);
+    EXPECT_LT((a - a_ref).norm(), 1e-13) << w;
+    EXPECT_LT((psi - psi_ref).norm(), 1e-16) << w;
+  }
+}
+
 TEST(Expm, MatchesClosedFormRotation) {
   Eigen::Matrix2d m;
   m << -1.0, 7.0, -7.0, -1.0;
