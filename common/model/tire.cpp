@@ -24,18 +24,20 @@ double MagicFormulaTire::pure_longitudinal_n(double kappa, double fz_n, double m
   if (fz_n <= 0.0) {
     return 0.0;
   }
-  const double kappa_x = kappa + p_.p_hx1;
   const double d = mu * p_.p_dx1 * fz_n;
   const double k = p_.p_kx1 * fz_n;  // slope kept when mu changes (lambda_mu scales the peak only)
   const double b = k / (p_.p_cx1 * d);
-  return magic(b, p_.p_cx1, d, p_.p_ex1, kappa_x) + p_.p_vx1 * fz_n;
+  // Zero-slip offsets dropped: the data set's shifts S_hx = p_hx1 and S_vx = p_vx1 Fz give a 75 N force at zero
+  // slip, which makes a parked car creep and lets a tire return energy (negative slip power). Without them the
+  // curve passes through the origin with the data set's peak D and slope K.
+  return magic(b, p_.p_cx1, d, p_.p_ex1, kappa);
 }
 
 double MagicFormulaTire::pure_longitudinal_slope_n(double kappa, double fz_n, double mu) const {
   if (fz_n <= 0.0) {
     return 0.0;
   }
-  const double x = kappa + p_.p_hx1;
+  const double x = kappa;
   const double c = p_.p_cx1;
   const double d = mu * p_.p_dx1 * fz_n;
   const double b = p_.p_kx1 * fz_n / (c * d);

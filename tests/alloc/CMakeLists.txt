@@ -1,0 +1,2 @@
+ev4wd_add_gtest(test_alloc test_even.cpp)
+target_link_libraries(test_alloc PRIVATE ev4wd_alloc ev4wd_params)
