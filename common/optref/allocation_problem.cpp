@@ -1,0 +1,126 @@
+#include "optref/allocation_problem.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace ev4wd::optref {
+
+MotorSteadyState MotorSteadyState::at(const PmsmCircuit& circuit, double omega_m_rad_s) {
+  const PmsmOperatingPoint p0 = circuit.steady_state(0.0, 0.0, omega_m_rad_s);
+  const PmsmOperatingPoint pd = circuit.steady_state(1.0, 0.0, omega_m_rad_s);
+  const PmsmOperatingPoint pq = circuit.steady_state(0.0, 1.0, omega_m_rad_s);
+  MotorSteadyState m;
+  m.b_i << p0.i_d_a, p0.i_q_a;
+  m.b_u << p0.u_d_v, p0.u_q_v;
+  m.a_i << pd.i_d_a - p0.i_d_a, pq.i_d_a - p0.i_d_a, pd.i_q_a - p0.i_q_a, pq.i_q_a - p0.i_q_a;
+  m.a_u << pd.u_d_v - p0.u_d_v, pq.u_d_v - p0.u_d_v, pd.u_q_v - p0.u_q_v, pq.u_q_v - p0.u_q_v;
+  const MotorParams& mp = circuit.motor();
+  m.kt_nm_a = 1.5 * mp.pole_pairs * mp.psi_f_wb;
+  m.kr_nm_a2 = 1.5 * mp.pole_pairs * (mp.ld_h - mp.lq_h);
+  m.i_max_a = mp.i_max_a;
+  m.u_max_v = circuit.inverter().u_max_v();
+  return m;
+}
+
+double MotorSteadyState::power_w(const Vec2& x) const { return 1.5 * voltage(x).dot(current(x)); }
+
+MotorSteadyState::Vec2 MotorSteadyState::power_gradient(const Vec2& x) const {
+  return 1.5 * (a_u.transpose() * current(x) + a_i.transpose() * voltage(x));
+}
+
+MotorSteadyState::Mat2 MotorSteadyState::power_hessian() const {
+  return 1.5 * (a_u.transpose() * a_i + a_i.transpose() * a_u);
+}
+
+double MotorSteadyState::torque_nm(const Vec2& x) const { return (kt_nm_a + kr_nm_a2 * x(0)) * x(1); }
+
+MotorSteadyState::Vec2 MotorSteadyState::torque_gradient(const Vec2& x) const {
+  return Vec2(kr_nm_a2 * x(1), kt_nm_a + kr_nm_a2 * x(0));
+}
+
+MotorSteadyState::Mat2 MotorSteadyState::torque_hessian() const {
+  Mat2 h;
+  h << 0.0, kr_nm_a2, kr_nm_a2, 0.0;
+  return h;
+}
+
+double MotorSteadyState::current_ratio2(const Vec2& x) const {
+  return current(x).squaredNorm() / (i_max_a * i_max_a);
+}
+
+MotorSteadyState::Vec2 MotorSteadyState::current_ratio2_gradient(const Vec2& x) const {
+  return 2.0 * a_i.transpose() * current(x) / (i_max_a * i_max_a);
+}
+
+MotorSteadyState::Mat2 MotorSteadyState::current_ratio2_hessian() const {
+  return 2.0 * a_i.transpose() * a_i / (i_max_a * i_max_a);
+}
+
+double MotorSteadyState::voltage_ratio2(const Vec2& x) const {
+  return voltage(x).squaredNorm() / (u_max_v * u_max_v);
+}
+
+MotorSteadyState::Vec2 MotorSteadyState::voltage_ratio2_gradient(const Vec2& x) const {
+  return 2.0 * a_u.transpose() * voltage(x) / (u_max_v * u_max_v);
+}
+
+MotorSteadyState::Mat2 MotorSteadyState::voltage_ratio2_hessian() const {
+  return 2.0 * a_u.transpose() * a_u / (u_max_v * u_max_v);
+}
+
+namespace {
+
+void require(bool ok, const std::string& what) {
+  if (!ok) {
+    throw std::invalid_argument("optref: " + what);
+  }
+}
+
+}  // namespace
+
+AllocationProblem make_problem(const VehicleSetup& vehicle, const Demand& demand) {
+  require(std::isfinite(vehicle.wheel_radius_m) && vehicle.wheel_radius_m > 0.0, "wheel radius must be > 0");
+  require(std::isfinite(vehicle.track_m) && vehicle.track_m > 0.0, "track must be > 0");
+  require(std::isfinite(demand.speed_m_s) && demand.speed_m_s >= 0.0, "speed must be finite and >= 0");
+  require(std::isfinite(demand.fx_n) && std::isfinite(demand.mz_nm), "demand must be finite");
+  AllocationProblem p;
+  p.demand = demand;
+  p.wheel_radius_m = vehicle.wheel_radius_m;
+  p.track_m = vehicle.track_m;
+  p.omega_m_rad_s = demand.speed_m_s / vehicle.wheel_radius_m;
+  p.friction_limit = vehicle.friction_limit;
+  for (std::size_t j = 0; j < kWheels; ++j) {
+    const DriveParams& d = vehicle.drives[j];
+    require(d.motor.i_max_a > 0.0 && d.inverter.vdc_v > 0.0, "current limit and DC bus must be > 0");
+    require(d.motor.pole_pairs > 0 && d.motor.psi_f_wb > 0.0, "pole pairs and flux linkage must be > 0");
+    p.motors[j] = MotorSteadyState::at(PmsmCircuit(d.motor, d.inverter), p.omega_m_rad_s);
+    if (vehicle.friction_limit) {
+      require(vehicle.mu > 0.0 && vehicle.fz_n[j] > 0.0, "friction limit needs mu > 0 and Fz > 0");
+      p.friction_torque_nm[j] = vehicle.mu * vehicle.fz_n[j] * vehicle.wheel_radius_m;
+    }
+  }
+  return p;
+}
+
+Currents equal_split_currents(const AllocationProblem& problem) {
+  Currents x = Currents::Zero();
+  for (std::size_t j = 0; j < kWheels; ++j) {
+    const double t_nm = 0.25 * (problem.total_torque_demand_nm() + kYawSign[j] * problem.yaw_torque_demand_nm());
+    const MotorSteadyState& m = problem.motors[j];
+    const double i_lim = 0.95 * m.i_max_a;
+    x(static_cast<Eigen::Index>(2 * j + 1)) = std::clamp(t_nm / m.kt_nm_a, -i_lim, i_lim);
+  }
+  return x;
+}
+
+double total_power_w(const AllocationProblem& problem, const Currents& x) {
+  double p = 0.0;
+  for (std::size_t j = 0; j < kWheels; ++j) {
+    p += problem.motors[j].power_w(AllocationProblem::motor_x(x, j));
+  }
+  return p;
+}
+
+}  // namespace ev4wd::optref

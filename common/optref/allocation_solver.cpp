@@ -1,0 +1,427 @@
+#include "optref/allocation_solver.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdarg>
+#include <cstdio>
+#include <regex>
+#include <stdexcept>
+#include <utility>
+
+// Ipopt's headers are third-party code: keep our warning set away from them.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wconversion"
+#pragma GCC diagnostic ignored "-Wold-style-cast"
+#pragma GCC diagnostic ignored "-Wshadow"
+#pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wnon-virtual-dtor"
+#pragma GCC diagnostic ignored "-Woverloaded-virtual"
+#pragma GCC diagnostic ignored "-Wdouble-promotion"
+#include <IpIpoptApplication.hpp>
+#include <IpJournalist.hpp>
+#include <IpSolveStatistics.hpp>
+#include <IpTNLP.hpp>
+#pragma GCC diagnostic pop
+
+namespace ev4wd::optref {
+
+std::string_view to_string(SolveStatus s) {
+  switch (s) {
+    case SolveStatus::optimal: return "optimal";
+    case SolveStatus::acceptable: return "acceptable";
+    case SolveStatus::infeasible: return "infeasible";
+    case SolveStatus::iteration_limit: return "iteration_limit";
+    case SolveStatus::failed: return "failed";
+  }
+  return "failed";
+}
+
+std::optional<SolveStatus> solve_status_from_string(std::string_view s) {
+  for (const SolveStatus st : {SolveStatus::optimal, SolveStatus::acceptable, SolveStatus::infeasible,
+                               SolveStatus::iteration_limit, SolveStatus::failed}) {
+    if (to_string(st) == s) {
+      return st;
+    }
+  }
+  return std::nullopt;
+}
+
+namespace {
+
+using Ipopt::Index;
+using Ipopt::Number;
+
+constexpr Number kInf = 1e19;            // Ipopt's default nlp_upper_bound_inf
+constexpr Number kObjectiveScale = 1e-3;  // W -> kW for Ipopt
+
+constexpr Index kRowFx = 0;
+constexpr Index kRowMz = 1;
+constexpr Index kRowCurrent = 2;   // + j
+constexpr Index kRowVoltage = 6;   // + j
+constexpr Index kRowFriction = 10; // + j
+constexpr Index kN = static_cast<Index>(2 * kWheels);
+constexpr Index kW = static_cast<Index>(kWheels);
+
+Eigen::Vector2d motor_x(const Number* x, std::size_t j) { return Eigen::Vector2d(x[2 * j], x[2 * j + 1]); }
+
+/// The TNLP for one operating point. Constraint rows as in allocation_solver.hpp.
+class AllocationTnlp final : public Ipopt::TNLP {
+ public:
+  AllocationTnlp(const AllocationProblem& problem, const Currents& start) : p_(problem), start_(start) {}
+
+  bool get_nlp_info(Index& n, Index& m, Index& nnz_jac_g, Index& nnz_h_lag, IndexStyleEnum& index_style) override {
+    n = kN;
+    m = rows();
+    nnz_jac_g = 2 * kN + 2 * kN + (p_.friction_limit ? kN : 0);
+    nnz_h_lag = 3 * kW;
+    index_style = C_STYLE;
+    return true;
+  }
+
+  bool get_bounds_info(Index n, Number* x_l, Number* x_u, Index m, Number* g_l, Number* g_u) override {
+    for (Index i = 0; i < n; ++i) {
+      x_l[i] = -kInf;
+      x_u[i] = kInf;
+    }
+    g_l[kRowFx] = g_u[kRowFx] = p_.total_torque_demand_nm();
+    g_l[kRowMz] = g_u[kRowMz] = p_.yaw_torque_demand_nm();
+    for (Index j = 0; j < kW; ++j) {
+      g_l[kRowCurrent + j] = -kInf;
+      g_u[kRowCurrent + j] = 1.0;
+      g_l[kRowVoltage + j] = -kInf;
+      g_u[kRowVoltage + j] = 1.0;
+      if (p_.friction_limit) {
+        g_l[kRowFriction + j] = -p_.friction_torque_nm[static_cast<std::size_t>(j)];
+        g_u[kRowFriction + j] = p_.friction_torque_nm[static_cast<std::size_t>(j)];
+      }
+    }
+    return m == rows();
+  }
+
+  bool get_scaling_parameters(Number& obj_scaling, bool& use_x_scaling, Index /*n*/, Number* /*x_scaling*/,
+                              bool& use_g_scaling, Index m, Number* g_scaling) override {
+    obj_scaling = kObjectiveScale;
+    use_x_scaling = false;
+    use_g_scaling = true;
+    // Torque rows in units of one motor's rated torque, the ratio rows as they are.
+    const double t_ref = p_.motors[0].kt_nm_a * p_.motors[0].i_max_a;
+    for (Index i = 0; i < m; ++i) {
+      g_scaling[i] = 1.0;
+    }
+    g_scaling[kRowFx] = g_scaling[kRowMz] = 1.0 / t_ref;
+    if (p_.friction_limit) {
+      for (Index j = 0; j < kW; ++j) {
+        g_scaling[kRowFriction + j] = 1.0 / t_ref;
+      }
+    }
+    return true;
+  }
+
+  bool get_starting_point(Index n, bool init_x, Number* x, bool /*init_z*/, Number* /*z_L*/, Number* /*z_U*/,
+                          Index /*m*/, bool /*init_lambda*/, Number* /*lambda*/) override {
+    if (init_x) {
+      for (Index i = 0; i < n; ++i) {
+        x[i] = start_(i);
+      }
+    }
+    return true;
+  }
+
+  bool eval_f(Index /*n*/, const Number* x, bool /*new_x*/, Number& obj_value) override {
+    obj_value = 0.0;
+    for (std::size_t j = 0; j < kWheels; ++j) {
+      obj_value += p_.motors[j].power_w(motor_x(x, j));
+    }
+    return true;
+  }
+
+  bool eval_grad_f(Index /*n*/, const Number* x, bool /*new_x*/, Number* grad_f) override {
+    for (std::size_t j = 0; j < kWheels; ++j) {
+      const Eigen::Vector2d g = p_.motors[j].power_gradient(motor_x(x, j));
+      grad_f[2 * j] = g(0);
+      grad_f[2 * j + 1] = g(1);
+    }
+    return true;
+  }
+
+  bool eval_g(Index /*n*/, const Number* x, bool /*new_x*/, Index /*m*/, Number* g) override {
+    g[kRowFx] = 0.0;
+    g[kRowMz] = 0.0;
+    for (std::size_t j = 0; j < kWheels; ++j) {
+      const MotorSteadyState& mo = p_.motors[j];
+      const Eigen::Vector2d xj = motor_x(x, j);
+      const double t = mo.torque_nm(xj);
+      const Index jj = static_cast<Index>(j);
+      g[kRowFx] += t;
+      g[kRowMz] += kYawSign[j] * t;
+      g[kRowCurrent + jj] = mo.current_ratio2(xj);
+      g[kRowVoltage + jj] = mo.voltage_ratio2(xj);
+      if (p_.friction_limit) {
+        g[kRowFriction + jj] = t;
+      }
+    }
+    return true;
+  }
+
+  bool eval_jac_g(Index /*n*/, const Number* x, bool /*new_x*/, Index /*m*/, Index nele_jac, Index* i_row,
+                  Index* j_col, Number* values) override {
+    Index k = 0;
+    if (values == nullptr) {
+      for (const Index row : {kRowFx, kRowMz}) {
+        for (Index c = 0; c < kN; ++c, ++k) {
+          i_row[k] = row;
+          j_col[k] = c;
+        }
+      }
+      for (Index j = 0; j < kW; ++j) {
+        for (const Index row : {kRowCurrent + j, kRowVoltage + j}) {
+          for (Index c = 2 * j; c < 2 * j + 2; ++c, ++k) {
+            i_row[k] = row;
+            j_col[k] = c;
+          }
+        }
+      }
+      if (p_.friction_limit) {
+        for (Index j = 0; j < kW; ++j) {
+          for (Index c = 2 * j; c < 2 * j + 2; ++c, ++k) {
+            i_row[k] = kRowFriction + j;
+            j_col[k] = c;
+          }
+        }
+      }
+      return k == nele_jac;
+    }
+    // Rows Fx and Mz: the torque gradients, the Mz row with the signs of eq. 7.
+    for (std::size_t j = 0; j < kWheels; ++j) {
+      const Eigen::Vector2d gt = p_.motors[j].torque_gradient(motor_x(x, j));
+      values[2 * j] = gt(0);
+      values[2 * j + 1] = gt(1);
+      values[kN + 2 * j] = kYawSign[j] * gt(0);
+      values[kN + 2 * j + 1] = kYawSign[j] * gt(1);
+    }
+    k = 2 * kN;
+    for (std::size_t j = 0; j < kWheels; ++j) {
+      const MotorSteadyState& mo = p_.motors[j];
+      const Eigen::Vector2d xj = motor_x(x, j);
+      const Eigen::Vector2d gi = mo.current_ratio2_gradient(xj);
+      const Eigen::Vector2d gu = mo.voltage_ratio2_gradient(xj);
+      values[k++] = gi(0);
+      values[k++] = gi(1);
+      values[k++] = gu(0);
+      values[k++] = gu(1);
+    }
+    if (p_.friction_limit) {
+      for (std::size_t j = 0; j < kWheels; ++j) {
+        const Eigen::Vector2d gt = p_.motors[j].torque_gradient(motor_x(x, j));
+        values[k++] = gt(0);
+        values[k++] = gt(1);
+      }
+    }
+    return k == nele_jac;
+  }
+
+  bool eval_h(Index /*n*/, const Number* /*x*/, bool /*new_x*/, Number obj_factor, Index /*m*/,
+              const Number* lambda, bool /*new_lambda*/, Index nele_hess, Index* i_row, Index* j_col,
+              Number* values) override {
+    // The Lagrangian is separable by motor: one 2x2 block per wheel, lower triangle (0,0), (1,0), (1,1).
+    if (values == nullptr) {
+      for (Index j = 0; j < kW; ++j) {
+        i_row[3 * j] = 2 * j;
+        j_col[3 * j] = 2 * j;
+        i_row[3 * j + 1] = 2 * j + 1;
+        j_col[3 * j + 1] = 2 * j;
+        i_row[3 * j + 2] = 2 * j + 1;
+        j_col[3 * j + 2] = 2 * j + 1;
+      }
+      return nele_hess == 3 * kW;
+    }
+    for (std::size_t j = 0; j < kWheels; ++j) {
+      const MotorSteadyState& mo = p_.motors[j];
+      const Index jj = static_cast<Index>(j);
+      double torque_weight = lambda[kRowFx] + kYawSign[j] * lambda[kRowMz];
+      if (p_.friction_limit) {
+        torque_weight += lambda[kRowFriction + jj];
+      }
+      const Eigen::Matrix2d h = obj_factor * mo.power_hessian() + torque_weight * mo.torque_hessian() +
+                                lambda[kRowCurrent + jj] * mo.current_ratio2_hessian() +
+                                lambda[kRowVoltage + jj] * mo.voltage_ratio2_hessian();
+      values[3 * j] = h(0, 0);
+      values[3 * j + 1] = h(1, 0);
+      values[3 * j + 2] = h(1, 1);
+    }
+    return true;
+  }
+
+  void finalize_solution(Ipopt::SolverReturn /*status*/, Index n, const Number* x, const Number* /*z_L*/,
+                         const Number* /*z_U*/, Index /*m*/, const Number* /*g*/, const Number* /*lambda*/,
+                         Number /*obj_value*/, const Ipopt::IpoptData* /*ip_data*/,
+                         Ipopt::IpoptCalculatedQuantities* /*ip_cq*/) override {
+    have_x_ = true;
+    for (Index i = 0; i < n; ++i) {
+      x_(i) = std::isfinite(x[i]) ? x[i] : 0.0;
+    }
+  }
+
+  [[nodiscard]] bool have_solution() const { return have_x_; }
+  [[nodiscard]] const Currents& solution() const { return x_; }
+
+ private:
+  [[nodiscard]] Index rows() const { return p_.friction_limit ? kRowFriction + kW : kRowFriction; }
+
+  AllocationProblem p_;
+  Currents start_;
+  Currents x_ = Currents::Zero();
+  bool have_x_ = false;
+};
+
+/// Collects what Ipopt prints (used for the derivative checker's report).
+class CaptureJournal final : public Ipopt::Journal {
+ public:
+  CaptureJournal() : Ipopt::Journal("ev4wd-optref-capture", Ipopt::J_ITERSUMMARY) {}
+  [[nodiscard]] const std::string& text() const { return text_; }
+
+ protected:
+  void PrintImpl(Ipopt::EJournalCategory /*category*/, Ipopt::EJournalLevel /*level*/, const char* str) override {
+    text_ += str;
+  }
+  void PrintfImpl(Ipopt::EJournalCategory /*category*/, Ipopt::EJournalLevel /*level*/, const char* pformat,
+                  va_list ap) override {
+    va_list copy;
+    va_copy(copy, ap);
+    const int len = std::vsnprintf(nullptr, 0, pformat, copy);
+    va_end(copy);
+    if (len > 0) {
+      std::string buf(static_cast<std::size_t>(len) + 1, '\0');
+      std::vsnprintf(buf.data(), buf.size(), pformat, ap);
+      buf.resize(static_cast<std::size_t>(len));
+      text_ += buf;
+    }
+  }
+  void FlushBufferImpl() override {}
+
+ private:
+  std::string text_;
+};
+
+void validate(const SolverSettings& s) {
+  if (!(s.tol > 0.0) || !(s.acceptable_tol >= s.tol) || !(s.constr_viol_tol > 0.0) || s.max_iter < 0 ||
+      s.print_level < 0 || s.print_level > 12) {
+    throw std::invalid_argument("optref: invalid SolverSettings (tol > 0, acceptable_tol >= tol, max_iter >= 0)");
+  }
+}
+
+Ipopt::SmartPtr<Ipopt::IpoptApplication> make_application(const SolverSettings& s) {
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
+  Ipopt::OptionsList& o = *app->Options();
+  o.SetStringValue("sb", "yes");  // no banner
+  o.SetIntegerValue("print_level", s.print_level);
+  o.SetNumericValue("tol", s.tol);
+  o.SetNumericValue("acceptable_tol", s.acceptable_tol);
+  o.SetNumericValue("constr_viol_tol", s.constr_viol_tol);
+  o.SetIntegerValue("max_iter", s.max_iter);
+  o.SetStringValue("hessian_approximation", "exact");
+  o.SetStringValue("mu_strategy", s.mu_strategy);
+  o.SetStringValue("linear_solver", s.linear_solver);
+  o.SetStringValue("nlp_scaling_method", "user-scaling");
+  if (app->Initialize() != Ipopt::Solve_Succeeded) {
+    throw std::runtime_error("optref: Ipopt failed to initialise (options?)");
+  }
+  return app;
+}
+
+SolveStatus classify(Ipopt::ApplicationReturnStatus st) {
+  switch (st) {
+    case Ipopt::Solve_Succeeded: return SolveStatus::optimal;
+    case Ipopt::Solved_To_Acceptable_Level: return SolveStatus::acceptable;
+    case Ipopt::Infeasible_Problem_Detected: return SolveStatus::infeasible;
+    case Ipopt::Maximum_Iterations_Exceeded:
+    case Ipopt::Maximum_CpuTime_Exceeded: return SolveStatus::iteration_limit;
+    default: return SolveStatus::failed;
+  }
+}
+
+}  // namespace
+
+struct AllocationSolver::Impl {
+  SolverSettings settings;
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> app;
+};
+
+AllocationSolver::AllocationSolver(const SolverSettings& settings) : impl_(std::make_unique<Impl>()) {
+  validate(settings);
+  impl_->settings = settings;
+  impl_->app = make_application(settings);
+}
+
+AllocationSolver::~AllocationSolver() = default;
+
+const SolverSettings& AllocationSolver::settings() const { return impl_->settings; }
+
+AllocationSolution evaluate_allocation(const AllocationProblem& problem, const Currents& x, SolveStatus status,
+                                       int ipopt_status, int iterations) {
+  AllocationSolution s;
+  s.status = status;
+  s.ipopt_status = ipopt_status;
+  s.iterations = iterations;
+  s.x = x;
+  double sum_t = 0.0;
+  double sum_yaw = 0.0;
+  for (std::size_t j = 0; j < kWheels; ++j) {
+    const MotorSteadyState& m = problem.motors[j];
+    const Eigen::Vector2d xj = AllocationProblem::motor_x(x, j);
+    s.i_dt_a[j] = xj(0);
+    s.i_qt_a[j] = xj(1);
+    s.torque_nm[j] = m.torque_nm(xj);
+    s.power_w += m.power_w(xj);
+    sum_t += s.torque_nm[j];
+    sum_yaw += kYawSign[j] * s.torque_nm[j];
+    s.max_current_ratio = std::max(s.max_current_ratio, std::sqrt(m.current_ratio2(xj)));
+    s.max_voltage_ratio = std::max(s.max_voltage_ratio, std::sqrt(m.voltage_ratio2(xj)));
+  }
+  s.unallocated_fx_n = problem.demand.fx_n - sum_t / problem.wheel_radius_m;
+  s.unallocated_mz_nm = problem.demand.mz_nm - problem.track_m / (2.0 * problem.wheel_radius_m) * sum_yaw;
+  return s;
+}
+
+AllocationSolution AllocationSolver::solve(const AllocationProblem& problem, const std::optional<Currents>& start) {
+  const Currents x0 = start.value_or(equal_split_currents(problem));
+  Ipopt::SmartPtr<AllocationTnlp> tnlp = new AllocationTnlp(problem, x0);
+  const Ipopt::ApplicationReturnStatus st = impl_->app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(tnlp)));
+  int iterations = 0;
+  if (Ipopt::IsValid(impl_->app->Statistics())) {
+    iterations = impl_->app->Statistics()->IterationCount();
+  }
+  const Currents x = tnlp->have_solution() ? tnlp->solution() : x0;
+  return evaluate_allocation(problem, x, classify(st), static_cast<int>(st), iterations);
+}
+
+DerivativeCheckReport AllocationSolver::check_derivatives(const AllocationProblem& problem, const Currents& at,
+                                                          double tolerance) {
+  SolverSettings s = impl_->settings;
+  s.max_iter = 0;
+  s.print_level = 0;
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> app = make_application(s);
+  app->Options()->SetStringValue("derivative_test", "second-order");
+  app->Options()->SetNumericValue("derivative_test_tol", tolerance);
+  app->Options()->SetStringValue("derivative_test_print_all", "no");
+  Ipopt::SmartPtr<CaptureJournal> journal = new CaptureJournal();
+  app->Jnlst()->AddJournal(Ipopt::SmartPtr<Ipopt::Journal>(GetRawPtr(journal)));
+  Ipopt::SmartPtr<AllocationTnlp> tnlp = new AllocationTnlp(problem, at);
+  (void)app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(tnlp)));
+
+  DerivativeCheckReport r;
+  r.output = journal->text();
+  const bool started = r.output.find("Starting derivative checker for second derivatives") != std::string::npos;
+  const bool clean = r.output.find("No errors detected by derivative checker") != std::string::npos;
+  std::smatch m;
+  const std::regex errors_re("Derivative checker detected ([0-9]+) error");
+  if (std::regex_search(r.output, m, errors_re)) {
+    r.errors = std::stoi(m[1].str());
+    r.ran = started;
+  } else {
+    r.ran = started && clean;
+  }
+  return r;
+}
+
+}  // namespace ev4wd::optref
