@@ -3,6 +3,7 @@ add_library(ev4wd_optref STATIC
   allocation_problem.cpp
   allocation_solver.cpp
   vehicle_a.cpp
+  optimal_map.cpp
 )
 target_include_directories(ev4wd_optref PUBLIC ${EV4WD_COMMON_DIR})
 target_link_libraries(ev4wd_optref PUBLIC ev4wd_model nlohmann_json::nlohmann_json PRIVATE PkgConfig::IPOPT)

@@ -8,6 +8,8 @@
 #include <stdexcept>
 #include <utility>
 
+#include <Eigen/LU>
+
 // Ipopt's headers are third-party code: keep our warning set away from them.
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wconversion"
@@ -383,8 +385,40 @@ AllocationSolution evaluate_allocation(const AllocationProblem& problem, const C
   return s;
 }
 
+bool demand_exceeds_current_capacity(const AllocationProblem& problem) {
+  std::array<double, kWheels> lo{};
+  std::array<double, kWheels> hi{};
+  for (std::size_t j = 0; j < kWheels; ++j) {
+    const MotorSteadyState& m = problem.motors[j];
+    if (m.kr_nm_a2 != 0.0) {
+      return false;
+    }
+    // x = A_i^-1 (i - b_i) over |i| <= i_max: i_qt ranges over c +- r with c = -e2' A_i^-1 b_i, r = i_max |A_i^-T e2|.
+    const Eigen::Matrix2d inv = m.a_i.inverse();
+    const double c = -(inv.row(1).dot(m.b_i));
+    const double r = m.i_max_a * inv.row(1).norm();
+    lo[j] = m.kt_nm_a * (c - r);
+    hi[j] = m.kt_nm_a * (c + r);
+    if (problem.friction_limit) {
+      lo[j] = std::max(lo[j], -problem.friction_torque_nm[j]);
+      hi[j] = std::min(hi[j], problem.friction_torque_nm[j]);
+    }
+  }
+  // Relative margin so that demands exactly at the capacity are left to Ipopt.
+  const auto outside = [](double v, double a, double b) {
+    const double margin = 1e-6 * (std::abs(a) + std::abs(b));
+    return v < a - margin || v > b + margin;
+  };
+  const double left = 0.5 * (problem.total_torque_demand_nm() - problem.yaw_torque_demand_nm());
+  const double right = 0.5 * (problem.total_torque_demand_nm() + problem.yaw_torque_demand_nm());
+  return outside(left, lo[0] + lo[2], hi[0] + hi[2]) || outside(right, lo[1] + lo[3], hi[1] + hi[3]);
+}
+
 AllocationSolution AllocationSolver::solve(const AllocationProblem& problem, const std::optional<Currents>& start) {
   const Currents x0 = start.value_or(equal_split_currents(problem));
+  if (demand_exceeds_current_capacity(problem)) {
+    return evaluate_allocation(problem, equal_split_currents(problem), SolveStatus::infeasible, kIpoptNotRun, 0);
+  }
   Ipopt::SmartPtr<AllocationTnlp> tnlp = new AllocationTnlp(problem, x0);
   const Ipopt::ApplicationReturnStatus st = impl_->app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(tnlp)));
   int iterations = 0;

@@ -24,7 +24,7 @@ namespace ev4wd::optref {
 enum class SolveStatus : int {
   optimal = 0,          ///< Ipopt Solve_Succeeded
   acceptable = 1,       ///< Ipopt Solved_To_Acceptable_Level
-  infeasible = 2,       ///< Ipopt Infeasible_Problem_Detected (local infeasibility), or a certificate (see .cpp)
+  infeasible = 2,       ///< Ipopt Infeasible_Problem_Detected, or certified by demand_exceeds_current_capacity()
   iteration_limit = 3,  ///< Ipopt Maximum_Iterations_Exceeded / CPU time
   failed = 4,           ///< anything else (restoration failed, step computation error, ...); ipopt_status says which
 };
@@ -36,6 +36,16 @@ enum class SolveStatus : int {
 [[nodiscard]] inline bool is_solved(SolveStatus s) {
   return s == SolveStatus::optimal || s == SolveStatus::acceptable;
 }
+
+/// ipopt_status of a solution Ipopt was not run for (demand certified infeasible beforehand).
+inline constexpr int kIpoptNotRun = -1000;
+
+/// A certificate of infeasibility that needs no solver: with the current limit alone (voltage ignored, a
+/// relaxation), wheel j can give at most the torque range of its current disk (exact for Ld = Lq, where
+/// T = kt i_qt; returns false, i.e. no certificate, when Ld != Lq), clipped by the friction limit. The left
+/// (FL, RL) and right (FR, RR) pairs must deliver (R Fx -+ 2 R Mz / d) / 2; if either is out of its pair's range,
+/// no allocation exists.
+[[nodiscard]] bool demand_exceeds_current_capacity(const AllocationProblem& problem);
 
 /// Ipopt options used (documented in docs/optref.md). Validated when the solver is constructed.
 struct SolverSettings {
