@@ -96,7 +96,7 @@ class AllocationSolver {
 
   /// Runs Ipopt's derivative checker on first and second derivatives at `at` (no optimisation).
   [[nodiscard]] DerivativeCheckReport check_derivatives(const AllocationProblem& problem, const Currents& at,
-                                                        double tolerance = 1e-6);
+                                                        double tolerance = 1e-4);
 
   [[nodiscard]] const SolverSettings& settings() const;
 

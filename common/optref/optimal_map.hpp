@@ -30,8 +30,8 @@ struct GridAxis {
 
 struct MapGrid {
   GridAxis speed_m_s{0.5, 35.0, 24};
-  GridAxis fx_n{-1350.0, 1350.0, 28};
-  GridAxis mz_nm{-1500.0, 1500.0, 21};
+  GridAxis fx_n{-1350.0, 1350.0, 55};
+  GridAxis mz_nm{-1500.0, 1500.0, 41};
   [[nodiscard]] std::size_t size() const;
   /// Storage order: speed slowest, then Fx, then Mz fastest (C order [speed][fx][mz]).
   [[nodiscard]] std::size_t index(int i_speed, int i_fx, int i_mz) const;

@@ -1,0 +1,2 @@
+ev4wd_add_gtest(test_optref test_allocation.cpp test_optimal_map.cpp)
+target_link_libraries(test_optref PRIVATE ev4wd_optref)
