@@ -35,6 +35,20 @@ MapGrid small_grid() {
   return g;
 }
 
+/// One speed, coarse: for the file-format and flag tests (every test is its own process under ctest).
+const OptimalMap& tiny_map() {
+  static const OptimalMap m = [] {
+    MapGrid g;
+    g.speed_m_s = GridAxis{14.0, 14.0, 1};
+    g.fx_n = GridAxis{-200.0, 400.0, 7};
+    g.mz_nm = GridAxis{0.0, 1050.0, 8};  // Mz = 1050 N m is beyond the yaw capacity (about 1000 N m at Fx = 0)
+    MapBuildOptions o;
+    o.progress = false;
+    return build_map(vehicle_a_setup(), g, std::string(kFingerprint), o);
+  }();
+  return m;
+}
+
 const OptimalMap& shared_map() {
   static const OptimalMap m = [] {
     MapBuildOptions o;
@@ -85,7 +99,7 @@ TEST(OptimalMap, OneWorkerAndTwoWorkersAgree) {
 }
 
 TEST(OptimalMap, RecordsInfeasibleCellsWithoutNaN) {
-  const OptimalMap& m = shared_map();
+  const OptimalMap& m = tiny_map();
   std::size_t infeasible = 0;
   for (const MapPoint& p : m.points) {
     infeasible += p.status == SolveStatus::infeasible ? 1 : 0;
@@ -97,13 +111,13 @@ TEST(OptimalMap, RecordsInfeasibleCellsWithoutNaN) {
 
 TEST(OptimalMapFile, RoundTripsExactly) {
   const auto path = temp_path("roundtrip.map");
-  save_map(shared_map(), path);
+  save_map(tiny_map(), path);
   const OptimalMap back = load_map(path, kFingerprint);
   EXPECT_EQ(back.fingerprint, kFingerprint);
-  EXPECT_EQ(back.grid.fx_n.count, small_grid().fx_n.count);
-  ASSERT_EQ(back.points.size(), shared_map().points.size());
+  EXPECT_EQ(back.grid.fx_n.count, 7);
+  ASSERT_EQ(back.points.size(), tiny_map().points.size());
   for (std::size_t k = 0; k < back.points.size(); ++k) {
-    const MapPoint& a = shared_map().points[k];
+    const MapPoint& a = tiny_map().points[k];
     const MapPoint& b = back.points[k];
     EXPECT_EQ(a.status, b.status);
     EXPECT_EQ(a.ipopt_status, b.ipopt_status);
@@ -117,7 +131,7 @@ TEST(OptimalMapFile, RoundTripsExactly) {
 
 TEST(OptimalMapFile, RefusesAnotherFingerprintNamingBoth) {
   const auto path = temp_path("fingerprint.map");
-  save_map(shared_map(), path);
+  save_map(tiny_map(), path);
   try {
     (void)load_map(path, "sha256:other-vehicle");
     FAIL() << "expected MapFingerprintMismatch";
@@ -131,7 +145,7 @@ TEST(OptimalMapFile, RefusesAnotherFingerprintNamingBoth) {
 
 TEST(OptimalMapFile, RefusesTruncatedAndForeignFiles) {
   const auto path = temp_path("truncated.map");
-  save_map(shared_map(), path);
+  save_map(tiny_map(), path);
   std::string text(static_cast<std::size_t>(std::filesystem::file_size(path)), '\0');
   {
     std::ifstream in(path, std::ios::binary);
@@ -210,7 +224,7 @@ TEST(OptimalMapInterpolation, MidpointErrorIsBounded) {
 }
 
 TEST(OptimalMapInterpolation, FlagsOutsideAndNearInfeasible) {
-  const OptimalMap& m = shared_map();
+  const OptimalMap& m = tiny_map();
   const MapQuery out = interpolate(m, Demand{40.0, 0.0, 0.0});
   EXPECT_TRUE(out.outside_grid);
   const MapQuery edge = interpolate(m, Demand{14.0, 300.0, 1000.0});  // cell touches Mz = 1050, infeasible
