@@ -71,6 +71,14 @@ class AllocationTnlp final : public Ipopt::TNLP {
  public:
   AllocationTnlp(const AllocationProblem& problem, const Currents& start) : p_(problem), start_(start) {}
 
+  /// New data with the same structure (same friction flag), for IpoptApplication::ReOptimizeTNLP.
+  void reset(const AllocationProblem& problem, const Currents& start) {
+    p_ = problem;
+    start_ = start;
+    have_x_ = false;
+  }
+  [[nodiscard]] bool friction_limit() const { return p_.friction_limit; }
+
   bool get_nlp_info(Index& n, Index& m, Index& nnz_jac_g, Index& nnz_h_lag, IndexStyleEnum& index_style) override {
     n = kN;
     m = rows();
@@ -347,6 +355,9 @@ SolveStatus classify(Ipopt::ApplicationReturnStatus st) {
 struct AllocationSolver::Impl {
   SolverSettings settings;
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app;
+  /// The TNLP of the previous solve: reused with ReOptimizeTNLP while the structure (the friction rows) is the
+  /// same, which saves Ipopt's per-solve setup (most of the time of an 8-variable solve).
+  Ipopt::SmartPtr<AllocationTnlp> tnlp;
 };
 
 AllocationSolver::AllocationSolver(const SolverSettings& settings) : impl_(std::make_unique<Impl>()) {
@@ -419,8 +430,15 @@ AllocationSolution AllocationSolver::solve(const AllocationProblem& problem, con
   if (demand_exceeds_current_capacity(problem)) {
     return evaluate_allocation(problem, equal_split_currents(problem), SolveStatus::infeasible, kIpoptNotRun, 0);
   }
-  Ipopt::SmartPtr<AllocationTnlp> tnlp = new AllocationTnlp(problem, x0);
-  const Ipopt::ApplicationReturnStatus st = impl_->app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(tnlp)));
+  Ipopt::SmartPtr<AllocationTnlp>& tnlp = impl_->tnlp;
+  Ipopt::ApplicationReturnStatus st;
+  if (Ipopt::IsValid(tnlp) && tnlp->friction_limit() == problem.friction_limit) {
+    tnlp->reset(problem, x0);
+    st = impl_->app->ReOptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(tnlp)));
+  } else {
+    tnlp = new AllocationTnlp(problem, x0);
+    st = impl_->app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(tnlp)));
+  }
   int iterations = 0;
   if (Ipopt::IsValid(impl_->app->Statistics())) {
     iterations = impl_->app->Statistics()->IterationCount();
