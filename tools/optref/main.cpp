@@ -90,7 +90,7 @@ int main(int argc, char** argv) {
       AllocationSolver solver;
       const AllocationSolution s = solver.solve(make_problem(vehicle, demand));
       std::cout << solution_json(demand, s).dump(2) << '\n';
-      return 0;
+      return is_solved(s.status) ? 0 : 2;
     }
     if (*map) {
       spdlog::info("optref map: {} x {} x {} = {} points, {} workers", grid.speed_m_s.count, grid.fx_n.count,
