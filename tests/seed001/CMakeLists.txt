@@ -1,0 +1,5 @@
+ev4wd_add_gtest(test_seed001
+  alloc_counter.cpp
+  test_cgmres.cpp
+)
+target_link_libraries(test_seed001 PRIVATE ev4wd_seed001)
