@@ -2,5 +2,6 @@ ev4wd_add_gtest(test_seed001
   alloc_counter.cpp
   test_cgmres.cpp
   test_lqr_dyc.cpp
+  test_slip_estimator.cpp
 )
 target_link_libraries(test_seed001 PRIVATE ev4wd_seed001)
