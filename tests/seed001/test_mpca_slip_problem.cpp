@@ -1,0 +1,195 @@
+// Seed 001's MPCA problem (eqs. 19-29) and C/GMRES on it (Np = 6, dt = 10 ms, kmax = 4).
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "alloc_counter.hpp"
+#include "seed001/cgmres.hpp"
+#include "seed001/mpca_slip_problem.hpp"
+
+namespace ev4wd::seed001 {
+namespace {
+
+constexpr double kSpeed80kmh_m_s = 80.0 / 3.6;
+constexpr int kNp = 6;
+using Solver = Cgmres<MpcaSlipProblem, kNp>;
+using X = MpcaSlipProblem::X;
+using U = MpcaSlipProblem::U;
+
+// A cornering sample at 80 km/h on mu = 0.85: loads shifted to the outer (right) wheels.
+MpcaSlipData cornering_data() {
+  MpcaSlipData d;
+  d.slip_stiffness_n = {70e3, 90e3, 40e3, 55e3};
+  d.vertical_load_n = {3800.0, 5200.0, 2000.0, 2900.0};
+  d.lateral_force_n = {1500.0, 2300.0, 900.0, 1300.0};
+  d.mu = 0.85;
+  d.vx_centre_m_s = {kSpeed80kmh_m_s - 0.3, kSpeed80kmh_m_s + 0.3, kSpeed80kmh_m_s - 0.3, kSpeed80kmh_m_s + 0.3};
+  for (std::size_t i = 0; i < kWheels; ++i) d.omega_rad_s[i] = d.vx_centre_m_s[i] * 1.01 / 0.308;
+  d.omega_dot_rad_s2 = {1.0, 1.0, 1.0, 1.0};
+  d.ax_centre_m_s2 = {0.3, 0.3, 0.3, 0.3};
+  d.torque_prev_nm = {100.0, 150.0, 80.0, 120.0};
+  d.total_torque_nm = 450.0;
+  d.yaw_moment_nm = 600.0;
+  return d;
+}
+
+MpcaSlipProblem cornering_problem() {
+  MpcaSlipProblem p;
+  p.set_data(cornering_data());
+  return p;
+}
+
+TEST(MpcaSlipProblem, EliminatedTorquesMeetTheVirtualControls) {
+  const MpcaSlipProblem p = cornering_problem();
+  const MpcaSlipProblem::Torques t = p.torques(U(120.0, 95.0));
+  const double rw = p.params().wheel_radius_m, ds = p.params().track_m;
+  EXPECT_NEAR(t.sum(), 450.0, 1e-9);                                           // eq. 22 row 1
+  EXPECT_NEAR(ds / (2 * rw) * (-t[0] + t[1] - t[2] + t[3]), 600.0, 1e-9);      // eq. 22 row 2
+}
+
+TEST(MpcaSlipProblem, BoundsFollowFrictionCircleAndKeepRearTorquesInRange) {
+  const MpcaSlipProblem p = cornering_problem();
+  const MpcaSlipData d = cornering_data();
+  const MpcaSlipBounds& b = p.bounds();
+  for (std::size_t i = 0; i < kWheels; ++i) {
+    const double adh = 0.308 * std::sqrt(0.85 * d.mu * d.mu * d.vertical_load_n[i] * d.vertical_load_n[i] -
+                                         d.lateral_force_n[i] * d.lateral_force_n[i]);
+    EXPECT_NEAR(b.u_max_nm[i], std::min(540.0, adh), 1e-9);
+    EXPECT_NEAR(b.u_min_nm[i], std::max(-540.0, -adh), 1e-9);
+  }
+  EXPECT_FALSE(b.widened);
+  for (int k = 0; k < 2; ++k) {
+    for (const double ut : {b.ut_min_nm[k], b.ut_max_nm[k]}) {
+      U u = U::Zero();
+      u[k] = ut;
+      const MpcaSlipProblem::Torques t = p.torques(u);
+      const std::size_t rear = static_cast<std::size_t>(k) + 2;
+      EXPECT_LE(t[k + 2], b.u_max_nm[rear] + 1e-9);
+      EXPECT_GE(t[k + 2], b.u_min_nm[rear] - 1e-9);
+    }
+  }
+}
+
+TEST(MpcaSlipProblem, HamiltonianDerivativesMatchFiniteDifferences) {
+  const MpcaSlipProblem p = cornering_problem();
+  const X x(0.012, 0.009, 0.015, 0.011);
+  const U u(130.0, 90.0);
+  const X lambda(3.0e4, -2.0e4, 1.5e4, 4.0e4);
+  auto hamiltonian = [&](const X& xx, const U& uu) { return p.stage_cost(xx, uu) + lambda.dot(p.f(0.0, xx, uu)); };
+  const X hx = p.hx(0.0, x, u, lambda);
+  for (int i = 0; i < 4; ++i) {
+    const double h = 1e-7;
+    X xp = x, xm = x;
+    xp[i] += h;
+    xm[i] -= h;
+    const double fd = (hamiltonian(xp, u) - hamiltonian(xm, u)) / (2 * h);
+    EXPECT_NEAR(hx[i], fd, 1e-6 * std::max(1.0, std::abs(fd))) << "kappa " << i;
+  }
+  const U hu = p.hu(0.0, x, u, lambda);
+  for (int k = 0; k < 2; ++k) {
+    const double h = 1e-4;
+    U up = u, um = u;
+    up[k] += h;
+    um[k] -= h;
+    const double fd = (hamiltonian(x, up) - hamiltonian(x, um)) / (2 * h);
+    EXPECT_NEAR(hu[k], fd, 1e-6 * std::max(1.0, std::abs(fd))) << "u " << k;
+  }
+}
+
+TEST(MpcaSlipProblem, KktStartMinimisesTheSingleStepCostInsideTheBox) {
+  MpcaSlipParams params;
+  params.rho = 0.0;    // compare with the barrier-free eq. 41 cost
+  MpcaSlipProblem p(params);
+  p.set_data(cornering_data());
+  const X x0(0.01, 0.01, 0.012, 0.012);
+  const U u = p.kkt_initial_input(x0);
+  ASSERT_TRUE(p.strictly_feasible(u));
+  for (int k = 0; k < 2; ++k) {   // interior optimum: stationary
+    U up = u, um = u;
+    up[k] += 1e-3;
+    um[k] -= 1e-3;
+    EXPECT_NEAR((p.stage_cost(x0, up) - p.stage_cost(x0, um)) / 2e-3, 0.0, 1e-3);
+  }
+  // A demand beyond the limits: the start sits xi inside the bound it hits.
+  MpcaSlipData d = cornering_data();
+  d.torque_prev_nm = {540.0, 540.0, -540.0, -540.0};   // front-right optimum 846 N m > 540
+  d.total_torque_nm = 700.0;
+  p.set_data(d);
+  const U clamped = p.kkt_initial_input(x0);
+  EXPECT_TRUE(p.strictly_feasible(clamped));
+  EXPECT_NEAR(clamped[1], p.bounds().ut_max_nm[1], 1e-6);
+}
+
+// Plant for the closed loop: the slip model itself, integrated finely (data held).
+X plant_step(const MpcaSlipProblem& p, const X& x, const U& u, double dt) {
+  X y = x;
+  for (int s = 0; s < 20; ++s) y += p.f(0.0, y, u) * (dt / 20);
+  return y;
+}
+
+CgmresSettings mpca_settings() {
+  CgmresSettings s;
+  s.horizon_s = kNp * 0.01;   // Np divisions of dt = 10 ms (Table III)
+  s.sample_time_s = 0.01;
+  s.zeta_1_s = 100.0;
+  s.kmax = 4;                 // Table I
+  return s;
+}
+
+TEST(MpcaSlipCgmres, StaysStrictlyFeasibleAndTracksTheNewtonOptimum) {
+  Solver solver(cornering_problem(), mpca_settings());
+  X x(0.008, 0.006, 0.010, 0.009);
+  const U u0 = solver.problem().kkt_initial_input(x);
+  Solver::Stacked U0;
+  for (int i = 0; i < kNp; ++i) U0.segment<2>(2 * i) = u0;
+  solver.set_stacked_input(0.0, U0);
+  double worst_du = 0.0;
+  double worst_residual_after = 0.0;
+  for (int step = 1; step <= 200; ++step) {
+    const U u = solver.input();
+    ASSERT_TRUE(solver.problem().strictly_feasible(u)) << "step " << step;
+    x = plant_step(solver.problem(), x, u, 0.01);
+    // l_2 penalises the change from the last applied torques: feed them back (Section 3.4.1).
+    MpcaSlipData d = solver.problem().data();
+    const MpcaSlipProblem::Torques t = solver.problem().torques(u);
+    for (std::size_t i = 0; i < kWheels; ++i) d.torque_prev_nm[i] = t[static_cast<int>(i)];
+    solver.problem().set_data(d);
+    const CgmresInfo info = solver.update(step * 0.01, x);
+    ASSERT_EQ(info.status, CgmresStatus::kOk) << "step " << step;
+    // Optimality after the update, in units of dH/dT ~ 2 r dT: 2000 per N m of front torque change.
+    Solver::Stacked f_after;
+    solver.optimality_residual(step * 0.01, x, solver.stacked_input(), f_after);
+    if (step > 5) worst_residual_after = std::max(worst_residual_after, f_after.norm());
+    if (step % 40 == 0) {
+      CgmresSettings tight = mpca_settings();
+      tight.init_tolerance = 1e-6;
+      Solver reference(solver.problem(), tight);
+      ASSERT_EQ(reference.initialize_full_horizon(step * 0.01, x, solver.stacked_input()).status, CgmresStatus::kOk);
+      worst_du = std::max(worst_du, (reference.input() - solver.input()).cwiseAbs().maxCoeff());
+    }
+  }
+  std::printf("MPCA C/GMRES: worst ||F|| after update %.3g, worst |u - u_newton| = %.3g N m\n",
+              worst_residual_after, worst_du);
+  EXPECT_LT(worst_du, 0.05);                // N m, against torques of ~100-300 N m
+  EXPECT_LT(worst_residual_after, 10.0);    // ~0.005 N m of torque change
+}
+
+TEST(MpcaSlipCgmres, UpdateAndSetDataDoNotAllocate) {
+  Solver solver(cornering_problem(), mpca_settings());
+  X x(0.008, 0.006, 0.010, 0.009);
+  const U u0 = solver.problem().kkt_initial_input(x);
+  Solver::Stacked U0;
+  for (int i = 0; i < kNp; ++i) U0.segment<2>(2 * i) = u0;
+  solver.set_stacked_input(0.0, U0);
+  const MpcaSlipData d = cornering_data();
+  const std::size_t before = test::allocation_count();
+  for (int step = 1; step <= 50; ++step) {
+    solver.problem().set_data(d);
+    x = plant_step(solver.problem(), x, solver.input(), 0.01);
+    (void)solver.update(step * 0.01, x);
+  }
+  EXPECT_EQ(test::allocation_count() - before, 0u);
+}
+
+}  // namespace
+}  // namespace ev4wd::seed001
