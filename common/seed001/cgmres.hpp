@@ -21,6 +21,9 @@
 //   Eigen::Matrix<double,kNx,1> hx(double t, const X& x, const U& u, const X& lambda) const;  // dH/dx
 //   Eigen::Matrix<double,kNu,1> hu(double t, const X& x, const U& u, const X& lambda) const;  // dH/du
 //   Eigen::Matrix<double,kNx,1> phix(double t, const X& x) const;                       // terminal cost gradient
+// Optional: `bool strictly_feasible(const U& u) const` (e.g. inside every log barrier's domain). When present,
+// each update's step U += dU/dt dt is halved until every stage is strictly feasible (a fraction-to-boundary
+// safeguard: the continuation is a linearisation and can overshoot a barrier in one discrete step).
 // Time-varying data (references, measured loads, ...) live in the problem object: mutate them through
 // `problem()` between updates. Every buffer here is a fixed-size member: construction is the only allocation
 // (none on the heap unless the solver object itself is heap-allocated), and update() never allocates.
@@ -30,6 +33,7 @@
 #include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
+#include <concepts>
 
 namespace ev4wd::seed001 {
 
@@ -52,10 +56,17 @@ enum class CgmresStatus {
   kOk,
   kInitNotConverged,   ///< Newton stopped at the iteration limit; U holds the best point found
   kNonFinite,          ///< a non-finite residual (e.g. a barrier left its domain); U was left unchanged
+  kNoFeasibleStep,     ///< every scaled step left the feasible set (strictly_feasible); U was left unchanged
+};
+
+template <class Problem>
+concept HasStrictFeasibility = requires(const Problem& p, const Eigen::Matrix<double, Problem::kNu, 1>& u) {
+  { p.strictly_feasible(u) } -> std::convertible_to<bool>;
 };
 
 struct CgmresInfo {
   CgmresStatus status = CgmresStatus::kNotInitialised;
+  double step_scale = 1.0;             ///< fraction of dU/dt dt applied (< 1 when the feasibility safeguard cut it)
   double residual_norm = 0.0;          ///< ||F(U, x, t)|| at the start of the update (or at the end of init)
   double gmres_residual_norm = 0.0;    ///< GMRES residual of the linear system after the iterations
   int gmres_iterations = 0;
@@ -138,11 +149,16 @@ class Cgmres {
     int it = 0;
     for (; it < settings_.init_max_newton_iterations && g.norm() > settings_.init_tolerance; ++it) {
       Eigen::Matrix<double, kNu, kNu> jac;
-      const double h = newton_fd_step(u);
       for (int j = 0; j < kNu; ++j) {
-        Input up = u;
-        up[j] += h;
-        jac.col(j) = (problem_.hu(t, x, up, lambda) - g) / h;
+        double h = newton_fd_step(u);
+        Input gp;
+        for (int attempt = 0; attempt < 12; ++attempt, h /= 16.0) {   // shrink probes that leave a barrier
+          Input up = u;
+          up[j] += h;
+          gp = problem_.hu(t, x, up, lambda);
+          if (gp.allFinite()) break;
+        }
+        jac.col(j) = (gp - g) / h;
       }
       const Input step = -jac.fullPivLu().solve(g);
       if (!damped_accept(step, g.norm(), u, g, [&](const Input& cand) { return problem_.hu(t, x, cand, lambda); })) {
@@ -170,11 +186,14 @@ class Cgmres {
     if (!g.allFinite()) return non_finite(info);
     int it = 0;
     for (; it < settings_.init_max_newton_iterations && g.norm() > settings_.init_tolerance; ++it) {
-      const double h = newton_fd_step(U);
       for (int j = 0; j < kDim; ++j) {
-        Stacked up = U;
-        up[j] += h;
-        optimality_residual(t, x, up, work_);
+        double h = newton_fd_step(U);
+        for (int attempt = 0; attempt < 12; ++attempt, h /= 16.0) {   // shrink probes that leave a barrier
+          Stacked up = U;
+          up[j] += h;
+          optimality_residual(t, x, up, work_);
+          if (work_.allFinite()) break;
+        }
         jac_.col(j) = (work_ - g) / h;
       }
       const Stacked step = -jac_.fullPivLu().solve(g);
@@ -227,9 +246,8 @@ class Cgmres {
     // b = -zeta F - (F(U, x+h xdot, t+h) - F(U, x, t)) / h ;  A v = (F(U + h v, x+h xdot, t+h) - F(U, xh, th)) / h
     b_ = -settings_.zeta_1_s * f_ - (fxh_ - f_) / h;
     // Initial guess: the previous dU/dt.
-    work_ = u_ + h * udot_;
-    optimality_residual(th, xh, work_, fuh_);
-    r_ = b_ - (fuh_ - fxh_) / h;
+    if (!directional_derivative(th, xh, udot_, w_)) return non_finite(info);
+    r_ = b_ - w_;
 
     const int kmax = settings_.kmax;
     const double beta = r_.norm();
@@ -239,9 +257,7 @@ class Cgmres {
       g_.setZero();
       g_[0] = beta;
       for (int k = 0; k < kmax; ++k) {
-        work_ = u_ + h * v_.col(k);
-        optimality_residual(th, xh, work_, fuh_);
-        w_ = (fuh_ - fxh_) / h;
+        if (!directional_derivative(th, xh, v_.col(k), w_)) return non_finite(info);
         for (int j = 0; j <= k; ++j) {           // modified Gram-Schmidt
           hess_(j, k) = w_.dot(v_.col(j));
           w_ -= hess_(j, k) * v_.col(j);
@@ -280,12 +296,53 @@ class Cgmres {
       udot_.setZero();
       return non_finite(info);
     }
+    if constexpr (HasStrictFeasibility<Problem>) {
+      double scale = 1.0;
+      bool ok = false;
+      for (int halvings = 0; halvings < 40 && !ok; ++halvings) {
+        work_ = u_ + (scale * settings_.sample_time_s) * udot_;
+        ok = all_stages_feasible(work_);
+        if (!ok) scale *= 0.5;
+      }
+      if (!ok) {
+        udot_.setZero();
+        info.status = CgmresStatus::kNoFeasibleStep;
+        info.step_scale = 0.0;
+        return info;
+      }
+      udot_ *= scale;
+      info.step_scale = scale;
+    }
     u_ += udot_ * settings_.sample_time_s;
     info.status = CgmresStatus::kOk;
     return info;
   }
 
  private:
+  /// out = (F(U + h v, xh, th) - F(U, xh, th)) / h with fxh_ = F(U, xh, th). Near a log barrier's boundary the
+  /// probe U + h v can leave its domain: then h is divided by 16 (up to 8 times) for this product.
+  bool directional_derivative(double th, const State& xh, const Stacked& v, Stacked& out) {
+    double h = settings_.fd_step_s;
+    for (int attempt = 0; attempt < 8; ++attempt, h /= 16.0) {
+      work_ = u_ + h * v;
+      optimality_residual(th, xh, work_, fuh_);
+      if (fuh_.allFinite()) {
+        out = (fuh_ - fxh_) / h;
+        return true;
+      }
+    }
+    return false;
+  }
+
+  bool all_stages_feasible(const Stacked& U) const {
+    if constexpr (HasStrictFeasibility<Problem>) {
+      for (int i = 0; i < N; ++i) {
+        if (!problem_.strictly_feasible(Input(U.template segment<kNu>(i * kNu)))) return false;
+      }
+    }
+    return true;
+  }
+
   template <class Vec>
   static double newton_fd_step(const Vec& u) {
     return 1.0e-7 * std::max(1.0, u.cwiseAbs().maxCoeff());

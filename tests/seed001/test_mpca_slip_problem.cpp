@@ -136,8 +136,24 @@ CgmresSettings mpca_settings() {
   return s;
 }
 
-TEST(MpcaSlipCgmres, StaysStrictlyFeasibleAndTracksTheNewtonOptimum) {
-  Solver solver(cornering_problem(), mpca_settings());
+// Low adhesion (mu = 0.45) and a demand near the adhesion limits: the u~ boxes of eq. 27 are narrow and the
+// unconstrained optimum lies outside them.
+MpcaSlipProblem low_mu_problem() {
+  MpcaSlipData d = cornering_data();
+  d.mu = 0.45;
+  d.lateral_force_n = {1000.0, 1500.0, 500.0, 700.0};
+  d.total_torque_nm = 1200.0;
+  d.yaw_moment_nm = 800.0;
+  d.torque_prev_nm = {600.0, 600.0, 0.0, 0.0};
+  MpcaSlipProblem p;
+  p.set_data(d);
+  return p;
+}
+
+// feed_back_torques: T_prev of l_2 = the torques just applied (Section 3.4.1); otherwise T_prev stays as set, which
+// keeps an active limit active for the whole run. max_residual < 0: not checked.
+void run_closed_loop(const MpcaSlipProblem& problem, bool feed_back_torques, double max_du_nm, double max_residual) {
+  Solver solver(problem, mpca_settings());
   X x(0.008, 0.006, 0.010, 0.009);
   const U u0 = solver.problem().kkt_initial_input(x);
   Solver::Stacked U0;
@@ -152,7 +168,9 @@ TEST(MpcaSlipCgmres, StaysStrictlyFeasibleAndTracksTheNewtonOptimum) {
     // l_2 penalises the change from the last applied torques: feed them back (Section 3.4.1).
     MpcaSlipData d = solver.problem().data();
     const MpcaSlipProblem::Torques t = solver.problem().torques(u);
-    for (std::size_t i = 0; i < kWheels; ++i) d.torque_prev_nm[i] = t[static_cast<int>(i)];
+    if (feed_back_torques) {
+      for (std::size_t i = 0; i < kWheels; ++i) d.torque_prev_nm[i] = t[static_cast<int>(i)];
+    }
     solver.problem().set_data(d);
     const CgmresInfo info = solver.update(step * 0.01, x);
     ASSERT_EQ(info.status, CgmresStatus::kOk) << "step " << step;
@@ -164,14 +182,40 @@ TEST(MpcaSlipCgmres, StaysStrictlyFeasibleAndTracksTheNewtonOptimum) {
       CgmresSettings tight = mpca_settings();
       tight.init_tolerance = 1e-6;
       Solver reference(solver.problem(), tight);
-      ASSERT_EQ(reference.initialize_full_horizon(step * 0.01, x, solver.stacked_input()).status, CgmresStatus::kOk);
+      const CgmresInfo ref = reference.initialize_full_horizon(step * 0.01, x, solver.stacked_input());
+      // At an active limit the rho = 0.001 barrier optimum lies ~1e-8 N m inside the bound and ||F|| cannot be
+      // driven below ~1e4 in double precision (dF/dU ~ rho / d^2): accept Newton's best point there.
+      ASSERT_TRUE(ref.status == CgmresStatus::kOk || ref.status == CgmresStatus::kInitNotConverged);
       worst_du = std::max(worst_du, (reference.input() - solver.input()).cwiseAbs().maxCoeff());
     }
   }
   std::printf("MPCA C/GMRES: worst ||F|| after update %.3g, worst |u - u_newton| = %.3g N m\n",
               worst_residual_after, worst_du);
-  EXPECT_LT(worst_du, 0.05);                // N m, against torques of ~100-300 N m
-  EXPECT_LT(worst_residual_after, 10.0);    // ~0.005 N m of torque change
+  EXPECT_LT(worst_du, max_du_nm);
+  if (max_residual >= 0.0) {
+    EXPECT_LT(worst_residual_after, max_residual);
+  }
+}
+
+TEST(MpcaSlipCgmres, StaysStrictlyFeasibleAndTracksTheNewtonOptimum) {
+  // N m, against torques of ~100-300 N m; ||F|| 10 ~ 0.005 N m of torque change (dH/dT ~ 2 r dT).
+  run_closed_loop(cornering_problem(), true, 0.05, 10.0);
+}
+
+TEST(MpcaSlipCgmres, LowAdhesionWithActiveLimitsStaysStrictlyFeasible) {
+  const MpcaSlipProblem p = low_mu_problem();
+  ASSERT_FALSE(p.bounds().widened);
+  // The unconstrained single-step optimum is outside the box: the start is clamped xi inside it.
+  const U u0 = p.kkt_initial_input(X(0.008, 0.006, 0.010, 0.009));
+  const bool at_a_bound = std::abs(u0[0] - p.bounds().ut_max_nm[0]) < 1e-6 ||
+                          std::abs(u0[0] - p.bounds().ut_min_nm[0]) < 1e-6 ||
+                          std::abs(u0[1] - p.bounds().ut_max_nm[1]) < 1e-6 ||
+                          std::abs(u0[1] - p.bounds().ut_min_nm[1]) < 1e-6;
+  EXPECT_TRUE(at_a_bound);
+  run_closed_loop(p, true, 0.05, -1.0);
+  // With rho = 0.001 the barrier optimum sits nanometres (in N m) from the bound, where F is extremely stiff:
+  // judge by the input against the Newton optimum, not by ||F||.
+  run_closed_loop(p, false, 0.05, -1.0);
 }
 
 TEST(MpcaSlipCgmres, UpdateAndSetDataDoNotAllocate) {
