@@ -116,6 +116,48 @@ TEST(CgmresLq, ClosedLoopTracksRiccatiOptimumWithKmax4) {
   run_lq_closed_loop(4, 0.001, 3e-3);
 }
 
+// Table I step 3: the state derivative from the measured difference (x(t) - x(t - dt)) / dt instead of the model.
+TEST(CgmresLq, MeasuredStateDifferenceWorksLikeTheModelDerivative) {
+  const DoubleIntegratorLq p;
+  const Eigen::RowVector2d k0 = lq_first_gain(p);
+  Cgmres<DoubleIntegratorLq, kLqN> solver(p, lq_settings(4));
+  Eigen::Vector2d x(1.0, 0.0);
+  solver.initialize_full_horizon(0.0, x, Eigen::Matrix<double, kLqN, 1>::Zero());
+  double worst = 0.0;
+  for (int step = 1; step <= 300; ++step) {
+    const Eigen::Vector2d x_prev = x;
+    x += p.f(0.0, x, solver.input()) * kDt_s;
+    ASSERT_EQ(solver.update(step * kDt_s, x, (x - x_prev) / kDt_s).status, CgmresStatus::kOk);
+    if (step > 10) worst = std::max(worst, std::abs(solver.input()[0] - static_cast<double>(-k0 * x)));
+  }
+  // Peak |u*| ~ 1.5. The backward difference is the derivative half a sample late, so the lag is about twice
+  // that of the model derivative (0.036 at this dt): 5 % of peak.
+  std::printf("measured-difference xdot: worst |u - u*| = %.3g\n", worst);
+  EXPECT_LT(worst, 0.1);
+}
+
+// Ohtsuka's rising horizon T(t) = T (1 - exp(-alpha t)): starts at zero length, where the single-stage start is
+// exact, and converges to the fixed-horizon optimum.
+TEST(CgmresLq, RisingHorizonStartsExactAndReachesTheFixedHorizonOptimum) {
+  const DoubleIntegratorLq p;
+  CgmresSettings s = lq_settings(4);
+  s.horizon_rise_1_s = 5.0;
+  Cgmres<DoubleIntegratorLq, kLqN> solver(p, s);
+  Eigen::Vector2d x(1.0, 0.0);
+  EXPECT_EQ(solver.horizon_at(0.0), 0.0);
+  ASSERT_EQ(solver.initialize_single_stage(0.0, x, DoubleIntegratorLq::U::Zero()).status, CgmresStatus::kOk);
+  Eigen::Matrix<double, kLqN, 1> f;
+  solver.optimality_residual(0.0, x, solver.stacked_input(), f);
+  EXPECT_LT(f.norm(), 1e-9);
+  for (int step = 1; step <= 300; ++step) {
+    x += p.f(0.0, x, solver.input()) * kDt_s;
+    ASSERT_EQ(solver.update(step * kDt_s, x).status, CgmresStatus::kOk);
+  }
+  EXPECT_NEAR(solver.horizon_at(3.0), kLqHorizon_s, 1e-6);
+  const double u_ref = -lq_first_gain(p) * x;
+  EXPECT_NEAR(solver.input()[0], u_ref, 0.02 * 1.5);
+}
+
 // ---- Nonlinear: van der Pol oscillator, input boxed |u| <= 1 by the log barrier of seed 001 eq. 28-29 ------
 struct VanDerPolBarrier {
   static constexpr int kNx = 2;
