@@ -111,6 +111,22 @@ TEST(LqrDyc, YawMomentOpposesTheErrorAndSaturatesAtFourKiloNewtonMetre) {
   EXPECT_NEAR(big.unallocated_yaw_moment_nm, big.yaw_moment_unsaturated_nm + 4000.0, 1e-9);
 }
 
+TEST(LqrDyc, OptionalFeedforwardHoldsTheReferenceYawRate) {
+  LqrDycParams p;
+  p.use_feedforward = true;
+  const LqrDyc ctl(p);
+  LqrGainSchedule sched;
+  const double steer = 0.01;
+  const BicycleModel m = ctl.model(kSpeed80kmh_m_s, 0.85, 0.0);
+  const double r_ref = ctl.reference_yaw_rate_rad_s(m, kSpeed80kmh_m_s, 0.85, steer);
+  const LqrDycOutput out = ctl.step(LqrDycInput{kSpeed80kmh_m_s, 0.0, r_ref, steer, 0.85, 0.0}, sched);
+  ASSERT_TRUE(out.active);
+  EXPECT_DOUBLE_EQ(out.yaw_moment_unsaturated_nm, out.feedforward_nm);   // zero error: feedforward only
+  // At beta = 0 and r = r_ref the yaw equation is in equilibrium with this moment.
+  const double r_dot = m.a(1, 1) * r_ref + m.b[1] * out.yaw_moment_nm + m.d[1] * steer;
+  EXPECT_NEAR(r_dot, 0.0, 1e-12);
+}
+
 TEST(LqrDyc, InactiveAtStandstillAndOnBadInput) {
   const LqrDyc ctl(LqrDycParams{});
   LqrGainSchedule sched;
