@@ -2,6 +2,7 @@
 #include <stdexcept>
 
 #include "alloc/even.hpp"
+#include "alloc/mpca_slip.hpp"
 #include "alloc/strategy.hpp"
 
 namespace ev4wd {
@@ -12,6 +13,11 @@ std::unique_ptr<AllocationStrategy> make(const StrategyContext& ctx) {
   return std::make_unique<T>(ctx);
 }
 
+template <MpcaSlipStrategy::Mode M>
+std::unique_ptr<AllocationStrategy> make_mpca(const StrategyContext& ctx) {
+  return std::make_unique<MpcaSlipStrategy>(ctx, M);
+}
+
 struct Entry {
   std::string_view name;
   StrategyFactory factory;
@@ -19,6 +25,9 @@ struct Entry {
 
 const Entry kStrategies[] = {
     {"even", &make<EvenStrategy>},
+    {"mpca-slip", &make_mpca<MpcaSlipStrategy::Mode::kCgmres>},
+    {"mpca-slip-ipopt", &make_mpca<MpcaSlipStrategy::Mode::kIpopt>},      // offline converged reference
+    {"mpca-slip-shadow", &make_mpca<MpcaSlipStrategy::Mode::kCgmresShadow>},  // C/GMRES + Ipopt alongside
 };
 
 }  // namespace
@@ -49,7 +58,7 @@ bool input_has_non_finite(const AllocationInput& in) {
                        in.steer_rad, in.mu);
   for (std::size_t w = 0; w < kWheels; ++w) {
     const WheelFeedback& f = in.wheels[w];
-    ok = ok && all_finite(in.fz_n[w], f.i_d_a, f.i_q_a, f.omega_rad_s, f.torque_nm, f.limits.max_nm, f.limits.min_nm);
+    ok = ok && all_finite(in.fz_n[w], in.fy_n[w], f.i_d_a, f.i_q_a, f.omega_rad_s, f.torque_nm, f.limits.max_nm, f.limits.min_nm);
   }
   return !ok;
 }

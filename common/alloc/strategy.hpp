@@ -8,6 +8,7 @@
 #include <memory>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "control/wheel_unit.hpp"
@@ -38,6 +39,7 @@ struct AllocationInput {
   double steer_rad = 0.0;
   double mu = 1.0;
   PerWheel<double> fz_n{};     ///< vertical loads (estimated or measured)
+  PerWheel<double> fy_n{};     ///< lateral tire forces (measured at the end of the previous step; seed 001 eq. 24)
   PerWheel<WheelFeedback> wheels{};
 };
 
@@ -60,6 +62,7 @@ struct AllocationOutput {
   double mz_unallocated_nm = 0.0;
   std::uint32_t status = alloc_status::kOk;
   double solve_time_us = 0.0;            ///< 0 for strategies that do not solve
+  bool solved = false;                   ///< a solver ran in this step (only such steps enter solve-time stats)
   int iterations = 0;
   PerWheel<bool> saturated{};
 };
@@ -83,6 +86,8 @@ class AllocationStrategy {
   virtual AllocationOutput allocate(const AllocationInput& in) noexcept = 0;
   /// Whether allocate() spends time in a solver (solve_time_us meaningful).
   [[nodiscard]] virtual bool solves() const { return false; }
+  /// Strategy-specific run statistics (name, value) for summary.json's "strategy_diagnostics" (call at the end).
+  [[nodiscard]] virtual std::vector<std::pair<std::string, double>> diagnostics() const { return {}; }
 };
 
 using StrategyFactory = std::unique_ptr<AllocationStrategy> (*)(const StrategyContext&);

@@ -19,8 +19,23 @@ double ReferenceModel::steady_state_yaw_rate(double vx_m_s, double steer_rad) co
   return vx_m_s * steer_rad / (l_ + k_us_ * vx_m_s * vx_m_s);
 }
 
+seed001::LqrDycParams lqr_dyc_params(const VehicleParams& vehicle) {
+  seed001::LqrDycParams p;
+  p.mass_kg = vehicle.mass_kg;
+  p.lf_m = vehicle.lf_m;
+  p.lr_m = vehicle.lr_m;
+  p.yaw_inertia_kg_m2 = vehicle.iz_kg_m2;
+  p.cog_height_m = vehicle.cg_height_m;
+  return p;
+}
+
 MotionController::MotionController(const VehicleParams& vehicle, const Maneuver& maneuver, const MotionParams& params)
-    : vehicle_(vehicle), maneuver_(maneuver), params_(params), reference_(vehicle, maneuver.mu) {}
+    : vehicle_(vehicle),
+      maneuver_(maneuver),
+      params_(params),
+      reference_(vehicle, maneuver.mu),
+      upper_(params.upper_controller.value_or(maneuver.upper_controller)),
+      lqr_(lqr_dyc_params(vehicle)) {}
 
 double MotionController::driver_steer_rad(double t_s, const VehicleState& s) const {
   double delta = 0.0;
@@ -46,6 +61,24 @@ MotionDemandOut MotionController::step(MotionState& state, double t_s, const Veh
   d.steer_rad = driver_steer_rad(t_s, s);
   d.steering_wheel_rad = d.steer_rad * vehicle_.steering_ratio;
 
+  if (upper_ == UpperController::kLqrDyc) {
+    // Seed 001 Section 3.2: the LQR tracks its own reference (eqs. 11-12) and outputs dM (eq. 14).
+    seed001::LqrDycInput li;
+    li.vx_m_s = s.vx_m_s;
+    li.sideslip_rad = std::abs(s.vx_m_s) > 0.1 ? std::atan2(s.vy_m_s, s.vx_m_s) : 0.0;
+    li.yaw_rate_rad_s = s.yaw_rate_rad_s;
+    li.steer_rad = d.steer_rad;
+    li.mu = maneuver_.mu;
+    li.ax_m_s2 = s.ax_m_s2;
+    const seed001::LqrDycOutput lo = lqr_.step(li, state.lqr_schedule);
+    state.yaw_rate_ref_rad_s = lo.active ? lo.ref_yaw_rate_rad_s : 0.0;
+    d.yaw_rate_ref_rad_s = state.yaw_rate_ref_rad_s;
+    d.mz_nm = params_.yaw_control ? lo.yaw_moment_nm : 0.0;
+    d.mz_unsaturated_nm = params_.yaw_control ? lo.yaw_moment_unsaturated_nm : 0.0;
+    longitudinal_demand(state, s, ts_s, d);
+    return d;
+  }
+
   // Reference model: 2-DOF steady-state gain through a first-order lag.
   const double r_ss = reference_.steady_state_yaw_rate(s.vx_m_s, d.steer_rad);
   const double blend = ts_s / (params_.yaw_rate_ref_time_constant_s + ts_s);
@@ -54,7 +87,16 @@ MotionDemandOut MotionController::step(MotionState& state, double t_s, const Veh
   d.yaw_rate_ref_rad_s = state.yaw_rate_ref_rad_s;
   const double r_dot_ref = (state.yaw_rate_ref_rad_s - r_prev) / ts_s;
 
-  // Vehicle dynamics controller.
+  longitudinal_demand(state, s, ts_s, d);
+  const double e_r = d.yaw_rate_ref_rad_s - s.yaw_rate_rad_s;
+  d.mz_nm = params_.yaw_control ? vehicle_.iz_kg_m2 * (r_dot_ref + params_.yaw_kp_1_s * e_r) : 0.0;
+  d.mz_unsaturated_nm = d.mz_nm;
+  return d;
+}
+
+void MotionController::longitudinal_demand(MotionState& state, const VehicleState& s, double ts_s,
+                                           MotionDemandOut& d) const {
+  // Vehicle dynamics controller: speed.
   const double e_v = d.vx_ref_m_s - s.vx_m_s;
   state.speed_error_integral_m_s = std::clamp(state.speed_error_integral_m_s + e_v * ts_s,
                                               -params_.speed_integral_limit_m_s, params_.speed_integral_limit_m_s);
@@ -71,9 +113,6 @@ MotionDemandOut MotionController::step(MotionState& state, double t_s, const Veh
     d.fx_total_n = m_eff * params_.speed_kp_1_s * e_v;
     state.speed_error_integral_m_s = 0.0;
   }
-  const double e_r = d.yaw_rate_ref_rad_s - s.yaw_rate_rad_s;
-  d.mz_nm = params_.yaw_control ? vehicle_.iz_kg_m2 * (r_dot_ref + params_.yaw_kp_1_s * e_r) : 0.0;
-  return d;
 }
 
 }  // namespace ev4wd

@@ -1,10 +1,14 @@
 // The motion layer: driver (speed profile and steering, open loop or path following with preview), seed 000's
 // reference model (linear 2-DOF yaw-rate reference) and vehicle dynamics controller (total Fx and Mz demands from
-// the speed and yaw-rate errors). Seed 001's LQR yaw controller lives in its own component.
+// the speed and yaw-rate errors). The yaw moment comes from the maneuver's upper controller: seed 000's P yaw-rate
+// controller, or seed 001's LQR direct-yaw-moment controller (common/seed001/lqr_dyc.hpp, eqs. 1-4, 11-14).
 #pragma once
+
+#include <optional>
 
 #include "model/vehicle.hpp"
 #include "scenario/maneuver.hpp"
+#include "seed001/lqr_dyc.hpp"
 
 namespace ev4wd {
 
@@ -16,6 +20,7 @@ struct MotionDemandOut {
   double yaw_rate_ref_rad_s = 0.0;
   double steer_rad = 0.0;            ///< road-wheel angle commanded by the driver
   double steering_wheel_rad = 0.0;
+  double mz_unsaturated_nm = 0.0;    ///< before the upper controller's own limit (LQR: |dM| <= 4000 N m)
 };
 
 struct MotionParams {
@@ -27,7 +32,12 @@ struct MotionParams {
   double yaw_rate_ref_time_constant_s = 0.05;  ///< first-order lag of the reference model
   double max_road_wheel_rad = 0.6;
   bool yaw_control = true;
+  /// Upper yaw controller; empty: the maneuver's own (Maneuver::upper_controller).
+  std::optional<UpperController> upper_controller;
 };
+
+/// Seed 001's LQR parameters for a vehicle: Table III weights, the vehicle's mass, geometry and inertia.
+seed001::LqrDycParams lqr_dyc_params(const VehicleParams& vehicle);
 
 /// Seed 000's reference model: the linear 2-DOF (bicycle) steady-state yaw-rate gain
 /// r_ss = vx delta / (L + K vx^2), K = m (lr / C_f - lf / C_r) / L, with axle cornering stiffnesses from the tire
@@ -50,6 +60,7 @@ class ReferenceModel {
 struct MotionState {
   double speed_error_integral_m_s = 0.0;
   double yaw_rate_ref_rad_s = 0.0;
+  seed001::LqrGainSchedule lqr_schedule;   ///< the LQR's gains (seed 001 upper controller only)
 };
 
 class MotionController {
@@ -62,11 +73,16 @@ class MotionController {
   /// Driver steering (road-wheel angle) at time t for the measured state.
   [[nodiscard]] double driver_steer_rad(double t_s, const VehicleState& s) const;
 
+  [[nodiscard]] UpperController upper_controller() const { return upper_; }
+
  private:
+  void longitudinal_demand(MotionState& state, const VehicleState& s, double ts_s, MotionDemandOut& d) const;
   VehicleParams vehicle_;
   Maneuver maneuver_;
   MotionParams params_;
   ReferenceModel reference_;
+  UpperController upper_;
+  seed001::LqrDyc lqr_;
 };
 
 }  // namespace ev4wd

@@ -141,6 +141,7 @@ Maneuver lanechange_80(double mu, std::string name) {
   p.offset_m = 3.5;
   m.path = p;
   m.preview_time_s = 0.8;
+  m.upper_controller = UpperController::kLqrDyc;
   return m;
 }
 

@@ -37,6 +37,12 @@ struct LaneChangePath {
   [[nodiscard]] double y_m(double x_m) const;
 };
 
+/// The upper-level yaw controller a maneuver is meant to be driven with (the motion layer's default for it).
+enum class UpperController {
+  kPYaw,     ///< seed 000: Mz = Iz (dr_ref/dt + kp e_r) around the 2-DOF reference model
+  kLqrDyc,   ///< seed 001: LQR direct-yaw-moment control (eqs. 1-4, 11-14), common/seed001/lqr_dyc.hpp
+};
+
 struct Maneuver {
   std::string name;
   std::string description;
@@ -48,6 +54,7 @@ struct Maneuver {
   PiecewiseLinear steering_wheel_rad;     ///< open-loop steering over time (empty: none)
   std::optional<LaneChangePath> path;     ///< path to follow (driver model with preview)
   double preview_time_s = 0.8;            ///< driver preview (seed 001: 0.8 s)
+  UpperController upper_controller = UpperController::kPYaw;
 };
 
 /// Names of the built-in maneuvers.

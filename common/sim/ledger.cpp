@@ -77,8 +77,23 @@ void Ledger::add(const StepRecord& r) {
       }
     }
   }
-  if (solve_times_us_.size() < solve_times_us_.capacity()) {
-    solve_times_us_.push_back(r.solve_time_us);
+  if (r.solved) {
+    ++solved_steps_;
+    if (solve_times_us_.size() < solve_times_us_.capacity()) {
+      solve_times_us_.push_back(r.solve_time_us);
+    }
+  }
+  for (std::size_t w = 0; w < kWheels; ++w) {
+    const double cap = r.mu * r.fz_n[w];
+    if (cap > 0.0) {
+      const double usage = std::hypot(r.fx_n[w], r.fy_n[w]) / cap;
+      WorkloadStats& s = workload_;
+      ++s.samples;
+      const double delta = usage - s.mean;
+      s.mean += delta / static_cast<double>(s.samples);
+      s.m2 += delta * (usage - s.mean);
+      s.max = std::max(s.max, usage);
+    }
   }
 }
 
@@ -112,6 +127,11 @@ Percentiles percentiles(std::vector<double> v) {
     return v[i];
   };
   p.mean = std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
+  double ss = 0.0;
+  for (const double x : v) {
+    ss += (x - p.mean) * (x - p.mean);
+  }
+  p.variance = ss / static_cast<double>(v.size());
   p.p50 = rank(0.50);
   p.p99 = rank(0.99);
   p.max = v.back();

@@ -48,11 +48,21 @@ struct TorqueExtremes {
   double max_front_rear_diff_regen_nm = 0.0;
 };
 
+/// Tire workload usage sqrt(Fx^2 + Fy^2) / (mu Fz) over every wheel and step (seed 001 Tables V, VII).
+struct WorkloadStats {
+  std::uint64_t samples = 0;
+  double mean = 0.0;
+  double max = 0.0;
+  double m2 = 0.0;                 ///< Welford sum of squared deviations
+  [[nodiscard]] double variance() const { return samples > 1 ? m2 / static_cast<double>(samples) : 0.0; }
+};
+
 struct Percentiles {
   double mean = 0.0;
   double p50 = 0.0;
   double p99 = 0.0;
   double max = 0.0;
+  double variance = 0.0;           ///< population variance
 };
 
 class Ledger {
@@ -64,6 +74,9 @@ class Ledger {
   [[nodiscard]] const EnergyTotals& energy() const { return energy_; }
   [[nodiscard]] const TrackingTotals& tracking() const { return tracking_; }
   [[nodiscard]] const TorqueExtremes& torques() const { return torques_; }
+  [[nodiscard]] const WorkloadStats& workload() const { return workload_; }
+  /// Steps in which a solver ran (those in solve_time_us()).
+  [[nodiscard]] std::uint64_t solved_steps() const { return solved_steps_; }
   [[nodiscard]] std::uint64_t steps() const { return steps_; }
   [[nodiscard]] std::uint64_t status_count(std::uint32_t bit) const;
   [[nodiscard]] std::uint64_t wheel_health_count(std::uint32_t bit) const;
@@ -77,7 +90,9 @@ class Ledger {
   EnergyTotals energy_;
   TrackingTotals tracking_;
   TorqueExtremes torques_;
+  WorkloadStats workload_;
   std::uint64_t steps_ = 0;
+  std::uint64_t solved_steps_ = 0;
   std::uint64_t status_counts_[32] = {};
   std::uint64_t health_counts_[32] = {};
   double peak_power_w_ = 0.0;

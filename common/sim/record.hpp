@@ -29,7 +29,9 @@ struct StepRecord {
   double mz_unallocated_nm = 0.0;
   std::uint32_t alloc_status = 0;
   double solve_time_us = 0.0;
+  bool solved = false;               ///< a solver ran (only these steps enter the solve-time statistics)
   int iterations = 0;
+  double mu = 1.0;                   ///< road adhesion of this step (tire workload usage)
   // wheels
   PerWheel<double> torque_planned_nm{};
   PerWheel<double> torque_nm{};      ///< mean over the step

@@ -68,6 +68,8 @@ const StepRecord& Simulation::step() {
   in.steer_rad = d.steer_rad;
   in.mu = cfg_.maneuver.mu;
   in.fz_n = plant_.vertical_loads_n(s.ax_m_s2, s.ay_m_s2);
+  in.fy_n = last_fy_n_;
+  r.mu = cfg_.maneuver.mu;
   for (std::size_t w = 0; w < kWheels; ++w) {
     WheelFeedback& f = in.wheels[w];
     f.i_d_a = wheel_states_[w].i_d_meas_a;
@@ -82,6 +84,7 @@ const StepRecord& Simulation::step() {
   r.mz_unallocated_nm = a.mz_unallocated_nm;
   r.alloc_status = a.status;
   r.solve_time_us = a.solve_time_us;
+  r.solved = a.solved;
   r.iterations = a.iterations;
 
   // Wheels: inverter proxy + motor circuit, at the speed measured at the start of the step.
@@ -116,6 +119,7 @@ const StepRecord& Simulation::step() {
     r.fy_n[w] = p.contact.fy_n[w];
     r.kappa[w] = p.contact.kappa[w];
     r.alpha_rad[w] = p.contact.alpha_rad[w];
+    last_fy_n_[w] = p.contact.fy_n[w];
   }
   r.e_drive_j = p.e_drive_j;
   r.e_slip_long_j = p.e_slip_long_j;

@@ -55,6 +55,7 @@ class Simulation {
   VehicleState vehicle_state_;
   MotionState motion_state_;
   PerWheel<WheelUnitState> wheel_states_{};
+  PerWheel<double> last_fy_n_{};   ///< lateral tire forces of the last step (the allocator's measurement)
   Ledger ledger_;
   StepRecord record_;
   std::uint64_t k_ = 0;

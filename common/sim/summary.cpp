@@ -48,7 +48,14 @@ nlohmann::json make_summary(const SummaryMeta& meta, const Ledger& ledger) {
                         {"front_rear_diff_regen", q.max_front_rear_diff_regen_nm}};
   j["peak_power_kw"] = ledger.peak_power_w() / 1e3;
   j["unallocated_max"] = {{"fx_n", ledger.max_unallocated_fx_n()}, {"mz_nm", ledger.max_unallocated_mz_nm()}};
-  j["solve_time_us"] = {{"mean", st.mean}, {"p50", st.p50}, {"p99", st.p99}, {"max", st.max}};
+  j["solve_time_us"] = {{"mean", st.mean}, {"p50", st.p50}, {"p99", st.p99}, {"max", st.max},
+                        {"variance", st.variance}, {"solved_steps", ledger.solved_steps()}};
+  // Seed 001 eqs. 44-45 (the plant integrates F_x (w R - v_x) and -F_y v_y per tire) and Tables V, VII.
+  j["tire_slip_energy_j"] = {{"longitudinal", e.slip_long_j},
+                             {"lateral", e.slip_lat_j},
+                             {"total", e.slip_long_j + e.slip_lat_j}};
+  const WorkloadStats& wl = ledger.workload();
+  j["tire_workload_usage"] = {{"mean", wl.mean}, {"max", wl.max}, {"variance", wl.variance()}};
   j["allocator_status_steps"] = {{"input_rejected", ledger.status_count(alloc_status::kInputRejected)},
                                  {"saturated", ledger.status_count(alloc_status::kSaturated)},
                                  {"fallback", ledger.status_count(alloc_status::kFallback)},

@@ -125,7 +125,12 @@ int main(int argc, char** argv) {
     meta.vehicle_fingerprint = ev4wd::params_fingerprint(cfg.vehicle);
     meta.ts_s = cfg.ts_s;
     meta.wall_s = wall;
-    const nlohmann::json summary = ev4wd::make_summary(meta, sim.ledger());
+    nlohmann::json summary = ev4wd::make_summary(meta, sim.ledger());
+    nlohmann::json diagnostics = nlohmann::json::object();
+    for (const auto& [key, value] : sim.strategy().diagnostics()) {
+      diagnostics[key] = value;
+    }
+    summary["strategy_diagnostics"] = diagnostics;
     ev4wd::write_json_file(out_dir + "/summary.json", summary);
     spdlog::info("energy {:.3f} kJ, balance error {:.2e}, vx max error {:.3f} km/h, wall {:.2f} s ({:.0f}x real time)",
                  summary["energy_kj"].get<double>(), summary["energy_balance_rel_error"].get<double>(),

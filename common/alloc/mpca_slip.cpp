@@ -1,0 +1,353 @@
+#include "alloc/mpca_slip.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "alloc/even.hpp"
+#include "alloc/mpca_slip_reference.hpp"
+#include "seed001/barrier.hpp"
+
+namespace ev4wd {
+
+namespace {
+
+using seed001::CgmresStatus;
+using X = seed001::MpcaSlipProblem::X;
+using U = seed001::MpcaSlipProblem::U;
+
+double elapsed_us(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
+MpcaSlipStrategyParams MpcaSlipStrategy::default_params(const StrategyContext& ctx) {
+  MpcaSlipStrategyParams p;
+  p.problem.wheel_radius_m = ctx.vehicle.wheel_radius_m;
+  p.problem.track_m = ctx.vehicle.track_m;
+  p.problem.wheel_inertia_kg_m2 = ctx.vehicle.wheel_inertia_kg_m2;
+  p.estimator.track_m = ctx.vehicle.track_m;
+  p.estimator.lf_m = ctx.vehicle.lf_m;
+  p.estimator.wheel_radius_m = ctx.vehicle.wheel_radius_m;
+  p.estimator.wheel_inertia_kg_m2 = ctx.vehicle.wheel_inertia_kg_m2;
+  p.cgmres.horizon_s = kMpcaHorizonSteps * 0.01;
+  p.cgmres.sample_time_s = 0.01;
+  p.cgmres.kmax = 4;
+  return p;
+}
+
+MpcaSlipStrategy::MpcaSlipStrategy(const StrategyContext& ctx, Mode mode)
+    : MpcaSlipStrategy(ctx, mode, default_params(ctx)) {}
+
+MpcaSlipStrategy::MpcaSlipStrategy(const StrategyContext& ctx, Mode mode, const MpcaSlipStrategyParams& params)
+    : mode_(mode),
+      params_(params),
+      ts_s_(ctx.ts_s),
+      steps_per_sample_(std::max(1, static_cast<int>(std::lround(params.cgmres.sample_time_s / ctx.ts_s)))),
+      eff_(ctx.vehicle.wheel_radius_m, ctx.vehicle.track_m),
+      estimator_(params.estimator),
+      solver_(seed001::MpcaSlipProblem(params.problem), params.cgmres) {
+  if (MpcaCgmres::validate(params.cgmres) != seed001::CgmresError::kNone) {
+    throw std::invalid_argument("mpca-slip: invalid C/GMRES settings");
+  }
+  if (mode_ != Mode::kCgmres) {
+    reference_ = std::make_unique<MpcaIpoptReference>();
+  }
+  reset();
+}
+
+MpcaSlipStrategy::~MpcaSlipStrategy() = default;
+
+std::string_view MpcaSlipStrategy::name() const {
+  switch (mode_) {
+    case Mode::kIpopt: return "mpca-slip-ipopt";
+    case Mode::kCgmresShadow: return "mpca-slip-shadow";
+    case Mode::kCgmres: break;
+  }
+  return "mpca-slip";
+}
+
+void MpcaSlipStrategy::reset() {
+  estimator_state_ = estimator_.initial_state();
+  estimate_ = seed001::SlipEstimatorOutput{};
+  initialised_ = false;
+  next_sample_step_ = 0;
+  have_previous_sample_ = false;
+  u_hold_.setZero();
+  sample_ = MpcaSampleInfo{};
+  last_safe_ = AllocationOutput{};
+  for (auto& c : last_safe_.commands) {
+    c = WheelCommandIn{WheelMode::kTorque, 0.0, 0.0, 0.0};
+  }
+  stats_ = Stats{};
+}
+
+void MpcaSlipStrategy::adhesion_box(const AllocationInput& in, PerWheel<double>& lo, PerWheel<double>& hi) const {
+  // Eq. 24 (with the motor's own limits at the present speed).
+  const seed001::MpcaSlipParams& p = params_.problem;
+  for (std::size_t w = 0; w < kWheels; ++w) {
+    const double fz = std::max(in.fz_n[w], 0.0);
+    const double arg = p.friction_margin * in.mu * in.mu * fz * fz - in.fy_n[w] * in.fy_n[w];
+    const double adhesion = p.wheel_radius_m * std::sqrt(std::max(arg, 0.0));
+    hi[w] = std::max(0.0, std::min({p.torque_max_nm, adhesion, in.wheels[w].limits.max_nm}));
+    lo[w] = std::min(0.0, std::max({p.torque_min_nm, -adhesion, in.wheels[w].limits.min_nm}));
+  }
+}
+
+bool MpcaSlipStrategy::horizon_feasible() const {
+  const MpcaCgmres::Stacked& u = solver_.stacked_input();
+  for (int i = 0; i < kMpcaHorizonSteps; ++i) {
+    if (!solver_.problem().strictly_feasible(U(u.segment<2>(2 * i)))) {
+      return false;
+    }
+  }
+  return u.allFinite();
+}
+
+void MpcaSlipStrategy::initialise_horizon(double t, const X& x0) {
+  // Table II: the single-step KKT point, clamped xi inside the box, repeated over the horizon.
+  const U u0 = solver_.problem().kkt_initial_input(x0);
+  MpcaCgmres::Stacked stacked;
+  for (int i = 0; i < kMpcaHorizonSteps; ++i) {
+    stacked.segment<2>(2 * i) = u0;
+  }
+  solver_.set_stacked_input(t, stacked);
+}
+
+double MpcaSlipStrategy::horizon_cost(double t, const X& x0, const MpcaCgmres::Stacked& u) const {
+  const seed001::MpcaSlipProblem& pr = solver_.problem();
+  const double dtau = solver_.horizon_at(t) / kMpcaHorizonSteps;
+  X x = x0;
+  double j = 0.0;
+  for (int i = 0; i < kMpcaHorizonSteps; ++i) {
+    const U ui = u.segment<2>(2 * i);
+    j += pr.stage_cost(x, ui) * dtau;
+    x = x + pr.f(t + i * dtau, x, ui) * dtau;
+  }
+  return j;
+}
+
+void MpcaSlipStrategy::finish(const AllocationInput& in, const PerWheel<double>& torque_nm, AllocationOutput& out) {
+  PerWheel<double> t = torque_nm;
+  for (std::size_t w = 0; w < kWheels; ++w) {
+    const double clamped = std::clamp(t[w], cmd_min_nm_[w], cmd_max_nm_[w]);
+    out.saturated[w] = std::abs(clamped - t[w]) > 1e-9 || !in.wheels[w].alive;
+    t[w] = in.wheels[w].alive && std::isfinite(clamped) ? clamped : 0.0;
+    if (t[w] > cmd_max_nm_[w] + 1e-9 || t[w] < cmd_min_nm_[w] - 1e-9) {
+      ++stats_.friction_violations;
+    }
+  }
+  torque_commands(t, in.wheels, out);
+  const Eigen::Vector2d achieved = eff_.apply(t);
+  out.fx_unallocated_n = in.fx_demand_n - achieved[0];
+  out.mz_unallocated_nm = in.mz_demand_nm - achieved[1];
+  if (std::abs(out.fx_unallocated_n) > 1e-6 || std::abs(out.mz_unallocated_nm) > 1e-6) {
+    out.status |= alloc_status::kSaturated;
+  }
+}
+
+AllocationOutput MpcaSlipStrategy::allocate(const AllocationInput& in) noexcept {
+  if (input_has_non_finite(in)) {
+    AllocationOutput held = last_safe_;
+    held.status = alloc_status::kInputRejected;
+    held.solved = false;
+    held.solve_time_us = 0.0;
+    return held;
+  }
+  AllocationOutput out;
+  adhesion_box(in, cmd_min_nm_, cmd_max_nm_);
+
+  // Tire slip estimator (eqs. 15-18) on the motor feedback, every control step.
+  seed001::SlipEstimatorInput ei;
+  ei.vx_m_s = in.vx_m_s;
+  ei.vy_m_s = in.vy_m_s;
+  ei.yaw_rate_rad_s = in.yaw_rate_rad_s;
+  ei.steer_rad = in.steer_rad;
+  for (std::size_t w = 0; w < kWheels; ++w) {
+    ei.omega_rad_s[w] = in.wheels[w].omega_rad_s;
+    ei.torque_nm[w] = in.wheels[w].torque_nm;
+  }
+  estimate_ = estimator_.step(ei, ts_s_, estimator_state_);
+
+  bool all_alive = true;
+  bool low_speed = std::abs(in.vx_m_s) < params_.min_speed_m_s;
+  for (std::size_t w = 0; w < kWheels; ++w) {
+    all_alive = all_alive && in.wheels[w].alive;
+    low_speed = low_speed || std::abs(in.wheels[w].omega_rad_s) < params_.min_wheel_speed_rad_s ||
+                estimate_.wheel[w].low_speed;
+  }
+  sample_.sampled = false;
+
+  if (low_speed || !all_alive) {
+    // Slip ratios undefined (or a wheel lost: the two-free-torque elimination of eq. 25 needs all four):
+    // the static split, and a fresh start when the MPC resumes.
+    PerWheel<TorqueLimits> limits{};
+    PerWheel<bool> alive{};
+    for (std::size_t w = 0; w < kWheels; ++w) {
+      limits[w] = TorqueLimits{cmd_max_nm_[w], cmd_min_nm_[w]};
+      alive[w] = in.wheels[w].alive;
+    }
+    const SplitResult split = redistributed_pseudo_inverse(eff_, in.fx_demand_n, in.mz_demand_nm, limits, alive);
+    out.status |= alloc_status::kLowSpeedFallback | (all_alive ? 0U : alloc_status::kFallback);
+    initialised_ = false;
+    have_previous_sample_ = false;
+    next_sample_step_ = in.step;
+    ++stats_.low_speed_steps;
+    finish(in, split.torque_nm, out);
+    last_safe_ = out;
+    return out;
+  }
+
+  const seed001::MpcaSlipParams& pp = params_.problem;
+  const double total_torque_nm = in.fx_demand_n * pp.wheel_radius_m;
+  if (in.step >= next_sample_step_) {
+    // One MPC sample (dt = 10 ms).
+    const auto t0 = std::chrono::steady_clock::now();
+    const double dt = params_.cgmres.sample_time_s;
+    seed001::MpcaSlipData d;
+    X x0;
+    for (std::size_t w = 0; w < kWheels; ++w) {
+      const seed001::SlipWheelEstimate& e = estimate_.wheel[w];
+      d.slip_stiffness_n[w] = e.stiffness_n;
+      d.vertical_load_n[w] = in.fz_n[w];
+      d.lateral_force_n[w] = in.fy_n[w];
+      d.omega_rad_s[w] = in.wheels[w].omega_rad_s;
+      d.omega_dot_rad_s2[w] = have_previous_sample_ ? (in.wheels[w].omega_rad_s - omega_prev_[w]) / dt : 0.0;
+      d.vx_centre_m_s[w] = e.vx_centre_m_s;
+      d.ax_centre_m_s2[w] = have_previous_sample_ ? (e.vx_centre_m_s - vx_centre_prev_[w]) / dt : 0.0;
+      d.torque_prev_nm[w] = in.wheels[w].torque_nm;
+      omega_prev_[w] = in.wheels[w].omega_rad_s;
+      vx_centre_prev_[w] = e.vx_centre_m_s;
+      x0[static_cast<int>(w)] = e.slip;
+    }
+    have_previous_sample_ = true;
+    d.mu = in.mu;
+    d.total_torque_nm = total_torque_nm;
+    d.yaw_moment_nm = in.mz_demand_nm;
+    seed001::MpcaSlipProblem& problem = solver_.problem();
+    problem.set_data(d);
+    const double t = in.t_s;
+    bool reinit = false;
+    sample_.box_collapsed = problem.bounds().widened;
+    if (problem.bounds().widened) {
+      // The demand is beyond the friction circle: no interior to optimise in; the collapsed box's KKT point.
+      initialise_horizon(t, x0);
+      initialised_ = false;   // re-initialise once the box opens again
+      ++stats_.collapsed_boxes;
+      sample_.cgmres_status = CgmresStatus::kNotInitialised;
+    } else if (mode_ == Mode::kIpopt) {
+      if (!initialised_ || !horizon_feasible()) {
+        initialise_horizon(t, x0);
+        reinit = initialised_;   // the first start is not a re-initialisation
+        initialised_ = true;
+      }
+    } else {
+      if (!initialised_ || !horizon_feasible()) {
+        // Log barriers need a strictly feasible start: the domain moved past the warm start.
+        reinit = initialised_;
+        initialise_horizon(t, x0);
+        initialised_ = true;
+      }
+      const seed001::CgmresInfo info = solver_.update(t, x0);
+      sample_.cgmres_status = info.status;
+      sample_.step_scale = info.step_scale;
+      sample_.residual_norm = info.residual_norm;
+      out.iterations = info.gmres_iterations;
+      if (info.step_scale < 1.0) {
+        ++stats_.reduced_steps;
+      }
+      if (info.status != CgmresStatus::kOk || !solver_.stacked_input().allFinite()) {
+        reinit = true;
+        initialise_horizon(t, x0);
+      }
+    }
+    out.solve_time_us = elapsed_us(t0);
+    out.solved = true;
+    if (reference_ && !problem.bounds().widened) {
+      MpcaCgmres::Stacked u_ref = solver_.stacked_input();
+      const auto t1 = std::chrono::steady_clock::now();
+      const MpcaReferenceResult rr = reference_->solve(solver_, t, x0, u_ref);
+      const double ref_us = elapsed_us(t1);
+      ++stats_.reference_samples;
+      stats_.reference_time_sum_us += ref_us;
+      stats_.reference_time_max_us = std::max(stats_.reference_time_max_us, ref_us);
+      if (!rr.ok) {
+        ++stats_.reference_failures;
+        out.status |= alloc_status::kInaccurate;
+      }
+      sample_.u_reference = u_ref.head<2>();
+      sample_.cost_reference = horizon_cost(t, x0, u_ref);
+      if (mode_ == Mode::kIpopt) {
+        if (rr.ok || horizon_cost(t, x0, u_ref) < horizon_cost(t, x0, solver_.stacked_input())) {
+          solver_.set_stacked_input(t, u_ref);
+        }
+        out.solve_time_us = ref_us + out.solve_time_us;
+        out.iterations = rr.iterations;
+      } else {
+        const double cost = horizon_cost(t, x0, solver_.stacked_input());
+        const double gap = (solver_.stacked_input().head<2>() - u_ref.head<2>()).cwiseAbs().maxCoeff();
+        stats_.gap_sum_nm += gap;
+        stats_.gap_sq_sum_nm2 += gap * gap;
+        stats_.gap_max_nm = std::max(stats_.gap_max_nm, gap);
+        const double rel = (cost - sample_.cost_reference) / std::max(std::abs(sample_.cost_reference), 1e-12);
+        stats_.cost_gap_rel_sum += rel;
+        stats_.cost_gap_rel_max = std::max(stats_.cost_gap_rel_max, rel);
+      }
+    }
+    if (reinit) {
+      ++stats_.reinitialisations;
+      out.status |= alloc_status::kReinitialised;
+    }
+    sample_.reinitialised = reinit;
+    u_hold_ = solver_.input();
+    if (!u_hold_.allFinite()) {
+      u_hold_ = problem.kkt_initial_input(X::Zero());
+    }
+    sample_.u_applied = u_hold_;
+    sample_.cost = horizon_cost(t, x0, solver_.stacked_input());
+    sample_.bounds = problem.bounds();
+    sample_.sampled = true;
+    ++stats_.samples;
+    next_sample_step_ = in.step + static_cast<std::uint64_t>(steps_per_sample_);
+  }
+
+  // Eq. 25 with the held free torques and the present demand.
+  const double yaw = pp.wheel_radius_m * in.mz_demand_nm / pp.track_m;
+  const double half = 0.5 * total_torque_nm;
+  const PerWheel<double> torque{u_hold_[0], u_hold_[1], half - yaw - u_hold_[0], half + yaw - u_hold_[1]};
+  finish(in, torque, out);
+  last_safe_ = out;
+  last_safe_.solved = false;
+  last_safe_.solve_time_us = 0.0;
+  return out;
+}
+
+std::vector<std::pair<std::string, double>> MpcaSlipStrategy::diagnostics() const {
+  const Stats& s = stats_;
+  const auto n = static_cast<double>(std::max<std::uint64_t>(s.reference_samples, 1));
+  std::vector<std::pair<std::string, double>> d = {
+      {"mpc_samples", static_cast<double>(s.samples)},
+      {"reinitialisations", static_cast<double>(s.reinitialisations)},
+      {"collapsed_boxes", static_cast<double>(s.collapsed_boxes)},
+      {"reduced_steps", static_cast<double>(s.reduced_steps)},
+      {"low_speed_steps", static_cast<double>(s.low_speed_steps)},
+      {"friction_circle_violations", static_cast<double>(s.friction_violations)},
+  };
+  if (mode_ != Mode::kCgmres) {
+    d.emplace_back("reference_samples", static_cast<double>(s.reference_samples));
+    d.emplace_back("reference_failures", static_cast<double>(s.reference_failures));
+    d.emplace_back("reference_time_mean_us", s.reference_time_sum_us / n);
+    d.emplace_back("reference_time_max_us", s.reference_time_max_us);
+  }
+  if (mode_ == Mode::kCgmresShadow) {
+    d.emplace_back("gap_mean_nm", s.gap_sum_nm / n);
+    d.emplace_back("gap_rms_nm", std::sqrt(s.gap_sq_sum_nm2 / n));
+    d.emplace_back("gap_max_nm", s.gap_max_nm);
+    d.emplace_back("cost_gap_rel_mean", s.cost_gap_rel_sum / n);
+    d.emplace_back("cost_gap_rel_max", s.cost_gap_rel_max);
+  }
+  return d;
+}
+
+}  // namespace ev4wd

@@ -1,0 +1,138 @@
+// `mpca-slip`: seed 001's model-predictive control allocation (Guo et al. 2020, eqs. 19-29) minimising tire slip
+// power loss plus torque change under friction-circle torque limits, solved by C/GMRES (kmax 4) from the KKT
+// start of Table II. Np = 6, dt = 10 ms, weights of Table III (seed001/mpca_slip_problem.hpp). Torque commands are
+// realised by each wheel's FOC.
+//
+// Data flow per 1 ms control step:
+//   - the tire slip estimator (eqs. 15-18, seed001/slip_estimator.hpp) runs every step on the motor feedback;
+//   - every sample_time_s (10 ms) the MPC problem gets fresh data (slip stiffness and slip from the estimator,
+//     loads, previous-step lateral forces, wheel speeds and their rates, T_tot = R Fx, dM) and C/GMRES makes one
+//     update (or, in the reference modes, Ipopt solves the same discretised problem to convergence);
+//   - between samples the free torques u~ = (T1, T2) are held and T3, T4 follow eq. 25 from the current (Fx, Mz)
+//     demand, so the demand is met at 1 kHz;
+//   - every command is clamped into the eq. 24 friction-circle box (margin eta) and the motor limits; what that
+//     clamp removes is reported as unallocated Fx / Mz (kSaturated).
+// Hard cases: when the barrier's domain shrinks past the warm start (mu drops, loads move, limits cross) or
+// C/GMRES returns a non-finite / infeasible step, the horizon is re-initialised from the KKT point (clamped into
+// the interior) and kReinitialised is set; an empty box (demand beyond the limits) is not optimised: the KKT point
+// of the collapsed box is used (kSaturated). Below min_speed_m_s (slip ratios undefined) the strategy falls back to
+// the redistributed pseudo-inverse split (kLowSpeedFallback) and re-initialises when speed returns. Non-finite input
+// holds the last safe command (kInputRejected). No output is ever NaN.
+//
+// Modes: kCgmres (the strategy), kIpopt (offline reference: the same problem solved to convergence by Ipopt at
+// every sample and applied), kCgmresShadow (C/GMRES applied, Ipopt solved alongside from the same data to
+// measure how far C/GMRES is from the optimum, step by step; diagnostics()).
+#pragma once
+
+#include <memory>
+
+#include "alloc/effectiveness.hpp"
+#include "alloc/strategy.hpp"
+#include "seed001/cgmres.hpp"
+#include "seed001/mpca_slip_problem.hpp"
+#include "seed001/slip_estimator.hpp"
+
+namespace ev4wd {
+
+inline constexpr int kMpcaHorizonSteps = 6;   ///< Np (Table III)
+using MpcaCgmres = seed001::Cgmres<seed001::MpcaSlipProblem, kMpcaHorizonSteps>;
+
+class MpcaIpoptReference;
+
+struct MpcaSlipStrategyParams {
+  seed001::MpcaSlipParams problem;             ///< Table III (R, d_s, J taken from the vehicle)
+  seed001::CgmresSettings cgmres;              ///< T = Np dt = 60 ms, dt = 10 ms, kmax = 4
+  seed001::SlipEstimatorParams estimator;      ///< geometry taken from the vehicle
+  double min_speed_m_s = 3.0;                  ///< below: low-speed fallback (slip ratios ill-defined, Euler unstable)
+  double min_wheel_speed_rad_s = 10.0;         ///< any wheel below: low-speed fallback
+};
+
+/// Per-sample diagnostics of the last MPC sample (for tests and the results tool).
+struct MpcaSampleInfo {
+  bool sampled = false;                        ///< this step was an MPC sample
+  seed001::CgmresStatus cgmres_status = seed001::CgmresStatus::kNotInitialised;
+  double step_scale = 1.0;
+  double residual_norm = 0.0;
+  bool reinitialised = false;
+  bool box_collapsed = false;
+  Eigen::Vector2d u_applied = Eigen::Vector2d::Zero();   ///< u~ = (T1, T2) chosen at this sample
+  Eigen::Vector2d u_reference = Eigen::Vector2d::Zero(); ///< Ipopt's u~ (shadow / reference modes)
+  double cost = 0.0;                           ///< horizon cost of the applied U (discretised, with barrier)
+  double cost_reference = 0.0;                 ///< horizon cost of Ipopt's U
+  seed001::MpcaSlipBounds bounds;              ///< eqs. 24, 27 at this sample
+};
+
+class MpcaSlipStrategy final : public AllocationStrategy {
+ public:
+  enum class Mode { kCgmres, kIpopt, kCgmresShadow };
+
+  MpcaSlipStrategy(const StrategyContext& ctx, Mode mode);
+  MpcaSlipStrategy(const StrategyContext& ctx, Mode mode, const MpcaSlipStrategyParams& params);
+  ~MpcaSlipStrategy() override;
+
+  [[nodiscard]] std::string_view name() const override;
+  void reset() override;
+  AllocationOutput allocate(const AllocationInput& in) noexcept override;
+  [[nodiscard]] bool solves() const override { return true; }
+  [[nodiscard]] std::vector<std::pair<std::string, double>> diagnostics() const override;
+
+  [[nodiscard]] const seed001::SlipEstimatorOutput& slip_estimate() const { return estimate_; }
+  [[nodiscard]] const MpcaSampleInfo& last_sample() const { return sample_; }
+  /// The eq. 24 torque box [u_min, u_max] of every wheel used for this step's final clamp.
+  [[nodiscard]] const PerWheel<double>& command_max_nm() const { return cmd_max_nm_; }
+  [[nodiscard]] const PerWheel<double>& command_min_nm() const { return cmd_min_nm_; }
+  [[nodiscard]] const MpcaCgmres& solver() const { return solver_; }
+
+  /// Default parameters for a vehicle (Table III, with the vehicle's R, d_s, J and geometry).
+  static MpcaSlipStrategyParams default_params(const StrategyContext& ctx);
+
+ private:
+  struct Stats {
+    std::uint64_t samples = 0;
+    std::uint64_t reinitialisations = 0;
+    std::uint64_t collapsed_boxes = 0;
+    std::uint64_t reduced_steps = 0;
+    std::uint64_t low_speed_steps = 0;
+    std::uint64_t friction_violations = 0;     ///< commands outside the eq. 24 box (must stay 0)
+    std::uint64_t reference_samples = 0;
+    std::uint64_t reference_failures = 0;
+    double gap_sum_nm = 0.0;                   ///< sum over samples of max_j |u~_j - u~_j*|
+    double gap_max_nm = 0.0;
+    double gap_sq_sum_nm2 = 0.0;
+    double cost_gap_rel_sum = 0.0;             ///< (J - J*) / |J*|
+    double cost_gap_rel_max = 0.0;
+    double reference_time_sum_us = 0.0;
+    double reference_time_max_us = 0.0;
+  };
+
+  void initialise_horizon(double t, const seed001::MpcaSlipProblem::X& x0);
+  [[nodiscard]] bool horizon_feasible() const;
+  [[nodiscard]] double horizon_cost(double t, const seed001::MpcaSlipProblem::X& x0,
+                                    const MpcaCgmres::Stacked& u) const;
+  void adhesion_box(const AllocationInput& in, PerWheel<double>& lo, PerWheel<double>& hi) const;
+  void finish(const AllocationInput& in, const PerWheel<double>& torque_nm, AllocationOutput& out);
+
+  Mode mode_;
+  MpcaSlipStrategyParams params_;
+  double ts_s_;
+  int steps_per_sample_;
+  WheelEffectiveness eff_;
+  seed001::SlipEstimator estimator_;
+  seed001::SlipEstimatorState estimator_state_;
+  seed001::SlipEstimatorOutput estimate_;
+  MpcaCgmres solver_;
+  std::unique_ptr<MpcaIpoptReference> reference_;
+  bool initialised_ = false;
+  std::uint64_t next_sample_step_ = 0;
+  bool have_previous_sample_ = false;
+  PerWheel<double> omega_prev_{};
+  PerWheel<double> vx_centre_prev_{};
+  Eigen::Vector2d u_hold_ = Eigen::Vector2d::Zero();
+  MpcaSampleInfo sample_;
+  PerWheel<double> cmd_max_nm_{};
+  PerWheel<double> cmd_min_nm_{};
+  AllocationOutput last_safe_;
+  Stats stats_;
+};
+
+}  // namespace ev4wd
