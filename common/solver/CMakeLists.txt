@@ -1,0 +1,9 @@
+# Dense convex QP solver (Goldfarb-Idnani dual active set) for the MPC, and its QP dump (docs/qp-solver.md).
+add_library(ev4wd_solver STATIC
+  qp.cpp
+  qp_recorder.cpp
+  qp_types.cpp
+)
+target_include_directories(ev4wd_solver PUBLIC ${EV4WD_COMMON_DIR})
+target_link_libraries(ev4wd_solver PUBLIC Eigen3::Eigen)
+ev4wd_target_defaults(ev4wd_solver)

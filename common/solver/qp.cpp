@@ -1,0 +1,449 @@
+// Goldfarb-Idnani dual active-set method (D. Goldfarb, A. Idnani, "A numerically stable dual method for solving
+// strictly convex quadratic programs", Math. Programming 27, 1983), with the J = L^-T / QR-of-J'N factorisation of
+// their section 4 updated by Givens rotations, and a warm start from a guessed active set.
+//
+// Why this algorithm (measured on this machine, see docs/qp-solver.md for the full numbers and the command):
+//  - H and A change every control step, so any method refactorises every step; for n = 48 one Cholesky plus
+//    J = L^-T costs ~2 us, and every active-set change is then O(n^2) (a Givens sweep), with no KKT refactorisation.
+//  - The dual method starts from the unconstrained minimum (always dual feasible), so it needs no phase-1 and a
+//    warm start is just "add the previous active set, drop negative multipliers": on the MPC family (n = 48,
+//    m = 96..192) that is ~7 us median / ~13 us p99 including the factorisation, against ~2-3 ms for Ipopt on the
+//    same QPs. ADMM / interior point need tens of iterations of O(n^2..n^3) each at 1e-8 accuracy; an interior point
+//    would cost several factorisations of an n x n matrix per solve, already more than our whole solve.
+//  - Infeasibility is detected exactly (a violated constraint that no dual step can reach), degenerate / redundant
+//    constraints are skipped by the rank test, and every add / drop counts against max_iterations.
+#include "solver/qp.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "solver/qp_recorder.hpp"
+
+namespace ev4wd::qp {
+
+namespace {
+
+// Rotates columns (a, b) of m in place: a' = c a + s b, b' = -s a + c b. No temporaries, no allocation.
+void rotate_columns(Eigen::MatrixXd& m, Eigen::Index a, Eigen::Index b, double c, double s) {
+  double* pa = m.col(a).data();
+  double* pb = m.col(b).data();
+  const Eigen::Index rows = m.rows();
+  for (Eigen::Index i = 0; i < rows; ++i) {
+    const double va = pa[i];
+    const double vb = pb[i];
+    pa[i] = c * va + s * vb;
+    pb[i] = -s * va + c * vb;
+  }
+}
+
+}  // namespace
+
+Error Solver::setup(Eigen::Index n, Eigen::Index m, const Settings& settings) {
+  set_up_ = false;
+  if (const Error e = validate(settings); e != Error::kOk) return e;
+  if (n < 1 || m < 0) return Error::kInvalidDimension;
+  settings_ = settings;
+  n_ = n;
+  m_ = m;
+  const auto nu = static_cast<std::size_t>(n);
+  const auto mu = static_cast<std::size_t>(m);
+  l_.setZero(n, n);
+  j_.setZero(n, n);
+  r_.setZero(n, n);
+  active_.assign(nu + 1, -1);
+  active_is_eq_.assign(nu + 1, 0);
+  is_active_.assign(2 * (nu + mu), 0);
+  mult_.setZero(n + 1);
+  x_.setZero(n);
+  np_.setZero(n);
+  d_.setZero(n);
+  z_.setZero(n);
+  rr_.setZero(n + 1);
+  tmp_n_.setZero(n);
+  ax_.setZero(m);
+  inv_row_norm_.setOnes(m);
+  warm_ids_.assign(nu + mu, -1);
+  warm_bounds_copy_.assign(nu, ActiveState::kInactive);
+  warm_rows_copy_.assign(mu, ActiveState::kInactive);
+  warm_x_copy_.setZero(n);
+  solution_.x.setZero(n);
+  solution_.y.setZero(m);
+  solution_.z.setZero(n);
+  solution_.bound_state.assign(nu, ActiveState::kInactive);
+  solution_.row_state.assign(mu, ActiveState::kInactive);
+  info_ = Info{};
+  set_up_ = true;
+  return Error::kOk;
+}
+
+WarmStart Solver::warm_start_from_last() const {
+  return WarmStart{&solution_.x, solution_.bound_state, solution_.row_state};
+}
+
+bool Solver::is_equality(const Problem& p, Eigen::Index k) const {
+  return k < n_ ? p.lb(k) == p.ub(k) : p.l(k - n_) == p.u(k - n_);
+}
+
+double Solver::slack(const Problem& p, int id) const {
+  const Eigen::Index k = id / 2;
+  const double v = k < n_ ? x_(k) : p.a.row(k - n_).dot(x_);
+  if (k < n_) return (id & 1) ? p.ub(k) - v : v - p.lb(k);
+  return (id & 1) ? p.u(k - n_) - v : v - p.l(k - n_);
+}
+
+// d = J' np for the signed normal np of constraint id.
+void Solver::load_normal(const Problem& p, int id) {
+  const Eigen::Index k = id / 2;
+  const double sign = (id & 1) ? -1.0 : 1.0;
+  if (k < n_) {
+    d_ = sign * j_.row(k).transpose();
+  } else {
+    np_ = sign * p.a.row(k - n_).transpose();
+    d_.noalias() = j_.transpose() * np_;
+  }
+}
+
+Error Solver::check(const Problem& p, const WarmStart& w) const {
+  if (p.h.rows() != n_ || p.h.cols() != n_ || p.f.size() != n_ || p.lb.size() != n_ || p.ub.size() != n_ ||
+      p.a.rows() != m_ || p.a.cols() != n_ || p.l.size() != m_ || p.u.size() != m_) {
+    return Error::kDimensionMismatch;
+  }
+  if ((w.x != nullptr && w.x->size() != n_) || (!w.bounds.empty() && std::ssize(w.bounds) != n_) ||
+      (!w.rows.empty() && std::ssize(w.rows) != m_)) {
+    return Error::kDimensionMismatch;
+  }
+  if (!settings_.check_data) return Error::kOk;
+  if (!p.h.allFinite() || !p.f.allFinite() || !p.a.allFinite()) return Error::kNonFiniteData;
+  if ((w.x != nullptr && !w.x->allFinite())) return Error::kNonFiniteData;
+  if (p.l.hasNaN() || p.u.hasNaN() || p.lb.hasNaN() || p.ub.hasNaN()) return Error::kNonFiniteData;
+  for (Eigen::Index i = 0; i < m_; ++i) {
+    if (p.l(i) > p.u(i) || p.l(i) == kInf || p.u(i) == -kInf) return Error::kInvalidBounds;
+  }
+  for (Eigen::Index i = 0; i < n_; ++i) {
+    if (p.lb(i) > p.ub(i) || p.lb(i) == kInf || p.ub(i) == -kInf) return Error::kInvalidBounds;
+  }
+  const double scale = p.h.cwiseAbs().maxCoeff();
+  for (Eigen::Index c = 0; c < n_; ++c) {
+    for (Eigen::Index r = c + 1; r < n_; ++r) {
+      if (std::abs(p.h(r, c) - p.h(c, r)) > settings_.tol_symmetry * scale) return Error::kNotSymmetric;
+    }
+  }
+  return Error::kOk;
+}
+
+// Left-looking Cholesky H = L L' (lower triangle of l_), then J = L^-T (upper triangular, column by column).
+bool Solver::factorise(const Problem& p) {
+  l_ = p.h;
+  const double max_diag = p.h.diagonal().maxCoeff();
+  if (!(max_diag > 0.0)) return false;
+  const double min_pivot = settings_.tol_pd * max_diag;
+  for (Eigen::Index c = 0; c < n_; ++c) {
+    const Eigen::Index below = n_ - c;
+    if (c > 0) l_.col(c).tail(below).noalias() -= l_.block(c, 0, below, c) * l_.row(c).head(c).transpose();
+    const double pivot = l_(c, c);
+    if (!(pivot > min_pivot)) return false;
+    const double lcc = std::sqrt(pivot);
+    l_(c, c) = lcc;
+    l_.col(c).tail(below - 1) /= lcc;
+  }
+  j_.setZero();
+  for (Eigen::Index c = 0; c < n_; ++c) {
+    j_(c, c) = 1.0 / l_(c, c);
+    for (Eigen::Index i = c - 1; i >= 0; --i) {
+      const Eigen::Index len = c - i;
+      j_(i, c) = -l_.col(i).segment(i + 1, len).dot(j_.col(c).segment(i + 1, len)) / l_(i, i);
+    }
+  }
+  return true;
+}
+
+// Adds the constraint whose J' np is in d_: Givens rotations zero d_(q+1..n-1) (applied to J), d_(0..q) becomes the
+// new column of R. The caller has checked that d_(q..n-1) is not ~0.
+void Solver::add_to_factorisation() {
+  for (Eigen::Index i = n_ - 1; i > q_; --i) {
+    const double a = d_(i - 1);
+    const double b = d_(i);
+    if (b == 0.0) continue;
+    const double h = std::sqrt(a * a + b * b);
+    const double c = a / h;
+    const double s = b / h;
+    d_(i - 1) = h;
+    d_(i) = 0.0;
+    rotate_columns(j_, i - 1, i, c, s);
+  }
+  r_.col(q_).head(q_ + 1) = d_.head(q_ + 1);
+  ++q_;
+}
+
+// Removes active constraint number pos: delete its column of R, restore the triangle by Givens rotations on rows
+// (pos, pos+1), ... and apply the same rotations to the columns of J.
+void Solver::drop_from_factorisation(Eigen::Index pos) {
+  const auto upos = static_cast<std::size_t>(pos);
+  const int id = active_[upos];
+  is_active_[static_cast<std::size_t>(id)] = 0;
+  if (active_is_eq_[upos]) is_active_[static_cast<std::size_t>(id ^ 1)] = 0;
+  for (Eigen::Index k = pos; k + 1 < q_; ++k) {
+    const auto uk = static_cast<std::size_t>(k);
+    r_.col(k).head(k + 2) = r_.col(k + 1).head(k + 2);
+    active_[uk] = active_[uk + 1];
+    active_is_eq_[uk] = active_is_eq_[uk + 1];
+    mult_(k) = mult_(k + 1);
+  }
+  --q_;
+  for (Eigen::Index k = pos; k < q_; ++k) {
+    const double a = r_(k, k);
+    const double b = r_(k + 1, k);
+    if (b == 0.0) continue;
+    const double h = std::sqrt(a * a + b * b);
+    const double c = a / h;
+    const double s = b / h;
+    r_(k, k) = h;
+    r_(k + 1, k) = 0.0;
+    for (Eigen::Index t = k + 1; t < q_; ++t) {
+      const double rk = r_(k, t);
+      const double rk1 = r_(k + 1, t);
+      r_(k, t) = c * rk + s * rk1;
+      r_(k + 1, t) = -s * rk + c * rk1;
+    }
+    rotate_columns(j_, k, k + 1, c, s);
+  }
+}
+
+// Minimiser of the QP with the active constraints as equalities and its multipliers, from the factorisation:
+// with x = J y, y1 = R^-T b_W, y2 = -J2' f, and u = R^-1 (y1 + J1' f).
+void Solver::equality_solution(const Problem& p) {
+  tmp_n_.noalias() = j_.transpose() * p.f;
+  for (Eigen::Index i = 0; i < q_; ++i) {
+    const int id = active_[static_cast<std::size_t>(i)];
+    const Eigen::Index k = id / 2;
+    const bool upper = (id & 1) != 0;
+    const double bound = k < n_ ? (upper ? p.ub(k) : p.lb(k)) : (upper ? p.u(k - n_) : p.l(k - n_));
+    rr_(i) = upper ? -bound : bound;
+  }
+  const auto rq = r_.topLeftCorner(q_, q_).triangularView<Eigen::Upper>();
+  rq.transpose().solveInPlace(rr_.head(q_));
+  z_.head(q_) = rr_.head(q_);
+  z_.tail(n_ - q_) = -tmp_n_.tail(n_ - q_);
+  x_.noalias() = j_ * z_;
+  mult_.head(q_) = rr_.head(q_) + tmp_n_.head(q_);
+  rq.solveInPlace(mult_.head(q_));
+}
+
+void Solver::collect_warm_start(const Problem& p, const WarmStart& w) {
+  warm_count_ = 0;
+  const bool has_active = !w.bounds.empty() || !w.rows.empty();
+  warm_has_x_ = w.x != nullptr;
+  if (warm_has_x_) warm_x_copy_ = *w.x;
+  std::fill(warm_bounds_copy_.begin(), warm_bounds_copy_.end(), ActiveState::kInactive);
+  std::fill(warm_rows_copy_.begin(), warm_rows_copy_.end(), ActiveState::kInactive);
+  std::copy(w.bounds.begin(), w.bounds.end(), warm_bounds_copy_.begin());
+  std::copy(w.rows.begin(), w.rows.end(), warm_rows_copy_.begin());
+  auto push = [&](Eigen::Index k, ActiveState state, double lower, double upper) {
+    if (state == ActiveState::kLower && std::isfinite(lower)) {
+      warm_ids_[static_cast<std::size_t>(warm_count_++)] = static_cast<int>(2 * k);
+    } else if (state == ActiveState::kUpper && std::isfinite(upper)) {
+      warm_ids_[static_cast<std::size_t>(warm_count_++)] = static_cast<int>(2 * k + 1);
+    }
+  };
+  if (has_active) {
+    for (Eigen::Index k = 0; k < n_; ++k) push(k, warm_bounds_copy_[static_cast<std::size_t>(k)], p.lb(k), p.ub(k));
+    for (Eigen::Index i = 0; i < m_; ++i) {
+      push(n_ + i, warm_rows_copy_[static_cast<std::size_t>(i)], p.l(i), p.u(i));
+    }
+    return;  // the active set wins; x is kept only for the recorder
+  }
+  if (!warm_has_x_) return;
+  const double tol = settings_.warm_start_active_tol;
+  auto guess = [&](Eigen::Index k, double v, double lower, double upper, double inv_norm) {
+    if (std::abs(v - lower) * inv_norm <= tol) {
+      push(k, ActiveState::kLower, lower, upper);
+    } else if (std::abs(upper - v) * inv_norm <= tol) {
+      push(k, ActiveState::kUpper, lower, upper);
+    }
+  };
+  for (Eigen::Index k = 0; k < n_; ++k) guess(k, warm_x_copy_(k), p.lb(k), p.ub(k), 1.0);
+  ax_.noalias() = p.a * warm_x_copy_;
+  for (Eigen::Index i = 0; i < m_; ++i) guess(n_ + i, ax_(i), p.l(i), p.u(i), inv_row_norm_(i));
+}
+
+// Equalities first (never dropped), then the warm-start guess; linearly dependent ones are skipped. Then the
+// equality-constrained minimiser, dropping the most negative inequality multiplier until all are >= 0: that is a
+// valid starting S-pair of the dual method.
+void Solver::add_warm_set(const Problem& p) {
+  const double tol_rank2 = settings_.tol_rank * settings_.tol_rank;
+  auto try_add = [&](int id, bool equality) {
+    if (q_ >= n_) return;
+    load_normal(p, id);
+    const Eigen::Index nq = n_ - q_;
+    if (!(d_.tail(nq).squaredNorm() > tol_rank2 * d_.squaredNorm())) return;
+    active_[static_cast<std::size_t>(q_)] = id;
+    active_is_eq_[static_cast<std::size_t>(q_)] = equality ? 1 : 0;
+    is_active_[static_cast<std::size_t>(id)] = 1;
+    if (equality) is_active_[static_cast<std::size_t>(id ^ 1)] = 1;
+    add_to_factorisation();
+  };
+  for (Eigen::Index k = 0; k < n_ + m_; ++k) {
+    if (is_equality(p, k)) try_add(static_cast<int>(2 * k), true);
+  }
+  for (Eigen::Index i = 0; i < warm_count_; ++i) {
+    const int id = warm_ids_[static_cast<std::size_t>(i)];
+    if (!is_active_[static_cast<std::size_t>(id)] && !is_active_[static_cast<std::size_t>(id ^ 1)]) try_add(id, false);
+  }
+  for (;;) {
+    equality_solution(p);
+    Eigen::Index worst = -1;
+    double worst_mult = 0.0;
+    for (Eigen::Index i = 0; i < q_; ++i) {
+      if (!active_is_eq_[static_cast<std::size_t>(i)] && mult_(i) < worst_mult) {
+        worst_mult = mult_(i);
+        worst = i;
+      }
+    }
+    if (worst < 0 || iterations_ >= settings_.max_iterations) return;
+    ++iterations_;
+    drop_from_factorisation(worst);
+  }
+}
+
+// Goldfarb & Idnani's steps 1-3: pick the most violated constraint (distance to its plane), then take partial dual
+// steps (dropping blocking constraints) until a full primal step makes it active.
+Status Solver::dual_iterations(const Problem& p) {
+  const double tol_rank2 = settings_.tol_rank * settings_.tol_rank;
+  for (;;) {
+    if (m_ > 0) ax_.noalias() = p.a * x_;
+    double best = -settings_.tol_primal;
+    int p_id = -1;
+    auto consider = [&](Eigen::Index k, double v, double lower, double upper, double inv_norm) {
+      const auto lo = static_cast<std::size_t>(2 * k);
+      if (!is_active_[lo]) {
+        const double s = (v - lower) * inv_norm;
+        if (s < best) {
+          best = s;
+          p_id = static_cast<int>(2 * k);
+        }
+      }
+      if (!is_active_[lo + 1]) {
+        const double s = (upper - v) * inv_norm;
+        if (s < best) {
+          best = s;
+          p_id = static_cast<int>(2 * k + 1);
+        }
+      }
+    };
+    for (Eigen::Index k = 0; k < n_; ++k) consider(k, x_(k), p.lb(k), p.ub(k), 1.0);
+    for (Eigen::Index i = 0; i < m_; ++i) consider(n_ + i, ax_(i), p.l(i), p.u(i), inv_row_norm_(i));
+    if (p_id < 0) return Status::kSolved;
+
+    double u_plus = 0.0;
+    double s_p = slack(p, p_id);
+    for (;;) {
+      if (iterations_ >= settings_.max_iterations) return Status::kMaxIterations;
+      load_normal(p, p_id);
+      const Eigen::Index nq = n_ - q_;
+      z_.noalias() = j_.rightCols(nq) * d_.tail(nq);
+      rr_.head(q_) = d_.head(q_);
+      r_.topLeftCorner(q_, q_).triangularView<Eigen::Upper>().solveInPlace(rr_.head(q_));
+      double t1 = kInf;
+      Eigen::Index block = -1;
+      for (Eigen::Index i = 0; i < q_; ++i) {
+        if (!active_is_eq_[static_cast<std::size_t>(i)] && rr_(i) > 0.0) {
+          const double ratio = std::max(mult_(i), 0.0) / rr_(i);
+          if (ratio < t1) {
+            t1 = ratio;
+            block = i;
+          }
+        }
+      }
+      const double d2 = d_.tail(nq).squaredNorm();
+      const bool full_possible = nq > 0 && d2 > tol_rank2 * d_.squaredNorm();
+      if (!full_possible && block < 0) return Status::kInfeasible;
+      ++iterations_;
+      const double t2 = full_possible ? -s_p / d2 : kInf;
+      const double t = std::min(t1, t2);
+      if (full_possible) x_ += t * z_;
+      mult_.head(q_) -= t * rr_.head(q_);
+      u_plus += t;
+      if (full_possible && t2 <= t1) {
+        active_[static_cast<std::size_t>(q_)] = p_id;
+        active_is_eq_[static_cast<std::size_t>(q_)] = 0;
+        is_active_[static_cast<std::size_t>(p_id)] = 1;
+        add_to_factorisation();
+        mult_(q_ - 1) = u_plus;
+        break;
+      }
+      drop_from_factorisation(block);
+      if (full_possible) s_p = slack(p, p_id);
+    }
+  }
+}
+
+void Solver::finish(const Problem& p, Status status) {
+  solution_.x = x_;
+  solution_.y.setZero();
+  solution_.z.setZero();
+  std::fill(solution_.bound_state.begin(), solution_.bound_state.end(), ActiveState::kInactive);
+  std::fill(solution_.row_state.begin(), solution_.row_state.end(), ActiveState::kInactive);
+  for (Eigen::Index i = 0; i < q_; ++i) {
+    const auto ui = static_cast<std::size_t>(i);
+    const int id = active_[ui];
+    const Eigen::Index k = id / 2;
+    const bool upper = (id & 1) != 0;
+    const double dual = upper ? mult_(i) : -mult_(i);
+    const ActiveState state =
+        active_is_eq_[ui] ? ActiveState::kEquality : (upper ? ActiveState::kUpper : ActiveState::kLower);
+    if (k < n_) {
+      solution_.z(k) += dual;
+      solution_.bound_state[static_cast<std::size_t>(k)] = state;
+    } else {
+      solution_.y(k - n_) += dual;
+      solution_.row_state[static_cast<std::size_t>(k - n_)] = state;
+    }
+  }
+  tmp_n_.noalias() = p.h * x_;
+  const double objective = 0.5 * x_.dot(tmp_n_) + p.f.dot(x_);
+  d_.noalias() = p.a.transpose() * solution_.y;
+  const double scale = 1.0 + tmp_n_.lpNorm<Eigen::Infinity>() + p.f.lpNorm<Eigen::Infinity>() +
+                       d_.lpNorm<Eigen::Infinity>() + solution_.z.lpNorm<Eigen::Infinity>();
+  tmp_n_ += p.f + d_ + solution_.z;
+  const double dual_residual = tmp_n_.lpNorm<Eigen::Infinity>();
+  double violation = 0.0;
+  for (Eigen::Index k = 0; k < n_; ++k) violation = std::max({violation, p.lb(k) - x_(k), x_(k) - p.ub(k)});
+  if (m_ > 0) ax_.noalias() = p.a * x_;
+  for (Eigen::Index i = 0; i < m_; ++i) violation = std::max({violation, p.l(i) - ax_(i), ax_(i) - p.u(i)});
+  if (status == Status::kSolved && dual_residual > settings_.tol_dual * scale) status = Status::kInaccurate;
+  info_.status = status;
+  info_.iterations = iterations_;
+  info_.active_constraints = static_cast<int>(q_);
+  info_.objective = objective;
+  info_.max_violation = violation;
+  info_.dual_residual = dual_residual;
+}
+
+Error Solver::solve(const Problem& p, const WarmStart& w) {
+  if (!set_up_) return Error::kNotSetUp;
+  if (const Error e = check(p, w); e != Error::kOk) return e;
+  if (!factorise(p)) return Error::kNotPositiveDefinite;
+  if (m_ > 0) {
+    inv_row_norm_ = p.a.rowwise().norm();
+    for (Eigen::Index i = 0; i < m_; ++i) inv_row_norm_(i) = inv_row_norm_(i) > 0.0 ? 1.0 / inv_row_norm_(i) : 1.0;
+  }
+  collect_warm_start(p, w);
+  q_ = 0;
+  iterations_ = 0;
+  std::fill(is_active_.begin(), is_active_.end(), 0);
+  add_warm_set(p);
+  const Status status = iterations_ >= settings_.max_iterations ? Status::kMaxIterations : dual_iterations(p);
+  finish(p, status);
+  if (recorder_ != nullptr) {
+    WarmStart copy;
+    if (warm_has_x_) copy.x = &warm_x_copy_;
+    if (!w.bounds.empty() || !w.rows.empty()) {
+      copy.bounds = warm_bounds_copy_;
+      copy.rows = warm_rows_copy_;
+    }
+    recorder_->record(p, copy, solution_, info_);
+  }
+  return Error::kOk;
+}
+
+}  // namespace ev4wd::qp
