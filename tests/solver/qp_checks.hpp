@@ -1,0 +1,28 @@
+// Checks shared by the QP tests: scaled constraint violation and KKT sign conventions.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+
+#include "solver/qp_types.hpp"
+
+namespace ev4wd::qp::testing {
+
+/// Max violation, rows divided by max(1, ||a_i||), bounds absolute.
+inline double scaled_violation(const Problem& p, const Eigen::VectorXd& x) {
+  double v = 0.0;
+  for (Eigen::Index k = 0; k < x.size(); ++k) v = std::max({v, p.lb(k) - x(k), x(k) - p.ub(k)});
+  const Eigen::VectorXd ax = p.a * x;
+  for (Eigen::Index i = 0; i < ax.size(); ++i) {
+    const double scale = std::max(1.0, p.a.row(i).norm());
+    v = std::max({v, (p.l(i) - ax(i)) / scale, (ax(i) - p.u(i)) / scale});
+  }
+  return v;
+}
+
+inline double objective(const Problem& p, const Eigen::VectorXd& x) { return 0.5 * x.dot(p.h * x) + p.f.dot(x); }
+
+/// Relative difference used for objectives: |a - b| / max(1, |b|).
+inline double relative_difference(double a, double b) { return std::abs(a - b) / std::max(1.0, std::abs(b)); }
+
+}  // namespace ev4wd::qp::testing

@@ -1,0 +1,25 @@
+// Random strictly convex QPs with a known feasible point, for the tests and the benchmark (fixed seeds).
+#pragma once
+
+#include <random>
+
+#include "solver/qp_types.hpp"
+
+namespace ev4wd::qp::testing {
+
+struct RandomQpOptions {
+  double equality_fraction = 0.1;   ///< of the rows (at most n / 2 equalities in total)
+  double free_row_fraction = 0.05;  ///< rows with both sides infinite
+  double bounded_var_fraction = 0.6;
+  double cost_scale = 5.0;          ///< |f| large enough that many constraints are active
+};
+
+/// H = M M' / n + 0.1 I, x0 ~ N(0, 1) strictly feasible for the inequalities; rows are two-sided, one-sided,
+/// equalities or free; variables have two-sided, one-sided or no bounds.
+Problem random_qp(std::mt19937_64& rng, Eigen::Index n, Eigen::Index m, const RandomQpOptions& options = {});
+
+/// A problem whose constraints contradict each other (box |x| <= 1 and a row sum(x) >= n + 1, parallel rows with
+/// disjoint ranges, or two different equalities on one row). Needs m >= 1.
+Problem random_infeasible_qp(std::mt19937_64& rng, Eigen::Index n, Eigen::Index m);
+
+}  // namespace ev4wd::qp::testing
