@@ -8,6 +8,7 @@ target_link_libraries(ev4wd_qp_test_support PUBLIC ev4wd_solver PkgConfig::IPOPT
 ev4wd_target_defaults(ev4wd_qp_test_support)
 
 ev4wd_add_gtest(test_solver
+  test_qp_behaviour.cpp
   test_qp_vs_ipopt.cpp
 )
 target_link_libraries(test_solver PRIVATE ev4wd_qp_test_support)
