@@ -48,18 +48,19 @@ Error Solver::setup(Eigen::Index n, Eigen::Index m, const Settings& settings) {
   const auto nu = static_cast<std::size_t>(n);
   const auto mu = static_cast<std::size_t>(m);
   l_.setZero(n, n);
-  j_.setZero(n, n);
+  v_.setZero(n, n);
   r_.setZero(n, n);
   active_.assign(nu + 1, -1);
   active_is_eq_.assign(nu + 1, 0);
   is_active_.assign(2 * (nu + mu), 0);
   mult_.setZero(n + 1);
   x_.setZero(n);
-  np_.setZero(n);
+  w_.setZero(n);
   d_.setZero(n);
   z_.setZero(n);
   rr_.setZero(n + 1);
   tmp_n_.setZero(n);
+  tmp_q_.setZero(n);
   ax_.setZero(m);
   inv_row_norm_.setOnes(m);
   warm_ids_.assign(nu + mu, -1);
@@ -91,16 +92,40 @@ double Solver::slack(const Problem& p, int id) const {
   return (id & 1) ? p.u(k - n_) - v : v - p.l(k - n_);
 }
 
-// d = J' np for the signed normal np of constraint id.
-void Solver::load_normal(const Problem& p, int id) {
+double Solver::rhs(const Problem& p, int id) const {
+  const Eigen::Index k = id / 2;
+  const bool upper = (id & 1) != 0;
+  const double bound = k < n_ ? (upper ? p.ub(k) : p.lb(k)) : (upper ? p.u(k - n_) : p.l(k - n_));
+  return upper ? -bound : bound;
+}
+
+// w = L^-1 np for the signed normal np of constraint id, split into d = V' w (the part in the span of the active
+// normals) and w <- w - V d (classical Gram-Schmidt, repeated once when it cancelled more than half of the norm).
+// Returns ||L^-1 np||^2 (so that ||w||^2 / that is the relative rank test).
+double Solver::project_normal(const Problem& p, int id) {
   const Eigen::Index k = id / 2;
   const double sign = (id & 1) ? -1.0 : 1.0;
   if (k < n_) {
-    d_ = sign * j_.row(k).transpose();
+    // L lower triangular: L^-1 e_k is zero above k.
+    w_.head(k).setZero();
+    w_.tail(n_ - k).setZero();
+    w_(k) = sign;
+    l_.bottomRightCorner(n_ - k, n_ - k).triangularView<Eigen::Lower>().solveInPlace(w_.tail(n_ - k));
   } else {
-    np_ = sign * p.a.row(k - n_).transpose();
-    d_.noalias() = j_.transpose() * np_;
+    w_ = sign * p.a.row(k - n_).transpose();
+    l_.triangularView<Eigen::Lower>().solveInPlace(w_);
   }
+  const double norm2 = w_.squaredNorm();
+  if (q_ == 0) return norm2;
+  const auto v1 = v_.leftCols(q_);
+  d_.head(q_).noalias() = v1.transpose() * w_;
+  w_.noalias() -= v1 * d_.head(q_);
+  if (w_.squaredNorm() < 0.5 * norm2) {
+    tmp_q_.head(q_).noalias() = v1.transpose() * w_;
+    d_.head(q_) += tmp_q_.head(q_);
+    w_.noalias() -= v1 * tmp_q_.head(q_);
+  }
+  return norm2;
 }
 
 Error Solver::check(const Problem& p, const WarmStart& w) const {
@@ -122,16 +147,16 @@ Error Solver::check(const Problem& p, const WarmStart& w) const {
   for (Eigen::Index i = 0; i < n_; ++i) {
     if (p.lb(i) > p.ub(i) || p.lb(i) == kInf || p.ub(i) == -kInf) return Error::kInvalidBounds;
   }
-  const double scale = p.h.cwiseAbs().maxCoeff();
+  const double tol = settings_.tol_symmetry * p.h.cwiseAbs().maxCoeff();
   for (Eigen::Index c = 0; c < n_; ++c) {
     for (Eigen::Index r = c + 1; r < n_; ++r) {
-      if (std::abs(p.h(r, c) - p.h(c, r)) > settings_.tol_symmetry * scale) return Error::kNotSymmetric;
+      if (std::abs(p.h(r, c) - p.h(c, r)) > tol) return Error::kNotSymmetric;
     }
   }
   return Error::kOk;
 }
 
-// Left-looking Cholesky H = L L' (lower triangle of l_), then J = L^-T (upper triangular, column by column).
+// Left-looking Cholesky H = L L' into the lower triangle of l_ (the strict upper triangle keeps H's values).
 bool Solver::factorise(const Problem& p) {
   l_ = p.h;
   const double max_diag = p.h.diagonal().maxCoeff();
@@ -146,37 +171,32 @@ bool Solver::factorise(const Problem& p) {
     l_(c, c) = lcc;
     l_.col(c).tail(below - 1) /= lcc;
   }
-  j_.setZero();
-  for (Eigen::Index c = 0; c < n_; ++c) {
-    j_(c, c) = 1.0 / l_(c, c);
-    for (Eigen::Index i = c - 1; i >= 0; --i) {
-      const Eigen::Index len = c - i;
-      j_(i, c) = -l_.col(i).segment(i + 1, len).dot(j_.col(c).segment(i + 1, len)) / l_(i, i);
-    }
-  }
   return true;
 }
 
-// Adds the constraint whose J' np is in d_: Givens rotations zero d_(q+1..n-1) (applied to J), d_(0..q) becomes the
-// new column of R. The caller has checked that d_(q..n-1) is not ~0.
-void Solver::add_to_factorisation() {
-  for (Eigen::Index i = n_ - 1; i > q_; --i) {
-    const double a = d_(i - 1);
-    const double b = d_(i);
-    if (b == 0.0) continue;
-    const double h = std::sqrt(a * a + b * b);
-    const double c = a / h;
-    const double s = b / h;
-    d_(i - 1) = h;
-    d_(i) = 0.0;
-    rotate_columns(j_, i - 1, i, c, s);
+void Solver::row_norms(const Problem& p) {
+  inv_row_norm_.setZero();
+  for (Eigen::Index c = 0; c < n_; ++c) inv_row_norm_ += p.a.col(c).cwiseAbs2();
+  for (Eigen::Index i = 0; i < m_; ++i) {
+    inv_row_norm_(i) = inv_row_norm_(i) > 0.0 ? 1.0 / std::sqrt(inv_row_norm_(i)) : 1.0;
   }
-  r_.col(q_).head(q_ + 1) = d_.head(q_ + 1);
+}
+
+// Appends constraint id, whose projection is in d_ (q entries) and w_ (norm rho): R gets the column [d; rho], V the
+// column w / rho.
+void Solver::add_to_factorisation(int id, bool equality, double rho) {
+  r_.col(q_).head(q_) = d_.head(q_);
+  r_(q_, q_) = rho;
+  v_.col(q_) = w_ / rho;
+  active_[static_cast<std::size_t>(q_)] = id;
+  active_is_eq_[static_cast<std::size_t>(q_)] = equality ? 1 : 0;
+  is_active_[static_cast<std::size_t>(id)] = 1;
+  if (equality) is_active_[static_cast<std::size_t>(id ^ 1)] = 1;
   ++q_;
 }
 
 // Removes active constraint number pos: delete its column of R, restore the triangle by Givens rotations on rows
-// (pos, pos+1), ... and apply the same rotations to the columns of J.
+// (pos, pos+1), ... and apply the same rotations to the columns of V; the last column of V then leaves the basis.
 void Solver::drop_from_factorisation(Eigen::Index pos) {
   const auto upos = static_cast<std::size_t>(pos);
   const int id = active_[upos];
@@ -205,28 +225,28 @@ void Solver::drop_from_factorisation(Eigen::Index pos) {
       r_(k, t) = c * rk + s * rk1;
       r_(k + 1, t) = -s * rk + c * rk1;
     }
-    rotate_columns(j_, k, k + 1, c, s);
+    rotate_columns(v_, k, k + 1, c, s);
   }
 }
 
 // Minimiser of the QP with the active constraints as equalities and its multipliers, from the factorisation:
-// with x = J y, y1 = R^-T b_W, y2 = -J2' f, and u = R^-1 (y1 + J1' f).
+// g = L^-1 f, y1 = R^-T b_W, x = L^-T (V (V'g + y1) - g), u = R^-1 (y1 + V'g).
 void Solver::equality_solution(const Problem& p) {
-  tmp_n_.noalias() = j_.transpose() * p.f;
-  for (Eigen::Index i = 0; i < q_; ++i) {
-    const int id = active_[static_cast<std::size_t>(i)];
-    const Eigen::Index k = id / 2;
-    const bool upper = (id & 1) != 0;
-    const double bound = k < n_ ? (upper ? p.ub(k) : p.lb(k)) : (upper ? p.u(k - n_) : p.l(k - n_));
-    rr_(i) = upper ? -bound : bound;
+  tmp_n_ = p.f;
+  l_.triangularView<Eigen::Lower>().solveInPlace(tmp_n_);
+  w_ = -tmp_n_;
+  if (q_ > 0) {
+    for (Eigen::Index i = 0; i < q_; ++i) rr_(i) = rhs(p, active_[static_cast<std::size_t>(i)]);
+    const auto rq = r_.topLeftCorner(q_, q_).triangularView<Eigen::Upper>();
+    rq.transpose().solveInPlace(rr_.head(q_));
+    const auto v1 = v_.leftCols(q_);
+    tmp_q_.head(q_).noalias() = v1.transpose() * tmp_n_;
+    mult_.head(q_) = rr_.head(q_) + tmp_q_.head(q_);
+    w_.noalias() += v1 * mult_.head(q_);
+    rq.solveInPlace(mult_.head(q_));
   }
-  const auto rq = r_.topLeftCorner(q_, q_).triangularView<Eigen::Upper>();
-  rq.transpose().solveInPlace(rr_.head(q_));
-  z_.head(q_) = rr_.head(q_);
-  z_.tail(n_ - q_) = -tmp_n_.tail(n_ - q_);
-  x_.noalias() = j_ * z_;
-  mult_.head(q_) = rr_.head(q_) + tmp_n_.head(q_);
-  rq.solveInPlace(mult_.head(q_));
+  l_.triangularView<Eigen::Lower>().transpose().solveInPlace(w_);
+  x_ = w_;
 }
 
 void Solver::collect_warm_start(const Problem& p, const WarmStart& w) {
@@ -273,14 +293,9 @@ void Solver::add_warm_set(const Problem& p) {
   const double tol_rank2 = settings_.tol_rank * settings_.tol_rank;
   auto try_add = [&](int id, bool equality) {
     if (q_ >= n_) return;
-    load_normal(p, id);
-    const Eigen::Index nq = n_ - q_;
-    if (!(d_.tail(nq).squaredNorm() > tol_rank2 * d_.squaredNorm())) return;
-    active_[static_cast<std::size_t>(q_)] = id;
-    active_is_eq_[static_cast<std::size_t>(q_)] = equality ? 1 : 0;
-    is_active_[static_cast<std::size_t>(id)] = 1;
-    if (equality) is_active_[static_cast<std::size_t>(id ^ 1)] = 1;
-    add_to_factorisation();
+    const double norm2 = project_normal(p, id);
+    const double rho2 = w_.squaredNorm();
+    if (rho2 > tol_rank2 * norm2) add_to_factorisation(id, equality, std::sqrt(rho2));
   };
   for (Eigen::Index k = 0; k < n_ + m_; ++k) {
     if (is_equality(p, k)) try_add(static_cast<int>(2 * k), true);
@@ -338,9 +353,9 @@ Status Solver::dual_iterations(const Problem& p) {
     double s_p = slack(p, p_id);
     for (;;) {
       if (iterations_ >= settings_.max_iterations) return Status::kMaxIterations;
-      load_normal(p, p_id);
-      const Eigen::Index nq = n_ - q_;
-      z_.noalias() = j_.rightCols(nq) * d_.tail(nq);
+      const double norm2 = project_normal(p, p_id);
+      const double rho2 = w_.squaredNorm();
+      const bool full_possible = q_ < n_ && rho2 > tol_rank2 * norm2;
       rr_.head(q_) = d_.head(q_);
       r_.topLeftCorner(q_, q_).triangularView<Eigen::Upper>().solveInPlace(rr_.head(q_));
       double t1 = kInf;
@@ -354,20 +369,19 @@ Status Solver::dual_iterations(const Problem& p) {
           }
         }
       }
-      const double d2 = d_.tail(nq).squaredNorm();
-      const bool full_possible = nq > 0 && d2 > tol_rank2 * d_.squaredNorm();
       if (!full_possible && block < 0) return Status::kInfeasible;
       ++iterations_;
-      const double t2 = full_possible ? -s_p / d2 : kInf;
+      const double t2 = full_possible ? -s_p / rho2 : kInf;
       const double t = std::min(t1, t2);
-      if (full_possible) x_ += t * z_;
+      if (full_possible) {
+        z_ = w_;  // primal direction H^-1 np - J1 d = L^-T w
+        l_.triangularView<Eigen::Lower>().transpose().solveInPlace(z_);
+        x_ += t * z_;
+      }
       mult_.head(q_) -= t * rr_.head(q_);
       u_plus += t;
       if (full_possible && t2 <= t1) {
-        active_[static_cast<std::size_t>(q_)] = p_id;
-        active_is_eq_[static_cast<std::size_t>(q_)] = 0;
-        is_active_[static_cast<std::size_t>(p_id)] = 1;
-        add_to_factorisation();
+        add_to_factorisation(p_id, false, std::sqrt(rho2));
         mult_(q_ - 1) = u_plus;
         break;
       }
@@ -377,12 +391,13 @@ Status Solver::dual_iterations(const Problem& p) {
   }
 }
 
-void Solver::finish(const Problem& p, Status status) {
+void Solver::finish(const Problem& p, Status status, bool ax_is_current) {
   solution_.x = x_;
   solution_.y.setZero();
   solution_.z.setZero();
   std::fill(solution_.bound_state.begin(), solution_.bound_state.end(), ActiveState::kInactive);
   std::fill(solution_.row_state.begin(), solution_.row_state.end(), ActiveState::kInactive);
+  d_.setZero();  // A'y, summed over the active rows only
   for (Eigen::Index i = 0; i < q_; ++i) {
     const auto ui = static_cast<std::size_t>(i);
     const int id = active_[ui];
@@ -397,18 +412,18 @@ void Solver::finish(const Problem& p, Status status) {
     } else {
       solution_.y(k - n_) += dual;
       solution_.row_state[static_cast<std::size_t>(k - n_)] = state;
+      d_ += dual * p.a.row(k - n_).transpose();
     }
   }
   tmp_n_.noalias() = p.h * x_;
   const double objective = 0.5 * x_.dot(tmp_n_) + p.f.dot(x_);
-  d_.noalias() = p.a.transpose() * solution_.y;
   const double scale = 1.0 + tmp_n_.lpNorm<Eigen::Infinity>() + p.f.lpNorm<Eigen::Infinity>() +
                        d_.lpNorm<Eigen::Infinity>() + solution_.z.lpNorm<Eigen::Infinity>();
   tmp_n_ += p.f + d_ + solution_.z;
   const double dual_residual = tmp_n_.lpNorm<Eigen::Infinity>();
   double violation = 0.0;
   for (Eigen::Index k = 0; k < n_; ++k) violation = std::max({violation, p.lb(k) - x_(k), x_(k) - p.ub(k)});
-  if (m_ > 0) ax_.noalias() = p.a * x_;
+  if (m_ > 0 && !ax_is_current) ax_.noalias() = p.a * x_;
   for (Eigen::Index i = 0; i < m_; ++i) violation = std::max({violation, p.l(i) - ax_(i), ax_(i) - p.u(i)});
   if (status == Status::kSolved && dual_residual > settings_.tol_dual * scale) status = Status::kInaccurate;
   info_.status = status;
@@ -423,17 +438,14 @@ Error Solver::solve(const Problem& p, const WarmStart& w) {
   if (!set_up_) return Error::kNotSetUp;
   if (const Error e = check(p, w); e != Error::kOk) return e;
   if (!factorise(p)) return Error::kNotPositiveDefinite;
-  if (m_ > 0) {
-    inv_row_norm_ = p.a.rowwise().norm();
-    for (Eigen::Index i = 0; i < m_; ++i) inv_row_norm_(i) = inv_row_norm_(i) > 0.0 ? 1.0 / inv_row_norm_(i) : 1.0;
-  }
+  if (m_ > 0) row_norms(p);
   collect_warm_start(p, w);
   q_ = 0;
   iterations_ = 0;
   std::fill(is_active_.begin(), is_active_.end(), 0);
   add_warm_set(p);
   const Status status = iterations_ >= settings_.max_iterations ? Status::kMaxIterations : dual_iterations(p);
-  finish(p, status);
+  finish(p, status, status == Status::kSolved);
   if (recorder_ != nullptr) {
     WarmStart copy;
     if (warm_has_x_) copy.x = &warm_x_copy_;

@@ -42,16 +42,18 @@ class Solver {
   // One side of one constraint: id = 2 * k + side, k < n a bound, k >= n the row k - n; side 0 lower, 1 upper.
   // As a GI constraint it reads  sign * (a_k' x) >= sign * bound,  sign = +1 lower / -1 upper.
   [[nodiscard]] double slack(const Problem& p, int id) const;
-  void load_normal(const Problem& p, int id);
+  [[nodiscard]] double rhs(const Problem& p, int id) const;
+  double project_normal(const Problem& p, int id);
   Error check(const Problem& p, const WarmStart& w) const;
   bool factorise(const Problem& p);
+  void row_norms(const Problem& p);
   void collect_warm_start(const Problem& p, const WarmStart& w);
   void add_warm_set(const Problem& p);
   void equality_solution(const Problem& p);
-  void add_to_factorisation();
+  void add_to_factorisation(int id, bool equality, double rho);
   void drop_from_factorisation(Eigen::Index pos);
   Status dual_iterations(const Problem& p);
-  void finish(const Problem& p, Status status);
+  void finish(const Problem& p, Status status, bool ax_is_current);
   [[nodiscard]] bool is_equality(const Problem& p, Eigen::Index k) const;
 
   Settings settings_;
@@ -60,9 +62,11 @@ class Solver {
   bool set_up_ = false;
   int iterations_ = 0;
 
-  // Factorisation: H = L L', J = L^-T then J' N = [R; 0] for the active normals N (Goldfarb & Idnani 1983, sec. 4).
+  // Factorisation (range-space form of Goldfarb & Idnani's J = L^-T Q): H = L L', and for the q active normals N,
+  // L^-1 N = V R with V (n x q, orthonormal columns) and R (q x q upper triangular). Their J1 is L^-T V; J2 is
+  // never formed (J2 J2' = H^-1 - J1 J1'), so an add costs two triangular solves and O(nq), not O(n^2) rotations.
   Eigen::MatrixXd l_;
-  Eigen::MatrixXd j_;
+  Eigen::MatrixXd v_;
   Eigen::MatrixXd r_;
   Eigen::Index q_ = 0;                  // active set size
   std::vector<int> active_;             // id of the constraint in R column i
@@ -70,11 +74,12 @@ class Solver {
   std::vector<char> is_active_;         // per id (2 (n + m))
   Eigen::VectorXd mult_;                // multipliers of the active set (n + 1)
   Eigen::VectorXd x_;
-  Eigen::VectorXd np_;                  // normal of the constraint being added
-  Eigen::VectorXd d_;                   // J' np
+  Eigen::VectorXd w_;                   // L^-1 np, then its component orthogonal to V
+  Eigen::VectorXd d_;                   // V' L^-1 np (the new column of R)
   Eigen::VectorXd z_;                   // primal step direction
-  Eigen::VectorXd rr_;                  // dual step direction R^-1 d1
+  Eigen::VectorXd rr_;                  // dual step direction R^-1 d
   Eigen::VectorXd tmp_n_;
+  Eigen::VectorXd tmp_q_;
   Eigen::VectorXd ax_;                  // A x
   Eigen::VectorXd inv_row_norm_;        // 1 / ||a_i|| (1 for a zero row)
   std::vector<int> warm_ids_;           // warm-start guess, copied before anything is written
