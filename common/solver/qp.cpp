@@ -138,21 +138,26 @@ Error Solver::check(const Problem& p, const WarmStart& w) const {
     return Error::kDimensionMismatch;
   }
   if (!settings_.check_data) return Error::kOk;
-  if (!p.h.allFinite() || !p.f.allFinite() || !p.a.allFinite()) return Error::kNonFiniteData;
-  if ((w.x != nullptr && !w.x->allFinite())) return Error::kNonFiniteData;
-  if (p.l.hasNaN() || p.u.hasNaN() || p.lb.hasNaN() || p.ub.hasNaN()) return Error::kNonFiniteData;
+  // x * 0 is NaN exactly when x is inf or NaN: one vectorised reduction per array.
+  auto finite = [](const auto& m) { return (m.array() * 0.0).sum() == 0.0; };
+  if (!finite(p.h) || !finite(p.f) || !finite(p.a)) return Error::kNonFiniteData;
+  if (w.x != nullptr && !finite(*w.x)) return Error::kNonFiniteData;
+  // !(lo <= hi) also catches NaN; infinities are allowed except on the wrong side.
+  auto bounds_error = [](double lo, double hi) {
+    if (std::isnan(lo) || std::isnan(hi)) return Error::kNonFiniteData;
+    return Error::kInvalidBounds;
+  };
   for (Eigen::Index i = 0; i < m_; ++i) {
-    if (p.l(i) > p.u(i) || p.l(i) == kInf || p.u(i) == -kInf) return Error::kInvalidBounds;
+    if (!(p.l(i) <= p.u(i)) || p.l(i) == kInf || p.u(i) == -kInf) return bounds_error(p.l(i), p.u(i));
   }
   for (Eigen::Index i = 0; i < n_; ++i) {
-    if (p.lb(i) > p.ub(i) || p.lb(i) == kInf || p.ub(i) == -kInf) return Error::kInvalidBounds;
+    if (!(p.lb(i) <= p.ub(i)) || p.lb(i) == kInf || p.ub(i) == -kInf) return bounds_error(p.lb(i), p.ub(i));
   }
-  const double tol = settings_.tol_symmetry * p.h.cwiseAbs().maxCoeff();
+  double asymmetry = 0.0;
   for (Eigen::Index c = 0; c < n_; ++c) {
-    for (Eigen::Index r = c + 1; r < n_; ++r) {
-      if (std::abs(p.h(r, c) - p.h(c, r)) > tol) return Error::kNotSymmetric;
-    }
+    for (Eigen::Index r = c + 1; r < n_; ++r) asymmetry = std::max(asymmetry, std::abs(p.h(r, c) - p.h(c, r)));
   }
+  if (asymmetry > settings_.tol_symmetry * p.h.cwiseAbs().maxCoeff()) return Error::kNotSymmetric;
   return Error::kOk;
 }
 
@@ -174,12 +179,14 @@ bool Solver::factorise(const Problem& p) {
   return true;
 }
 
-void Solver::row_norms(const Problem& p) {
-  inv_row_norm_.setZero();
-  for (Eigen::Index c = 0; c < n_; ++c) inv_row_norm_ += p.a.col(c).cwiseAbs2();
-  for (Eigen::Index i = 0; i < m_; ++i) {
-    inv_row_norm_(i) = inv_row_norm_(i) > 0.0 ? 1.0 / std::sqrt(inv_row_norm_(i)) : 1.0;
+// 1 / ||a_i||, computed on first use in a solve (most rows are never violated) and cached; 1 for a zero row.
+double Solver::inv_row_norm(const Problem& p, Eigen::Index i) {
+  double& cached = inv_row_norm_(i);
+  if (cached < 0.0) {
+    const double norm = p.a.row(i).norm();
+    cached = norm > 0.0 ? 1.0 / norm : 1.0;
   }
+  return cached;
 }
 
 // Appends constraint id, whose projection is in d_ (q entries) and w_ (norm rho): R gets the column [d; rho], V the
@@ -283,7 +290,9 @@ void Solver::collect_warm_start(const Problem& p, const WarmStart& w) {
   };
   for (Eigen::Index k = 0; k < n_; ++k) guess(k, warm_x_copy_(k), p.lb(k), p.ub(k), 1.0);
   ax_.noalias() = p.a * warm_x_copy_;
-  for (Eigen::Index i = 0; i < m_; ++i) guess(n_ + i, ax_(i), p.l(i), p.u(i), inv_row_norm_(i));
+  for (Eigen::Index i = 0; i < m_; ++i) {
+    if (std::isfinite(p.l(i)) || std::isfinite(p.u(i))) guess(n_ + i, ax_(i), p.l(i), p.u(i), inv_row_norm(p, i));
+  }
 }
 
 // Equalities first (never dropped), then the warm-start guess; linearly dependent ones are skipped. Then the
@@ -346,7 +355,10 @@ Status Solver::dual_iterations(const Problem& p) {
       }
     };
     for (Eigen::Index k = 0; k < n_; ++k) consider(k, x_(k), p.lb(k), p.ub(k), 1.0);
-    for (Eigen::Index i = 0; i < m_; ++i) consider(n_ + i, ax_(i), p.l(i), p.u(i), inv_row_norm_(i));
+    for (Eigen::Index i = 0; i < m_; ++i) {
+      // Only rows with a negative slack need their norm (the comparison is on the distance to the plane).
+      if (ax_(i) < p.l(i) || ax_(i) > p.u(i)) consider(n_ + i, ax_(i), p.l(i), p.u(i), inv_row_norm(p, i));
+    }
     if (p_id < 0) return Status::kSolved;
 
     double u_plus = 0.0;
@@ -438,7 +450,7 @@ Error Solver::solve(const Problem& p, const WarmStart& w) {
   if (!set_up_) return Error::kNotSetUp;
   if (const Error e = check(p, w); e != Error::kOk) return e;
   if (!factorise(p)) return Error::kNotPositiveDefinite;
-  if (m_ > 0) row_norms(p);
+  inv_row_norm_.setConstant(-1.0);
   collect_warm_start(p, w);
   q_ = 0;
   iterations_ = 0;

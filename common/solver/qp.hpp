@@ -46,7 +46,7 @@ class Solver {
   double project_normal(const Problem& p, int id);
   Error check(const Problem& p, const WarmStart& w) const;
   bool factorise(const Problem& p);
-  void row_norms(const Problem& p);
+  double inv_row_norm(const Problem& p, Eigen::Index i);
   void collect_warm_start(const Problem& p, const WarmStart& w);
   void add_warm_set(const Problem& p);
   void equality_solution(const Problem& p);
@@ -81,7 +81,7 @@ class Solver {
   Eigen::VectorXd tmp_n_;
   Eigen::VectorXd tmp_q_;
   Eigen::VectorXd ax_;                  // A x
-  Eigen::VectorXd inv_row_norm_;        // 1 / ||a_i|| (1 for a zero row)
+  Eigen::VectorXd inv_row_norm_;        // 1 / ||a_i|| (1 for a zero row), -1 until first needed in a solve
   std::vector<int> warm_ids_;           // warm-start guess, copied before anything is written
   Eigen::Index warm_count_ = 0;
 
