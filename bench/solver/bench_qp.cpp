@@ -59,13 +59,15 @@ void report(benchmark::State& state, const std::vector<double>& ours_s, const st
 }
 
 // The MPC loop: each step the family moves on, the warm start is the shifted previous solution (or none).
-void run_mpc(benchmark::State& state, bool warm) {
+void run_mpc(benchmark::State& state, bool warm, bool check_data = true) {
   const int facets = static_cast<int>(state.range(0));
   MpcQpFamily family(facets, 42);
   const Eigen::Index n = MpcQpFamily::kN;
   const Eigen::Index m = family.rows();
   Solver solver;
-  if (solver.setup(n, m) != Error::kOk) {
+  Settings settings;
+  settings.check_data = check_data;
+  if (solver.setup(n, m, settings) != Error::kOk) {
     state.SkipWithError("setup failed");
     return;
   }
@@ -115,6 +117,7 @@ void run_mpc(benchmark::State& state, bool warm) {
 
 void BM_MpcWarm(benchmark::State& state) { run_mpc(state, true); }
 void BM_MpcCold(benchmark::State& state) { run_mpc(state, false); }
+void BM_MpcWarmNoDataCheck(benchmark::State& state) { run_mpc(state, true, false); }
 
 // Random dense QPs (random_qp.hpp): cold, and warm from the solution of a neighbour (cost perturbed).
 void run_random(benchmark::State& state, bool warm) {
@@ -174,6 +177,12 @@ void BM_RandomCold(benchmark::State& state) { run_random(state, false); }
 void BM_RandomWarm(benchmark::State& state) { run_random(state, true); }
 
 BENCHMARK(BM_MpcWarm)->Arg(4)->Arg(8)->Iterations(kMpcSteps)->UseManualTime()->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_MpcWarmNoDataCheck)
+    ->Arg(4)
+    ->Arg(8)
+    ->Iterations(kMpcSteps)
+    ->UseManualTime()
+    ->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_MpcCold)->Arg(4)->Arg(8)->Iterations(kMpcSteps)->UseManualTime()->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_RandomCold)
     ->Args({48, 100})
