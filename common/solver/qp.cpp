@@ -1,16 +1,20 @@
 // Goldfarb-Idnani dual active-set method (D. Goldfarb, A. Idnani, "A numerically stable dual method for solving
-// strictly convex quadratic programs", Math. Programming 27, 1983), with the J = L^-T / QR-of-J'N factorisation of
-// their section 4 updated by Givens rotations, and a warm start from a guessed active set.
+// strictly convex quadratic programs", Math. Programming 27, 1983) in range-space form: with H = L L' and the active
+// normals N, L^-1 N = V R (V orthonormal columns, R upper triangular) so that their J1 = L^-T V and
+// J2 J2' = H^-1 - J1 J1'. Adds append a Gram-Schmidt column (re-orthogonalised once when needed), drops use Givens
+// rotations on R and V. Warm start from a guessed active set.
 //
-// Why this algorithm (measured on this machine, see docs/qp-solver.md for the full numbers and the command):
-//  - H and A change every control step, so any method refactorises every step; for n = 48 one Cholesky plus
-//    J = L^-T costs ~2 us, and every active-set change is then O(n^2) (a Givens sweep), with no KKT refactorisation.
-//  - The dual method starts from the unconstrained minimum (always dual feasible), so it needs no phase-1 and a
-//    warm start is just "add the previous active set, drop negative multipliers": on the MPC family (n = 48,
-//    m = 96..192) that is ~7 us median / ~13 us p99 including the factorisation, against ~2-3 ms for Ipopt on the
-//    same QPs. ADMM / interior point need tens of iterations of O(n^2..n^3) each at 1e-8 accuracy; an interior point
-//    would cost several factorisations of an n x n matrix per solve, already more than our whole solve.
-//  - Infeasibility is detected exactly (a violated constraint that no dual step can reach), degenerate / redundant
+// Why this algorithm (measured on this 2-core machine while it was shared, load average 5-10; docs/qp-solver.md):
+//  - H and A change every control step, so every method refactorises every step. A dual active-set method needs one
+//    Cholesky of H (n = 48: ~4 us here) and then O(n^2 + nq) per active-set change, no KKT refactorisation and no
+//    phase 1: the unconstrained minimum is always dual feasible, so the warm start is simply "make the previous
+//    (shifted) active set active, drop negative multipliers", usually followed by 0-1 iterations in the MPC.
+//  - Measured, MPC family n = 48, m = 96, warm-started (bench_solver BM_MpcWarm/4): the textbook form with an
+//    explicit J = L^-T updated by Givens rotations gave 56 us median wall time; the range-space form used here
+//    (L^-1 N = V R, J2 never formed) gives ~20 us median wall / ~13 us CPU best-of-5, and Ipopt (interior point,
+//    MUMPS, same QPs) ~40 ms median, i.e. ~2000x slower. Not implemented, estimated: a dense interior point needs
+//    10-30 factorisations per solve (each ~ our whole solve), ADMM hundreds of O(n^2 + mn) iterations for 1e-8.
+//  - Infeasibility is detected exactly (a violated constraint that no dual step can reach), redundant / dependent
 //    constraints are skipped by the rank test, and every add / drop counts against max_iterations.
 #include "solver/qp.hpp"
 
