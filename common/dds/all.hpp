@@ -1,0 +1,11 @@
+// Umbrella header of the ev4wd DDS layer (common/dds). See docs/dds.md.
+#pragma once
+
+#include "dds/endpoint.hpp"
+#include "dds/entity.hpp"
+#include "dds/error.hpp"
+#include "dds/listener.hpp"
+#include "dds/qos.hpp"
+#include "dds/staleness.hpp"
+#include "dds/topics.hpp"
+#include "dds/writer_monitor.hpp"

@@ -1,0 +1,84 @@
+#include "dds/qos.hpp"
+
+#include <new>
+
+namespace ev4wd::dds {
+
+QosSpec qos_spec(TopicKind topic, Clock clock) noexcept {
+  const bool realtime = clock == Clock::kRealtime;
+  QosSpec s;
+  switch (topic) {
+    case TopicKind::kWheelCommand:
+    case TopicKind::kWheelState:
+    case TopicKind::kVehicleState:
+    case TopicKind::kMotionDemand:
+      // The four control-path topics, one sample per step (per wheel where keyed).
+      // - reliable: lockstep must never lose step k (it would deadlock the ring); in real time a retransmit on
+      //   loopback costs microseconds and, with depth 1, can never deliver anything older than the latest.
+      // - keep-last 1: only the newest sample has meaning. In lockstep there is never more than one unread
+      //   sample per instance (the producer waits for the consumer's answer before it publishes step k+1).
+      // - volatile: a sample from before a (re)start must never be acted on.
+      // - deadline: 5 periods in real time (a late input is a fault the reader reports); none in lockstep,
+      //   where a slow step is legitimate.
+      // - liveliness lease 50 ms (automatic): a killed process is noticed in ~50 ms instead of the 10 s
+      //   participant lease; WriterMonitor turns it into "which wheels are alive".
+      s.reliable = true;
+      s.history_depth = 1;
+      s.transient_local = false;
+      s.deadline_ns = realtime ? kControlDeadline_ns : DDS_INFINITY;
+      s.liveliness_lease_ns = kControlLivelinessLease_ns;
+      break;
+    case TopicKind::kAllocatorStatus:
+      // Telemetry for the spy and the logger, not read inside the control loop.
+      // - reliable keep-last 16: a logger that lags a few steps loses nothing, and the writer never blocks.
+      // - volatile, no deadline; lease 1 s: the allocator's death is noticed on WheelCommand (50 ms) by the
+      //   wheels, which go safe by themselves.
+      s.reliable = true;
+      s.history_depth = 16;
+      s.liveliness_lease_ns = DDS_SECS(1);
+      break;
+    case TopicKind::kRunControl:
+      // The launcher's commands. Reliable, keep-last 1, transient-local: a service that starts (or restarts)
+      // after RUN_PREPARE still sees the last command. No deadline, no lease (the launcher may idle).
+      s.reliable = true;
+      s.history_depth = 1;
+      s.transient_local = true;
+      break;
+    case TopicKind::kServiceStatus:
+      // One instance per service: the lockstep barrier (everyone READY) and the launcher's view of health.
+      // Reliable, keep-last 1 per instance, transient-local (a late launcher sees every service's state),
+      // lease 100 ms: the launcher needs to know a service died, not within one control period.
+      s.reliable = true;
+      s.history_depth = 1;
+      s.transient_local = true;
+      s.liveliness_lease_ns = DDS_MSECS(100);
+      break;
+  }
+  return s;
+}
+
+Qos::Qos() : qos_(dds_create_qos()) {
+  if (qos_ == nullptr) {
+    throw std::bad_alloc();
+  }
+}
+
+Qos::Qos(const QosSpec& spec) : Qos() {
+  dds_qset_reliability(qos_, spec.reliable ? DDS_RELIABILITY_RELIABLE : DDS_RELIABILITY_BEST_EFFORT,
+                       spec.max_blocking_ns);
+  if (spec.history_depth > 0) {
+    dds_qset_history(qos_, DDS_HISTORY_KEEP_LAST, spec.history_depth);
+  } else {
+    dds_qset_history(qos_, DDS_HISTORY_KEEP_ALL, DDS_LENGTH_UNLIMITED);
+  }
+  dds_qset_durability(qos_, spec.transient_local ? DDS_DURABILITY_TRANSIENT_LOCAL : DDS_DURABILITY_VOLATILE);
+  dds_qset_deadline(qos_, spec.deadline_ns);
+  dds_qset_liveliness(qos_, DDS_LIVELINESS_AUTOMATIC, spec.liveliness_lease_ns);
+}
+
+Qos& Qos::user_data(std::string_view identity) {
+  dds_qset_userdata(qos_, identity.data(), identity.size());
+  return *this;
+}
+
+}  // namespace ev4wd::dds

@@ -1,0 +1,69 @@
+// The QoS table: one row per topic, each field with its reason (the reasons are repeated in docs/dds.md).
+#pragma once
+
+#include <dds/dds.h>
+
+#include <cstdint>
+#include <string_view>
+#include <utility>
+
+namespace ev4wd::dds {
+
+/// Which clock a run uses: it changes deadlines (a lockstep step may legitimately take long, e.g. under a
+/// debugger or while the MPC solves a hard problem, so no deadline there).
+enum class Clock { kLockstep, kRealtime };
+
+/// The topics of idl/ev4wd.idl (plus the benchmark's ring topic, which mirrors WheelCommand's QoS).
+enum class TopicKind { kWheelCommand, kWheelState, kVehicleState, kMotionDemand, kAllocatorStatus, kRunControl,
+                       kServiceStatus };
+
+/// Plain data: what we set on topic, writer and reader alike (request == offer, so they always match).
+struct QosSpec {
+  bool reliable = true;
+  int32_t history_depth = 1;           // KEEP_LAST depth; <= 0 means KEEP_ALL
+  bool transient_local = false;        // else VOLATILE
+  dds_duration_t deadline_ns = DDS_INFINITY;
+  dds_duration_t liveliness_lease_ns = DDS_INFINITY;  // AUTOMATIC liveliness with this lease
+  dds_duration_t max_blocking_ns = DDS_MSECS(100);    // reliable write blocks at most this long when full
+};
+
+/// Liveliness lease of every control-path writer: a killed process is noticed within about this time (50 ms
+/// was measured to be noticed in 54 ms on this machine; the participant lease alone takes 10 s).
+inline constexpr dds_duration_t kControlLivelinessLease_ns = DDS_MSECS(50);
+/// Real-time deadline of the 1 kHz topics: five missed periods. Note: a missed deadline makes Cyclone 0.10 stop
+/// reporting the instance NOT_ALIVE when its writer dies, so loss of a wheel is detected by WriterMonitor
+/// (liveliness) and Staleness (steps), never by instance state.
+inline constexpr dds_duration_t kControlDeadline_ns = DDS_MSECS(5);
+
+/// The table. Reasons in qos.cpp and docs/dds.md.
+QosSpec qos_spec(TopicKind topic, Clock clock) noexcept;
+
+/// Owner of a dds_qos_t.
+class Qos {
+ public:
+  Qos();
+  explicit Qos(const QosSpec& spec);
+  ~Qos() {
+    if (qos_ != nullptr) {
+      dds_delete_qos(qos_);
+    }
+  }
+  Qos(const Qos&) = delete;
+  Qos& operator=(const Qos&) = delete;
+  Qos(Qos&& other) noexcept : qos_(std::exchange(other.qos_, nullptr)) {}
+  Qos& operator=(Qos&& other) noexcept {
+    std::swap(qos_, other.qos_);
+    return *this;
+  }
+
+  /// Writer identity, e.g. "wheel=fl": carried in USER_DATA so a reader knows who a matched writer is.
+  Qos& user_data(std::string_view identity);
+
+  [[nodiscard]] const dds_qos_t* get() const noexcept { return qos_; }
+  [[nodiscard]] dds_qos_t* get() noexcept { return qos_; }
+
+ private:
+  dds_qos_t* qos_;
+};
+
+}  // namespace ev4wd::dds

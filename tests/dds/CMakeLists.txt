@@ -1,0 +1,11 @@
+# DDS layer tests: one-process round trips, and two-process liveliness/shutdown tests with a helper executable.
+ev4wd_add_gtest(test_dds test_roundtrip.cpp test_two_process.cpp test_staleness.cpp)
+target_link_libraries(test_dds PRIVATE ev4wd_dds)
+
+# The helper the two-process tests start (fork/exec) and kill: publishes WheelState as one wheel.
+add_executable(ev4wd_dds_test_publisher dds_test_publisher.cpp)
+target_link_libraries(ev4wd_dds_test_publisher PRIVATE ev4wd_dds)
+ev4wd_target_defaults(ev4wd_dds_test_publisher)
+add_dependencies(test_dds ev4wd_dds_test_publisher)
+target_compile_definitions(test_dds PRIVATE
+  EV4WD_DDS_TEST_PUBLISHER="$<TARGET_FILE:ev4wd_dds_test_publisher>")
