@@ -54,6 +54,9 @@ struct Options {
   int depth = 1;
   dds_domainid_t domain = 0;
   int timeout_s = 120;
+  bool best_effort = false;
+  bool keyed_commands = false;  // vehicle: the allocator writes 4 keyed samples that every wheel receives
+  bool observer = true;         // vehicle: an 8th process reading the wheel states (spy / logger)
   std::string label;
 };
 
@@ -127,6 +130,7 @@ class Node {
   static QosSpec make_spec(const Options& o) {
     QosSpec s = qos_spec(TopicKind::kWheelCommand, Clock::kLockstep);  // the control-path row of the table
     s.history_depth = o.depth;
+    s.reliable = !o.best_effort;
     return s;
   }
 
@@ -146,10 +150,18 @@ class Node {
   void on_sample(const Sample& s) {
     last_rx_ns_.store(now_ns(), std::memory_order_relaxed);
     if (o_.node != 0) {
+      const bool is_wheel = o_.topology == Topology::kVehicle && o_.node >= 3 && o_.node <= 6;
+      if (is_wheel && o_.keyed_commands && s.mode != ev4wd_MODE_SAFE && s.wheel != w_.key) {
+        return;  // another wheel's command: received, deserialised and dropped (the cost of keyed commands)
+      }
       if (writer_) {
         Sample f = s;
         f.wheel = w_.key;
-        static_cast<void>(writer_.write(f));
+        const bool fan_out = o_.topology == Topology::kVehicle && o_.node == 2 && o_.keyed_commands;
+        for (unsigned short k = 0; k < (fan_out ? 4 : 1); ++k) {
+          f.wheel = fan_out ? k : w_.key;
+          static_cast<void>(writer_.write(f));
+        }
       }
       if (s.mode == ev4wd_MODE_SAFE) {
         done_.store(true, std::memory_order_release);
@@ -350,18 +362,25 @@ Options parse(int argc, char** argv) {
       o.domain = static_cast<dds_domainid_t>(std::strtoul(val().c_str(), nullptr, 10));
     } else if (a == "--timeout") {
       o.timeout_s = std::atoi(val().c_str());
+    } else if (a == "--best-effort") {
+      o.best_effort = true;
+    } else if (a == "--keyed-commands") {
+      o.keyed_commands = true;
+    } else if (a == "--no-observer") {
+      o.observer = false;
     } else if (a == "--label") {
       o.label = val();
     } else {
       std::fprintf(stderr,
                    "usage: %s [--mode waitset|listener|poll] [--topology ring|vehicle] [--nodes N] [--steps S]\n"
-                   "          [--warmup W] [--depth D] [--domain ID] [--timeout S] [--label TEXT]\n",
+                   "          [--warmup W] [--depth D] [--domain ID] [--timeout S] [--label TEXT]\n"
+                   "          [--best-effort] [--keyed-commands] [--no-observer]\n",
                    argv[0]);
       std::exit(2);
     }
   }
   if (o.topology == Topology::kVehicle) {
-    o.nodes = 8;
+    o.nodes = o.observer ? 8 : 7;
   }
   o.warmup = std::max<uint64_t>(o.warmup, 1);
   return o;
@@ -437,6 +456,15 @@ int main(int argc, char** argv) {
                                     std::to_string(o.depth), "--domain", std::to_string(o.domain),
                                     "--timeout", std::to_string(o.timeout_s), "--topology",
                                     o.topology == Topology::kVehicle ? "vehicle" : "ring"};
+      if (o.best_effort) {
+        args.emplace_back("--best-effort");
+      }
+      if (o.keyed_commands) {
+        args.emplace_back("--keyed-commands");
+      }
+      if (!o.observer) {
+        args.emplace_back("--no-observer");
+      }
       children.emplace_back(args);
     }
     Node node(o);
@@ -457,13 +485,13 @@ int main(int argc, char** argv) {
     std::printf(
         "RESULT label=%s topology=%s mode=%s depth=%d processes=%d hops=%d steps=%llu median_us=%.1f p90_us=%.1f "
         "p99_us=%.1f p999_us=%.1f max_us=%.1f mean_us=%.1f wall_per_step_us=%.1f per_hop_median_us=%.1f "
-        "retries=%llu status=%s\n",
+        "retries=%llu reliability=%s commands=%s status=%s\n",
         o.label.empty() ? "-" : o.label.c_str(), o.topology == Topology::kVehicle ? "vehicle" : "ring",
         mode_name(o.mode), o.depth, o.nodes, hops, static_cast<unsigned long long>(o.steps),
         percentile_us(m, 0.5), percentile_us(m, 0.9), percentile_us(m, 0.99), percentile_us(m, 0.999),
         m.empty() ? 0.0 : static_cast<double>(m.back()) / 1000.0, mean, wall_per_step_us,
         percentile_us(m, 0.5) / hops, static_cast<unsigned long long>(node.retries_measured()),
-        rc == 0 && children_ok ? "ok" : "incomplete");
+        o.best_effort ? "best-effort" : "reliable", o.keyed_commands ? "keyed" : "broadcast", rc == 0 && children_ok ? "ok" : "incomplete");
     return rc == 0 && children_ok ? 0 : 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "ev4wd_dds_ring: %s\n", e.what());
