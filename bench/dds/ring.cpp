@@ -4,6 +4,7 @@
 //   topology ring:    0 -> 1 -> ... -> N-1 -> 0                      (N hops per step)
 //   topology vehicle: plant(0) -> motion(1) -> allocator(2) -> wheels(3..6, in parallel) -> plant(0),
 //                     plus an observer(7) reading the wheel states   (4 hops per step, 8 processes)
+//                     --shared-wheels: the four wheels in one process (node 3), observer = node 4
 //
 // Wake-up schemes: waitset (waitset + read condition, the service's own thread), listener (on_data_available,
 // runs on Cyclone's receive thread), poll (take in a loop, sched_yield between empty takes).
@@ -57,6 +58,7 @@ struct Options {
   bool best_effort = false;
   bool keyed_commands = false;  // vehicle: the allocator writes 4 keyed samples that every wheel receives
   bool observer = true;         // vehicle: an 8th process reading the wheel states (spy / logger)
+  bool shared_wheels = false;   // vehicle: the 4 wheels in one process (4 keyed writes per step)
   std::string label;
 };
 
@@ -86,6 +88,11 @@ Wiring wiring(const Options& o) {
   if (o.topology == Topology::kRing) {
     w.in = "ev4wd_bench_ring_" + std::to_string(o.node);
     w.out = "ev4wd_bench_ring_" + std::to_string((o.node + 1) % o.nodes);
+    return w;
+  }
+  if (o.shared_wheels && o.node >= 3) {  // node 3: all four wheels; node 4: the observer
+    w.in = o.node == 3 ? "ev4wd_bench_c" : "ev4wd_bench_s";
+    w.out = o.node == 3 ? "ev4wd_bench_s" : "";
     return w;
   }
   switch (o.node) {
@@ -150,14 +157,16 @@ class Node {
   void on_sample(const Sample& s) {
     last_rx_ns_.store(now_ns(), std::memory_order_relaxed);
     if (o_.node != 0) {
-      const bool is_wheel = o_.topology == Topology::kVehicle && o_.node >= 3 && o_.node <= 6;
+      const bool is_wheel =
+          o_.topology == Topology::kVehicle && !o_.shared_wheels && o_.node >= 3 && o_.node <= 6;
       if (is_wheel && o_.keyed_commands && s.mode != ev4wd_MODE_SAFE && s.wheel != w_.key) {
         return;  // another wheel's command: received, deserialised and dropped (the cost of keyed commands)
       }
       if (writer_) {
         Sample f = s;
         f.wheel = w_.key;
-        const bool fan_out = o_.topology == Topology::kVehicle && o_.node == 2 && o_.keyed_commands;
+        const bool fan_out = o_.topology == Topology::kVehicle &&
+                             ((o_.node == 2 && o_.keyed_commands) || (o_.node == 3 && o_.shared_wheels));
         for (unsigned short k = 0; k < (fan_out ? 4 : 1); ++k) {
           f.wheel = fan_out ? k : w_.key;
           static_cast<void>(writer_.write(f));
@@ -366,6 +375,8 @@ Options parse(int argc, char** argv) {
       o.best_effort = true;
     } else if (a == "--keyed-commands") {
       o.keyed_commands = true;
+    } else if (a == "--shared-wheels") {
+      o.shared_wheels = true;
     } else if (a == "--no-observer") {
       o.observer = false;
     } else if (a == "--label") {
@@ -374,13 +385,13 @@ Options parse(int argc, char** argv) {
       std::fprintf(stderr,
                    "usage: %s [--mode waitset|listener|poll] [--topology ring|vehicle] [--nodes N] [--steps S]\n"
                    "          [--warmup W] [--depth D] [--domain ID] [--timeout S] [--label TEXT]\n"
-                   "          [--best-effort] [--keyed-commands] [--no-observer]\n",
+                   "          [--best-effort] [--keyed-commands] [--no-observer] [--shared-wheels]\n",
                    argv[0]);
       std::exit(2);
     }
   }
   if (o.topology == Topology::kVehicle) {
-    o.nodes = o.observer ? 8 : 7;
+    o.nodes = (o.shared_wheels ? 4 : 7) + (o.observer ? 1 : 0);
   }
   o.warmup = std::max<uint64_t>(o.warmup, 1);
   return o;
@@ -464,6 +475,9 @@ int main(int argc, char** argv) {
       }
       if (!o.observer) {
         args.emplace_back("--no-observer");
+      }
+      if (o.shared_wheels) {
+        args.emplace_back("--shared-wheels");
       }
       children.emplace_back(args);
     }

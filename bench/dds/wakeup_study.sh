@@ -39,6 +39,10 @@ configs=(
   "vehicle8-listener-keyedcmd|--topology vehicle --mode listener --depth 1 --keyed-commands"
   "vehicle7-listener-kl1|--topology vehicle --mode listener --depth 1 --no-observer"
   "vehicle7-waitset-kl1|--topology vehicle --mode waitset --depth 1 --no-observer"
+  "vehicle4sw-listener-kl1|--topology vehicle --mode listener --depth 1 --shared-wheels --no-observer"
+  "vehicle4sw-waitset-kl1|--topology vehicle --mode waitset --depth 1 --shared-wheels --no-observer"
+  "vehicle4sw-poll-kl1|--topology vehicle --mode poll --depth 1 --shared-wheels --no-observer"
+  "vehicle5sw-listener-kl1|--topology vehicle --mode listener --depth 1 --shared-wheels"
 )
 
 run_ddsperf() {  # $1 label, $2 trigger mode (listener|waitset)
@@ -67,8 +71,8 @@ done
 if [ "$full_steps" -gt 0 ]; then
   for c in "full-vehicle8-listener|--topology vehicle --mode listener --depth 1" \
            "full-vehicle7-listener|--topology vehicle --mode listener --depth 1 --no-observer" \
-           "full-ring4-listener|--topology ring --nodes 4 --mode listener --depth 1" \
-           "full-ring4-waitset|--topology ring --nodes 4 --mode waitset --depth 1"; do
+           "full-vehicle4sw-listener|--topology vehicle --mode listener --depth 1 --shared-wheels --no-observer" \
+           "full-vehicle4sw-waitset|--topology vehicle --mode waitset --depth 1 --shared-wheels --no-observer"; do
     label="${c%%|*}"
     args="${c#*|}"
     start=$(date +%s.%N)
