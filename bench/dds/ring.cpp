@@ -171,6 +171,7 @@ class Node {
           f.wheel = fan_out ? k : w_.key;
           static_cast<void>(writer_.write(f));
         }
+        writer_.flush();  // a no-op unless the configuration enables WriteBatch
       }
       if (s.mode == ev4wd_MODE_SAFE) {
         done_.store(true, std::memory_order_release);
@@ -199,6 +200,7 @@ class Node {
       stop.mode = ev4wd_MODE_SAFE;
       stop.step = expected_;
       static_cast<void>(writer_.write(stop));
+      writer_.flush();
       done_.store(true, std::memory_order_release);
       return;
     }
@@ -212,6 +214,7 @@ class Node {
     t_send_[k] = now_ns();
     s.stamp_ns = t_send_[k];
     static_cast<void>(writer_.write(s));
+    writer_.flush();
   }
 
   // Node 0: resend the current step if nothing came back for a while (only expected during warm-up, while

@@ -43,7 +43,22 @@ configs=(
   "vehicle4sw-waitset-kl1|--topology vehicle --mode waitset --depth 1 --shared-wheels --no-observer"
   "vehicle4sw-poll-kl1|--topology vehicle --mode poll --depth 1 --shared-wheels --no-observer"
   "vehicle5sw-listener-kl1|--topology vehicle --mode listener --depth 1 --shared-wheels"
+  "vehicle4sw-listener-batch|--topology vehicle --mode listener --depth 1 --shared-wheels --no-observer|single-host-batch"
+  "vehicle4sw-waitset-batch|--topology vehicle --mode waitset --depth 1 --shared-wheels --no-observer|single-host-batch"
+  "vehicle8-listener-batch|--topology vehicle --mode listener --depth 1|single-host-batch"
 )
+
+# "label|args[|config]": config is a file in deploy/cyclonedds/ (default single-host).
+run_ring() {  # $1 config line, $2 steps, $3 timeout
+  local label="${1%%|*}" rest="${1#*|}" args xml
+  args="${rest%%|*}"
+  xml="single-host"
+  [ "$rest" != "$args" ] && xml="${rest#*|}"
+  # shellcheck disable=SC2086
+  CYCLONEDDS_URI="file://$root/deploy/cyclonedds/$xml.xml" \
+    "$ring" $args --steps "$2" --warmup 2000 --domain "$domain" --timeout "$3" --label "$label" \
+    | grep '^RESULT' >> "$results" || echo "# $label failed" >> "$results"
+}
 
 run_ddsperf() {  # $1 label, $2 trigger mode (listener|waitset)
   local d=$((domain + 1)) pong_pid
@@ -60,11 +75,7 @@ for rep in $(seq 1 "$reps"); do
   run_ddsperf "listener" listener
   run_ddsperf "waitset" waitset
   for c in "${configs[@]}"; do
-    label="${c%%|*}"
-    args="${c#*|}"
-    # shellcheck disable=SC2086
-    "$ring" $args --steps "$steps" --warmup 2000 --domain "$domain" --timeout 120 --label "$label" \
-      | grep '^RESULT' >> "$results" || echo "# $label rep $rep failed" >> "$results"
+    run_ring "$c" "$steps" 120
   done
 done
 
@@ -72,13 +83,11 @@ if [ "$full_steps" -gt 0 ]; then
   for c in "full-vehicle8-listener|--topology vehicle --mode listener --depth 1" \
            "full-vehicle7-listener|--topology vehicle --mode listener --depth 1 --no-observer" \
            "full-vehicle4sw-listener|--topology vehicle --mode listener --depth 1 --shared-wheels --no-observer" \
-           "full-vehicle4sw-waitset|--topology vehicle --mode waitset --depth 1 --shared-wheels --no-observer"; do
+           "full-vehicle4sw-waitset|--topology vehicle --mode waitset --depth 1 --shared-wheels --no-observer" \
+           "full-vehicle4sw-listener-batch|--topology vehicle --mode listener --depth 1 --shared-wheels --no-observer|single-host-batch"; do
     label="${c%%|*}"
-    args="${c#*|}"
     start=$(date +%s.%N)
-    # shellcheck disable=SC2086
-    "$ring" $args --steps "$full_steps" --warmup 2000 --domain "$domain" --timeout 300 --label "$label" \
-      | grep '^RESULT' >> "$results" || echo "# $label failed" >> "$results"
+    run_ring "$c" "$full_steps" 300
     echo "WALL label=$label seconds=$(echo "$(date +%s.%N) - $start" | bc)" >> "$results"
   done
 fi

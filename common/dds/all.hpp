@@ -6,6 +6,7 @@
 #include "dds/error.hpp"
 #include "dds/listener.hpp"
 #include "dds/qos.hpp"
+#include "dds/shutdown.hpp"
 #include "dds/staleness.hpp"
 #include "dds/topics.hpp"
 #include "dds/writer_monitor.hpp"

@@ -47,6 +47,11 @@ class Writer : public Entity {
   /// Control path: serialises from `sample`, no allocation for our fixed-size types. >= 0 ok, < 0 return code.
   dds_return_t write(const T& sample) noexcept { return dds_write(handle(), &sample); }
 
+  /// Sends what this writer has batched. Only needed when the configuration enables Internal/WriteBatch
+  /// (deploy/cyclonedds/*-batch.xml): then a service writes all outputs of a step and flushes once, so several
+  /// samples to the same reader share one packet (and one wake-up of the receiver). Harmless otherwise.
+  void flush() noexcept { dds_write_flush(handle()); }
+
   /// Number of readers currently matched (for startup barriers); negative return code on error.
   [[nodiscard]] dds_return_t matched_readers() const noexcept {
     dds_publication_matched_status_t st{};

@@ -79,13 +79,13 @@ class ReadCondition : public Entity {
       : Entity(adopt(dds_create_readcondition(reader.handle(), mask), "dds_create_readcondition")) {}
 };
 
-/// A guard condition: set by the application (e.g. a SIGTERM handler or a stop request) to wake a waitset.
+/// A guard condition: set by the application (e.g. a stop request from another thread) to wake a waitset.
+/// Not for signal handlers (it takes a lock): there, set a flag (ShutdownSignal) and use a bounded wait.
 class GuardCondition : public Entity {
  public:
   GuardCondition() noexcept = default;
   explicit GuardCondition(const Participant& participant)
       : Entity(adopt(dds_create_guardcondition(participant.handle()), "dds_create_guardcondition")) {}
-  /// Async-signal-safe enough for our use: takes one Cyclone lock, no allocation.
   dds_return_t set(bool triggered = true) noexcept { return dds_set_guardcondition(handle(), triggered); }
   /// Reads and clears the trigger.
   bool take() noexcept {

@@ -2,18 +2,12 @@
 // Usage: ev4wd_dds_test_publisher DOMAIN WHEEL_INDEX [MAX_SECONDS]
 // Ends by itself after MAX_SECONDS (default 30), or cleanly on SIGTERM/SIGINT (entities deleted, so readers
 // see the writer leave at once). Exit code 0 on a clean end, 1 on a DDS error.
-#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
 
 #include "core/types.hpp"
 #include "dds/all.hpp"
-
-namespace {
-volatile std::sig_atomic_t g_stop = 0;
-void on_signal(int) { g_stop = 1; }
-}  // namespace
 
 int main(int argc, char** argv) {
   if (argc < 3) {
@@ -23,8 +17,7 @@ int main(int argc, char** argv) {
   const auto domain = static_cast<dds_domainid_t>(std::strtoul(argv[1], nullptr, 10));
   const auto wheel = static_cast<unsigned short>(std::strtoul(argv[2], nullptr, 10) % ev4wd::kWheels);
   const long max_s = argc > 3 ? std::strtol(argv[3], nullptr, 10) : 30;
-  std::signal(SIGTERM, on_signal);
-  std::signal(SIGINT, on_signal);
+  const ev4wd::dds::ShutdownSignal shutdown;
   try {
     using namespace ev4wd::dds;
     Participant participant(domain);
@@ -34,7 +27,7 @@ int main(int argc, char** argv) {
     ev4wd_WheelState s{};
     s.wheel = wheel;
     const dds_time_t end = dds_time() + DDS_SECS(max_s);
-    while (g_stop == 0 && dds_time() < end) {
+    while (!shutdown.requested() && dds_time() < end) {
       s.stamp_ns = dds_time();
       if (writer.write(s) < 0) {
         return 1;

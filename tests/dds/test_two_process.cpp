@@ -69,6 +69,28 @@ TEST(DdsTwoProcess, KilledWheelIsReportedLostByTheLivelinessApi) {
   EXPECT_EQ(sub.monitor.alive_mask(wheels), 0U);
 }
 
+TEST(DdsTwoProcess, OnlyTheKilledWheelIsLostTheOthersStayAlive) {
+  Subscriber sub;
+  ChildProcess front_left = start_publisher(0);
+  ChildProcess rear_right = start_publisher(3);
+  ASSERT_TRUE(front_left.started() && rear_right.started());
+  const std::array<std::string_view, 4> wheels{"wheel=fl", "wheel=fr", "wheel=rl", "wheel=rr"};
+  ASSERT_TRUE(eventually([&] { return sub.monitor.alive_mask(wheels) == 0b1001U; }, kDiscoveryBound))
+      << "mask " << sub.monitor.alive_mask(wheels);
+
+  front_left.signal(SIGKILL);
+  ASSERT_TRUE(front_left.wait_for(5s).has_value());
+  EXPECT_TRUE(eventually([&] { return sub.monitor.alive_mask(wheels) == 0b1000U; }, kLossBound))
+      << "mask " << sub.monitor.alive_mask(wheels);
+  // The survivor keeps publishing and stays alive well past a lease.
+  std::this_thread::sleep_for(200ms);
+  EXPECT_TRUE(sub.monitor.is_alive("wheel=rr"));
+  EXPECT_TRUE(sub.received_from(3));
+  std::array<WriterInfo, WriterMonitor::kMaxWriters> table{};
+  const std::size_t n = sub.monitor.snapshot(table);
+  EXPECT_GE(n, 2U);
+}
+
 TEST(DdsTwoProcess, SigtermedWheelDeletesItsEntitiesAndLeaves) {
   Subscriber sub;
   ChildProcess pub = start_publisher(1);
