@@ -1,5 +1,5 @@
 # DDS layer tests: one-process round trips, and two-process liveliness/shutdown tests with a helper executable.
-ev4wd_add_gtest(test_dds test_roundtrip.cpp test_two_process.cpp test_staleness.cpp)
+ev4wd_add_gtest(test_dds test_roundtrip.cpp test_two_process.cpp test_staleness.cpp test_deploy.cpp)
 target_link_libraries(test_dds PRIVATE ev4wd_dds)
 
 # The helper the two-process tests start (fork/exec) and kill: publishes WheelState as one wheel.
@@ -8,4 +8,5 @@ target_link_libraries(ev4wd_dds_test_publisher PRIVATE ev4wd_dds)
 ev4wd_target_defaults(ev4wd_dds_test_publisher)
 add_dependencies(test_dds ev4wd_dds_test_publisher)
 target_compile_definitions(test_dds PRIVATE
-  EV4WD_DDS_TEST_PUBLISHER="$<TARGET_FILE:ev4wd_dds_test_publisher>")
+  EV4WD_DDS_TEST_PUBLISHER="$<TARGET_FILE:ev4wd_dds_test_publisher>"
+  EV4WD_DEPLOY_CYCLONEDDS_DIR="${PROJECT_SOURCE_DIR}/deploy/cyclonedds")
