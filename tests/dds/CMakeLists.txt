@@ -10,3 +10,7 @@ add_dependencies(test_dds ev4wd_dds_test_publisher)
 target_compile_definitions(test_dds PRIVATE
   EV4WD_DDS_TEST_PUBLISHER="$<TARGET_FILE:ev4wd_dds_test_publisher>"
   EV4WD_DEPLOY_CYCLONEDDS_DIR="${PROJECT_SOURCE_DIR}/deploy/cyclonedds")
+
+# No allocation on the control path: malloc is interposed, so this test has its own executable.
+ev4wd_add_gtest(test_dds_alloc test_no_alloc.cpp)
+target_link_libraries(test_dds_alloc PRIVATE ev4wd_dds)

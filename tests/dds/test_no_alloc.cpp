@@ -1,0 +1,95 @@
+// The control path does not allocate: after warm-up, write + take of a fixed-size sample makes no heap
+// allocation in the calling thread (malloc/calloc/realloc are interposed and counted in this thread only).
+// Its own executable, so the interposition touches no other test.
+#include <gtest/gtest.h>
+
+#include <cstddef>
+
+#include "dds/all.hpp"
+#include "test_domain.hpp"
+
+extern "C" {
+void* __libc_malloc(std::size_t);
+void* __libc_calloc(std::size_t, std::size_t);
+void* __libc_realloc(void*, std::size_t);
+void __libc_free(void*);
+}
+
+namespace {
+thread_local bool t_counting = false;
+thread_local long t_allocations = 0;
+}  // namespace
+
+extern "C" {
+void* malloc(std::size_t size) {
+  t_allocations += t_counting ? 1 : 0;
+  return __libc_malloc(size);
+}
+void* calloc(std::size_t count, std::size_t size) {
+  t_allocations += t_counting ? 1 : 0;
+  return __libc_calloc(count, size);
+}
+void* realloc(void* p, std::size_t size) {
+  t_allocations += t_counting ? 1 : 0;
+  return __libc_realloc(p, size);
+}
+void free(void* p) { __libc_free(p); }
+}
+
+namespace ev4wd::dds {
+namespace {
+
+constexpr int kWarmup = 1000;
+constexpr int kSamples = 10000;
+
+template <typename T>
+long allocations_per_write_take_loop() {
+  Participant participant(testing::private_domain());
+  Topic<T> topic(participant, Clock::kLockstep);
+  Reader<T> reader(participant, topic);
+  Writer<T> writer(participant, topic);
+  T sent{};
+  T received{};
+  for (int i = 0; i < kWarmup; ++i) {
+    sent.step = static_cast<unsigned long long>(i);
+    EXPECT_GE(writer.write(sent), 0);
+    EXPECT_EQ(reader.take_one(received), 1);
+  }
+  t_allocations = 0;
+  t_counting = true;
+  int failures = 0;
+  for (int i = 0; i < kSamples; ++i) {
+    sent.step = static_cast<unsigned long long>(i);
+    failures += writer.write(sent) < 0 ? 1 : 0;
+    failures += reader.take_one(received) != 1 ? 1 : 0;
+  }
+  t_counting = false;
+  EXPECT_EQ(failures, 0);
+  return t_allocations;
+}
+
+TEST(DdsNoAlloc, WriteAndTakeOfWheelStateDoNotAllocate) {
+  EXPECT_EQ(allocations_per_write_take_loop<ev4wd_WheelState>(), 0);
+}
+
+// Cyclone 0.10 pools serialised samples only up to 256 bytes (MAX_SIZE_FOR_POOL in its default serdata);
+// VehicleState is 288 bytes, so every write costs one malloc and one realloc inside Cyclone (take costs none).
+// This test pins the fact down; it fails (and should then be changed to 0) once VehicleState fits the pool.
+TEST(DdsNoAlloc, VehicleStateAbove256BytesCostsCycloneTwoAllocationsPerWrite) {
+  static_assert(sizeof(ev4wd_VehicleState) > 256);
+  EXPECT_EQ(allocations_per_write_take_loop<ev4wd_VehicleState>(), 2L * kSamples);
+}
+
+TEST(DdsNoAlloc, OtherControlPathTypesFitCyclonesSampleSizePool) {
+  static_assert(sizeof(ev4wd_WheelCommand) <= 256 && sizeof(ev4wd_WheelState) <= 256 &&
+                sizeof(ev4wd_MotionDemand) <= 256 && sizeof(ev4wd_AllocatorStatus) <= 256);
+  EXPECT_EQ(allocations_per_write_take_loop<ev4wd_MotionDemand>(), 0);
+  EXPECT_EQ(allocations_per_write_take_loop<ev4wd_AllocatorStatus>(), 0);
+}
+
+TEST(DdsNoAlloc, WriteAndTakeOfWheelCommandDoNotAllocate) {
+  EXPECT_EQ(allocations_per_write_take_loop<ev4wd_WheelCommand>(), 0);
+}
+
+}  // namespace
+}  // namespace ev4wd::dds
