@@ -508,7 +508,8 @@ int main(int argc, char** argv) {
         percentile_us(m, 0.5), percentile_us(m, 0.9), percentile_us(m, 0.99), percentile_us(m, 0.999),
         m.empty() ? 0.0 : static_cast<double>(m.back()) / 1000.0, mean, wall_per_step_us,
         percentile_us(m, 0.5) / hops, static_cast<unsigned long long>(node.retries_measured()),
-        o.best_effort ? "best-effort" : "reliable", o.keyed_commands ? "keyed" : "broadcast", rc == 0 && children_ok ? "ok" : "incomplete");
+        o.best_effort ? "best-effort" : "reliable", o.keyed_commands ? "keyed" : "broadcast",
+        rc == 0 && children_ok ? "ok" : "incomplete");
     return rc == 0 && children_ok ? 0 : 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "ev4wd_dds_ring: %s\n", e.what());

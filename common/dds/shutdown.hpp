@@ -24,7 +24,8 @@ class ShutdownSignal {
   static void request() noexcept { flag().store(true, std::memory_order_relaxed); }
 
   /// Sleeps up to `bound` in small slices; returns true as soon as shutdown was requested.
-  static bool wait_for(std::chrono::milliseconds bound, std::chrono::milliseconds slice = std::chrono::milliseconds(10)) {
+  static bool wait_for(std::chrono::milliseconds bound,
+                       std::chrono::milliseconds slice = std::chrono::milliseconds(10)) {
     const auto end = std::chrono::steady_clock::now() + bound;
     while (!requested() && std::chrono::steady_clock::now() < end) {
       std::this_thread::sleep_for(slice);
