@@ -4,6 +4,7 @@
 #include "alloc/even.hpp"
 #include "alloc/mpca_slip.hpp"
 #include "alloc/strategy.hpp"
+#include "alloc/twuo.hpp"
 
 namespace ev4wd {
 namespace {
@@ -27,6 +28,7 @@ const Entry kStrategies[] = {
     {"even", &make<EvenStrategy>},
     {"mpca-slip", &make_mpca<MpcaSlipStrategy::Mode::kCgmres>},
     {"mpca-slip-ipopt", &make_mpca<MpcaSlipStrategy::Mode::kIpopt>},      // offline converged reference
+    {"twuo", &make<TwuoStrategy>},
     {"mpca-slip-shadow", &make_mpca<MpcaSlipStrategy::Mode::kCgmresShadow>},  // C/GMRES + Ipopt alongside
 };
 
