@@ -72,6 +72,7 @@ void MpcaSlipStrategy::reset() {
   estimator_state_ = estimator_.initial_state();
   estimate_ = seed001::SlipEstimatorOutput{};
   initialised_ = false;
+  started_ = false;
   next_sample_step_ = 0;
   have_previous_sample_ = false;
   u_hold_.setZero();
@@ -239,15 +240,18 @@ AllocationOutput MpcaSlipStrategy::allocate(const AllocationInput& in) noexcept 
     } else if (mode_ == Mode::kIpopt) {
       if (!initialised_ || !horizon_feasible()) {
         initialise_horizon(t, x0);
-        reinit = initialised_;   // the first start is not a re-initialisation
+        reinit = started_;   // the first start is not a re-initialisation
         initialised_ = true;
+        started_ = true;
       }
     } else {
       if (!initialised_ || !horizon_feasible()) {
-        // Log barriers need a strictly feasible start: the domain moved past the warm start.
-        reinit = initialised_;
+        // Log barriers need a strictly feasible start: the domain moved past the warm start (or the box was
+        // collapsed, or the speed was too low, at the last sample).
+        reinit = started_;
         initialise_horizon(t, x0);
         initialised_ = true;
+        started_ = true;
       }
       const seed001::CgmresInfo info = solver_.update(t, x0);
       sample_.cgmres_status = info.status;

@@ -122,7 +122,8 @@ class MpcaSlipStrategy final : public AllocationStrategy {
   seed001::SlipEstimatorOutput estimate_;
   MpcaCgmres solver_;
   std::unique_ptr<MpcaIpoptReference> reference_;
-  bool initialised_ = false;
+  bool initialised_ = false;                   ///< the horizon holds a strictly feasible warm start
+  bool started_ = false;                       ///< C/GMRES has run since reset() (later starts are re-initialisations)
   std::uint64_t next_sample_step_ = 0;
   bool have_previous_sample_ = false;
   PerWheel<double> omega_prev_{};
