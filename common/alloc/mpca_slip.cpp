@@ -75,6 +75,7 @@ void MpcaSlipStrategy::reset() {
   started_ = false;
   next_sample_step_ = 0;
   have_previous_sample_ = false;
+  sample_pending_ = false;
   u_hold_.setZero();
   sample_ = MpcaSampleInfo{};
   last_safe_ = AllocationOutput{};
@@ -217,12 +218,14 @@ AllocationOutput MpcaSlipStrategy::allocate(const AllocationInput& in) noexcept 
       d.omega_dot_rad_s2[w] = have_previous_sample_ ? (in.wheels[w].omega_rad_s - omega_prev_[w]) / dt : 0.0;
       d.vx_centre_m_s[w] = e.vx_centre_m_s;
       d.ax_centre_m_s2[w] = have_previous_sample_ ? (e.vx_centre_m_s - vx_centre_prev_[w]) / dt : 0.0;
-      d.torque_prev_nm[w] = in.wheels[w].torque_nm;
+      // l_2 of eq. 21: T_i(t0 - dt), the torque commanded at the previous MPC sample (dt = 10 ms ago). Not the
+      // torque of the last 1 ms step: that already carries the eq. 25 follow-up of the demand since the sample,
+      // which would make l_2 pin the front torques and leave every demand change to the rear pair.
+      d.torque_prev_nm[w] = have_previous_sample_ ? torque_at_sample_nm_[w] : in.wheels[w].torque_nm;
       omega_prev_[w] = in.wheels[w].omega_rad_s;
       vx_centre_prev_[w] = e.vx_centre_m_s;
       x0[static_cast<int>(w)] = e.slip;
     }
-    have_previous_sample_ = true;
     d.mu = in.mu;
     d.total_torque_nm = total_torque_nm;
     d.yaw_moment_nm = in.mz_demand_nm;
@@ -312,6 +315,7 @@ AllocationOutput MpcaSlipStrategy::allocate(const AllocationInput& in) noexcept 
     sample_.cost = horizon_cost(t, x0, solver_.stacked_input());
     sample_.bounds = problem.bounds();
     sample_.sampled = true;
+    sample_pending_ = true;
     ++stats_.samples;
     next_sample_step_ = in.step + static_cast<std::uint64_t>(steps_per_sample_);
   }
@@ -321,6 +325,13 @@ AllocationOutput MpcaSlipStrategy::allocate(const AllocationInput& in) noexcept 
   const double half = 0.5 * total_torque_nm;
   const PerWheel<double> torque{u_hold_[0], u_hold_[1], half - yaw - u_hold_[0], half + yaw - u_hold_[1]};
   finish(in, torque, out);
+  if (sample_pending_) {
+    for (std::size_t w = 0; w < kWheels; ++w) {
+      torque_at_sample_nm_[w] = out.torque_planned_nm[w];
+    }
+    have_previous_sample_ = true;
+    sample_pending_ = false;
+  }
   last_safe_ = out;
   last_safe_.solved = false;
   last_safe_.solve_time_us = 0.0;

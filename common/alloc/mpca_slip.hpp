@@ -126,6 +126,8 @@ class MpcaSlipStrategy final : public AllocationStrategy {
   bool started_ = false;                       ///< C/GMRES has run since reset() (later starts are re-initialisations)
   std::uint64_t next_sample_step_ = 0;
   bool have_previous_sample_ = false;
+  bool sample_pending_ = false;
+  PerWheel<double> torque_at_sample_nm_{};     ///< commands of the previous MPC sample: T_i(t0 - dt) of eq. 21
   PerWheel<double> omega_prev_{};
   PerWheel<double> vx_centre_prev_{};
   Eigen::Vector2d u_hold_ = Eigen::Vector2d::Zero();
