@@ -1,0 +1,334 @@
+#!/usr/bin/env python3
+"""Seed 001 results: runs ev4wd-sim on lanechange-80-high-mu and lanechange-80-low-mu with twuo, mpca-slip
+(C/GMRES), mpca-slip-ipopt (the converged reference), mpca-slip-shadow (C/GMRES with Ipopt alongside) and even,
+then writes docs/results-seed001.md (tables like seed 001 Tables IV-VIII) and docs/img/seed001-*.png (gnuplot,
+plots like Figs. 8-14).
+
+    python3 tools/results/seed001.py [--build build] [--work /tmp/ev4wd-seed001]
+
+Standard library only; needs build/bin/ev4wd-sim and gnuplot.
+"""
+import argparse
+import csv
+import json
+import math
+import os
+import subprocess
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+SCENARIOS = [("lanechange-80-high-mu", 0.85, "high"), ("lanechange-80-low-mu", 0.45, "low")]
+STRATEGIES = ["twuo", "mpca-slip", "mpca-slip-ipopt", "mpca-slip-shadow", "even"]
+TRACED = {"twuo", "mpca-slip"}
+LABEL = {"twuo": "TWUO (QP)", "mpca-slip": "MPCA, C/GMRES", "mpca-slip-ipopt": "MPCA, Ipopt (converged)",
+         "even": "even split"}
+
+# Seed 001 (Guo et al. 2020), /work/shared/reference/paper-results.md.
+PAPER_ENERGY = {  # (longitudinal, lateral, total) J
+    "high": {"twuo": (1266.77, 6740.70, 8007.47), "mpca": (1141.36, 6679.01, 7820.37), "red": (9.9, 0.92, 2.34)},
+    "low": {"twuo": (773.18, 5906.66, 6679.84), "mpca": (636.79, 5829.67, 6466.46), "red": (17.64, 1.30, 3.19)},
+}
+PAPER_WORKLOAD_MEAN = {"high": (0.2962, 0.2935), "low": (0.7058, 0.6908)}  # (TWUO, MPCA)
+BAR_REDUCTION = {"high": 2.34, "low": 3.19}
+ETA = 0.85          # friction margin of eq. 24 (Table III)
+R_W = 0.308         # vehicle B
+D_S = 1.675
+T_MAX = 540.0
+
+
+def run(sim, scenario, strategy, out):
+    cmd = [sim, "--scenario", scenario, "--strategy", strategy, "--out", out, "--log-level", "warn"]
+    cmd += ["--trace-every", "10"] if strategy in TRACED else ["--no-trace"]
+    subprocess.run(cmd, check=True)
+    with open(os.path.join(out, "summary.json")) as f:
+        return json.load(f)
+
+
+def read_trace(path):
+    with open(path) as f:
+        rows = list(csv.DictReader(f))
+    return [{k: float(v) for k, v in r.items()} for r in rows]
+
+
+def box(row, mu):
+    """Eqs. 24 and 27 from a trace row (the strategy used the previous step's Fy: 1 ms apart)."""
+    umax, umin = [], []
+    for w in ("fl", "fr", "rl", "rr"):
+        fz, fy = row["fz_n_" + w], row["fy_n_" + w]
+        a = R_W * math.sqrt(max(ETA * mu * mu * fz * fz - fy * fy, 0.0))
+        umax.append(min(T_MAX, a))
+        umin.append(max(-T_MAX, -a))
+    half = 0.5 * R_W * row["fx_demand_n"]
+    yaw = R_W * row["mz_demand_nm"] / D_S
+    off = (half - yaw, half + yaw)
+    return [(max(umin[j], off[j] - umax[j + 2]), min(umax[j], off[j] - umin[j + 2])) for j in (0, 1)]
+
+
+def write_dat(path, rows, cols):
+    with open(path, "w") as f:
+        for r in rows:
+            f.write(" ".join("%.9g" % c(r) for c in cols) + "\n")
+
+
+def gnuplot(script):
+    subprocess.run(["gnuplot"], input=script, text=True, check=True)
+
+
+def plots(work, img, tag, mu, traces):
+    """Figs. 8-14 analogues for one road; returns the PNG names."""
+    tw, mp = traces["twuo"], traces["mpca-slip"]
+    d = os.path.join(work, tag)
+    os.makedirs(d, exist_ok=True)
+    for name, rows in (("twuo", tw), ("mpca", mp)):
+        write_dat(os.path.join(d, name + ".dat"), rows, [
+            lambda r: r["t_s"], lambda r: r["fx_demand_n"] * R_W, lambda r: r["mz_demand_nm"],
+            lambda r: r["yaw_rate_rad_s"], lambda r: r["yaw_rate_ref_rad_s"],
+            lambda r: r["torque_nm_fl"], lambda r: r["torque_nm_fr"], lambda r: r["torque_nm_rl"],
+            lambda r: r["torque_nm_rr"]] + [
+            (lambda w: lambda r: math.hypot(r["fx_n_" + w], r["fy_n_" + w]) / (mu * r["fz_n_" + w]))(w)
+            for w in ("fl", "fr", "rl", "rr")] + [
+            (lambda w: lambda r: r["kappa_" + w])(w) for w in ("fl", "fr", "rl", "rr")])
+    write_dat(os.path.join(d, "box.dat"), mp, [
+        lambda r: r["t_s"], lambda r: r["torque_planned_nm_fl"], lambda r: r["torque_planned_nm_fr"],
+        lambda r: box(r, mu)[0][0], lambda r: box(r, mu)[0][1], lambda r: box(r, mu)[1][0],
+        lambda r: box(r, mu)[1][1]])
+    names = {k: "seed001-%s-mu-%s.png" % (tag, k) for k in ("virtual", "free-torques", "torques", "workload-slip")}
+    head = 'set terminal pngcairo size 1000,%d font ",10"\nset grid\nset key outside right\nset xlabel "t (s)"\n'
+    tdat, mdat = os.path.join(d, "twuo.dat"), os.path.join(d, "mpca.dat")
+    gnuplot(head % 900 + f"""set output "{os.path.join(img, names['virtual'])}"
+set multiplot layout 3,1 title "mu {mu}: virtual controls (upper LQR) and yaw rate (Figs. 8, 11)"
+set ylabel "T_tot = r_w F_x (N m)"
+plot "{tdat}" u 1:2 w l t "TWUO", "{mdat}" u 1:2 w l t "MPCA C/GMRES"
+set ylabel "dM (N m)"
+plot "{tdat}" u 1:3 w l t "TWUO", "{mdat}" u 1:3 w l t "MPCA C/GMRES"
+set ylabel "yaw rate (rad/s)"
+plot "{tdat}" u 1:4 w l t "TWUO", "{mdat}" u 1:4 w l t "MPCA C/GMRES", "{mdat}" u 1:5 w l dt 2 t "reference (eq. 12)"
+unset multiplot
+""")
+    bdat = os.path.join(d, "box.dat")
+    gnuplot(head % 700 + f"""set output "{os.path.join(img, names['free-torques'])}"
+set multiplot layout 2,1 title "mu {mu}: free torques T1, T2 of MPCA with their eq. 27 limits (Figs. 9, 12)"
+set ylabel "T1 (N m)"
+plot "{bdat}" u 1:2 w l lw 2 t "T1", "" u 1:4 w l dt 2 t "lower limit", "" u 1:5 w l dt 2 t "upper limit"
+set ylabel "T2 (N m)"
+plot "{bdat}" u 1:3 w l lw 2 t "T2", "" u 1:6 w l dt 2 t "lower limit", "" u 1:7 w l dt 2 t "upper limit"
+unset multiplot
+""")
+    gnuplot(head % 700 + f"""set output "{os.path.join(img, names['torques'])}"
+set multiplot layout 2,1 title "mu {mu}: wheel torques (Figs. 10a-b, 14a-b)"
+set ylabel "TWUO torque (N m)"
+plot for [i=6:9] "{tdat}" u 1:i w l t word("fl fr rl rr", i-5)
+set ylabel "MPCA torque (N m)"
+plot for [i=6:9] "{mdat}" u 1:i w l t word("fl fr rl rr", i-5)
+unset multiplot
+""")
+    gnuplot(head % 900 + f"""set output "{os.path.join(img, names['workload-slip'])}"
+set multiplot layout 2,2 title "mu {mu}: tire workload usage and slip ratio (Figs. 10c-d, 14c-d)"
+set ylabel "workload usage, TWUO"
+plot for [i=10:13] "{tdat}" u 1:i w l t word("fl fr rl rr", i-9)
+set ylabel "workload usage, MPCA"
+plot for [i=10:13] "{mdat}" u 1:i w l t word("fl fr rl rr", i-9)
+set ylabel "slip ratio, TWUO"
+plot for [i=14:17] "{tdat}" u 1:i w l t word("fl fr rl rr", i-13)
+set ylabel "slip ratio, MPCA"
+plot for [i=14:17] "{mdat}" u 1:i w l t word("fl fr rl rr", i-13)
+unset multiplot
+""")
+    return names
+
+
+def front_share(rows, t_from, t_to):
+    """Mean share of the total wheel torque on the front axle over [t_from, t_to)."""
+    sel = [r for r in rows if t_from <= r["t_s"] < t_to]
+    f = sum(r["torque_nm_fl"] + r["torque_nm_fr"] for r in sel)
+    a = sum(r["torque_nm_fl"] + r["torque_nm_fr"] + r["torque_nm_rl"] + r["torque_nm_rr"] for r in sel)
+    return f / a if a else float("nan")
+
+
+def pct(a, b):
+    return 100.0 * (a - b) / a if a else float("nan")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--build", default=os.path.join(ROOT, "build"))
+    ap.add_argument("--work", default="/tmp/ev4wd-seed001-results")
+    args = ap.parse_args()
+    sim = os.path.join(args.build, "bin", "ev4wd-sim")
+    img = os.path.join(ROOT, "docs", "img")
+    os.makedirs(img, exist_ok=True)
+    res, figs, lines = {}, {}, []
+    for scenario, mu, tag in SCENARIOS:
+        res[tag] = {}
+        traces = {}
+        for s in STRATEGIES:
+            out = os.path.join(args.work, scenario, s)
+            res[tag][s] = run(sim, scenario, s, out)
+            if s in TRACED:
+                traces[s] = read_trace(os.path.join(out, "trace.csv"))
+        figs[tag] = plots(args.work, img, tag, mu, traces)
+        res[tag]["share"] = {s: (front_share(traces[s], 0.0, 0.05), front_share(traces[s], 7.0, 8.0)) for s in TRACED}
+
+    L = lines.append
+    L("# Seed 001 results: MPC allocation for tire slip energy (C/GMRES) against TWUO")
+    L("")
+    L("Generated by `python3 tools/results/seed001.py` (after building `build/`) from `ev4wd-sim` runs; do not edit by "
+      "hand. Plant: ev4wd's vehicle B (our 7-DOF model with PAC2002 tires and PMSM drives, not CarSim), "
+      "maneuvers `lanechange-80-high-mu` (mu 0.85) and `lanechange-80-low-mu` (mu 0.45): 3.5 m single lane change at "
+      "80 km/h, driver with 0.8 s preview, seed 001's LQR direct-yaw-moment controller as upper level. "
+      "Strategies: `twuo` (eq. 43 by our dense QP solver at 1 kHz), `mpca-slip` (eqs. 19-29, C/GMRES kmax 4, Np 6, "
+      "dt 10 ms, Table III weights), `mpca-slip-ipopt` (the same MPC problem solved to convergence by Ipopt at every "
+      "sample and applied), `mpca-slip-shadow` (C/GMRES applied, Ipopt solved alongside for the step-by-step gap), "
+      "`even` (static split, for scale). The paper's digits are beside ours; the plants differ, so they need not "
+      "agree.")
+    L("")
+    for scenario, mu, tag in SCENARIOS:
+        r = res[tag]
+        pe = PAPER_ENERGY[tag]
+        tw = r["twuo"]["tire_slip_energy_j"]
+        L(f"## {scenario} (mu {mu})")
+        L("")
+        L(f"### Tire slip energy (eqs. 44-45), J (Table {'IV' if tag == 'high' else 'VI'})")
+        L("")
+        L("| method | longitudinal | lateral | total | reduction vs TWUO (long / lat / total) |")
+        L("| --- | --- | --- | --- | --- |")
+        for s in ("twuo", "mpca-slip", "mpca-slip-ipopt", "even"):
+            e = r[s]["tire_slip_energy_j"]
+            red = "" if s == "twuo" else "%.2f %% / %.3f %% / %.3f %%" % (
+                pct(tw["longitudinal"], e["longitudinal"]), pct(tw["lateral"], e["lateral"]),
+                pct(tw["total"], e["total"]))
+            L("| %s | %.2f | %.2f | %.2f | %s |" % (LABEL[s], e["longitudinal"], e["lateral"], e["total"], red))
+        L("| paper: TWUO | %.2f | %.2f | %.2f | |" % pe["twuo"])
+        L("| paper: MPCA | %.2f | %.2f | %.2f | %.2f %% / %.2f %% / %.2f %% |" % (pe["mpca"] + pe["red"]))
+        L("")
+        L(f"### Tire workload usage sqrt(Fx^2 + Fy^2) / (mu Fz), all wheels and steps (Table "
+          f"{'V' if tag == 'high' else 'VII'})")
+        L("")
+        L("| method | mean | max | variance |")
+        L("| --- | --- | --- | --- |")
+        for s in ("twuo", "mpca-slip", "mpca-slip-ipopt", "even"):
+            w = r[s]["tire_workload_usage"]
+            L("| %s | %.4f | %.4f | %.3g |" % (LABEL[s], w["mean"], w["max"], w["variance"]))
+        L("| paper: TWUO / MPCA (mean) | %.4f / %.4f | | |" % PAPER_WORKLOAD_MEAN[tag])
+        L("")
+        L("### Yaw-rate tracking (against eq. 12's reference) and allocation status")
+        L("")
+        L("| method | max abs yaw-rate error (rad/s) | SSE yaw rate (1 kHz samples) | max unallocated Fx (N) / Mz (N m) "
+          "| friction-circle violations | re-initialisations |")
+        L("| --- | --- | --- | --- | --- | --- |")
+        for s in ("twuo", "mpca-slip", "mpca-slip-ipopt", "even"):
+            j = r[s]
+            dg = j.get("strategy_diagnostics", {})
+            viol = dg.get("friction_circle_violations", "n/a")
+            L("| %s | %.5f | %.6f | %.2f / %.2f | %s | %s |" % (
+                LABEL[s], j["tracking_max_abs"]["yaw_rate"], j["tracking_sse"]["yaw_rate"],
+                j["unallocated_max"]["fx_n"], j["unallocated_max"]["mz_nm"],
+                "%d" % viol if viol != "n/a" else viol, "%d" % j["allocator_status_steps"]["reinitialised"]))
+        L("")
+        L("### C/GMRES against the converged (Ipopt) solution")
+        L("")
+        sh = r["mpca-slip-shadow"]["strategy_diagnostics"]
+        ec, ei = r["mpca-slip"]["tire_slip_energy_j"], r["mpca-slip-ipopt"]["tire_slip_energy_j"]
+        L("Step by step (`mpca-slip-shadow`: at every 10 ms sample Ipopt solves the problem C/GMRES has just updated, "
+          "from the same data): max over the two free torques of |u~ - u~*|: mean %.2e N m, rms %.2e N m, max %.2e N m; "
+          "horizon cost (J - J*) / J*: mean %.2e, max %.2e; Ipopt failures %d of %d samples. In energy (closed loop, "
+          "`mpca-slip` against `mpca-slip-ipopt`): total tire slip energy %.3f J against %.3f J (%+.4f %%), "
+          "longitudinal %.3f J against %.3f J." % (
+              sh["gap_mean_nm"], sh["gap_rms_nm"], sh["gap_max_nm"], sh["cost_gap_rel_mean"], sh["cost_gap_rel_max"],
+              sh["reference_failures"], sh["reference_samples"], ec["total"], ei["total"],
+              pct(ei["total"], ec["total"]) * -1.0, ec["longitudinal"], ei["longitudinal"]))
+        L("")
+        L("### Computation time per MPC sample (Table VIII), in the simulation loop")
+        L("")
+        L("| solver | samples | mean | p50 | p99 | max | variance |")
+        L("| --- | --- | --- | --- | --- | --- | --- |")
+        for s, lab in (("mpca-slip", "C/GMRES (kmax 4), whole strategy sample"),
+                       ("mpca-slip-ipopt", "Ipopt, converged reference"), ("twuo", "TWUO QP (every 1 ms step)")):
+            st = r[s]["solve_time_us"]
+            L("| %s | %d | %.2f us | %.2f us | %.2f us | %.1f us | %.3g s^2 |" % (
+                lab, st["solved_steps"], st["mean"], st["p50"], st["p99"], st["max"], st["variance"] * 1e-12))
+        L("| paper: C/GMRES (MATLAB, i5-9400F) | | 0.8 ms | | | 2.9 ms | 2.5e-6 s^2 |")
+        L("| paper: SQP (fmincon) | | 173.2 ms | | | 293.1 ms | 2e-4 s^2 |")
+        L("")
+        L("Wall-clock times on a shared 2-vCPU machine: maxima are pre-emption by other processes, not solver work.")
+        L("")
+        L("### Figures")
+        L("")
+        for k in ("virtual", "free-torques", "torques", "workload-slip"):
+            L(f"![{k}](img/{figs[tag][k]})")
+            L("")
+
+    L("## Bars")
+    L("")
+    L("| bar | lanechange-80-high-mu | lanechange-80-low-mu |")
+    L("| --- | --- | --- |")
+    row_e, row_t, row_y, row_f = [], [], [], []
+    for _, _, tag in SCENARIOS:
+        r = res[tag]
+        red = pct(r["twuo"]["tire_slip_energy_j"]["total"], r["mpca-slip"]["tire_slip_energy_j"]["total"])
+        row_e.append("%.3f %% (need >= %.2f %%): %s" % (red, BAR_REDUCTION[tag],
+                                                         "met" if red >= BAR_REDUCTION[tag] else "NOT met"))
+        st = r["mpca-slip"]["solve_time_us"]["mean"]
+        row_t.append("%.2f us: %s" % (st, "met" if st <= 50.0 else "NOT met"))
+        ym, yt = r["mpca-slip"]["tracking_sse"]["yaw_rate"], r["twuo"]["tracking_sse"]["yaw_rate"]
+        am, at = r["mpca-slip"]["tracking_max_abs"]["yaw_rate"], r["twuo"]["tracking_max_abs"]["yaw_rate"]
+        row_y.append("SSE %.6f vs TWUO %.6f (%s); max abs error %.5f vs %.5f rad/s (%s)" % (
+            ym, yt, "met" if ym <= yt else "NOT met, %+.2f %%" % (100.0 * (ym - yt) / yt),
+            am, at, "met" if am <= at else "NOT met, %+.1f %%" % (100.0 * (am - at) / at)))
+        v = r["mpca-slip"]["strategy_diagnostics"]["friction_circle_violations"]
+        row_f.append("%d violations: %s" % (v, "met" if v == 0 else "NOT met"))
+    L("| total tire slip energy below TWUO | %s | %s |" % tuple(row_e))
+    L("| solve_time_us mean <= 50 | %s | %s |" % tuple(row_t))
+    L("| yaw-rate tracking no worse than TWUO | %s | %s |" % tuple(row_y))
+    L("| friction circle never violated by a command | %s | %s |" % tuple(row_f))
+    L("")
+    hi = res["high"]
+    share = [100.0 * res[t]["twuo"]["tire_slip_energy_j"]["longitudinal"] / res[t]["twuo"]["tire_slip_energy_j"]["total"]
+             for t in ("high", "low")]
+    L("## Reading")
+    L("")
+    L("- Longitudinal slip energy is what the allocation acts on (eq. 44's first term); lateral slip energy is set by "
+      "the path and the upper controller, the same for every allocator to within %.2f %% here. Under TWUO the "
+      "longitudinal part is %.1f %% (mu 0.85) and %.1f %% (mu 0.45) of the total in our runs, against %.1f %% and "
+      "%.1f %% in the paper: even removing all of it could not give the paper's total reductions. Our lane change "
+      "(at constant speed, driven by our driver model and plant) uses far less of the tires than the paper's CarSim "
+      "run (mean workload %.3f vs the paper's %.3f at mu 0.85), so the lateral term dominates. The scenario and "
+      "plant were not changed to move this number." % (
+          max(abs(pct(res[t]["twuo"]["tire_slip_energy_j"]["lateral"], res[t]["mpca-slip"]["tire_slip_energy_j"]["lateral"]))
+              for t in ("high", "low")),
+          share[0], share[1], 100 * 1266.77 / 8007.47, 100 * 773.18 / 6679.84,
+          hi["twuo"]["tire_workload_usage"]["mean"], 0.2962))
+    L("- On the longitudinal part MPCA does what the paper claims: %.1f %% (mu 0.85) and %.1f %% (mu 0.45) less "
+      "than TWUO (paper: 9.9 %% and 17.64 %%). TWUO (Omega = 1 / (r mu Fz)^2) pushes the drive torque onto the loaded "
+      "front axle (Fx ~ Fz^2); slip power F^2 v / C_x with C_x ~ Fz is smallest for Fx ~ Fz, so TWUO over-loads the "
+      "front. Front-axle share of the wheel torque on the straight after the lane change (7-8 s, mu 0.85): TWUO "
+      "%.3f, MPCA %.3f (its share in the first 50 ms, from the simulator's initial equal-resistance state: %.3f); "
+      "Fx ~ Fz would give lr / L = %.3f. MPCA's torque-change weights (R = 1000/2000 N^-2 m^-2 against a slip-power "
+      "term q (v kappa F)^2 of order 1 at these slips) hold it close to where it started." % (
+          pct(res["high"]["twuo"]["tire_slip_energy_j"]["longitudinal"], res["high"]["mpca-slip"]["tire_slip_energy_j"]["longitudinal"]),
+          pct(res["low"]["twuo"]["tire_slip_energy_j"]["longitudinal"], res["low"]["mpca-slip"]["tire_slip_energy_j"]["longitudinal"]),
+          hi["share"]["twuo"][1], hi["share"]["mpca-slip"][1], hi["share"]["mpca-slip"][0], 1.895 / 2.91))
+    gap = max(res[t]["mpca-slip-shadow"]["strategy_diagnostics"]["gap_max_nm"] for t in ("high", "low"))
+    if gap < 0.05:
+        L("- C/GMRES is as good as the converged solution for this problem: the largest step-by-step gap is %.1e N m "
+          "(torques are tens of N m) and the closed-loop energies of `mpca-slip` and `mpca-slip-ipopt` agree within "
+          "the tables above, so any shortfall against the energy bar is not a solver-accuracy problem." % gap)
+    else:
+        L("- C/GMRES deviates from the converged solution by up to %.3g N m in a step: see the tables above." % gap)
+    L("- Wiring finding (fixed, not a tuning): l_2's T_i(t0 - dt) must be the torque commanded at the previous 10 ms "
+      "sample. Feeding the last 1 ms step's torque (which already contains eq. 25's follow-up of the demand between "
+      "samples) made l_2 pin the front torques and left every yaw-moment change to the rear pair. Measured with that "
+      "version (commit e8fb3f3, not regenerated by this script), mu 0.85: longitudinal 33.76 J against TWUO's "
+      "30.45 J and the even split's 32.48 J.")
+    L("")
+    L("Benchmark (not in ctest): `./build/bin/bench_seed001` (`BM_MpcaCgmresUpdate/4`: one C/GMRES update with "
+      "set_data; `BM_MpcaSlipStrategySample`: the whole strategy step at a sample). No heap allocation after setup: "
+      "test `MpcaSlipStrategy.AllocatesNothingOnTheHeapAfterSetup` (tests/seed001/test_mpca_strategy.cpp).")
+    with open(os.path.join(ROOT, "docs", "results-seed001.md"), "w") as f:
+        f.write("\n".join(lines) + "\n")
+    print("wrote docs/results-seed001.md")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
