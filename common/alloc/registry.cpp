@@ -1,7 +1,11 @@
 // The one table of strategy names. A new strategy adds its line here.
+#include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 #include "alloc/even.hpp"
+#include "alloc/mpc_motor.hpp"
+#include "alloc/static_qp.hpp"
 #include "alloc/strategy.hpp"
 
 namespace ev4wd {
@@ -19,6 +23,8 @@ struct Entry {
 
 const Entry kStrategies[] = {
     {"even", &make<EvenStrategy>},
+    {"static-qp", &make<StaticQpStrategy>},
+    {"mpc-motor", &make<MpcMotorStrategy>},
 };
 
 }  // namespace
@@ -42,6 +48,29 @@ std::unique_ptr<AllocationStrategy> make_strategy(std::string_view name, const S
     known += (known.empty() ? "" : ", ") + std::string(e.name);
   }
   throw std::invalid_argument("unknown strategy '" + std::string(name) + "' (known: " + known + ")");
+}
+
+double option_or(const StrategyContext& ctx, const std::string& key, double fallback) {
+  const auto it = ctx.options.find(key);
+  return it == ctx.options.end() ? fallback : it->second;
+}
+
+void check_options(const StrategyContext& ctx, const std::string& prefix, const std::vector<std::string>& known) {
+  for (const auto& [key, value] : ctx.options) {
+    if (key.rfind(prefix, 0) != 0) {
+      continue;
+    }
+    if (std::find(known.begin(), known.end(), key) == known.end()) {
+      std::string list;
+      for (const auto& k : known) {
+        list += (list.empty() ? "" : ", ") + k;
+      }
+      throw std::invalid_argument("unknown option '" + key + "' (known: " + list + ")");
+    }
+    if (!std::isfinite(value)) {
+      throw std::invalid_argument("option '" + key + "' is not finite");
+    }
+  }
 }
 
 bool input_has_non_finite(const AllocationInput& in) {

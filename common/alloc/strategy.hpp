@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <string>
 #include <string_view>
@@ -67,7 +68,15 @@ struct AllocationOutput {
 struct StrategyContext {
   VehicleParams vehicle;
   double ts_s = 1e-3;
+  /// Numeric strategy options by name, e.g. "mpc.horizon" (ev4wd-sim --option mpc.horizon=6). A strategy refuses
+  /// keys with its own prefix that it does not know.
+  std::map<std::string, double> options{};
 };
+
+/// The option `key` of ctx, or `fallback` if not given.
+double option_or(const StrategyContext& ctx, const std::string& key, double fallback);
+/// Throws std::invalid_argument if ctx has an option starting with `prefix` that is not in `known`.
+void check_options(const StrategyContext& ctx, const std::string& prefix, const std::vector<std::string>& known);
 
 class AllocationStrategy {
  public:

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <functional>
+#include <map>
 #include <memory>
 #include <string>
 
@@ -22,6 +23,7 @@ struct SimConfig {
   VehicleParams vehicle;
   std::string vehicle_source;   ///< preset name or file, for the summary
   std::string strategy = "even";
+  std::map<std::string, double> strategy_options{};  ///< e.g. mpc.horizon
   double ts_s = 1e-3;           ///< control period (1 kHz)
   MotionParams motion;
   WheelUnitParams wheel;

@@ -59,6 +59,7 @@ int main(int argc, char** argv) {
   int trace_every = 10;
   std::string log_level = "info";
   bool list = false;
+  std::vector<std::string> options;
   app.add_option("--scenario", scenario, "built-in maneuver name or drive-cycle CSV file")->capture_default_str();
   app.add_option("--strategy", strategy, "allocation strategy")->capture_default_str();
   app.add_option("--vehicle", vehicle, "vehicle parameter file (YAML) or preset (vehicle-a, vehicle-b); default: "
@@ -70,6 +71,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("--no-trace", no_trace, "write no trace, only summary.json");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error")->capture_default_str();
+  app.add_option("--option", options, "strategy option KEY=VALUE, repeatable (e.g. mpc.horizon=6)");
   app.add_flag("--list", list, "list scenarios and strategies, then exit");
   CLI11_PARSE(app, argc, argv);
   spdlog::set_level(spdlog::level::from_str(log_level));
@@ -94,6 +96,24 @@ int main(int argc, char** argv) {
     cfg.vehicle_source = vehicle.empty() ? cfg.maneuver.default_vehicle : vehicle;
     cfg.vehicle = ev4wd::vehicle_from_name_or_file(cfg.vehicle_source);
     cfg.strategy = strategy;
+    for (const std::string& kv : options) {
+      const auto eq = kv.find('=');
+      if (eq == std::string::npos || eq == 0) {
+        throw std::invalid_argument("--option '" + kv + "': expected KEY=VALUE");
+      }
+      std::size_t used = 0;
+      const std::string value = kv.substr(eq + 1);
+      double v = 0.0;
+      try {
+        v = std::stod(value, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used == 0 || used != value.size()) {
+        throw std::invalid_argument("--option '" + kv + "': value is not a number");
+      }
+      cfg.strategy_options[kv.substr(0, eq)] = v;
+    }
     std::filesystem::create_directories(out_dir);
     ev4wd::Simulation sim(cfg);
     spdlog::info("scenario {} ({:.1f} s, {} steps), strategy {}, vehicle {} [{}]", cfg.maneuver.name,

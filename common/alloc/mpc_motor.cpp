@@ -1,0 +1,293 @@
+#include "alloc/mpc_motor.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+#include "alloc/even.hpp"
+
+namespace ev4wd {
+namespace {
+
+constexpr Eigen::Index kInputs = 8;  // (u_d, u_q) x 4 motors per step
+
+/// Column of input (step i, motor j, axis) and row of state (step h = 1..H, motor j, axis) in the stacked vectors.
+Eigen::Index idx(Eigen::Index step, std::size_t motor, Eigen::Index axis) {
+  return kInputs * step + 2 * static_cast<Eigen::Index>(motor) + axis;
+}
+
+}  // namespace
+
+MpcMotorParams MpcMotorParams::from_options(const StrategyContext& ctx) {
+  check_options(ctx, "mpc.",
+                {"mpc.horizon", "mpc.a", "mpc.fx_scale_n", "mpc.mz_scale_nm", "mpc.power_scale_w",
+                 "mpc.input_rate_weight", "mpc.voltage_box_fraction", "mpc.voltage_polygon_sides",
+                 "mpc.adhesion_limits", "mpc.max_qp_iterations"});
+  MpcMotorParams p;
+  p.horizon = static_cast<int>(option_or(ctx, "mpc.horizon", p.horizon));
+  p.a = option_or(ctx, "mpc.a", p.a);
+  p.fx_scale_n = option_or(ctx, "mpc.fx_scale_n", p.fx_scale_n);
+  p.mz_scale_nm = option_or(ctx, "mpc.mz_scale_nm", p.mz_scale_nm);
+  p.power_scale_w = option_or(ctx, "mpc.power_scale_w", p.power_scale_w);
+  p.input_rate_weight = option_or(ctx, "mpc.input_rate_weight", p.input_rate_weight);
+  p.voltage_box_fraction = option_or(ctx, "mpc.voltage_box_fraction", p.voltage_box_fraction);
+  p.voltage_polygon_sides = static_cast<int>(option_or(ctx, "mpc.voltage_polygon_sides", p.voltage_polygon_sides));
+  p.adhesion_limits = option_or(ctx, "mpc.adhesion_limits", 0.0) != 0.0;
+  p.max_qp_iterations = static_cast<int>(option_or(ctx, "mpc.max_qp_iterations", p.max_qp_iterations));
+  if (p.horizon < 1 || p.horizon > 30) {
+    throw std::invalid_argument("mpc.horizon must be in 1..30");
+  }
+  if (!(p.a > 0.0 && p.a <= 1.0)) {
+    throw std::invalid_argument("mpc.a must be in (0, 1]");
+  }
+  if (!(p.fx_scale_n > 0.0 && p.mz_scale_nm > 0.0 && p.power_scale_w > 0.0 && p.input_rate_weight > 0.0)) {
+    throw std::invalid_argument("mpc scales and weights must be > 0");
+  }
+  if (!(p.voltage_box_fraction > 0.0 && p.voltage_box_fraction <= 1.0)) {
+    throw std::invalid_argument("mpc.voltage_box_fraction must be in (0, 1]");
+  }
+  if (p.voltage_polygon_sides != 0 && (p.voltage_polygon_sides < 4 || p.voltage_polygon_sides % 2 != 0)) {
+    throw std::invalid_argument("mpc.voltage_polygon_sides must be 0 or an even number >= 4");
+  }
+  if (p.max_qp_iterations < 1) {
+    throw std::invalid_argument("mpc.max_qp_iterations must be >= 1");
+  }
+  return p;
+}
+
+MpcMotorStrategy::MpcMotorStrategy(const StrategyContext& ctx)
+    : MpcMotorStrategy(ctx, MpcMotorParams::from_options(ctx)) {}
+
+MpcMotorStrategy::MpcMotorStrategy(const StrategyContext& ctx, const MpcMotorParams& params)
+    : ctx_(ctx), params_(params), fallback_(ctx, StaticQpParams{params.fx_scale_n, params.mz_scale_nm, 1e-6}) {
+  for (std::size_t j = 0; j < kWheels; ++j) {
+    models_.emplace_back(ctx.vehicle.drives[j].motor, ctx.vehicle.drives[j].inverter);
+  }
+  const double r = ctx.vehicle.wheel_radius_m;
+  const double k = ctx.vehicle.track_m / (2.0 * r);
+  eff_ << 1.0 / r, 1.0 / r, 1.0 / r, 1.0 / r, -k, k, -k, k;  // seed 000 eq. 7
+  const Eigen::Index h = params_.horizon;
+  n_ = kInputs * h;
+  m_ = rows_per_step() * h;
+  problem_ = qp::Problem::zeros(n_, m_);
+  qp::Settings s;
+  s.max_iterations = params_.max_qp_iterations;
+  if (solver_.setup(n_, m_, s) != qp::Error::kOk) {
+    throw std::logic_error("mpc-motor: QP setup failed");
+  }
+  gamma_ = Eigen::MatrixXd::Zero(n_, n_);
+  d_ = Eigen::VectorXd::Zero(n_);
+  psi_ = Eigen::MatrixXd::Zero(2 * h, n_);
+  wpsi_ = Eigen::MatrixXd::Zero(2 * h, n_);
+  wres_ = Eigen::VectorXd::Zero(2 * h);
+  y0_ = Eigen::VectorXd::Zero(2 * h);
+  torque_ = Eigen::MatrixXd::Zero(4 * h, n_);
+  t0_ = Eigen::VectorXd::Zero(4 * h);
+  e_mean_ = Eigen::MatrixXd::Zero(n_, n_);
+  e0_ = Eigen::VectorXd::Zero(n_);
+  a_pow_.assign(static_cast<std::size_t>(h + 1) * kWheels, Eigen::Matrix2d::Identity());
+  // Input-rate term sum_h |u(h) - u(h-1)|^2 with u(-1) the last applied voltages: Hessian 2 D'D.
+  Eigen::MatrixXd dmat = Eigen::MatrixXd::Identity(n_, n_);
+  for (Eigen::Index i = kInputs; i < n_; ++i) {
+    dmat(i, i - kInputs) = -1.0;
+  }
+  rate_ = 2.0 * params_.input_rate_weight * dmat.transpose() * dmat;
+  warm_x_ = Eigen::VectorXd::Zero(n_);
+  warm_bounds_.assign(static_cast<std::size_t>(n_), qp::ActiveState::kInactive);
+  warm_rows_.assign(static_cast<std::size_t>(m_), qp::ActiveState::kInactive);
+  reset();
+}
+
+Eigen::Index MpcMotorStrategy::rows_per_step() const {
+  // current boxes (2 per motor) + polygon (sides / 2 two-sided rows per motor) + adhesion torque rows (1 per motor)
+  return 8 + (params_.voltage_polygon_sides / 2) * 4 + (params_.adhesion_limits ? 4 : 0);
+}
+
+void MpcMotorStrategy::reset() {
+  have_last_ = false;
+  last_u_.setZero();
+  warm_x_.setZero();
+  std::fill(warm_bounds_.begin(), warm_bounds_.end(), qp::ActiveState::kInactive);
+  std::fill(warm_rows_.begin(), warm_rows_.end(), qp::ActiveState::kInactive);
+  last_safe_ = AllocationOutput{};
+}
+
+void MpcMotorStrategy::build(const AllocationInput& in) {
+  const Eigen::Index hz = params_.horizon;
+  const double ts = ctx_.ts_s;
+  gamma_.setZero();
+  torque_.setZero();
+  e_mean_.setZero();
+  for (std::size_t j = 0; j < kWheels; ++j) {
+    const double w_e = ctx_.vehicle.drives[j].motor.pole_pairs * in.wheels[j].omega_rad_s;
+    const PmsmDiscreteModel dm = models_[j].discretise(w_e, ts);  // eq. 13
+    const bool alive = in.wheels[j].alive;
+    Eigen::Matrix2d* ap = &a_pow_[j * static_cast<std::size_t>(hz + 1)];
+    ap[0].setIdentity();
+    for (Eigen::Index p = 1; p <= hz; ++p) {
+      ap[p] = dm.a * ap[p - 1];
+    }
+    const Eigen::Vector2d x0(in.wheels[j].i_d_a, in.wheels[j].i_q_a);
+    Eigen::Vector2d d = x0;
+    for (Eigen::Index h = 1; h <= hz; ++h) {
+      // x(h) = A^h x0 + sum_{i<h} A^(h-1-i) (B u(i) + c)
+      d = dm.a * d + dm.c;
+      const Eigen::Index row = idx(h - 1, j, 0);
+      d_.segment<2>(row) = d;
+      for (Eigen::Index i = 0; i < h; ++i) {
+        gamma_.block<2, 2>(row, idx(i, j, 0)) = ap[h - 1 - i] * dm.b;
+      }
+      // Predicted torque (eq. 12), zero for a lost wheel (its inverter is off).
+      const Eigen::Index trow = 4 * (h - 1) + static_cast<Eigen::Index>(j);
+      if (alive) {
+        torque_.row(trow).noalias() = dm.torque_row * gamma_.middleRows<2>(row);
+        t0_(trow) = dm.torque_row * d + dm.torque_offset_nm;
+      } else {
+        t0_(trow) = 0.0;
+      }
+      // Mean current over step h: (x(h-1) + x(h)) / 2.
+      const Eigen::Vector2d prev = h == 1 ? x0 : Eigen::Vector2d(d_.segment<2>(idx(h - 2, j, 0)));
+      e0_.segment<2>(row) = 0.5 * (prev + d);
+      e_mean_.middleRows<2>(row) = 0.5 * gamma_.middleRows<2>(row);
+      if (h > 1) {
+        e_mean_.middleRows<2>(row) += 0.5 * gamma_.middleRows<2>(idx(h - 2, j, 0));
+      }
+    }
+  }
+  // Outputs y(h) = M T(h) (eq. 7).
+  for (Eigen::Index h = 0; h < hz; ++h) {
+    psi_.middleRows<2>(2 * h).noalias() = eff_ * torque_.middleRows<4>(4 * h);
+    y0_.segment<2>(2 * h) = eff_ * t0_.segment<4>(4 * h);
+  }
+  // Cost (eq. 15) as 0.5 U'HU + f'U.
+  const double wf = params_.a / (params_.fx_scale_n * params_.fx_scale_n);
+  const double wm = params_.a / (params_.mz_scale_nm * params_.mz_scale_nm);
+  const double wp = (1.0 - params_.a) / params_.power_scale_w;
+  Eigen::MatrixXd& hm = problem_.h;
+  Eigen::VectorXd& f = problem_.f;
+  // Tracking: 2 Psi' S Psi and 2 Psi' S (y0 - y_ref), through a row-scaled copy of Psi (one GEMM, one GEMV).
+  for (Eigen::Index h = 0; h < hz; ++h) {
+    wpsi_.row(2 * h) = (2.0 * wf) * psi_.row(2 * h);
+    wpsi_.row(2 * h + 1) = (2.0 * wm) * psi_.row(2 * h + 1);
+    wres_(2 * h) = y0_(2 * h) - in.fx_demand_n;
+    wres_(2 * h + 1) = y0_(2 * h + 1) - in.mz_demand_nm;
+  }
+  hm.noalias() = psi_.transpose() * wpsi_;
+  f.noalias() = wpsi_.transpose() * wres_;
+  // Power: 1.5 U' (E U + e0)  ->  H += 1.5 wp (E + E'), f += 1.5 wp e0.
+  hm.noalias() += (1.5 * wp) * e_mean_;
+  hm.noalias() += (1.5 * wp) * e_mean_.transpose();
+  f.noalias() += (1.5 * wp) * e0_;
+  hm += rate_;
+  f.head<kInputs>() -= 2.0 * params_.input_rate_weight * last_u_;
+  // Constraints.
+  const Eigen::Index rps = rows_per_step();
+  for (Eigen::Index h = 0; h < hz; ++h) {
+    const Eigen::Index base = rps * h;
+    for (std::size_t j = 0; j < kWheels; ++j) {
+      const bool alive = in.wheels[j].alive;
+      const double u_max = ctx_.vehicle.drives[j].inverter.u_max_v();
+      const double box = alive ? params_.voltage_box_fraction * u_max : 0.0;  // lost wheel: inverter off
+      for (Eigen::Index ax = 0; ax < 2; ++ax) {
+        problem_.lb(idx(h, j, ax)) = -box;
+        problem_.ub(idx(h, j, ax)) = box;
+        // Current boxes on the predicted currents (eq. 17).
+        const Eigen::Index r = base + 2 * static_cast<Eigen::Index>(j) + ax;
+        const Eigen::Index srow = idx(h, j, ax);
+        const double i_max = ctx_.vehicle.drives[j].motor.i_max_a;
+        problem_.a.row(r) = gamma_.row(srow);
+        problem_.l(r) = alive ? -i_max - d_(srow) : -qp::kInf;
+        problem_.u(r) = alive ? i_max - d_(srow) : qp::kInf;
+      }
+      Eigen::Index r = base + 8 + static_cast<Eigen::Index>(j) * (params_.voltage_polygon_sides / 2);
+      const int half = params_.voltage_polygon_sides / 2;
+      for (int s = 0; s < half; ++s, ++r) {
+        // Inscribed regular polygon: |cos(t) u_d + sin(t) u_q| <= u_max cos(pi / sides).
+        const double t = kPi * s / half;
+        problem_.a.row(r).setZero();
+        problem_.a(r, idx(h, j, 0)) = std::cos(t);
+        problem_.a(r, idx(h, j, 1)) = std::sin(t);
+        const double apothem = u_max * std::cos(kPi / params_.voltage_polygon_sides);
+        problem_.l(r) = -apothem;
+        problem_.u(r) = apothem;
+      }
+      if (params_.adhesion_limits) {
+        const Eigen::Index ra = base + 8 + 4 * half + static_cast<Eigen::Index>(j);
+        const Eigen::Index trow = 4 * h + static_cast<Eigen::Index>(j);
+        const double t_adh = in.mu * in.fz_n[j] * ctx_.vehicle.wheel_radius_m;
+        problem_.a.row(ra) = torque_.row(trow);
+        problem_.l(ra) = alive ? -t_adh - t0_(trow) : -qp::kInf;
+        problem_.u(ra) = alive ? t_adh - t0_(trow) : qp::kInf;
+      }
+    }
+  }
+}
+
+AllocationOutput MpcMotorStrategy::allocate(const AllocationInput& in) noexcept {
+  if (input_has_non_finite(in)) {
+    AllocationOutput held = last_safe_;
+    held.status = alloc_status::kInputRejected;
+    return held;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  AllocationOutput out;
+  build(in);
+  // Warm start: the previous solution shifted by one step, its last step repeated; active sets likewise.
+  const Eigen::Index rps = rows_per_step();
+  const qp::Solution& prev = solver_.solution();
+  bool warm = have_last_ && prev.x.size() == n_;
+  if (warm) {
+    warm_x_.head(n_ - kInputs) = prev.x.tail(n_ - kInputs);
+    warm_x_.tail<kInputs>() = prev.x.tail<kInputs>();
+    for (Eigen::Index i = 0; i < n_; ++i) {
+      const Eigen::Index src = i + kInputs < n_ ? i + kInputs : i;
+      warm_bounds_[static_cast<std::size_t>(i)] = prev.bound_state[static_cast<std::size_t>(src)];
+      warm_x_(i) = std::clamp(warm_x_(i), problem_.lb(i), problem_.ub(i));
+    }
+    for (Eigen::Index r = 0; r < m_; ++r) {
+      const Eigen::Index src = r + rps < m_ ? r + rps : r;
+      warm_rows_[static_cast<std::size_t>(r)] = prev.row_state[static_cast<std::size_t>(src)];
+    }
+  }
+  const qp::Error e = warm ? solver_.solve(problem_, qp::WarmStart{&warm_x_, warm_bounds_, warm_rows_})
+                           : solver_.solve(problem_);
+  const qp::Status st = solver_.info().status;
+  const bool ok = e == qp::Error::kOk && (st == qp::Status::kSolved || st == qp::Status::kInaccurate);
+  if (ok) {
+    const Eigen::VectorXd& x = solver_.solution().x;
+    for (std::size_t j = 0; j < kWheels; ++j) {
+      if (in.wheels[j].alive) {
+        out.commands[j] = WheelCommandIn{WheelMode::kVoltage, 0.0, x(idx(0, j, 0)), x(idx(0, j, 1))};
+        out.torque_planned_nm[j] = torque_.row(static_cast<Eigen::Index>(j)).dot(x) + t0_(static_cast<Eigen::Index>(j));
+      } else {
+        out.commands[j] = WheelCommandIn{};
+        out.torque_planned_nm[j] = 0.0;
+      }
+      last_u_.segment<2>(2 * static_cast<Eigen::Index>(j)) = x.segment<2>(idx(0, j, 0));
+      out.saturated[j] = solver_.solution().bound_state[static_cast<std::size_t>(idx(0, j, 0))] !=
+                             qp::ActiveState::kInactive ||
+                         solver_.solution().bound_state[static_cast<std::size_t>(idx(0, j, 1))] !=
+                             qp::ActiveState::kInactive;
+    }
+    const Eigen::Vector2d y1 = psi_.topRows<2>() * x + y0_.head<2>();
+    out.fx_unallocated_n = in.fx_demand_n - y1(0);
+    out.mz_unallocated_nm = in.mz_demand_nm - y1(1);
+    out.iterations = solver_.info().iterations;
+    if (st == qp::Status::kInaccurate) {
+      out.status |= alloc_status::kInaccurate;
+    }
+    have_last_ = true;
+  } else {
+    // The QP failed (infeasible, iteration cap or bad data): seed 000's static split, realised by the FOC.
+    (void)fallback_.split(in, out);
+    out.status |= alloc_status::kFallback;
+    have_last_ = false;
+    last_u_.setZero();
+  }
+  out.solve_time_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+  last_safe_ = out;
+  return out;
+}
+
+}  // namespace ev4wd

@@ -1,0 +1,90 @@
+// `mpc-motor`: seed 000's voltage-level MPC with motor models and iron losses (eqs. 13-17).
+// Decision variables: the four motors' d-q voltages over the horizon, U = (u(k), ..., u(k+H-1)), 8 H of them.
+// Prediction: seed 000's simplified iron-loss model of each motor (eq. 12), discretised by the matrix exponential
+// with w_e frozen at the measured speed (eq. 13); outputs total Fx and Mz from the predicted torques (eq. 7).
+// Cost (eq. 15): sum_h  a |y(k+h) - y_ref|^2_S + (1 - a) P(k+h) / P_s, with
+//   S = diag(1 / fx_scale^2, 1 / mz_scale^2): a force error of fx_scale costs as much as power_scale of power, so
+//     with a = 0.5 the MPC gives up e = (1 - a) v fx_scale^2 / (2 a P_s) of force (about 0.2 N at 50 km/h with the
+//     defaults) rather than buy it with power; the speed controller's integrator takes the rest;
+//   P(k+h) = 1.5 sum_j u_j(k+h-1)' (i_j(k+h-1) + i_j(k+h)) / 2, the input power over the step (quadratic in U);
+//   plus a tiny input-rate term that makes the QP strictly convex.
+// Constraints: seed 000's voltage boxes (eq. 16) as variable bounds and current boxes (eq. 17) on the predicted
+// currents; as options the voltage circle as an inscribed polygon and adhesion-based torque limits.
+// The first voltages go straight to the inverters (no FOC). Falls back to static-qp + FOC when the QP fails.
+#pragma once
+
+#include <vector>
+
+#include "alloc/static_qp.hpp"
+#include "alloc/strategy.hpp"
+#include "model/pmsm_control_model.hpp"
+#include "solver/qp.hpp"
+
+namespace ev4wd {
+
+struct MpcMotorParams {
+  int horizon = 6;                      ///< H (seed 000: 6, from its sweep of 1..10)
+  double a = 0.5;                       ///< eq. 15 trade-off between tracking and power
+  double fx_scale_n = 5.0;
+  double mz_scale_nm = 5.0;
+  double power_scale_w = 1000.0;
+  double input_rate_weight = 1e-6;      ///< per V^2, on u(k+h) - u(k+h-1) (and u(k) - last applied)
+  double voltage_box_fraction = 0.70710678118654752;  ///< |u_d|, |u_q| <= fraction * Vdc / sqrt 3 (box in circle)
+  int voltage_polygon_sides = 0;        ///< 0: boxes only; else an inscribed polygon (even, >= 4)
+  bool adhesion_limits = false;         ///< |T_j| <= mu Fz_j R
+  int max_qp_iterations = 200;
+
+  /// From StrategyContext options "mpc.*"; throws std::invalid_argument on bad values.
+  static MpcMotorParams from_options(const StrategyContext& ctx);
+};
+
+class MpcMotorStrategy final : public AllocationStrategy {
+ public:
+  explicit MpcMotorStrategy(const StrategyContext& ctx);
+  MpcMotorStrategy(const StrategyContext& ctx, const MpcMotorParams& params);
+  [[nodiscard]] std::string_view name() const override { return "mpc-motor"; }
+  void reset() override;
+  AllocationOutput allocate(const AllocationInput& in) noexcept override;
+  [[nodiscard]] bool solves() const override { return true; }
+
+  [[nodiscard]] const MpcMotorParams& params() const { return params_; }
+  /// The QP of the last allocate() (for recording, replay and tests).
+  [[nodiscard]] const qp::Problem& last_problem() const { return problem_; }
+  [[nodiscard]] const qp::Solver& solver() const { return solver_; }
+  void set_recorder(qp::QpRecorder* recorder) { solver_.set_recorder(recorder); }
+
+ private:
+  void build(const AllocationInput& in);
+  [[nodiscard]] Eigen::Index rows_per_step() const;
+
+  StrategyContext ctx_;
+  MpcMotorParams params_;
+  std::vector<PmsmControlModel> models_;
+  StaticQpSplit fallback_;
+  Eigen::Matrix<double, 2, 4> eff_;
+  Eigen::Index n_ = 0;
+  Eigen::Index m_ = 0;
+  qp::Problem problem_;
+  qp::Solver solver_;
+  // condensing workspace, all sized at construction
+  Eigen::MatrixXd gamma_;     ///< predicted currents X = gamma U + d   (8H x 8H)
+  Eigen::VectorXd d_;
+  Eigen::MatrixXd psi_;       ///< predicted outputs Y = psi U + y0     (2H x 8H)
+  Eigen::VectorXd y0_;
+  Eigen::MatrixXd wpsi_;      ///< psi with rows scaled by the tracking weights
+  Eigen::VectorXd wres_;
+  Eigen::MatrixXd torque_;    ///< predicted torques T = torque U + t0  (4H x 8H)
+  Eigen::VectorXd t0_;
+  Eigen::MatrixXd e_mean_;    ///< mean currents over each step Xbar = e_mean U + e0
+  Eigen::VectorXd e0_;
+  Eigen::MatrixXd rate_;      ///< 2 D'D of the input-rate term (constant)
+  std::vector<Eigen::Matrix2d> a_pow_;
+  Eigen::VectorXd warm_x_;
+  std::vector<qp::ActiveState> warm_bounds_;
+  std::vector<qp::ActiveState> warm_rows_;
+  Eigen::Matrix<double, 8, 1> last_u_;
+  bool have_last_ = false;
+  AllocationOutput last_safe_;
+};
+
+}  // namespace ev4wd

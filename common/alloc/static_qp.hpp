@@ -1,0 +1,49 @@
+// `static-qp`: seed 000's benchmark (Sec. IV-A): a static QP torque split every step,
+//   min_T  (B T - v)' W (B T - v) + eps |T|^2   s.t.  T_min <= T <= T_max  (lost wheels fixed at 0),
+// with B the effectiveness of eq. 7 and v = (sum Fx, Mz); each torque is realised by that wheel's closed-loop FOC.
+// With equal weights it distributes evenly (the paper's benchmark torques are "always evenly distributed").
+#pragma once
+
+#include <chrono>
+
+#include "alloc/effectiveness.hpp"
+#include "alloc/strategy.hpp"
+#include "solver/qp.hpp"
+
+namespace ev4wd {
+
+struct StaticQpParams {
+  double fx_scale_n = 5.0;       ///< tracking weights 1 / scale^2 (same scales as mpc-motor)
+  double mz_scale_nm = 5.0;
+  double torque_weight = 1e-6;    ///< eps, per (N m)^2: makes the split unique (minimum norm)
+};
+
+/// The QP split itself, reusable (mpc-motor falls back to it). allocate() never allocates after construction.
+class StaticQpSplit {
+ public:
+  StaticQpSplit(const StrategyContext& ctx, const StaticQpParams& params);
+  /// Returns false if the QP did not solve (then `out` holds the redistributed pseudo-inverse split).
+  bool split(const AllocationInput& in, AllocationOutput& out);
+
+ private:
+  WheelEffectiveness eff_;
+  StaticQpParams params_;
+  qp::Problem problem_;
+  qp::Solver solver_;
+  Eigen::VectorXd warm_x_;
+};
+
+class StaticQpStrategy final : public AllocationStrategy {
+ public:
+  explicit StaticQpStrategy(const StrategyContext& ctx);
+  [[nodiscard]] std::string_view name() const override { return "static-qp"; }
+  void reset() override;
+  AllocationOutput allocate(const AllocationInput& in) noexcept override;
+  [[nodiscard]] bool solves() const override { return true; }
+
+ private:
+  StaticQpSplit split_;
+  AllocationOutput last_safe_;
+};
+
+}  // namespace ev4wd

@@ -1,0 +1,155 @@
+// mpc-motor (seed 000 eqs. 13-17) and static-qp: QPs from a real run against Ipopt, hard cases, the paper's claims.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "alloc/mpc_motor.hpp"
+#include "alloc/static_qp.hpp"
+#include "ipopt_reference.hpp"
+#include "params/presets.hpp"
+#include "qp_checks.hpp"
+#include "scenario/maneuver.hpp"
+#include "sim/simulation.hpp"
+
+namespace ev4wd {
+namespace {
+
+SimConfig config(const std::string& strategy) {
+  SimConfig c;
+  c.maneuver = load_maneuver("accel-lanechange-decel");
+  c.vehicle = vehicle_a();
+  c.strategy = strategy;
+  return c;
+}
+
+AllocationInput cruise(double fx_n, double mz_nm) {
+  AllocationInput in;
+  in.fx_demand_n = fx_n;
+  in.mz_demand_nm = mz_nm;
+  in.vx_m_s = 13.9;
+  const VehicleParams v = vehicle_a();
+  for (std::size_t j = 0; j < kWheels; ++j) {
+    in.wheels[j].omega_rad_s = 13.9 / v.wheel_radius_m;
+    in.wheels[j].limits = PmsmCircuit(v.drives[j].motor, v.drives[j].inverter).torque_limits(in.wheels[j].omega_rad_s);
+    in.fz_n[j] = v.static_load_n(j);
+  }
+  return in;
+}
+
+TEST(MpcMotor, QpsRecordedFromARealRunMatchIpopt) {
+  // Drive the whole simulation with mpc-motor and check every 400th QP (60 in all, through the lane change).
+  SimConfig cfg = config("mpc-motor");
+  cfg.maneuver.duration_s = 12.0;
+  Simulation sim(cfg);
+  const auto& mpc = dynamic_cast<const MpcMotorStrategy&>(sim.strategy());
+  int checked = 0;
+  while (!sim.finished()) {
+    const StepRecord& r = sim.step();
+    if (r.step % 200 != 0) {
+      continue;
+    }
+    const qp::Problem& p = mpc.last_problem();
+    const qp::testing::IpoptResult ref = qp::testing::solve_with_ipopt(p);
+    ASSERT_TRUE(ref.converged) << "step " << r.step;
+    const Eigen::VectorXd& x = mpc.solver().solution().x;
+    EXPECT_LT(qp::testing::relative_difference(qp::testing::objective(p, x), ref.objective), 1e-6) << r.step;
+    EXPECT_LT(qp::testing::scaled_violation(p, x), 1e-8) << r.step;
+    ++checked;
+  }
+  EXPECT_EQ(checked, 60);
+}
+
+TEST(MpcMotor, UsesLessEnergyThanTheStaticQpBenchmarkAndFavoursTheEfficientFrontPair) {
+  // Seed 000's claim on its maneuver 1, on our plant: less energy, vx tracking square sum at most 1.05x.
+  Simulation mpc(config("mpc-motor"));
+  mpc.run({});
+  Simulation bench(config("static-qp"));
+  bench.run({});
+  EXPECT_LT(mpc.ledger().energy().in_j, bench.ledger().energy().in_j);
+  EXPECT_LE(mpc.ledger().tracking().sse_vx_m2_s2, 1.05 * bench.ledger().tracking().sse_vx_m2_s2);
+  EXPECT_GT(mpc.ledger().torques().front_drive_nm, mpc.ledger().torques().rear_drive_nm + 10.0);
+  EXPECT_NEAR(bench.ledger().torques().front_drive_nm, bench.ledger().torques().rear_drive_nm, 1.0);
+  EXPECT_EQ(mpc.ledger().status_count(alloc_status::kFallback), 0U);
+  EXPECT_LT(mpc.ledger().energy().balance_rel_error(), 0.005);
+}
+
+TEST(MpcMotor, DemandBeyondTheMotorsGivesTheBestFeasibleAllocationAndReportsTheRest) {
+  MpcMotorStrategy s(StrategyContext{vehicle_a(), 1e-3});
+  AllocationOutput out;
+  for (int k = 0; k < 50; ++k) {
+    out = s.allocate(cruise(20000.0, 0.0));  // four 100 N m motors give at most about 1350 N
+  }
+  EXPECT_FALSE(out.status & alloc_status::kFallback);
+  EXPECT_GT(out.fx_unallocated_n, 15000.0);
+  EXPECT_LT(out.fx_unallocated_n, 20000.0);
+  for (const WheelCommandIn& c : out.commands) {
+    EXPECT_EQ(c.mode, WheelMode::kVoltage);
+    EXPECT_TRUE(std::isfinite(c.u_d_v) && std::isfinite(c.u_q_v));
+  }
+}
+
+TEST(MpcMotor, NonFiniteInputIsRejectedAndTheLastSafeCommandHeld) {
+  MpcMotorStrategy s(StrategyContext{vehicle_a(), 1e-3});
+  const AllocationOutput good = s.allocate(cruise(500.0, 0.0));
+  AllocationInput bad = cruise(500.0, 0.0);
+  bad.wheels[2].omega_rad_s = std::numeric_limits<double>::quiet_NaN();
+  const AllocationOutput held = s.allocate(bad);
+  EXPECT_TRUE(held.status & alloc_status::kInputRejected);
+  for (std::size_t j = 0; j < kWheels; ++j) {
+    EXPECT_EQ(held.commands[j].u_q_v, good.commands[j].u_q_v);
+  }
+}
+
+TEST(MpcMotor, UnsolvableQpFallsBackToTheStaticSplitWithAStatus) {
+  MpcMotorStrategy s(StrategyContext{vehicle_a(), 1e-3});
+  AllocationInput in = cruise(500.0, 0.0);
+  in.wheels[0].i_q_a = 400.0;  // far above the current box: no voltage brings it inside in one step
+  const AllocationOutput out = s.allocate(in);
+  EXPECT_TRUE(out.status & alloc_status::kFallback);
+  for (const WheelCommandIn& c : out.commands) {
+    EXPECT_EQ(c.mode, WheelMode::kTorque);
+    EXPECT_TRUE(std::isfinite(c.torque_nm));
+  }
+}
+
+TEST(MpcMotor, ALostWheelGetsNoVoltageAndTheOthersCarryTheDemand) {
+  MpcMotorStrategy s(StrategyContext{vehicle_a(), 1e-3});
+  AllocationInput in = cruise(600.0, 0.0);
+  in.wheels[0].alive = false;
+  AllocationOutput out;
+  for (int k = 0; k < 30; ++k) {
+    out = s.allocate(in);
+  }
+  EXPECT_EQ(out.commands[0].mode, WheelMode::kSafe);
+  EXPECT_NEAR(out.fx_unallocated_n, 0.0, 20.0);
+}
+
+TEST(MpcMotor, OptionsAreValidated) {
+  StrategyContext ctx{vehicle_a(), 1e-3};
+  ctx.options["mpc.horizon"] = 3;
+  EXPECT_EQ(MpcMotorStrategy(ctx).params().horizon, 3);
+  ctx.options["mpc.horizonn"] = 3;
+  EXPECT_THROW(MpcMotorStrategy{ctx}, std::invalid_argument);
+  StrategyContext bad{vehicle_a(), 1e-3};
+  bad.options["mpc.a"] = 1.5;
+  EXPECT_THROW(MpcMotorStrategy{bad}, std::invalid_argument);
+}
+
+TEST(MpcMotor, PolygonAndAdhesionOptionsKeepTheVoltageInsideTheCircle) {
+  StrategyContext ctx{vehicle_a(), 1e-3};
+  ctx.options["mpc.voltage_polygon_sides"] = 12;
+  ctx.options["mpc.voltage_box_fraction"] = 1.0;
+  ctx.options["mpc.adhesion_limits"] = 1;
+  MpcMotorStrategy s(ctx);
+  AllocationOutput out;
+  for (int k = 0; k < 30; ++k) {
+    out = s.allocate(cruise(1200.0, 300.0));
+  }
+  for (std::size_t j = 0; j < kWheels; ++j) {
+    EXPECT_LE(std::hypot(out.commands[j].u_d_v, out.commands[j].u_q_v), 300.0 / std::sqrt(3.0) + 1e-6);
+  }
+}
+
+}  // namespace
+}  // namespace ev4wd
