@@ -73,6 +73,9 @@ MpcMotorStrategy::MpcMotorStrategy(const StrategyContext& ctx, const MpcMotorPar
   problem_ = qp::Problem::zeros(n_, m_);
   qp::Settings s;
   s.max_iterations = params_.max_qp_iterations;
+  // The data are built here from checked inputs; the solver's per-solve data checks (about 3 us) are off, and the
+  // result is checked for finiteness below instead.
+  s.check_data = false;
   if (solver_.setup(n_, m_, s) != qp::Error::kOk) {
     throw std::logic_error("mpc-motor: QP setup failed");
   }
@@ -97,6 +100,14 @@ MpcMotorStrategy::MpcMotorStrategy(const StrategyContext& ctx, const MpcMotorPar
   warm_bounds_.assign(static_cast<std::size_t>(n_), qp::ActiveState::kInactive);
   warm_rows_.assign(static_cast<std::size_t>(m_), qp::ActiveState::kInactive);
   reset();
+}
+
+void MpcMotorStrategy::record_qps(const std::string& path) {
+  recorder_ = std::make_unique<qp::QpRecorder>(path);
+  if (!recorder_->ok()) {
+    throw std::runtime_error(path + ": cannot open QP dump file");
+  }
+  solver_.set_recorder(recorder_.get());
 }
 
 Eigen::Index MpcMotorStrategy::rows_per_step() const {
@@ -253,7 +264,8 @@ AllocationOutput MpcMotorStrategy::allocate(const AllocationInput& in) noexcept 
   const qp::Error e = warm ? solver_.solve(problem_, qp::WarmStart{&warm_x_, warm_bounds_, warm_rows_})
                            : solver_.solve(problem_);
   const qp::Status st = solver_.info().status;
-  const bool ok = e == qp::Error::kOk && (st == qp::Status::kSolved || st == qp::Status::kInaccurate);
+  const bool ok = e == qp::Error::kOk && (st == qp::Status::kSolved || st == qp::Status::kInaccurate) &&
+                  solver_.solution().x.allFinite();
   if (ok) {
     const Eigen::VectorXd& x = solver_.solution().x;
     for (std::size_t j = 0; j < kWheels; ++j) {

@@ -18,7 +18,10 @@
 #include "alloc/static_qp.hpp"
 #include "alloc/strategy.hpp"
 #include "model/pmsm_control_model.hpp"
+#include <memory>
+
 #include "solver/qp.hpp"
+#include "solver/qp_recorder.hpp"
 
 namespace ev4wd {
 
@@ -46,12 +49,12 @@ class MpcMotorStrategy final : public AllocationStrategy {
   void reset() override;
   AllocationOutput allocate(const AllocationInput& in) noexcept override;
   [[nodiscard]] bool solves() const override { return true; }
+  void record_qps(const std::string& path) override;
 
   [[nodiscard]] const MpcMotorParams& params() const { return params_; }
   /// The QP of the last allocate() (for recording, replay and tests).
   [[nodiscard]] const qp::Problem& last_problem() const { return problem_; }
   [[nodiscard]] const qp::Solver& solver() const { return solver_; }
-  void set_recorder(qp::QpRecorder* recorder) { solver_.set_recorder(recorder); }
 
  private:
   void build(const AllocationInput& in);
@@ -85,6 +88,7 @@ class MpcMotorStrategy final : public AllocationStrategy {
   Eigen::Matrix<double, 8, 1> last_u_;
   bool have_last_ = false;
   AllocationOutput last_safe_;
+  std::unique_ptr<qp::QpRecorder> recorder_;
 };
 
 }  // namespace ev4wd

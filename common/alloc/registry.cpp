@@ -50,6 +50,11 @@ std::unique_ptr<AllocationStrategy> make_strategy(std::string_view name, const S
   throw std::invalid_argument("unknown strategy '" + std::string(name) + "' (known: " + known + ")");
 }
 
+void AllocationStrategy::record_qps(const std::string& path) {
+  (void)path;
+  throw std::invalid_argument("strategy '" + std::string(name()) + "' solves no QPs to record");
+}
+
 double option_or(const StrategyContext& ctx, const std::string& key, double fallback) {
   const auto it = ctx.options.find(key);
   return it == ctx.options.end() ? fallback : it->second;

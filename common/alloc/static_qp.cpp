@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 #include "alloc/even.hpp"
 
@@ -65,6 +66,14 @@ bool StaticQpSplit::split(const AllocationInput& in, AllocationOutput& out) {
     out.status |= alloc_status::kSaturated;
   }
   return ok;
+}
+
+void StaticQpStrategy::record_qps(const std::string& path) {
+  recorder_ = std::make_unique<qp::QpRecorder>(path);
+  if (!recorder_->ok()) {
+    throw std::runtime_error(path + ": cannot open QP dump file");
+  }
+  split_.set_recorder(recorder_.get());
 }
 
 StaticQpStrategy::StaticQpStrategy(const StrategyContext& ctx) : split_(ctx, StaticQpParams{}) { reset(); }

@@ -8,7 +8,10 @@
 
 #include "alloc/effectiveness.hpp"
 #include "alloc/strategy.hpp"
+#include <memory>
+
 #include "solver/qp.hpp"
+#include "solver/qp_recorder.hpp"
 
 namespace ev4wd {
 
@@ -24,6 +27,7 @@ class StaticQpSplit {
   StaticQpSplit(const StrategyContext& ctx, const StaticQpParams& params);
   /// Returns false if the QP did not solve (then `out` holds the redistributed pseudo-inverse split).
   bool split(const AllocationInput& in, AllocationOutput& out);
+  void set_recorder(qp::QpRecorder* recorder) { solver_.set_recorder(recorder); }
 
  private:
   WheelEffectiveness eff_;
@@ -40,10 +44,12 @@ class StaticQpStrategy final : public AllocationStrategy {
   void reset() override;
   AllocationOutput allocate(const AllocationInput& in) noexcept override;
   [[nodiscard]] bool solves() const override { return true; }
+  void record_qps(const std::string& path) override;
 
  private:
   StaticQpSplit split_;
   AllocationOutput last_safe_;
+  std::unique_ptr<qp::QpRecorder> recorder_;
 };
 
 }  // namespace ev4wd

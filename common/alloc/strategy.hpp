@@ -92,6 +92,10 @@ class AllocationStrategy {
   virtual AllocationOutput allocate(const AllocationInput& in) noexcept = 0;
   /// Whether allocate() spends time in a solver (solve_time_us meaningful).
   [[nodiscard]] virtual bool solves() const { return false; }
+  /// Debug option: append every QP this strategy solves to `path` (docs/qp-solver.md, QP dump format) so a run can
+  /// be replayed in another solver. File I/O in the loop: not for real-time use. Throws std::runtime_error if the
+  /// file cannot be opened, std::invalid_argument if the strategy solves no QPs.
+  virtual void record_qps(const std::string& path);
 };
 
 using StrategyFactory = std::unique_ptr<AllocationStrategy> (*)(const StrategyContext&);

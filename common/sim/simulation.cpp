@@ -10,6 +10,9 @@ Simulation::Simulation(const SimConfig& cfg)
       motion_(cfg.vehicle, cfg.maneuver, cfg.motion),
       strategy_(make_strategy(cfg.strategy, StrategyContext{cfg.vehicle, cfg.ts_s, cfg.strategy_options})),
       ledger_(static_cast<std::size_t>(std::llround(cfg.maneuver.duration_s / cfg.ts_s)) + 1) {
+  if (!cfg.record_qps_path.empty()) {
+    strategy_->record_qps(cfg.record_qps_path);
+  }
   for (std::size_t w = 0; w < kWheels; ++w) {
     wheels_.emplace_back(cfg.vehicle.drives[w], cfg.wheel);
   }

@@ -24,6 +24,7 @@ struct SimConfig {
   std::string vehicle_source;   ///< preset name or file, for the summary
   std::string strategy = "even";
   std::map<std::string, double> strategy_options{};  ///< e.g. mpc.horizon
+  std::string record_qps_path{};                      ///< non-empty: dump every QP the strategy solves
   double ts_s = 1e-3;           ///< control period (1 kHz)
   MotionParams motion;
   WheelUnitParams wheel;

@@ -60,6 +60,7 @@ int main(int argc, char** argv) {
   std::string log_level = "info";
   bool list = false;
   std::vector<std::string> options;
+  std::string record_qps;
   app.add_option("--scenario", scenario, "built-in maneuver name or drive-cycle CSV file")->capture_default_str();
   app.add_option("--strategy", strategy, "allocation strategy")->capture_default_str();
   app.add_option("--vehicle", vehicle, "vehicle parameter file (YAML) or preset (vehicle-a, vehicle-b); default: "
@@ -72,6 +73,7 @@ int main(int argc, char** argv) {
   app.add_flag("--no-trace", no_trace, "write no trace, only summary.json");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error")->capture_default_str();
   app.add_option("--option", options, "strategy option KEY=VALUE, repeatable (e.g. mpc.horizon=6)");
+  app.add_option("--record-qps", record_qps, "append every QP the strategy solves to FILE (debug; slows the run)");
   app.add_flag("--list", list, "list scenarios and strategies, then exit");
   CLI11_PARSE(app, argc, argv);
   spdlog::set_level(spdlog::level::from_str(log_level));
@@ -96,6 +98,7 @@ int main(int argc, char** argv) {
     cfg.vehicle_source = vehicle.empty() ? cfg.maneuver.default_vehicle : vehicle;
     cfg.vehicle = ev4wd::vehicle_from_name_or_file(cfg.vehicle_source);
     cfg.strategy = strategy;
+    cfg.record_qps_path = record_qps;
     for (const std::string& kv : options) {
       const auto eq = kv.find('=');
       if (eq == std::string::npos || eq == 0) {

@@ -1,0 +1,127 @@
+// One mpc-motor step at H = 6 (discretisation, condensing, warm-started QP solve) on the inputs of a real run of
+// accel-lanechange-decel, and Ipopt on the same QPs in the same run for the ratio. Per-call times are recorded and
+// reported as median / p99 / max counters (Google Benchmark's own mean is over its iterations).
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <chrono>
+#include <vector>
+
+#include "alloc/mpc_motor.hpp"
+#include "ipopt_reference.hpp"
+#include "params/presets.hpp"
+#include "scenario/maneuver.hpp"
+#include "sim/simulation.hpp"
+
+namespace {
+
+using ev4wd::AllocationInput;
+
+/// The allocation inputs and QPs of a real closed-loop run (recorded once).
+struct Recorded {
+  std::vector<AllocationInput> inputs;
+  std::vector<ev4wd::qp::Problem> qps;
+};
+
+/// The inputs mpc-motor saw in a closed-loop run, rebuilt from the state before each step and the previous step's
+/// measured currents (what the simulation hands the allocator), and a sample of the QPs it solved.
+const Recorded& recorded() {
+  static const Recorded rec = [] {
+    Recorded r;
+    ev4wd::SimConfig cfg;
+    cfg.maneuver = ev4wd::load_maneuver("accel-lanechange-decel");
+    cfg.vehicle = ev4wd::vehicle_a();
+    cfg.strategy = "mpc-motor";
+    ev4wd::Simulation sim(cfg);
+    const auto& mpc = dynamic_cast<const ev4wd::MpcMotorStrategy&>(sim.strategy());
+    const ev4wd::VehiclePlant plant(cfg.vehicle);
+    std::vector<ev4wd::PmsmCircuit> circuits;
+    for (const auto& d : cfg.vehicle.drives) {
+      circuits.emplace_back(d.motor, d.inverter);
+    }
+    std::array<double, 4> i_d{};
+    std::array<double, 4> i_q{};
+    while (!sim.finished()) {
+      const ev4wd::VehicleState s = sim.vehicle_state();
+      const ev4wd::StepRecord& rec_step = sim.step();
+      AllocationInput in;
+      in.step = rec_step.step;
+      in.t_s = rec_step.t_s;
+      in.fx_demand_n = rec_step.fx_demand_n;
+      in.mz_demand_nm = rec_step.mz_demand_nm;
+      in.vx_m_s = s.vx_m_s;
+      in.vy_m_s = s.vy_m_s;
+      in.yaw_rate_rad_s = s.yaw_rate_rad_s;
+      in.steer_rad = rec_step.steer_rad;
+      in.fz_n = plant.vertical_loads_n(s.ax_m_s2, s.ay_m_s2);
+      for (std::size_t j = 0; j < 4; ++j) {
+        in.wheels[j].i_d_a = i_d[j];
+        in.wheels[j].i_q_a = i_q[j];
+        in.wheels[j].omega_rad_s = s.omega_rad_s[j];
+        in.wheels[j].limits = circuits[j].torque_limits(s.omega_rad_s[j]);
+        i_d[j] = rec_step.i_d_a[j];
+        i_q[j] = rec_step.i_q_a[j];
+      }
+      if (rec_step.step >= 1000 && rec_step.step % 5 == 0) {
+        r.inputs.push_back(in);
+        if (rec_step.step % 500 == 0) {
+          r.qps.push_back(mpc.last_problem());
+        }
+      }
+    }
+    return r;
+  }();
+  return rec;
+}
+
+void report(benchmark::State& state, std::vector<double>& us) {
+  std::sort(us.begin(), us.end());
+  if (us.empty()) {
+    return;
+  }
+  state.counters["median_us"] = us[us.size() / 2];
+  state.counters["p99_us"] = us[std::min(us.size() - 1, static_cast<std::size_t>(0.99 * static_cast<double>(us.size())))];
+  state.counters["max_us"] = us.back();
+}
+
+void BM_MpcMotorStep(benchmark::State& state) {
+  const Recorded& rec = recorded();
+  ev4wd::StrategyContext ctx{ev4wd::vehicle_a(), 1e-3};
+  ctx.options["mpc.horizon"] = static_cast<double>(state.range(0));
+  ev4wd::MpcMotorStrategy mpc(ctx);
+  std::vector<double> us;
+  us.reserve(1 << 20);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    const AllocationInput& in = rec.inputs[k++ % rec.inputs.size()];
+    const auto t0 = std::chrono::steady_clock::now();
+    ev4wd::AllocationOutput out = mpc.allocate(in);
+    const auto t1 = std::chrono::steady_clock::now();
+    benchmark::DoNotOptimize(out);
+    if (us.size() < us.capacity()) {
+      us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+    }
+  }
+  report(state, us);
+}
+BENCHMARK(BM_MpcMotorStep)->Arg(6)->Arg(3)->Arg(10)->Unit(benchmark::kMicrosecond);
+
+void BM_IpoptSameQp(benchmark::State& state) {
+  const Recorded& rec = recorded();
+  std::vector<double> us;
+  std::size_t k = 0;
+  for (auto _ : state) {
+    const ev4wd::qp::Problem& p = rec.qps[k++ % rec.qps.size()];
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto r = ev4wd::qp::testing::solve_with_ipopt(p, 1e-8);
+    const auto t1 = std::chrono::steady_clock::now();
+    benchmark::DoNotOptimize(r);
+    us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+  }
+  report(state, us);
+}
+BENCHMARK(BM_IpoptSameQp)->Unit(benchmark::kMicrosecond)->Iterations(40);
+
+}  // namespace
+
+BENCHMARK_MAIN();
