@@ -207,6 +207,20 @@ plot '{data}' using 1:2 with linespoints axes x1y1 title 'energy', \\
     with open(args.doc, "w") as f:
         f.write("\n".join(lines))
     print("\n".join(lines))
+    block = ["`tools/results/seed000.py` (seed 000, vehicle-a, H = 6): energy of `mpc-motor` against the `static-qp` benchmark:", ""]
+    block += ["| scenario | static-qp kJ | mpc-motor kJ | reduction | vx SSE ratio | mpc solve mean / p99 us |",
+              "| --- | --- | --- | --- | --- | --- |"]
+    for sc in SCENARIOS:
+        b, m = res[sc]["static-qp"], res[sc]["mpc-motor"]
+        block.append(f"| {sc} | {b['energy_kj']:.2f} | {m['energy_kj']:.2f} | {100 * (b['energy_kj'] - m['energy_kj']) / b['energy_kj']:.2f} % "
+                     f"| {m['tracking_sse']['vx'] / b['tracking_sse']['vx']:.3f} | {m['solve_time_us']['mean']:.1f} / {m['solve_time_us']['p99']:.1f} |")
+    readme = os.path.join(ROOT, "README.md")
+    with open(readme) as f:
+        text = f.read()
+    tag, end_tag = "<!-- results:seed000 -->", "<!-- /results:seed000 -->"
+    start = text.index(tag) + len(tag)
+    with open(readme, "w") as f:
+        f.write(text[:start] + "\n" + "\n".join(block) + "\n" + text[text.index(end_tag):])
 
 
 if __name__ == "__main__":
