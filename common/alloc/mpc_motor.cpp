@@ -127,9 +127,8 @@ void MpcMotorStrategy::reset() {
 void MpcMotorStrategy::build(const AllocationInput& in) {
   const Eigen::Index hz = params_.horizon;
   const double ts = ctx_.ts_s;
-  gamma_.setZero();
-  torque_.setZero();
-  e_mean_.setZero();
+  // Only the blocks that can be non-zero are written: motor j's states depend on motor j's inputs of earlier steps
+  // only, and everything else stays zero from construction.
   for (std::size_t j = 0; j < kWheels; ++j) {
     const double w_e = ctx_.vehicle.drives[j].motor.pole_pairs * in.wheels[j].omega_rad_s;
     const PmsmDiscreteModel dm = models_[j].discretise(w_e, ts);  // eq. 13
@@ -143,27 +142,25 @@ void MpcMotorStrategy::build(const AllocationInput& in) {
     Eigen::Vector2d d = x0;
     for (Eigen::Index h = 1; h <= hz; ++h) {
       // x(h) = A^h x0 + sum_{i<h} A^(h-1-i) (B u(i) + c)
+      const Eigen::Vector2d prev = d;
       d = dm.a * d + dm.c;
       const Eigen::Index row = idx(h - 1, j, 0);
       d_.segment<2>(row) = d;
-      for (Eigen::Index i = 0; i < h; ++i) {
-        gamma_.block<2, 2>(row, idx(i, j, 0)) = ap[h - 1 - i] * dm.b;
-      }
-      // Predicted torque (eq. 12), zero for a lost wheel (its inverter is off).
       const Eigen::Index trow = 4 * (h - 1) + static_cast<Eigen::Index>(j);
-      if (alive) {
-        torque_.row(trow).noalias() = dm.torque_row * gamma_.middleRows<2>(row);
-        t0_(trow) = dm.torque_row * d + dm.torque_offset_nm;
-      } else {
-        t0_(trow) = 0.0;
+      for (Eigen::Index i = 0; i < h; ++i) {
+        const Eigen::Index col = idx(i, j, 0);
+        gamma_.block<2, 2>(row, col).noalias() = ap[h - 1 - i] * dm.b;
+        // Predicted torque (eq. 12), zero for a lost wheel (its inverter is off).
+        torque_.block<1, 2>(trow, col).noalias() =
+            alive ? Eigen::RowVector2d(dm.torque_row * gamma_.block<2, 2>(row, col)) : Eigen::RowVector2d::Zero();
+        // Mean current over step h: (x(h-1) + x(h)) / 2.
+        e_mean_.block<2, 2>(row, col) = 0.5 * gamma_.block<2, 2>(row, col);
+        if (i < h - 1) {
+          e_mean_.block<2, 2>(row, col) += 0.5 * gamma_.block<2, 2>(row - kInputs, col);
+        }
       }
-      // Mean current over step h: (x(h-1) + x(h)) / 2.
-      const Eigen::Vector2d prev = h == 1 ? x0 : Eigen::Vector2d(d_.segment<2>(idx(h - 2, j, 0)));
+      t0_(trow) = alive ? dm.torque_row * d + dm.torque_offset_nm : 0.0;
       e0_.segment<2>(row) = 0.5 * (prev + d);
-      e_mean_.middleRows<2>(row) = 0.5 * gamma_.middleRows<2>(row);
-      if (h > 1) {
-        e_mean_.middleRows<2>(row) += 0.5 * gamma_.middleRows<2>(idx(h - 2, j, 0));
-      }
     }
   }
   // Outputs y(h) = M T(h) (eq. 7).
