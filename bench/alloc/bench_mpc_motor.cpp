@@ -23,8 +23,7 @@ struct Recorded {
   std::vector<ev4wd::qp::Problem> qps;
 };
 
-/// The inputs mpc-motor saw in a closed-loop run, rebuilt from the state before each step and the previous step's
-/// measured currents (what the simulation hands the allocator), and a sample of the QPs it solved.
+/// The inputs mpc-motor saw in a closed-loop run, and a sample of the QPs it solved.
 const Recorded& recorded() {
   static const Recorded rec = [] {
     Recorded r;
@@ -34,36 +33,10 @@ const Recorded& recorded() {
     cfg.strategy = "mpc-motor";
     ev4wd::Simulation sim(cfg);
     const auto& mpc = dynamic_cast<const ev4wd::MpcMotorStrategy&>(sim.strategy());
-    const ev4wd::VehiclePlant plant(cfg.vehicle);
-    std::vector<ev4wd::PmsmCircuit> circuits;
-    for (const auto& d : cfg.vehicle.drives) {
-      circuits.emplace_back(d.motor, d.inverter);
-    }
-    std::array<double, 4> i_d{};
-    std::array<double, 4> i_q{};
     while (!sim.finished()) {
-      const ev4wd::VehicleState s = sim.vehicle_state();
       const ev4wd::StepRecord& rec_step = sim.step();
-      AllocationInput in;
-      in.step = rec_step.step;
-      in.t_s = rec_step.t_s;
-      in.fx_demand_n = rec_step.fx_demand_n;
-      in.mz_demand_nm = rec_step.mz_demand_nm;
-      in.vx_m_s = s.vx_m_s;
-      in.vy_m_s = s.vy_m_s;
-      in.yaw_rate_rad_s = s.yaw_rate_rad_s;
-      in.steer_rad = rec_step.steer_rad;
-      in.fz_n = plant.vertical_loads_n(s.ax_m_s2, s.ay_m_s2);
-      for (std::size_t j = 0; j < 4; ++j) {
-        in.wheels[j].i_d_a = i_d[j];
-        in.wheels[j].i_q_a = i_q[j];
-        in.wheels[j].omega_rad_s = s.omega_rad_s[j];
-        in.wheels[j].limits = circuits[j].torque_limits(s.omega_rad_s[j]);
-        i_d[j] = rec_step.i_d_a[j];
-        i_q[j] = rec_step.i_q_a[j];
-      }
       if (rec_step.step >= 1000 && rec_step.step % 5 == 0) {
-        r.inputs.push_back(in);
+        r.inputs.push_back(sim.last_allocation_input());
         if (rec_step.step % 500 == 0) {
           r.qps.push_back(mpc.last_problem());
         }

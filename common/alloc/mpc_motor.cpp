@@ -103,10 +103,7 @@ MpcMotorStrategy::MpcMotorStrategy(const StrategyContext& ctx, const MpcMotorPar
 }
 
 void MpcMotorStrategy::record_qps(const std::string& path) {
-  recorder_ = std::make_unique<qp::QpRecorder>(path);
-  if (!recorder_->ok()) {
-    throw std::runtime_error(path + ": cannot open QP dump file");
-  }
+  recorder_ = open_qp_dump(path);
   solver_.set_recorder(recorder_.get());
 }
 

@@ -68,11 +68,16 @@ bool StaticQpSplit::split(const AllocationInput& in, AllocationOutput& out) {
   return ok;
 }
 
-void StaticQpStrategy::record_qps(const std::string& path) {
-  recorder_ = std::make_unique<qp::QpRecorder>(path);
-  if (!recorder_->ok()) {
+std::unique_ptr<qp::QpRecorder> open_qp_dump(const std::string& path) {
+  auto recorder = std::make_unique<qp::QpRecorder>(path);
+  if (!recorder->ok()) {
     throw std::runtime_error(path + ": cannot open QP dump file");
   }
+  return recorder;
+}
+
+void StaticQpStrategy::record_qps(const std::string& path) {
+  recorder_ = open_qp_dump(path);
   split_.set_recorder(recorder_.get());
 }
 

@@ -15,6 +15,9 @@
 
 namespace ev4wd {
 
+/// Opens a QP dump file for a strategy's record_qps(); throws std::runtime_error naming the file if it cannot.
+std::unique_ptr<qp::QpRecorder> open_qp_dump(const std::string& path);
+
 struct StaticQpParams {
   double fx_scale_n = 5.0;       ///< tracking weights 1 / scale^2 (same scales as mpc-motor)
   double mz_scale_nm = 5.0;

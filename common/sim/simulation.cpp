@@ -60,7 +60,8 @@ const StepRecord& Simulation::step() {
   r.mz_demand_nm = d.mz_nm;
 
   // Allocator.
-  AllocationInput in;
+  AllocationInput& in = alloc_in_;
+  in = AllocationInput{};
   in.step = k_;
   in.t_s = t;
   in.fx_demand_n = d.fx_total_n;

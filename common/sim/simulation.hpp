@@ -48,6 +48,8 @@ class Simulation {
   [[nodiscard]] const SimConfig& config() const { return cfg_; }
   [[nodiscard]] const VehicleState& vehicle_state() const { return vehicle_state_; }
   [[nodiscard]] const AllocationStrategy& strategy() const { return *strategy_; }
+  /// What the allocator was given in the last step (benchmarks replay these).
+  [[nodiscard]] const AllocationInput& last_allocation_input() const { return alloc_in_; }
 
  private:
   SimConfig cfg_;
@@ -60,6 +62,7 @@ class Simulation {
   PerWheel<WheelUnitState> wheel_states_{};
   Ledger ledger_;
   StepRecord record_;
+  AllocationInput alloc_in_;
   std::uint64_t k_ = 0;
   std::uint64_t steps_total_ = 0;
 };
