@@ -34,6 +34,16 @@ MpcaSlipStrategyParams MpcaSlipStrategy::default_params(const StrategyContext& c
   p.cgmres.horizon_s = kMpcaHorizonSteps * 0.01;
   p.cgmres.sample_time_s = 0.01;
   p.cgmres.kmax = 4;
+  // Options (ev4wd-sim --option KEY=VALUE): for diagnostics and ablations only; the defaults are Table III.
+  check_options(ctx, "mpca.", {"mpca.kmax", "mpca.r_scale", "mpca.q_scale", "mpca.zeta"});
+  p.cgmres.kmax = static_cast<int>(option_or(ctx, "mpca.kmax", p.cgmres.kmax));
+  p.cgmres.zeta_1_s = option_or(ctx, "mpca.zeta", p.cgmres.zeta_1_s);
+  const double r_scale = option_or(ctx, "mpca.r_scale", 1.0);
+  const double q_scale = option_or(ctx, "mpca.q_scale", 1.0);
+  for (std::size_t w = 0; w < kWheels; ++w) {
+    p.problem.r[w] *= r_scale;
+    p.problem.q[w] *= q_scale;
+  }
   return p;
 }
 
@@ -48,7 +58,9 @@ MpcaSlipStrategy::MpcaSlipStrategy(const StrategyContext& ctx, Mode mode, const 
       eff_(ctx.vehicle.wheel_radius_m, ctx.vehicle.track_m),
       estimator_(params.estimator),
       solver_(seed001::MpcaSlipProblem(params.problem), params.cgmres) {
-  if (MpcaCgmres::validate(params.cgmres) != seed001::CgmresError::kNone) {
+  if (MpcaCgmres::validate(params.cgmres) != seed001::CgmresError::kNone ||
+      !(*std::min_element(params.problem.r.begin(), params.problem.r.end()) > 0.0) ||
+      !(*std::min_element(params.problem.q.begin(), params.problem.q.end()) >= 0.0)) {
     throw std::invalid_argument("mpca-slip: invalid C/GMRES settings");
   }
   if (mode_ != Mode::kCgmres) {

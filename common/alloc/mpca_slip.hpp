@@ -83,7 +83,9 @@ class MpcaSlipStrategy final : public AllocationStrategy {
   [[nodiscard]] const PerWheel<double>& command_min_nm() const { return cmd_min_nm_; }
   [[nodiscard]] const MpcaCgmres& solver() const { return solver_; }
 
-  /// Default parameters for a vehicle (Table III, with the vehicle's R, d_s, J and geometry).
+  /// Default parameters for a vehicle (Table III, with the vehicle's R, d_s, J and geometry), then the options
+  /// mpca.kmax, mpca.zeta (1/s), mpca.r_scale, mpca.q_scale (multipliers of Table III's R and Q; ablations only).
+  /// Throws std::invalid_argument for an unknown mpca.* option.
   static MpcaSlipStrategyParams default_params(const StrategyContext& ctx);
 
  private:

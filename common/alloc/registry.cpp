@@ -1,7 +1,11 @@
 // The one table of strategy names. A new strategy adds its line here.
+#include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 #include "alloc/even.hpp"
+#include "alloc/mpc_motor.hpp"
+#include "alloc/static_qp.hpp"
 #include "alloc/mpca_slip.hpp"
 #include "alloc/strategy.hpp"
 #include "alloc/twuo.hpp"
@@ -26,6 +30,8 @@ struct Entry {
 
 const Entry kStrategies[] = {
     {"even", &make<EvenStrategy>},
+    {"static-qp", &make<StaticQpStrategy>},
+    {"mpc-motor", &make<MpcMotorStrategy>},
     {"mpca-slip", &make_mpca<MpcaSlipStrategy::Mode::kCgmres>},
     {"mpca-slip-ipopt", &make_mpca<MpcaSlipStrategy::Mode::kIpopt>},      // offline converged reference
     {"twuo", &make<TwuoStrategy>},
@@ -53,6 +59,34 @@ std::unique_ptr<AllocationStrategy> make_strategy(std::string_view name, const S
     known += (known.empty() ? "" : ", ") + std::string(e.name);
   }
   throw std::invalid_argument("unknown strategy '" + std::string(name) + "' (known: " + known + ")");
+}
+
+void AllocationStrategy::record_qps(const std::string& path) {
+  (void)path;
+  throw std::invalid_argument("strategy '" + std::string(name()) + "' solves no QPs to record");
+}
+
+double option_or(const StrategyContext& ctx, const std::string& key, double fallback) {
+  const auto it = ctx.options.find(key);
+  return it == ctx.options.end() ? fallback : it->second;
+}
+
+void check_options(const StrategyContext& ctx, const std::string& prefix, const std::vector<std::string>& known) {
+  for (const auto& [key, value] : ctx.options) {
+    if (key.rfind(prefix, 0) != 0) {
+      continue;
+    }
+    if (std::find(known.begin(), known.end(), key) == known.end()) {
+      std::string list;
+      for (const auto& k : known) {
+        list += (list.empty() ? "" : ", ") + k;
+      }
+      throw std::invalid_argument("unknown option '" + key + "' (known: " + list + ")");
+    }
+    if (!std::isfinite(value)) {
+      throw std::invalid_argument("option '" + key + "' is not finite");
+    }
+  }
 }
 
 bool input_has_non_finite(const AllocationInput& in) {

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <string>
 #include <string_view>
@@ -70,7 +71,15 @@ struct AllocationOutput {
 struct StrategyContext {
   VehicleParams vehicle;
   double ts_s = 1e-3;
+  /// Numeric strategy options by name, e.g. "mpc.horizon" (ev4wd-sim --option mpc.horizon=6). A strategy refuses
+  /// keys with its own prefix that it does not know.
+  std::map<std::string, double> options{};
 };
+
+/// The option `key` of ctx, or `fallback` if not given.
+double option_or(const StrategyContext& ctx, const std::string& key, double fallback);
+/// Throws std::invalid_argument if ctx has an option starting with `prefix` that is not in `known`.
+void check_options(const StrategyContext& ctx, const std::string& prefix, const std::vector<std::string>& known);
 
 class AllocationStrategy {
  public:
@@ -88,6 +97,10 @@ class AllocationStrategy {
   [[nodiscard]] virtual bool solves() const { return false; }
   /// Strategy-specific run statistics (name, value) for summary.json's "strategy_diagnostics" (call at the end).
   [[nodiscard]] virtual std::vector<std::pair<std::string, double>> diagnostics() const { return {}; }
+  /// Debug option: append every QP this strategy solves to `path` (docs/qp-solver.md, QP dump format) so a run can
+  /// be replayed in another solver. File I/O in the loop: not for real-time use. Throws std::runtime_error if the
+  /// file cannot be opened, std::invalid_argument if the strategy solves no QPs.
+  virtual void record_qps(const std::string& path);
 };
 
 using StrategyFactory = std::unique_ptr<AllocationStrategy> (*)(const StrategyContext&);

@@ -8,8 +8,11 @@ Simulation::Simulation(const SimConfig& cfg)
     : cfg_(cfg),
       plant_(cfg.vehicle),
       motion_(cfg.vehicle, cfg.maneuver, cfg.motion),
-      strategy_(make_strategy(cfg.strategy, StrategyContext{cfg.vehicle, cfg.ts_s})),
+      strategy_(make_strategy(cfg.strategy, StrategyContext{cfg.vehicle, cfg.ts_s, cfg.strategy_options})),
       ledger_(static_cast<std::size_t>(std::llround(cfg.maneuver.duration_s / cfg.ts_s)) + 1) {
+  if (!cfg.record_qps_path.empty()) {
+    strategy_->record_qps(cfg.record_qps_path);
+  }
   for (std::size_t w = 0; w < kWheels; ++w) {
     wheels_.emplace_back(cfg.vehicle.drives[w], cfg.wheel);
   }
@@ -57,7 +60,8 @@ const StepRecord& Simulation::step() {
   r.mz_demand_nm = d.mz_nm;
 
   // Allocator.
-  AllocationInput in;
+  AllocationInput& in = alloc_in_;
+  in = AllocationInput{};
   in.step = k_;
   in.t_s = t;
   in.fx_demand_n = d.fx_total_n;
@@ -84,7 +88,9 @@ const StepRecord& Simulation::step() {
   r.mz_unallocated_nm = a.mz_unallocated_nm;
   r.alloc_status = a.status;
   r.solve_time_us = a.solve_time_us;
-  r.solved = a.solved;
+  // Steps that enter the solve-time statistics: flagged by the strategy, or (strategies that do not flag) any step
+  // with a measured solve time.
+  r.solved = a.solved || a.solve_time_us > 0.0;
   r.iterations = a.iterations;
 
   // Wheels: inverter proxy + motor circuit, at the speed measured at the start of the step.

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <functional>
+#include <map>
 #include <memory>
 #include <string>
 
@@ -22,6 +23,8 @@ struct SimConfig {
   VehicleParams vehicle;
   std::string vehicle_source;   ///< preset name or file, for the summary
   std::string strategy = "even";
+  std::map<std::string, double> strategy_options{};  ///< e.g. mpc.horizon
+  std::string record_qps_path{};                      ///< non-empty: dump every QP the strategy solves
   double ts_s = 1e-3;           ///< control period (1 kHz)
   MotionParams motion;
   WheelUnitParams wheel;
@@ -45,6 +48,8 @@ class Simulation {
   [[nodiscard]] const SimConfig& config() const { return cfg_; }
   [[nodiscard]] const VehicleState& vehicle_state() const { return vehicle_state_; }
   [[nodiscard]] const AllocationStrategy& strategy() const { return *strategy_; }
+  /// What the allocator was given in the last step (benchmarks replay these).
+  [[nodiscard]] const AllocationInput& last_allocation_input() const { return alloc_in_; }
 
  private:
   SimConfig cfg_;
@@ -58,6 +63,7 @@ class Simulation {
   PerWheel<double> last_fy_n_{};   ///< lateral tire forces of the last step (the allocator's measurement)
   Ledger ledger_;
   StepRecord record_;
+  AllocationInput alloc_in_;
   std::uint64_t k_ = 0;
   std::uint64_t steps_total_ = 0;
 };
