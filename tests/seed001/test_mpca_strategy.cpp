@@ -260,6 +260,16 @@ TEST(MpcaSlipStrategy, AllocatesNothingOnTheHeapAfterSetup) {
   EXPECT_EQ(solved, 199);   // samples at steps 10, 20, ..., 1990
 }
 
+TEST(MpcaSlipStrategy, RefusesUnknownOptionsAndBadWeights) {
+  StrategyContext ctx{vehicle_b(), 1e-3, {}};
+  ctx.options["mpca.horizon"] = 6.0;   // Np is a compile-time constant of the solver
+  EXPECT_THROW(MpcaSlipStrategy(ctx, MpcaSlipStrategy::Mode::kCgmres), std::invalid_argument);
+  ctx.options = {{"mpca.r_scale", 0.0}};
+  EXPECT_THROW(MpcaSlipStrategy(ctx, MpcaSlipStrategy::Mode::kCgmres), std::invalid_argument);
+  ctx.options = {{"mpca.kmax", 4.0}, {"mpca.r_scale", 0.5}};
+  EXPECT_NO_THROW(MpcaSlipStrategy(ctx, MpcaSlipStrategy::Mode::kCgmres));
+}
+
 TEST(TwuoStrategy, MeetsAFeasibleDemandFavouringTheLoadedAxleWithinTheBox) {
   const VehicleParams v = vehicle_b();
   TwuoStrategy s(StrategyContext{v, 1e-3});

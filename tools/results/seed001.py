@@ -36,8 +36,12 @@ D_S = 1.675
 T_MAX = 540.0
 
 
-def run(sim, scenario, strategy, out):
-    cmd = [sim, "--scenario", scenario, "--strategy", strategy, "--out", out, "--log-level", "warn"]
+# Diagnostic only (not Table III): the torque-change weights R scaled by 1e-3, so the slip-power term dominates.
+ABLATION = ("mpca-slip", ["--option", "mpca.r_scale=0.001"])
+
+
+def run(sim, scenario, strategy, out, extra=()):
+    cmd = [sim, "--scenario", scenario, "--strategy", strategy, "--out", out, "--log-level", "warn"] + list(extra)
     cmd += ["--trace-every", "10"] if strategy in TRACED else ["--no-trace"]
     subprocess.run(cmd, check=True)
     with open(os.path.join(out, "summary.json")) as f:
@@ -166,6 +170,8 @@ def main():
             res[tag][s] = run(sim, scenario, s, out)
             if s in TRACED:
                 traces[s] = read_trace(os.path.join(out, "trace.csv"))
+        res[tag]["ablation"] = run(sim, scenario, ABLATION[0], os.path.join(args.work, scenario, "ablation-r"),
+                                   ABLATION[1])
         figs[tag] = plots(args.work, img, tag, mu, traces)
         res[tag]["share"] = {s: (front_share(traces[s], 0.0, 0.05), front_share(traces[s], 7.0, 8.0)) for s in TRACED}
 
@@ -198,6 +204,10 @@ def main():
                 pct(tw["longitudinal"], e["longitudinal"]), pct(tw["lateral"], e["lateral"]),
                 pct(tw["total"], e["total"]))
             L("| %s | %.2f | %.2f | %.2f | %s |" % (LABEL[s], e["longitudinal"], e["lateral"], e["total"], red))
+        e = r["ablation"]["tire_slip_energy_j"]
+        L("| ablation, not Table III: MPCA C/GMRES with R x 1e-3 | %.2f | %.2f | %.2f | %.2f %% / %.3f %% / %.3f %% |" % (
+            e["longitudinal"], e["lateral"], e["total"], pct(tw["longitudinal"], e["longitudinal"]),
+            pct(tw["lateral"], e["lateral"]), pct(tw["total"], e["total"])))
         L("| paper: TWUO | %.2f | %.2f | %.2f | |" % pe["twuo"])
         L("| paper: MPCA | %.2f | %.2f | %.2f | %.2f %% / %.2f %% / %.2f %% |" % (pe["mpca"] + pe["red"]))
         L("")
@@ -308,6 +318,14 @@ def main():
           pct(res["high"]["twuo"]["tire_slip_energy_j"]["longitudinal"], res["high"]["mpca-slip"]["tire_slip_energy_j"]["longitudinal"]),
           pct(res["low"]["twuo"]["tire_slip_energy_j"]["longitudinal"], res["low"]["mpca-slip"]["tire_slip_energy_j"]["longitudinal"]),
           hi["share"]["twuo"][1], hi["share"]["mpca-slip"][1], hi["share"]["mpca-slip"][0], 1.895 / 2.91))
+    L("- Ablation (diagnostic, `--option mpca.r_scale=0.001`): with the torque-change weights scaled down so that the "
+      "slip-power term dominates, the longitudinal reduction against TWUO grows to %.1f %% / %.1f %% but the total "
+      "only to %.3f %% / %.3f %% (mu 0.85 / 0.45): in these runs the weights are not what keeps the total below the "
+      "bar; the lateral share is." % tuple(
+          [pct(res[t]["twuo"]["tire_slip_energy_j"]["longitudinal"], res[t]["ablation"]["tire_slip_energy_j"]["longitudinal"])
+           for t in ("high", "low")] +
+          [pct(res[t]["twuo"]["tire_slip_energy_j"]["total"], res[t]["ablation"]["tire_slip_energy_j"]["total"])
+           for t in ("high", "low")]))
     gap = max(res[t]["mpca-slip-shadow"]["strategy_diagnostics"]["gap_max_nm"] for t in ("high", "low"))
     if gap < 0.05:
         L("- C/GMRES is as good as the converged solution for this problem: the largest step-by-step gap is %.1e N m "
@@ -326,6 +344,25 @@ def main():
       "test `MpcaSlipStrategy.AllocatesNothingOnTheHeapAfterSetup` (tests/seed001/test_mpca_strategy.cpp).")
     with open(os.path.join(ROOT, "docs", "results-seed001.md"), "w") as f:
         f.write("\n".join(lines) + "\n")
+    block = ["`tools/results/seed001.py` (seed 001, vehicle-b, lane change at 80 km/h, LQR upper level): tire slip "
+             "energy of `mpca-slip` (C/GMRES) against `twuo`:", "",
+             "| scenario | twuo J | mpca-slip J | reduction (paper) | longitudinal reduction (paper) | C/GMRES mean us |",
+             "| --- | --- | --- | --- | --- | --- |"]
+    for scenario, _, tag in SCENARIOS:
+        t, m = res[tag]["twuo"]["tire_slip_energy_j"], res[tag]["mpca-slip"]["tire_slip_energy_j"]
+        block.append("| %s | %.2f | %.2f | %.2f %% (%.2f %%) | %.1f %% (%.1f %%) | %.2f |" % (
+            scenario, t["total"], m["total"], pct(t["total"], m["total"]), PAPER_ENERGY[tag]["red"][2],
+            pct(t["longitudinal"], m["longitudinal"]), PAPER_ENERGY[tag]["red"][0],
+            res[tag]["mpca-slip"]["solve_time_us"]["mean"]))
+    block += ["", "Details, figures and why the total misses the paper's reduction: docs/results-seed001.md."]
+    readme = os.path.join(ROOT, "README.md")
+    with open(readme) as f:
+        text = f.read()
+    tag, end_tag = "<!-- results:seed001 -->", "<!-- /results:seed001 -->"
+    if tag in text and end_tag in text:
+        start = text.index(tag) + len(tag)
+        with open(readme, "w") as f:
+            f.write(text[:start] + "\n" + "\n".join(block) + "\n" + text[text.index(end_tag):])
     print("wrote docs/results-seed001.md")
     return 0
 
