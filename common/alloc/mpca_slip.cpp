@@ -190,6 +190,13 @@ AllocationOutput MpcaSlipStrategy::allocate(const AllocationInput& in) noexcept 
     all_alive = all_alive && in.wheels[w].alive;
     low_speed = low_speed || std::abs(in.wheels[w].omega_rad_s) < params_.min_wheel_speed_rad_s ||
                 estimate_.wheel[w].low_speed;
+    // Euler prediction of eq. 9 over dtau: the slip relaxation rate r_w C_x (1 + kappa) / (J w) grows as 1 / w;
+    // beyond rate dtau = max_euler_rate_dtau the predicted slips oscillate or diverge (components doc).
+    const double rate = params_.problem.wheel_radius_m * estimate_.wheel[w].stiffness_n *
+                        std::abs(1.0 + estimate_.wheel[w].slip) /
+                        (params_.problem.wheel_inertia_kg_m2 * std::max(std::abs(in.wheels[w].omega_rad_s), 1e-3));
+    const double dtau = params_.cgmres.horizon_s / kMpcaHorizonSteps;
+    low_speed = low_speed || !(rate * dtau <= params_.max_euler_rate_dtau);
   }
   sample_.sampled = false;
 

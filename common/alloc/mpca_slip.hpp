@@ -17,7 +17,9 @@
 // the interior) and kReinitialised is set; an empty box (demand beyond the limits) is not optimised: the KKT point
 // of the collapsed box is used (kSaturated). Below min_speed_m_s (slip ratios undefined) the strategy falls back to
 // the redistributed pseudo-inverse split (kLowSpeedFallback) and re-initialises when speed returns. Non-finite input
-// holds the last safe command (kInputRejected). No output is ever NaN.
+// holds the last safe command (kInputRejected). No output is ever NaN. "Low speed" includes the speeds at which
+// the Euler prediction of eq. 9 with dtau = 10 ms is near instability (rate dtau > 1.8 with the rate
+// r_w C_x (1 + kappa) / (J w), i.e. below w ~ r_w C_x dtau / (1.8 J): ~34 rad/s for C_x = 50 kN, vehicle B).
 //
 // Modes: kCgmres (the strategy), kIpopt (offline reference: the same problem solved to convergence by Ipopt at
 // every sample and applied), kCgmresShadow (C/GMRES applied, Ipopt solved alongside from the same data to
@@ -45,6 +47,9 @@ struct MpcaSlipStrategyParams {
   seed001::SlipEstimatorParams estimator;      ///< geometry taken from the vehicle
   double min_speed_m_s = 3.0;                  ///< below: low-speed fallback (slip ratios ill-defined, Euler unstable)
   double min_wheel_speed_rad_s = 10.0;         ///< any wheel below: low-speed fallback
+  /// Low-speed fallback also when the Euler step of eq. 9 is near instability: r_w C_x (1 + kappa) dtau / (J w) above
+  /// this (2 is the stability limit of forward Euler on the linearised slip dynamics).
+  double max_euler_rate_dtau = 1.8;
 };
 
 /// Per-sample diagnostics of the last MPC sample (for tests and the results tool).

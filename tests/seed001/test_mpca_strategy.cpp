@@ -228,6 +228,21 @@ TEST(MpcaSlipStrategy, StandstillAndLowSpeedFallBackCleanly) {
   EXPECT_NE(o2.status & alloc_status::kLowSpeedFallback, 0U);
 }
 
+TEST(MpcaSlipStrategy, FallsBackWhereTheEulerSlipPredictionWouldDiverge) {
+  const VehicleParams v = vehicle_b();
+  MpcaSlipStrategy s(StrategyContext{v, 1e-3}, MpcaSlipStrategy::Mode::kCgmres);
+  AllocationInput in = cruise_input(v, 0.85, 0.0, 300.0, 100.0);
+  // 20 km/h: w = 18 rad/s, r_w C_x dtau / (J w) = 0.308 * 50e3 * 0.01 / (2.5 * 18) = 3.4 > 2.
+  in.vx_m_s = 20.0 / 3.6;
+  for (auto& w : in.wheels) w.omega_rad_s = in.vx_m_s / v.wheel_radius_m * 1.001;
+  for (std::uint64_t k = 0; k < 50; ++k) {
+    in.step = k;
+    const AllocationOutput o = s.allocate(in);
+    ASSERT_TRUE(finite_output(o));
+    EXPECT_NE(o.status & alloc_status::kLowSpeedFallback, 0U);
+  }
+}
+
 TEST(MpcaSlipStrategy, NonFiniteInputHoldsTheLastSafeCommand) {
   const VehicleParams v = vehicle_b();
   MpcaSlipStrategy s(StrategyContext{v, 1e-3}, MpcaSlipStrategy::Mode::kCgmres);
