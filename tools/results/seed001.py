@@ -101,7 +101,7 @@ def plots(work, img, tag, mu, traces):
     tdat, mdat = os.path.join(d, "twuo.dat"), os.path.join(d, "mpca.dat")
     gnuplot(head % 900 + f"""set output "{os.path.join(img, names['virtual'])}"
 set multiplot layout 3,1 title "mu {mu}: virtual controls (upper LQR) and yaw rate (Figs. 8, 11)"
-set ylabel "T_tot = r_w F_x (N m)"
+set ylabel "T_{{tot}} = r_w F_x (N m)"
 plot "{tdat}" u 1:2 w l t "TWUO", "{mdat}" u 1:2 w l t "MPCA C/GMRES"
 set ylabel "dM (N m)"
 plot "{tdat}" u 1:3 w l t "TWUO", "{mdat}" u 1:3 w l t "MPCA C/GMRES"
