@@ -2,6 +2,7 @@
 #include <stdexcept>
 
 #include "alloc/even.hpp"
+#include "alloc/map_opt.hpp"
 #include "alloc/strategy.hpp"
 
 namespace ev4wd {
@@ -19,6 +20,7 @@ struct Entry {
 
 const Entry kStrategies[] = {
     {"even", &make<EvenStrategy>},
+    {"map-opt", &make<MapOptStrategy>},
 };
 
 }  // namespace

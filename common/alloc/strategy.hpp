@@ -67,6 +67,7 @@ struct AllocationOutput {
 struct StrategyContext {
   VehicleParams vehicle;
   double ts_s = 1e-3;
+  std::string map_path{};  ///< optimal-allocation map file (optref) for strategies that use one (map-opt)
 };
 
 class AllocationStrategy {

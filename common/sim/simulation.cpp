@@ -8,7 +8,7 @@ Simulation::Simulation(const SimConfig& cfg)
     : cfg_(cfg),
       plant_(cfg.vehicle),
       motion_(cfg.vehicle, cfg.maneuver, cfg.motion),
-      strategy_(make_strategy(cfg.strategy, StrategyContext{cfg.vehicle, cfg.ts_s})),
+      strategy_(make_strategy(cfg.strategy, StrategyContext{cfg.vehicle, cfg.ts_s, cfg.map_path})),
       ledger_(static_cast<std::size_t>(std::llround(cfg.maneuver.duration_s / cfg.ts_s)) + 1) {
   for (std::size_t w = 0; w < kWheels; ++w) {
     wheels_.emplace_back(cfg.vehicle.drives[w], cfg.wheel);

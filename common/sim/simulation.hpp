@@ -22,6 +22,7 @@ struct SimConfig {
   VehicleParams vehicle;
   std::string vehicle_source;   ///< preset name or file, for the summary
   std::string strategy = "even";
+  std::string map_path;         ///< optref map for strategies that need one (map-opt), else empty
   double ts_s = 1e-3;           ///< control period (1 kHz)
   MotionParams motion;
   WheelUnitParams wheel;

@@ -6,7 +6,8 @@
 
 #include "optref/allocation_problem.hpp"
 #include "optref/allocation_solver.hpp"
-#include "optref/vehicle_a.hpp"
+#include "optref/vehicle_setup.hpp"
+#include "params/presets.hpp"
 
 namespace ev4wd::optref {
 namespace {
@@ -14,10 +15,16 @@ namespace {
 constexpr double kSpeed50kmh_m_s = 50.0 / 3.6;
 // Motor set A: kt = 1.5 * 8 * 0.12 = 1.44 N m / A, 70 A -> 100.8 N m per wheel; four wheels / R = 1353 N.
 constexpr double kTorqueRatedNm = 1.5 * 8 * 0.12 * 70.0;
-constexpr double kFxCapacityN = 4.0 * kTorqueRatedNm / VehicleAConstants::wheel_radius_m;
+constexpr double kWheelRadiusM = 0.298;  // vehicle A
+constexpr double kFxCapacityN = 4.0 * kTorqueRatedNm / kWheelRadiusM;
 
-VehicleSetup identical_motors() { return vehicle_a_setup(1.0, true, 0.0); }
-VehicleSetup rear_series() { return vehicle_a_setup(1.0, true, 0.12); }
+VehicleSetup identical_motors() {
+  ev4wd::VehicleParams p = ev4wd::vehicle_a();
+  p.drives[2].inverter.series_r_ohm = 0.0;
+  p.drives[3].inverter.series_r_ohm = 0.0;
+  return vehicle_setup(p);
+}
+VehicleSetup rear_series() { return vehicle_setup(ev4wd::vehicle_a()); }
 
 /// Equal split with i_dt = 0: the baseline any allocator should beat.
 double equal_split_power_w(const AllocationProblem& p) { return total_power_w(p, equal_split_currents(p)); }
@@ -63,7 +70,7 @@ TEST(AllocationSolver, IdenticalMotorsAndNoYawMomentSplitEqually) {
     for (const double fx : {-900.0, 150.0, 800.0}) {
       const AllocationSolution s = solver.solve(make_problem(identical_motors(), Demand{speed, fx, 0.0}));
       ASSERT_EQ(s.status, SolveStatus::optimal) << speed << " " << fx;
-      const double t_each = fx * VehicleAConstants::wheel_radius_m / 4.0;
+      const double t_each = fx * kWheelRadiusM / 4.0;
       for (std::size_t j = 0; j < kWheels; ++j) {
         EXPECT_NEAR(s.torque_nm[j], t_each, 1e-5 * std::abs(t_each) + 1e-6) << "wheel " << j;
         EXPECT_NEAR(s.i_dt_a[j], s.i_dt_a[0], 1e-6);

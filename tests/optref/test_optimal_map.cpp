@@ -10,7 +10,8 @@
 #include <unistd.h>
 
 #include "optref/optimal_map.hpp"
-#include "optref/vehicle_a.hpp"
+#include "optref/vehicle_setup.hpp"
+#include "params/presets.hpp"
 
 namespace ev4wd::optref {
 namespace {
@@ -44,7 +45,7 @@ const OptimalMap& tiny_map() {
     g.mz_nm = GridAxis{0.0, 1050.0, 8};  // Mz = 1050 N m is beyond the yaw capacity (about 1000 N m at Fx = 0)
     MapBuildOptions o;
     o.progress = false;
-    return build_map(vehicle_a_setup(), g, std::string(kFingerprint), o);
+    return build_map(vehicle_setup(ev4wd::vehicle_a()), g, std::string(kFingerprint), o);
   }();
   return m;
 }
@@ -54,7 +55,7 @@ const OptimalMap& shared_map() {
     MapBuildOptions o;
     o.progress = false;
     o.workers = 2;
-    return build_map(vehicle_a_setup(), small_grid(), std::string(kFingerprint), o);
+    return build_map(vehicle_setup(ev4wd::vehicle_a()), small_grid(), std::string(kFingerprint), o);
   }();
   return m;
 }
@@ -66,7 +67,7 @@ TEST(OptimalMap, PointEqualsDirectSolve) {
   for (const auto [is, ifx, imz] : {std::array<int, 3>{0, 0, 0}, {1, 6, 4}, {2, 12, 8}, {1, 10, 12}}) {
     const MapPoint& p = m.at(is, ifx, imz);
     const Demand d{m.grid.speed_m_s.value(is), m.grid.fx_n.value(ifx), m.grid.mz_nm.value(imz)};
-    const AllocationSolution s = solver.solve(make_problem(vehicle_a_setup(), d));
+    const AllocationSolution s = solver.solve(make_problem(vehicle_setup(ev4wd::vehicle_a()), d));
     ASSERT_EQ(p.status, s.status) << d.speed_m_s << " " << d.fx_n << " " << d.mz_nm;
     if (!is_solved(s.status)) {
       continue;
@@ -88,9 +89,9 @@ TEST(OptimalMap, OneWorkerAndTwoWorkersAgree) {
   MapBuildOptions o;
   o.progress = false;
   o.workers = 1;
-  const OptimalMap a = build_map(vehicle_a_setup(), g, "x", o);
+  const OptimalMap a = build_map(vehicle_setup(ev4wd::vehicle_a()), g, "x", o);
   o.workers = 2;
-  const OptimalMap b = build_map(vehicle_a_setup(), g, "x", o);
+  const OptimalMap b = build_map(vehicle_setup(ev4wd::vehicle_a()), g, "x", o);
   ASSERT_EQ(a.points.size(), b.points.size());
   for (std::size_t k = 0; k < a.points.size(); ++k) {
     EXPECT_EQ(a.points[k].status, b.points[k].status);
@@ -202,7 +203,7 @@ TEST(OptimalMapInterpolation, MidpointErrorIsBounded) {
         if (q.near_infeasible) {
           continue;
         }
-        const AllocationSolution s = solver.solve(make_problem(vehicle_a_setup(), d));
+        const AllocationSolution s = solver.solve(make_problem(vehicle_setup(ev4wd::vehicle_a()), d));
         ASSERT_TRUE(is_solved(s.status));
         ++checked;
         const double dp = std::abs(q.power_w - s.power_w);

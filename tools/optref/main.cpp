@@ -1,9 +1,11 @@
-// ev4wd-optref: loss-minimising steady-state torque allocation (Ipopt), one point or a map (docs/optref.md).
-// Vehicle: the embedded vehicle A / motor set A defaults for now (optref/vehicle_a.hpp); --vehicle FILE and the
-// parameter fingerprint come with the parameter files.
+// ev4wd-optref: loss-minimising steady-state torque allocation (Ipopt): one point, a map, a map query, or the
+// energy lower bound of a maneuver (docs/optref.md). The vehicle is a preset or a parameter file (--vehicle); maps
+// and bounds record its params_fingerprint.
 #include <chrono>
 #include <cstdio>
+#include <cmath>
 #include <exception>
+#include <fstream>
 #include <iostream>
 #include <string>
 
@@ -13,11 +15,15 @@
 
 #include "optref/allocation_solver.hpp"
 #include "optref/optimal_map.hpp"
-#include "optref/vehicle_a.hpp"
+#include "optref/bound.hpp"
+#include "optref/vehicle_setup.hpp"
+#include "params/params_io.hpp"
+#include "scenario/maneuver.hpp"
 
 namespace {
 
 using namespace ev4wd::optref;
+using ev4wd::Maneuver;
 
 nlohmann::json solution_json(const Demand& d, const AllocationSolution& s) {
   nlohmann::json j;
@@ -44,6 +50,79 @@ void add_axis(CLI::App* app, const std::string& name, GridAxis& a, const std::st
       CLI::Range(1, 100000));
 }
 
+struct BoundRun {
+  const VehicleSetup& vehicle;
+  const ev4wd::VehicleParams& params;
+  const std::string& vehicle_source;
+  const std::string& fingerprint;
+  const ev4wd::Maneuver& maneuver;
+  const std::string& trace_in;
+  double sample_dt_s;
+  double mu;
+  bool friction_limit;
+  const std::string& out;
+};
+
+int run_bound(const BoundRun& b) {
+  const DemandTrace trace = b.trace_in.empty() ? reference_demand(b.params, b.maneuver) : trace_demand(b.trace_in);
+  const double stride_real = b.sample_dt_s / trace.dt_s;
+  const auto stride = static_cast<int>(std::llround(stride_real));
+  if (stride < 1 || std::abs(stride_real - stride) > 1e-6) {
+    throw std::invalid_argument("--sample-dt " + std::to_string(b.sample_dt_s) +
+                                " s is not a whole multiple of the demand spacing " + std::to_string(trace.dt_s) +
+                                " s");
+  }
+  BoundOptions opt;
+  opt.stride = stride;
+  const auto t0 = std::chrono::steady_clock::now();
+  const BoundResult r = energy_bound(b.vehicle, trace, opt);
+  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  nlohmann::json j;
+  j["schema"] = "ev4wd-optref-bound/1";
+  j["scenario"] = b.maneuver.name;
+  j["vehicle"] = b.vehicle_source;
+  j["fingerprint"] = b.fingerprint;
+  j["demand_source"] = b.trace_in.empty() ? std::string("reference") : "trace:" + b.trace_in;
+  j["method"] =
+      "integral over the maneuver of the least steady-state motor input power (Ipopt, exact derivatives) that "
+      "meets the demanded speed, total Fx and yaw moment, all wheels at v/R (no tire slip); demand " +
+      std::string(b.trace_in.empty()
+                      ? "of the reference motion: the motion layer's feedforward on the ideal vehicle exactly on "
+                        "the reference speed profile and path (Fx = m_eff a_ref + drag + rolling, Mz = Iz dr_ref/dt)"
+                      : "recorded in the trace (the motion layer's demand in that run, at that run's speeds)") +
+      "; midpoint rule over blocks of sample_dt_s; infeasible or unsolved blocks count Fx v only";
+  j["not_included"] = {"tire slip losses (longitudinal and lateral): outside the motor model, >= 0",
+                       "transients: current dynamics and magnetic-energy change, wheel-speed differences in turns",
+                       "the yaw-rate and speed feedback a real run adds to the demand (reference source only)"};
+  j["mu"] = b.mu;
+  j["friction_limit"] = b.friction_limit;
+  j["duration_s"] = r.block_s * r.samples;
+  j["sample_dt_s"] = r.block_s;
+  j["samples"] = r.samples;
+  j["solves"] = r.solves;
+  j["solved"] = r.solved;
+  j["infeasible"] = r.infeasible;
+  j["failed"] = r.failed;
+  j["bound_kj"] = r.bound_j / 1e3;
+  j["bound_coarse_kj"] = r.bound_coarse_j / 1e3;
+  j["error_estimate_kj"] = r.error_estimate_j / 1e3;
+  j["mechanical_kj"] = r.mechanical_j / 1e3;
+  j["motor_losses_kj"] = (r.bound_j - r.mechanical_j) / 1e3;
+  j["equal_split_kj"] = r.equal_split_j / 1e3;
+  j["power_w"] = {{"min", r.min_power_w}, {"max", r.max_power_w}};
+  j["wall_s"] = secs;
+  std::ofstream f(b.out);
+  f << j.dump(2) << '\n';
+  if (!f) {
+    throw std::runtime_error(b.out + ": cannot write");
+  }
+  spdlog::info("optref bound {}: {:.3f} kJ (+- {:.3f} kJ integration), {} samples of {} s, {} solved, {} infeasible, "
+               "{} failed, {:.1f} s; written {}",
+               b.maneuver.name, r.bound_j / 1e3, r.error_estimate_j / 1e3, r.samples, r.block_s, r.solved,
+               r.infeasible, r.failed, secs, b.out);
+  return r.failed > 0 ? 2 : 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -51,10 +130,12 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   double mu = 1.0;
   bool no_friction = false;
-  double rear_series_r = VehicleAConstants::rear_series_r_ohm;
-  app.add_option("--mu", mu, "road adhesion for the friction limit")->capture_default_str();
-  app.add_flag("--no-friction", no_friction, "drop the friction limit |T/R| <= mu Fz");
-  app.add_option("--rear-series-r", rear_series_r, "series resistance on the rear pair (Ohm)")->capture_default_str();
+  std::string vehicle_name;
+  CLI::Option* mu_opt = app.add_option("--mu", mu, "road adhesion for the friction limit (bound: default the "
+                                                   "scenario's)")->capture_default_str();
+  app.add_flag("--no-friction", no_friction, "drop the friction limit |T/R| <= mu Fz (static loads)");
+  app.add_option("--vehicle", vehicle_name, "vehicle preset (vehicle-a, vehicle-b) or parameter file (YAML); "
+                                            "default vehicle-a, for bound the scenario's own vehicle");
 
   Demand demand;
   CLI::App* point = app.add_subcommand("point", "solve one operating point, print the optimum as JSON");
@@ -64,12 +145,9 @@ int main(int argc, char** argv) {
 
   MapGrid grid;
   std::string out;
-  std::string fingerprint(kVehicleAFingerprint);
   MapBuildOptions build;
   CLI::App* map = app.add_subcommand("map", "solve a speed x Fx x Mz grid and write the map file");
   map->add_option("--out", out, "output map file")->required();
-  map->add_option("--fingerprint", fingerprint, "vehicle-parameter fingerprint recorded in the map")
-      ->capture_default_str();
   map->add_option("--workers", build.workers, "worker processes")->capture_default_str()->check(CLI::Range(1, 64));
   add_axis(map, "speed", grid.speed_m_s, "m/s");
   add_axis(map, "fx", grid.fx_n, "N");
@@ -78,14 +156,39 @@ int main(int argc, char** argv) {
   std::string map_in;
   CLI::App* query = app.add_subcommand("query", "interpolate a map file at one operating point (JSON)");
   query->add_option("--map", map_in, "map file")->required();
-  query->add_option("--fingerprint", fingerprint, "expected vehicle-parameter fingerprint")->capture_default_str();
   query->add_option("--speed", demand.speed_m_s, "vehicle speed (m/s)")->required();
   query->add_option("--fx", demand.fx_n, "total longitudinal force demand (N)")->required();
   query->add_option("--mz", demand.mz_nm, "yaw moment demand (N m)")->required();
 
+  std::string scenario;
+  std::string trace_in;
+  std::string bound_out;
+  double sample_dt_s = 0.05;
+  CLI::App* bound = app.add_subcommand("bound", "energy lower bound of a maneuver: the pointwise optimum along "
+                                                "its demand, integrated (JSON)");
+  bound->add_option("--scenario", scenario, "built-in maneuver name or drive-cycle CSV")->required();
+  bound->add_option("--trace", trace_in, "take the demand from this ev4wd-sim trace.csv instead of the "
+                                         "reference motion");
+  bound->add_option("--sample-dt", sample_dt_s, "integration block (s): one Ipopt solve per block")
+      ->capture_default_str()->check(CLI::PositiveNumber);
+  bound->add_option("--out", bound_out, "output JSON file")->required();
+
   CLI11_PARSE(app, argc, argv);
   try {
-    const VehicleSetup vehicle = vehicle_a_setup(mu, !no_friction, rear_series_r);
+    std::string vehicle_source = vehicle_name.empty() ? std::string("vehicle-a") : vehicle_name;
+    Maneuver maneuver;
+    if (*bound) {
+      maneuver = ev4wd::load_maneuver(scenario);
+      if (vehicle_name.empty()) {
+        vehicle_source = maneuver.default_vehicle;
+      }
+      if (mu_opt->count() == 0) {
+        mu = maneuver.mu;
+      }
+    }
+    const ev4wd::VehicleParams params = ev4wd::vehicle_from_name_or_file(vehicle_source);
+    const std::string fingerprint = vehicle_fingerprint(params);
+    const VehicleSetup vehicle = vehicle_setup(params, mu, !no_friction);
     if (*point) {
       AllocationSolver solver;
       const AllocationSolution s = solver.solve(make_problem(vehicle, demand));
@@ -93,8 +196,8 @@ int main(int argc, char** argv) {
       return is_solved(s.status) ? 0 : 2;
     }
     if (*map) {
-      spdlog::info("optref map: {} x {} x {} = {} points, {} workers", grid.speed_m_s.count, grid.fx_n.count,
-                   grid.mz_nm.count, grid.size(), build.workers);
+      spdlog::info("optref map: {} x {} x {} = {} points, {} workers, vehicle {} [{}]", grid.speed_m_s.count,
+                   grid.fx_n.count, grid.mz_nm.count, grid.size(), build.workers, vehicle_source, fingerprint);
       const auto t0 = std::chrono::steady_clock::now();
       const OptimalMap m = build_map(vehicle, grid, fingerprint, build);
       const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -123,6 +226,10 @@ int main(int argc, char** argv) {
       j["i_qt_a"] = q.i_qt_a;
       std::cout << j.dump(2) << '\n';
       return q.valid ? 0 : 3;
+    }
+    if (*bound) {
+      return run_bound(BoundRun{vehicle, params, vehicle_source, fingerprint, maneuver, trace_in, sample_dt_s, mu,
+                                !no_friction, bound_out});
     }
   } catch (const std::exception& e) {
     spdlog::error("{}", e.what());

@@ -53,6 +53,7 @@ int main(int argc, char** argv) {
   std::string scenario = "nedc";
   std::string strategy = "even";
   std::string vehicle;
+  std::string map_path;
   std::string out_dir = "out";
   bool mat = false;
   bool no_trace = false;
@@ -63,6 +64,8 @@ int main(int argc, char** argv) {
   app.add_option("--strategy", strategy, "allocation strategy")->capture_default_str();
   app.add_option("--vehicle", vehicle, "vehicle parameter file (YAML) or preset (vehicle-a, vehicle-b); default: "
                                        "the scenario's own vehicle");
+  app.add_option("--map", map_path, "optref map file for strategies that use one (map-opt); built for the same "
+                                  "vehicle parameters (ev4wd-optref map --vehicle ...)");
   app.add_option("--out", out_dir, "output folder")->capture_default_str();
   app.add_flag("--mat", mat, "also write the trace as a MATLAB .mat file");
   app.add_option("--trace-every", trace_every, "keep one step in N in the trace (1 = every step)")
@@ -94,6 +97,7 @@ int main(int argc, char** argv) {
     cfg.vehicle_source = vehicle.empty() ? cfg.maneuver.default_vehicle : vehicle;
     cfg.vehicle = ev4wd::vehicle_from_name_or_file(cfg.vehicle_source);
     cfg.strategy = strategy;
+    cfg.map_path = map_path;
     std::filesystem::create_directories(out_dir);
     ev4wd::Simulation sim(cfg);
     spdlog::info("scenario {} ({:.1f} s, {} steps), strategy {}, vehicle {} [{}]", cfg.maneuver.name,

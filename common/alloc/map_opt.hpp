@@ -1,0 +1,37 @@
+// `map-opt`: the loss-minimising allocation read from an offline optimal map (optref, Ipopt; docs/optref.md).
+// Each step interpolates the map (trilinear, no allocation) at the measured speed and the demanded Fx and Mz, and
+// realises the four torques through the wheels' FOC (torque commands). Outside the grid, in a cell with an
+// unsolved (infeasible) corner, with a torque outside a wheel's present limits or with a wheel lost it falls back
+// to `even`'s redistributed pseudo-inverse and sets alloc_status::kFallback.
+//
+// The map's d-axis currents are not passed: the wheels take torque commands, and for the motor sets here
+// (Ld = Lq) the map's interior optimum i_dt equals the wheel FOC's DAxisPolicy::kLossMinimising closed form at
+// the same i_qt (test MapOpt.MapDAxisCurrentIsTheFocLossMinimisingOne), so that policy, a wheel setting, realises
+// it exactly; with the default kZero policy every strategy runs at i_dt = 0.
+#pragma once
+
+#include "alloc/effectiveness.hpp"
+#include "alloc/strategy.hpp"
+#include "optref/optimal_map.hpp"
+
+namespace ev4wd {
+
+class MapOptStrategy final : public AllocationStrategy {
+ public:
+  /// Loads ctx.map_path. Throws (at setup): std::invalid_argument without a map path, optref::MapFormatError for
+  /// an unreadable or malformed file, optref::MapFingerprintMismatch if the map was built for other vehicle
+  /// parameters than ctx.vehicle (params_fingerprint).
+  explicit MapOptStrategy(const StrategyContext& ctx);
+  [[nodiscard]] std::string_view name() const override { return "map-opt"; }
+  void reset() override;
+  AllocationOutput allocate(const AllocationInput& in) noexcept override;
+
+  [[nodiscard]] const optref::OptimalMap& map() const { return map_; }
+
+ private:
+  WheelEffectiveness eff_;
+  optref::OptimalMap map_;
+  AllocationOutput last_safe_;
+};
+
+}  // namespace ev4wd
