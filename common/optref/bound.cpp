@@ -155,6 +155,13 @@ BoundResult energy_bound(const VehicleSetup& vehicle, const DemandTrace& trace, 
     r.solved += is_solved(b.status) ? 1 : 0;
     r.infeasible += b.status == SolveStatus::infeasible ? 1 : 0;
     r.failed += (!is_solved(b.status) && b.status != SolveStatus::infeasible) ? 1 : 0;
+    if (options.zero_yaw_variant) {
+      Demand d0 = trace.samples[k * stride + stride / 2].demand;
+      d0.mz_nm = 0.0;
+      std::optional<Currents> none;
+      r.bound_zero_yaw_j += block_power(solver, vehicle, d0, none).power_w * block;
+      ++r.solves;
+    }
     r.max_power_w = k == 0 ? b.power_w : std::max(r.max_power_w, b.power_w);
     r.min_power_w = k == 0 ? b.power_w : std::min(r.min_power_w, b.power_w);
   }

@@ -7,8 +7,8 @@
 //    layer (control/motion.hpp) computes the demand there: with zero tracking error it is the feedforward
 //    Fx = m_eff a_ref + drag(v_ref) + rolling and Mz = Iz dr_ref/dt. One trace per maneuver, the same for every
 //    strategy.
-//  - a recorded run (ev4wd-sim trace.csv): the demand the motion layer actually issued in that run, at that run's
-//    speeds; this bounds the allocation of that run's demand.
+//  - a run (ev4wd-sim trace.csv, or a run the tool makes itself): the demand the motion layer actually issued in
+//    that run, at that run's speeds; this bounds the allocation of that run's demand.
 #pragma once
 
 #include <string>
@@ -42,6 +42,7 @@ struct DemandTrace {
 
 struct BoundOptions {
   int stride = 50;                    ///< samples per integration block (50 x 1 ms: one Ipopt solve per 50 ms)
+  bool zero_yaw_variant = true;       ///< also integrate with Mz = 0 (bound_zero_yaw_j)
   SolverSettings solver;
 };
 
@@ -51,6 +52,10 @@ struct BoundResult {
   double error_estimate_j = 0.0;      ///< |bound - bound_coarse| / 3 (midpoint rule, Richardson)
   double mechanical_j = 0.0;          ///< integral of Fx v over the same blocks (lossless motor)
   double equal_split_j = 0.0;         ///< the same demand with the equal split at i_dt = 0 (steady state)
+  /// The same speeds and Fx with Mz = 0. For left/right-identical drives with Ld = Lq, P*(v, Fx, Mz) is convex
+  /// (value of a convex QCQP in its right-hand side) and even in Mz (mirror symmetry), so this is a lower bound
+  /// for any yaw-moment demand, whatever the yaw controller asked for.
+  double bound_zero_yaw_j = 0.0;
   double block_s = 0.0;               ///< stride * dt
   int solves = 0;                     ///< fine + coarse
   int samples = 0;                    ///< fine blocks

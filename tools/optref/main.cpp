@@ -10,6 +10,7 @@
 #include <string>
 
 #include <CLI/CLI.hpp>
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 
@@ -19,6 +20,7 @@
 #include "optref/vehicle_setup.hpp"
 #include "params/params_io.hpp"
 #include "scenario/maneuver.hpp"
+#include "sim/simulation.hpp"
 
 namespace {
 
@@ -61,16 +63,59 @@ struct BoundRun {
   double mu;
   bool friction_limit;
   const std::string& out;
+  const std::string& demand_out;
+  const std::string& demand_source;
+  const std::string& run_strategy;
 };
 
+/// The demand of a closed-loop run (the ev4wd-sim wiring), one sample per control step, at the measured speed.
+DemandTrace run_demand(const BoundRun& b) {
+  ev4wd::SimConfig cfg;
+  cfg.maneuver = b.maneuver;
+  cfg.vehicle = b.params;
+  cfg.vehicle_source = b.vehicle_source;
+  cfg.strategy = b.run_strategy;
+  ev4wd::Simulation sim(cfg);
+  DemandTrace trace;
+  trace.dt_s = cfg.ts_s;
+  trace.samples.reserve(sim.steps_total());
+  sim.run([&trace](const ev4wd::StepRecord& r) {
+    trace.samples.push_back(DemandSample{r.t_s, Demand{std::max(0.0, r.vx_m_s), r.fx_demand_n, r.mz_demand_nm}});
+  });
+  spdlog::info("optref bound: demand of a {} run of {} ({} steps), motor input energy of that run {:.3f} kJ",
+               b.run_strategy, b.maneuver.name, sim.steps_done(), sim.ledger().energy().in_j / 1e3);
+  return trace;
+}
+
 int run_bound(const BoundRun& b) {
-  const DemandTrace trace = b.trace_in.empty() ? reference_demand(b.params, b.maneuver) : trace_demand(b.trace_in);
+  std::string source;
+  DemandTrace trace;
+  if (!b.trace_in.empty()) {
+    source = "trace:" + b.trace_in;
+    trace = trace_demand(b.trace_in);
+  } else if (b.demand_source == "reference") {
+    source = "reference";
+    trace = reference_demand(b.params, b.maneuver);
+  } else {
+    source = "run:" + b.run_strategy;
+    trace = run_demand(b);
+  }
   const double stride_real = b.sample_dt_s / trace.dt_s;
   const auto stride = static_cast<int>(std::llround(stride_real));
   if (stride < 1 || std::abs(stride_real - stride) > 1e-6) {
     throw std::invalid_argument("--sample-dt " + std::to_string(b.sample_dt_s) +
                                 " s is not a whole multiple of the demand spacing " + std::to_string(trace.dt_s) +
                                 " s");
+  }
+  if (!b.demand_out.empty()) {
+    std::ofstream d(b.demand_out);
+    d << "t_s,speed_m_s,fx_n,mz_nm\n";
+    for (const DemandSample& s : trace.samples) {
+      d << fmt::format("{:.6g},{:.9g},{:.9g},{:.9g}\n", s.t_s, s.demand.speed_m_s, s.demand.fx_n, s.demand.mz_nm);
+    }
+    if (!d) {
+      throw std::runtime_error(b.demand_out + ": cannot write");
+    }
   }
   BoundOptions opt;
   opt.stride = stride;
@@ -82,18 +127,18 @@ int run_bound(const BoundRun& b) {
   j["scenario"] = b.maneuver.name;
   j["vehicle"] = b.vehicle_source;
   j["fingerprint"] = b.fingerprint;
-  j["demand_source"] = b.trace_in.empty() ? std::string("reference") : "trace:" + b.trace_in;
+  j["demand_source"] = source;
   j["method"] =
       "integral over the maneuver of the least steady-state motor input power (Ipopt, exact derivatives) that "
       "meets the demanded speed, total Fx and yaw moment, all wheels at v/R (no tire slip); demand " +
-      std::string(b.trace_in.empty()
+      std::string(source == "reference"
                       ? "of the reference motion: the motion layer's feedforward on the ideal vehicle exactly on "
                         "the reference speed profile and path (Fx = m_eff a_ref + drag + rolling, Mz = Iz dr_ref/dt)"
-                      : "recorded in the trace (the motion layer's demand in that run, at that run's speeds)") +
+                      : "the motion layer issued in a closed-loop run (" + source +
+                            ": total Fx and Mz demand at the measured speed, every control step)") +
       "; midpoint rule over blocks of sample_dt_s; infeasible or unsolved blocks count Fx v only";
   j["not_included"] = {"tire slip losses (longitudinal and lateral): outside the motor model, >= 0",
-                       "transients: current dynamics and magnetic-energy change, wheel-speed differences in turns",
-                       "the yaw-rate and speed feedback a real run adds to the demand (reference source only)"};
+                       "transients: current dynamics and magnetic-energy change, wheel-speed differences in turns"};
   j["mu"] = b.mu;
   j["friction_limit"] = b.friction_limit;
   j["duration_s"] = r.block_s * r.samples;
@@ -109,6 +154,7 @@ int run_bound(const BoundRun& b) {
   j["mechanical_kj"] = r.mechanical_j / 1e3;
   j["motor_losses_kj"] = (r.bound_j - r.mechanical_j) / 1e3;
   j["equal_split_kj"] = r.equal_split_j / 1e3;
+  j["bound_zero_yaw_kj"] = r.bound_zero_yaw_j / 1e3;
   j["power_w"] = {{"min", r.min_power_w}, {"max", r.max_power_w}};
   j["wall_s"] = secs;
   std::ofstream f(b.out);
@@ -167,11 +213,19 @@ int main(int argc, char** argv) {
   CLI::App* bound = app.add_subcommand("bound", "energy lower bound of a maneuver: the pointwise optimum along "
                                                 "its demand, integrated (JSON)");
   bound->add_option("--scenario", scenario, "built-in maneuver name or drive-cycle CSV")->required();
-  bound->add_option("--trace", trace_in, "take the demand from this ev4wd-sim trace.csv instead of the "
-                                         "reference motion");
+  std::string demand_source = "run";
+  std::string run_strategy = "even";
+  bound->add_option("--demand", demand_source,
+                    "run: the demand of a closed-loop run of this scenario (ev4wd-sim wiring, --strategy); "
+                    "reference: the motion layer's feedforward on the ideal vehicle on the reference motion")
+      ->capture_default_str()->check(CLI::IsMember({"run", "reference"}));
+  bound->add_option("--strategy", run_strategy, "strategy of the run (--demand run)")->capture_default_str();
+  bound->add_option("--trace", trace_in, "take the demand from this ev4wd-sim trace.csv (a recorded run)");
   bound->add_option("--sample-dt", sample_dt_s, "integration block (s): one Ipopt solve per block")
       ->capture_default_str()->check(CLI::PositiveNumber);
   bound->add_option("--out", bound_out, "output JSON file")->required();
+  std::string demand_out;
+  bound->add_option("--demand-out", demand_out, "also write the demand trace used (CSV: t_s, speed, Fx, Mz)");
 
   CLI11_PARSE(app, argc, argv);
   try {
@@ -229,7 +283,7 @@ int main(int argc, char** argv) {
     }
     if (*bound) {
       return run_bound(BoundRun{vehicle, params, vehicle_source, fingerprint, maneuver, trace_in, sample_dt_s, mu,
-                                !no_friction, bound_out});
+                                !no_friction, bound_out, demand_out, demand_source, run_strategy});
     }
   } catch (const std::exception& e) {
     spdlog::error("{}", e.what());
