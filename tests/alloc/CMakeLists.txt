@@ -1,2 +1,5 @@
 ev4wd_add_gtest(test_alloc test_even.cpp)
 target_link_libraries(test_alloc PRIVATE ev4wd_alloc ev4wd_params)
+ev4wd_add_gtest(test_map_opt test_map_opt.cpp)
+target_link_libraries(test_map_opt PRIVATE ev4wd_alloc ev4wd_optref ev4wd_params ev4wd_sim)
+target_compile_definitions(test_map_opt PRIVATE EV4WD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

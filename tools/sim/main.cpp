@@ -54,6 +54,7 @@ int main(int argc, char** argv) {
   std::string strategy = "even";
   std::string vehicle;
   std::string map_path;
+  std::string d_axis = "zero";
   std::string out_dir = "out";
   bool mat = false;
   bool no_trace = false;
@@ -66,6 +67,10 @@ int main(int argc, char** argv) {
                                        "the scenario's own vehicle");
   app.add_option("--map", map_path, "optref map file for strategies that use one (map-opt); built for the same "
                                   "vehicle parameters (ev4wd-optref map --vehicle ...)");
+  app.add_option("--d-axis", d_axis, "wheel FOC d-axis policy: zero (i_dt = 0) or loss-min (closed-form "
+                                    "loss-minimising i_dt), for every strategy's torque commands")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"zero", "loss-min"}));
   app.add_option("--out", out_dir, "output folder")->capture_default_str();
   app.add_flag("--mat", mat, "also write the trace as a MATLAB .mat file");
   app.add_option("--trace-every", trace_every, "keep one step in N in the trace (1 = every step)")
@@ -98,10 +103,11 @@ int main(int argc, char** argv) {
     cfg.vehicle = ev4wd::vehicle_from_name_or_file(cfg.vehicle_source);
     cfg.strategy = strategy;
     cfg.map_path = map_path;
+    cfg.wheel.foc.d_axis = d_axis == "loss-min" ? ev4wd::DAxisPolicy::kLossMinimising : ev4wd::DAxisPolicy::kZero;
     std::filesystem::create_directories(out_dir);
     ev4wd::Simulation sim(cfg);
-    spdlog::info("scenario {} ({:.1f} s, {} steps), strategy {}, vehicle {} [{}]", cfg.maneuver.name,
-                 cfg.maneuver.duration_s, sim.steps_total(), strategy, cfg.vehicle_source,
+    spdlog::info("scenario {} ({:.1f} s, {} steps), strategy {}, vehicle {} [{}], d-axis {}", cfg.maneuver.name,
+                 cfg.maneuver.duration_s, sim.steps_total(), strategy, cfg.vehicle_source, d_axis,
                  ev4wd::params_fingerprint(cfg.vehicle));
     std::unique_ptr<ev4wd::TraceWriter> trace;
     if (!no_trace) {
