@@ -1,0 +1,63 @@
+# The bars of the Ipopt-reference issue at the command line, quick: the energy bound of accel-lanechange-decel
+# (coarse time blocks) is below the energy `even` uses on it in ev4wd-sim, and a map refuses to load for another
+# parameter set (a changed parameter file) with a message naming the problem.
+file(REMOVE_RECURSE ${OUT})
+file(MAKE_DIRECTORY ${OUT})
+execute_process(COMMAND ${OPTREF} bound --scenario accel-lanechange-decel --sample-dt 0.5 --out ${OUT}/bound.json
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "bound failed (${rc}): ${out} ${err}")
+endif()
+execute_process(COMMAND ${SIM} --scenario accel-lanechange-decel --strategy even --no-trace --out ${OUT}/even
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "ev4wd-sim failed (${rc}): ${out} ${err}")
+endif()
+file(READ ${OUT}/bound.json bound)
+file(READ ${OUT}/even/summary.json summary)
+string(JSON bound_kj GET "${bound}" bound_kj)
+string(JSON err_kj GET "${bound}" error_estimate_kj)
+string(JSON infeasible GET "${bound}" infeasible)
+string(JSON fp_bound GET "${bound}" fingerprint)
+string(JSON even_kj GET "${summary}" energy_kj)
+string(JSON fp_sim GET "${summary}" vehicle_fingerprint)
+if(NOT fp_bound STREQUAL fp_sim)
+  message(FATAL_ERROR "bound fingerprint ${fp_bound} differs from the run's ${fp_sim}")
+endif()
+if(NOT infeasible EQUAL 0)
+  message(FATAL_ERROR "bound: ${infeasible} infeasible samples")
+endif()
+if(NOT bound_kj LESS even_kj)
+  message(FATAL_ERROR "bound ${bound_kj} kJ is not below even's ${even_kj} kJ")
+endif()
+message(STATUS "bound ${bound_kj} kJ (integration error estimate ${err_kj} kJ) < even ${even_kj} kJ")
+
+# A map built from one parameter file is refused for a changed one.
+file(READ ${PARAMS} yaml)
+string(REPLACE "series_r_ohm: 0.12" "series_r_ohm: 0.1" changed "${yaml}")
+if(changed STREQUAL yaml)
+  message(FATAL_ERROR "could not edit ${PARAMS}")
+endif()
+file(WRITE ${OUT}/changed.yaml "${changed}")
+execute_process(COMMAND ${OPTREF} --vehicle ${PARAMS} map --out ${OUT}/m.map --workers 1 --speed-min 14 --speed-max 14
+                        --speed-count 1 --fx-min 0 --fx-max 100 --fx-count 2 --mz-min 0 --mz-max 0 --mz-count 1
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "map failed (${rc}): ${out} ${err}")
+endif()
+execute_process(COMMAND ${OPTREF} --vehicle ${PARAMS} query --map ${OUT}/m.map --speed 14 --fx 50 --mz 0
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "query with the same file failed (${rc}): ${out} ${err}")
+endif()
+foreach(cmd "${OPTREF};--vehicle;${OUT}/changed.yaml;query;--map;${OUT}/m.map;--speed;14;--fx;50;--mz;0"
+            "${SIM};--vehicle;${OUT}/changed.yaml;--scenario;accel-lanechange-decel;--strategy;map-opt;--map;${OUT}/m.map;--no-trace;--out;${OUT}/refused")
+  execute_process(COMMAND ${cmd} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(rc EQUAL 0)
+    message(FATAL_ERROR "${cmd}: a map of other parameters was accepted")
+  endif()
+  string(FIND "${out}${err}" "rebuild the map" pos)
+  if(pos EQUAL -1)
+    message(FATAL_ERROR "${cmd}: message lacks 'rebuild the map': ${out}${err}")
+  endif()
+endforeach()
