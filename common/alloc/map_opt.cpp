@@ -1,6 +1,10 @@
 #include "alloc/map_opt.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <utility>
+
+#include <Eigen/Dense>
 #include <stdexcept>
 
 #include "alloc/even.hpp"
@@ -22,6 +26,8 @@ optref::OptimalMap load_for(const StrategyContext& ctx) {
 
 MapOptStrategy::MapOptStrategy(const StrategyContext& ctx)
     : eff_(ctx.vehicle.wheel_radius_m, ctx.vehicle.track_m), map_(load_for(ctx)) {
+  const WheelEffectiveness::Matrix& b = eff_.matrix();
+  pinv_ = b.transpose() * (b * b.transpose()).inverse();
   reset();
 }
 
@@ -49,16 +55,37 @@ AllocationOutput MapOptStrategy::allocate(const AllocationInput& in) noexcept {
   if (use_map) {
     const optref::MapQuery q =
         optref::interpolate(map_, optref::Demand{in.vx_m_s, in.fx_demand_n, in.mz_demand_nm});
-    use_map = q.valid && !q.outside_grid && !q.near_infeasible;
+    use_map = q.valid && !q.outside_grid && q.unsolved_weight <= kMaxUnsolvedWeight;
+    PerWheel<double> t{};
+    for (std::size_t w = 0; w < kWheels; ++w) {
+      t[w] = q.torque_nm[w];
+    }
+    if (q.unsolved_weight > 0.0) {
+      // Renormalised over the solved corners, the torques meet a slightly different demand: add the minimum-norm
+      // correction B^+ (demand - B T) (small, since the unsolved corners carried little weight).
+      const Eigen::Vector2d r = Eigen::Vector2d(in.fx_demand_n, in.mz_demand_nm) - eff_.apply(t);
+      const Eigen::Vector4d dt = pinv_ * r;
+      for (std::size_t w = 0; w < kWheels; ++w) {
+        t[w] += dt(static_cast<Eigen::Index>(w));
+      }
+    }
+    // The optimum often holds a wheel exactly at its current limit, and interpolation or the wheel's own limit
+    // computation (i_dt = 0) can put the value a little past it. A wheel and its same-side partner (FL-RL,
+    // FR-RR) enter Fx and Mz with the same coefficients (eq. 7), so moving the excess to the partner keeps both
+    // demands exactly; if the partner cannot take it either, fall back.
+    for (const auto& [a, b] : {std::pair<std::size_t, std::size_t>{0, 2}, {1, 3}}) {
+      for (const auto& [from, to] : {std::pair<std::size_t, std::size_t>{a, b}, {b, a}}) {
+        const TorqueLimits& lim = in.wheels[from].limits;
+        const double clamped = std::clamp(t[from], lim.min_nm, lim.max_nm);
+        t[to] += t[from] - clamped;
+        t[from] = clamped;
+      }
+    }
     for (std::size_t w = 0; use_map && w < kWheels; ++w) {
       const TorqueLimits& lim = in.wheels[w].limits;
-      use_map = q.torque_nm[w] <= lim.max_nm && q.torque_nm[w] >= lim.min_nm;
+      use_map = t[w] <= lim.max_nm && t[w] >= lim.min_nm;
     }
     if (use_map) {
-      PerWheel<double> t{};
-      for (std::size_t w = 0; w < kWheels; ++w) {
-        t[w] = q.torque_nm[w];
-      }
       torque_commands(t, in.wheels, out);
       // The corners meet their own demands, and both demands are linear along the grid axes, so the interpolated
       // torques meet the query's demand up to the solver tolerance; report the residual all the same.

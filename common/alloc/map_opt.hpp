@@ -1,8 +1,10 @@
 // `map-opt`: the loss-minimising allocation read from an offline optimal map (optref, Ipopt; docs/optref.md).
 // Each step interpolates the map (trilinear, no allocation) at the measured speed and the demanded Fx and Mz, and
-// realises the four torques through the wheels' FOC (torque commands). Outside the grid, in a cell with an
-// unsolved (infeasible) corner, with a torque outside a wheel's present limits or with a wheel lost it falls back
-// to `even`'s redistributed pseudo-inverse and sets alloc_status::kFallback.
+// realises the four torques through the wheels' FOC (torque commands). A torque past its wheel's present limit
+// (the optimum sits on the current limit) moves to the same-side partner, which keeps Fx and Mz. Outside the
+// grid, in a cell whose unsolved (infeasible) corners carry more than kMaxUnsolvedWeight, if the partner cannot
+// take the excess either, or with a wheel lost it falls back to `even`'s redistributed pseudo-inverse and sets
+// alloc_status::kFallback.
 //
 // The map's d-axis currents are not passed: the wheels take torque commands, and for the motor sets here
 // (Ld = Lq) the map's interior optimum i_dt equals the wheel FOC's DAxisPolicy::kLossMinimising closed form at
@@ -18,6 +20,11 @@ namespace ev4wd {
 
 class MapOptStrategy final : public AllocationStrategy {
  public:
+  /// A cell with unsolved corners is still used if they carry at most this share of the trilinear weight (the
+  /// query lies next to the solved face, e.g. Mz = -0.4 N m in a cell whose Mz = -75 N m corners are infeasible);
+  /// the demand residual of the renormalised interpolation is then corrected by B^+.
+  static constexpr double kMaxUnsolvedWeight = 0.05;
+
   /// Loads ctx.map_path. Throws (at setup): std::invalid_argument without a map path, optref::MapFormatError for
   /// an unreadable or malformed file, optref::MapFingerprintMismatch if the map was built for other vehicle
   /// parameters than ctx.vehicle (params_fingerprint).
@@ -30,6 +37,7 @@ class MapOptStrategy final : public AllocationStrategy {
 
  private:
   WheelEffectiveness eff_;
+  Eigen::Matrix<double, 4, 2> pinv_;  ///< B^+ = B^T (B B^T)^-1 of eq. 7, all wheels
   optref::OptimalMap map_;
   AllocationOutput last_safe_;
 };

@@ -477,12 +477,13 @@ MapQuery interpolate(const OptimalMap& map, const Demand& demand) {
     for (int cf = 0; cf < (g.fx_n.count > 1 ? 2 : 1); ++cf) {
       for (int cm = 0; cm < (g.mz_nm.count > 1 ? 2 : 1); ++cm) {
         const MapPoint& p = map.at(ps.i0 + cs, pf.i0 + cf, pm.i0 + cm);
-        if (!is_solved(p.status)) {
-          q.near_infeasible = true;
-          continue;
-        }
         const double w = (cs ? ps.frac : 1.0 - ps.frac) * (cf ? pf.frac : 1.0 - pf.frac) *
                          (cm ? pm.frac : 1.0 - pm.frac);
+        if (!is_solved(p.status)) {
+          q.near_infeasible = true;
+          q.unsolved_weight += w;
+          continue;
+        }
         weight_sum += w;
         q.power_w += w * p.power_w;
         for (std::size_t j = 0; j < kWheels; ++j) {
@@ -494,7 +495,7 @@ MapQuery interpolate(const OptimalMap& map, const Demand& demand) {
     }
   }
   if (weight_sum <= 1e-12) {
-    return MapQuery{false, q.outside_grid, q.near_infeasible, 0.0, {}, {}, {}};
+    return MapQuery{false, q.outside_grid, q.near_infeasible, q.unsolved_weight, 0.0, {}, {}, {}};
   }
   q.valid = true;
   q.power_w /= weight_sum;

@@ -96,6 +96,7 @@ struct MapQuery {
   bool valid = false;            ///< at least one solved corner carried weight
   bool outside_grid = false;     ///< the query was clamped to the grid
   bool near_infeasible = false;  ///< some corner of the cell is not solved (values use the solved corners only)
+  double unsolved_weight = 0.0;  ///< trilinear weight the unsolved corners would have had (0..1)
   double power_w = 0.0;
   std::array<double, kWheels> torque_nm{};
   std::array<double, kWheels> i_dt_a{};
