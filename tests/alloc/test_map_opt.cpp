@@ -135,6 +135,55 @@ TEST(MapOpt, InsideTheGridFollowsTheMapOutsideFallsBackToEven) {
   }
 }
 
+TEST(MapOpt, ATorquePastItsLimitMovesToTheSameSidePartnerKeepingTheDemand) {
+  const VehicleParams p = vehicle_a();
+  const auto path = temp_path("a3.map");
+  const optref::OptimalMap m = build(p, tiny_grid());
+  optref::save_map(m, path);
+  auto s = make_strategy("map-opt", StrategyContext{p, 1e-3, path.string()});
+  std::filesystem::remove(path);
+  AllocationInput in = cruise_input(p, 13.5, 150.0, 60.0);
+  const optref::MapQuery q = optref::interpolate(m, optref::Demand{13.5, 150.0, 60.0});
+  constexpr double kExcessNm = 3.0;
+  in.wheels[1].limits.max_nm = q.torque_nm[1] - kExcessNm;  // FR a little short of the map's torque
+  const AllocationOutput a = s->allocate(in);
+  EXPECT_EQ(a.status & alloc_status::kFallback, 0U);
+  EXPECT_DOUBLE_EQ(a.torque_planned_nm[1], in.wheels[1].limits.max_nm);
+  EXPECT_NEAR(a.torque_planned_nm[3], q.torque_nm[3] + kExcessNm, 1e-12);  // RR takes it
+  EXPECT_DOUBLE_EQ(a.torque_planned_nm[0], q.torque_nm[0]);
+  EXPECT_DOUBLE_EQ(a.torque_planned_nm[2], q.torque_nm[2]);
+  EXPECT_NEAR(a.fx_unallocated_n, 0.0, 1e-3);
+  EXPECT_NEAR(a.mz_unallocated_nm, 0.0, 1e-3);
+}
+
+TEST(MapOpt, CellNextToInfeasibleCornersIsUsedOnlyWhileTheyCarryLittleWeight) {
+  // At 2 m/s, Fx = 1300 N with Mz = -50 N m asks (R Fx - 2 R Mz / d) / 2 = 204 N m of the left pair, beyond its
+  // current limit (2 x 100.3 N m); the other three corners solve.
+  const VehicleParams p = vehicle_a();
+  optref::MapGrid g;
+  g.speed_m_s = optref::GridAxis{2.0, 2.0, 1};
+  g.fx_n = optref::GridAxis{1250.0, 1300.0, 2};
+  g.mz_nm = optref::GridAxis{-50.0, 0.0, 2};
+  const optref::OptimalMap m = build(p, g);
+  ASSERT_EQ(m.at(0, 1, 0).status, optref::SolveStatus::infeasible);
+  ASSERT_TRUE(optref::is_solved(m.at(0, 0, 0).status));
+  ASSERT_TRUE(optref::is_solved(m.at(0, 0, 1).status));
+  ASSERT_TRUE(optref::is_solved(m.at(0, 1, 1).status));
+  const auto path = temp_path("edge.map");
+  optref::save_map(m, path);
+  auto s = make_strategy("map-opt", StrategyContext{p, 1e-3, path.string()});
+  std::filesystem::remove(path);
+
+  const AllocationOutput near_face = s->allocate(cruise_input(p, 2.0, 1260.0, -1.0));  // weight 0.2 * 1/50
+  EXPECT_EQ(near_face.status & alloc_status::kFallback, 0U);
+  EXPECT_NEAR(near_face.fx_unallocated_n, 0.0, 1e-3);  // the B^+ correction restores the demand
+  EXPECT_NEAR(near_face.mz_unallocated_nm, 0.0, 1e-3);
+  EXPECT_GT(near_face.torque_planned_nm[0], near_face.torque_planned_nm[2]);  // still the optimum's front bias
+
+  const AllocationOutput deep = s->allocate(cruise_input(p, 2.0, 1295.0, -45.0));  // weight 0.9 * 0.9
+  EXPECT_NE(deep.status & alloc_status::kFallback, 0U);
+}
+
 TEST(MapOpt, MapDAxisCurrentIsTheFocLossMinimisingOne) {
   // Motor set A has Ld = Lq: at a wheel's torque the optimum's i_dt minimises copper + iron loss at that i_qt,
   // which is the FOC's closed form, so DAxisPolicy::kLossMinimising realises the map's d-axis exactly.
