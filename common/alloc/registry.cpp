@@ -7,6 +7,7 @@
 #include "alloc/mpc_motor.hpp"
 #include "alloc/static_qp.hpp"
 #include "alloc/mpca_slip.hpp"
+#include "alloc/map_opt.hpp"
 #include "alloc/strategy.hpp"
 #include "alloc/twuo.hpp"
 
@@ -36,6 +37,7 @@ const Entry kStrategies[] = {
     {"mpca-slip-ipopt", &make_mpca<MpcaSlipStrategy::Mode::kIpopt>},      // offline converged reference
     {"twuo", &make<TwuoStrategy>},
     {"mpca-slip-shadow", &make_mpca<MpcaSlipStrategy::Mode::kCgmresShadow>},  // C/GMRES + Ipopt alongside
+    {"map-opt", &make<MapOptStrategy>},
 };
 
 }  // namespace

@@ -71,6 +71,7 @@ struct AllocationOutput {
 struct StrategyContext {
   VehicleParams vehicle;
   double ts_s = 1e-3;
+  std::string map_path{};  ///< optimal-allocation map file (optref) for strategies that use one (map-opt)
   /// Numeric strategy options by name, e.g. "mpc.horizon" (ev4wd-sim --option mpc.horizon=6). A strategy refuses
   /// keys with its own prefix that it does not know.
   std::map<std::string, double> options{};

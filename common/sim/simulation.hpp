@@ -25,6 +25,7 @@ struct SimConfig {
   std::string strategy = "even";
   std::map<std::string, double> strategy_options{};  ///< e.g. mpc.horizon
   std::string record_qps_path{};                      ///< non-empty: dump every QP the strategy solves
+  std::string map_path{};                             ///< optref map for strategies that need one (map-opt)
   double ts_s = 1e-3;           ///< control period (1 kHz)
   MotionParams motion;
   WheelUnitParams wheel;
