@@ -134,7 +134,10 @@ def main():
              "ours, not CarSim: compare direction and size of the effects, not the digits. Paper figures from",
              "reference paper-results.md; '-' where the paper gives none. The paper does not say how it measured its",
              "power reductions; instantaneous differences are dominated by current transients at demand steps, so the",
-             "table gives them over 0.5 s means (50 trace samples) and, separately, instantaneous.", ""]
+             "table gives them over 0.5 s means (50 trace samples) and, separately, instantaneous.",
+             "The Ipopt bound (docs/optref.md) is the least steady-state motor input energy that meets the demand of a",
+             "closed-loop `even` run of the maneuver, pointwise, without tire slip or current transients; the gap is",
+             "(energy - bound) / bound.", ""]
     with tempfile.TemporaryDirectory() as tmp:
         for sc in SCENARIOS:
             res[sc] = {}
@@ -145,6 +148,13 @@ def main():
             red_kw, red_t, ratio, ratio_t = power_reduction(tb, tm, window=50)
             ired_kw, ired_t, iratio, iratio_t = power_reduction(tb, tm, window=1)
             b, m = res[sc]["static-qp"], res[sc]["mpc-motor"]
+            bound_path = os.path.join(tmp, sc, "bound.json")
+            subprocess.run([os.path.join(args.build, "bin", "ev4wd-optref"), "bound", "--scenario", sc, "--out",
+                            bound_path], check=True, capture_output=True)
+            with open(bound_path) as f:
+                bound = json.load(f)
+            res[sc]["bound"] = bound
+            gap = lambda e: 100.0 * (e - bound["bound_kj"]) / bound["bound_kj"]
             pb, pm = PAPER[sc]["static-qp"], PAPER[sc]["mpc-motor"]
             fmt = lambda d, k, f="{:.4g}": f.format(d[k]) if k in d else "-"
             lines += [f"## {sc}", "",
@@ -152,6 +162,8 @@ def main():
                       "| --- | --- | --- | --- | --- |",
                       f"| energy (kJ) | {b['energy_kj']:.3f} | {m['energy_kj']:.3f} | - | - |",
                       f"| energy reduction | | {100 * (b['energy_kj'] - m['energy_kj']) / b['energy_kj']:.2f} % | | \"significantly lower\" |",
+                      f"| Ipopt lower bound (kJ, `ev4wd-optref bound`) | {bound['bound_kj']:.3f} | {bound['bound_kj']:.3f} | | |",
+                      f"| gap to the Ipopt bound % | {gap(b['energy_kj']):.2f} | {gap(m['energy_kj']):.2f} | | |",
                       f"| copper / series resistor / iron loss (kJ) | {b['losses_kj']['copper']:.3f} / {b['losses_kj']['series_resistor']:.3f} / {b['losses_kj']['iron']:.3f} | {m['losses_kj']['copper']:.3f} / {m['losses_kj']['series_resistor']:.3f} / {m['losses_kj']['iron']:.3f} | - | - |",
                       f"| tire slip long / lat (kJ) | {b['losses_kj']['tire_slip_long']:.4f} / {b['losses_kj']['tire_slip_lat']:.4f} | {m['losses_kj']['tire_slip_long']:.4f} / {m['losses_kj']['tire_slip_lat']:.4f} | - | - |",
                       f"| square-sum tracking error vx ((m/s)^2, 1 kHz) | {b['tracking_sse']['vx']:.5g} | {m['tracking_sse']['vx']:.5g} | {fmt(pb, 'sse_vx')} | {fmt(pm, 'sse_vx')} |",
@@ -208,11 +220,13 @@ plot '{data}' using 1:2 with linespoints axes x1y1 title 'energy', \\
         f.write("\n".join(lines))
     print("\n".join(lines))
     block = ["`tools/results/seed000.py` (seed 000, vehicle-a, H = 6): energy of `mpc-motor` against the `static-qp` benchmark:", ""]
-    block += ["| scenario | static-qp kJ | mpc-motor kJ | reduction | vx SSE ratio | mpc solve mean / p99 us |",
-              "| --- | --- | --- | --- | --- | --- |"]
+    block += ["| scenario | static-qp kJ | mpc-motor kJ | reduction | gap to the Ipopt bound (static-qp / mpc-motor) | vx SSE ratio | mpc solve mean / p99 us |",
+              "| --- | --- | --- | --- | --- | --- | --- |"]
     for sc in SCENARIOS:
         b, m = res[sc]["static-qp"], res[sc]["mpc-motor"]
+        bk = res[sc]["bound"]["bound_kj"]
         block.append(f"| {sc} | {b['energy_kj']:.2f} | {m['energy_kj']:.2f} | {100 * (b['energy_kj'] - m['energy_kj']) / b['energy_kj']:.2f} % "
+                     f"| {100 * (b['energy_kj'] - bk) / bk:.2f} % / {100 * (m['energy_kj'] - bk) / bk:.2f} % "
                      f"| {m['tracking_sse']['vx'] / b['tracking_sse']['vx']:.3f} | {m['solve_time_us']['mean']:.1f} / {m['solve_time_us']['p99']:.1f} |")
     readme = os.path.join(ROOT, "README.md")
     with open(readme) as f:

@@ -173,6 +173,11 @@ def main():
         res[tag]["ablation"] = run(sim, scenario, ABLATION[0], os.path.join(args.work, scenario, "ablation-r"),
                                    ABLATION[1])
         figs[tag] = plots(args.work, img, tag, mu, traces)
+        bound_path = os.path.join(args.work, scenario, "bound.json")
+        subprocess.run([os.path.join(args.build, "bin", "ev4wd-optref"), "bound", "--scenario", scenario, "--out",
+                        bound_path], check=True, capture_output=True)
+        with open(bound_path) as f:
+            res[tag]["bound"] = json.load(f)
         res[tag]["share"] = {s: (front_share(traces[s], 0.0, 0.05), front_share(traces[s], 7.0, 8.0)) for s in TRACED}
 
     L = lines.append
@@ -210,6 +215,17 @@ def main():
             pct(tw["lateral"], e["lateral"]), pct(tw["total"], e["total"])))
         L("| paper: TWUO | %.2f | %.2f | %.2f | |" % pe["twuo"])
         L("| paper: MPCA | %.2f | %.2f | %.2f | %.2f %% / %.2f %% / %.2f %% |" % (pe["mpca"] + pe["red"]))
+        L("")
+        bk = r["bound"]["bound_kj"]
+        L("### Motor input energy and the gap to the Ipopt bound")
+        L("")
+        L("The bound (`ev4wd-optref bound`, docs/optref.md): least steady-state motor input energy meeting the demand of "
+          "a closed-loop `even` run, pointwise, without tire slip; %.3f kJ. Gap = (energy - bound) / bound." % bk)
+        L("")
+        L("| method | motor input energy (kJ) | gap to the Ipopt bound % |")
+        L("| --- | --- | --- |")
+        for s in ("twuo", "mpca-slip", "mpca-slip-ipopt", "even"):
+            L("| %s | %.3f | %.2f |" % (LABEL[s], r[s]["energy_kj"], 100.0 * (r[s]["energy_kj"] - bk) / bk))
         L("")
         L(f"### Tire workload usage sqrt(Fx^2 + Fy^2) / (mu Fz), all wheels and steps (Table "
           f"{'V' if tag == 'high' else 'VII'})")
