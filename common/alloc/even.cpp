@@ -15,19 +15,10 @@ EvenStrategy::EvenStrategy(const StrategyContext& ctx)
   reset();
 }
 
-void EvenStrategy::reset() {
-  last_safe_ = AllocationOutput{};
-  for (auto& c : last_safe_.commands) {
-    c = WheelCommandIn{WheelMode::kTorque, 0.0, 0.0, 0.0};
-  }
+void EvenStrategy::on_reset() {
 }
 
-AllocationOutput EvenStrategy::allocate(const AllocationInput& in) noexcept {
-  if (input_has_non_finite(in)) {
-    AllocationOutput held = last_safe_;
-    held.status = alloc_status::kInputRejected;
-    return held;
-  }
+AllocationOutput EvenStrategy::allocate_checked(const AllocationInput& in) noexcept {
   PerWheel<TorqueLimits> limits{};
   PerWheel<bool> alive{};
   bool any_alive = false;
@@ -48,7 +39,6 @@ AllocationOutput EvenStrategy::allocate(const AllocationInput& in) noexcept {
   if (std::abs(out.fx_unallocated_n) > 1e-6 || std::abs(out.mz_unallocated_nm) > 1e-6) {
     out.status |= alloc_status::kSaturated;
   }
-  last_safe_ = out;
   return out;
 }
 

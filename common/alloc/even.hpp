@@ -12,12 +12,11 @@ class EvenStrategy final : public AllocationStrategy {
  public:
   explicit EvenStrategy(const StrategyContext& ctx);
   [[nodiscard]] std::string_view name() const override { return "even"; }
-  void reset() override;
-  AllocationOutput allocate(const AllocationInput& in) noexcept override;
+  void on_reset() override;
+  AllocationOutput allocate_checked(const AllocationInput& in) noexcept override;
 
  private:
   WheelEffectiveness eff_;
-  AllocationOutput last_safe_;
 };
 
 /// Torque commands for every wheel from planned torques (lost wheels get the safe mode).

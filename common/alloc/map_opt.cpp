@@ -31,19 +31,10 @@ MapOptStrategy::MapOptStrategy(const StrategyContext& ctx)
   reset();
 }
 
-void MapOptStrategy::reset() {
-  last_safe_ = AllocationOutput{};
-  for (auto& c : last_safe_.commands) {
-    c = WheelCommandIn{WheelMode::kTorque, 0.0, 0.0, 0.0};
-  }
+void MapOptStrategy::on_reset() {
 }
 
-AllocationOutput MapOptStrategy::allocate(const AllocationInput& in) noexcept {
-  if (input_has_non_finite(in)) {
-    AllocationOutput held = last_safe_;
-    held.status = alloc_status::kInputRejected;
-    return held;
-  }
+AllocationOutput MapOptStrategy::allocate_checked(const AllocationInput& in) noexcept {
   bool all_alive = true;
   bool any_alive = false;
   for (const WheelFeedback& f : in.wheels) {
@@ -115,7 +106,6 @@ AllocationOutput MapOptStrategy::allocate(const AllocationInput& in) noexcept {
   if (std::abs(out.fx_unallocated_n) > 1e-3 || std::abs(out.mz_unallocated_nm) > 1e-3) {
     out.status |= alloc_status::kSaturated;
   }
-  last_safe_ = out;
   return out;
 }
 

@@ -30,8 +30,8 @@ class MapOptStrategy final : public AllocationStrategy {
   /// parameters than ctx.vehicle (params_fingerprint).
   explicit MapOptStrategy(const StrategyContext& ctx);
   [[nodiscard]] std::string_view name() const override { return "map-opt"; }
-  void reset() override;
-  AllocationOutput allocate(const AllocationInput& in) noexcept override;
+  void on_reset() override;
+  AllocationOutput allocate_checked(const AllocationInput& in) noexcept override;
 
   [[nodiscard]] const optref::OptimalMap& map() const { return map_; }
 
@@ -39,7 +39,6 @@ class MapOptStrategy final : public AllocationStrategy {
   WheelEffectiveness eff_;
   Eigen::Matrix<double, 4, 2> pinv_;  ///< B^+ = B^T (B B^T)^-1 of eq. 7, all wheels
   optref::OptimalMap map_;
-  AllocationOutput last_safe_;
 };
 
 }  // namespace ev4wd

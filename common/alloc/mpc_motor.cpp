@@ -112,13 +112,12 @@ Eigen::Index MpcMotorStrategy::rows_per_step() const {
   return 8 + (params_.voltage_polygon_sides / 2) * 4 + (params_.adhesion_limits ? 4 : 0);
 }
 
-void MpcMotorStrategy::reset() {
+void MpcMotorStrategy::on_reset() {
   have_last_ = false;
   last_u_.setZero();
   warm_x_.setZero();
   std::fill(warm_bounds_.begin(), warm_bounds_.end(), qp::ActiveState::kInactive);
   std::fill(warm_rows_.begin(), warm_rows_.end(), qp::ActiveState::kInactive);
-  last_safe_ = AllocationOutput{};
 }
 
 void MpcMotorStrategy::build(const AllocationInput& in) {
@@ -229,12 +228,7 @@ void MpcMotorStrategy::build(const AllocationInput& in) {
   }
 }
 
-AllocationOutput MpcMotorStrategy::allocate(const AllocationInput& in) noexcept {
-  if (input_has_non_finite(in)) {
-    AllocationOutput held = last_safe_;
-    held.status = alloc_status::kInputRejected;
-    return held;
-  }
+AllocationOutput MpcMotorStrategy::allocate_checked(const AllocationInput& in) noexcept {
   const auto t0 = std::chrono::steady_clock::now();
   AllocationOutput out;
   build(in);
@@ -292,7 +286,6 @@ AllocationOutput MpcMotorStrategy::allocate(const AllocationInput& in) noexcept 
     last_u_.setZero();
   }
   out.solve_time_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
-  last_safe_ = out;
   return out;
 }
 

@@ -46,8 +46,8 @@ class MpcMotorStrategy final : public AllocationStrategy {
   explicit MpcMotorStrategy(const StrategyContext& ctx);
   MpcMotorStrategy(const StrategyContext& ctx, const MpcMotorParams& params);
   [[nodiscard]] std::string_view name() const override { return "mpc-motor"; }
-  void reset() override;
-  AllocationOutput allocate(const AllocationInput& in) noexcept override;
+  void on_reset() override;
+  AllocationOutput allocate_checked(const AllocationInput& in) noexcept override;
   [[nodiscard]] bool solves() const override { return true; }
   void record_qps(const std::string& path) override;
 
@@ -87,7 +87,6 @@ class MpcMotorStrategy final : public AllocationStrategy {
   std::vector<qp::ActiveState> warm_rows_;
   Eigen::Matrix<double, 8, 1> last_u_;
   bool have_last_ = false;
-  AllocationOutput last_safe_;
   std::unique_ptr<qp::QpRecorder> recorder_;
 };
 

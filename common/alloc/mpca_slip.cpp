@@ -80,7 +80,7 @@ std::string_view MpcaSlipStrategy::name() const {
   return "mpca-slip";
 }
 
-void MpcaSlipStrategy::reset() {
+void MpcaSlipStrategy::on_reset() {
   estimator_state_ = estimator_.initial_state();
   estimate_ = seed001::SlipEstimatorOutput{};
   initialised_ = false;
@@ -90,10 +90,6 @@ void MpcaSlipStrategy::reset() {
   sample_pending_ = false;
   u_hold_.setZero();
   sample_ = MpcaSampleInfo{};
-  last_safe_ = AllocationOutput{};
-  for (auto& c : last_safe_.commands) {
-    c = WheelCommandIn{WheelMode::kTorque, 0.0, 0.0, 0.0};
-  }
   stats_ = Stats{};
 }
 
@@ -161,14 +157,7 @@ void MpcaSlipStrategy::finish(const AllocationInput& in, const PerWheel<double>&
   }
 }
 
-AllocationOutput MpcaSlipStrategy::allocate(const AllocationInput& in) noexcept {
-  if (input_has_non_finite(in)) {
-    AllocationOutput held = last_safe_;
-    held.status = alloc_status::kInputRejected;
-    held.solved = false;
-    held.solve_time_us = 0.0;
-    return held;
-  }
+AllocationOutput MpcaSlipStrategy::allocate_checked(const AllocationInput& in) noexcept {
   AllocationOutput out;
   adhesion_box(in, cmd_min_nm_, cmd_max_nm_);
 
@@ -216,7 +205,6 @@ AllocationOutput MpcaSlipStrategy::allocate(const AllocationInput& in) noexcept 
     next_sample_step_ = in.step;
     ++stats_.low_speed_steps;
     finish(in, split.torque_nm, out);
-    last_safe_ = out;
     return out;
   }
 
@@ -351,9 +339,6 @@ AllocationOutput MpcaSlipStrategy::allocate(const AllocationInput& in) noexcept 
     have_previous_sample_ = true;
     sample_pending_ = false;
   }
-  last_safe_ = out;
-  last_safe_.solved = false;
-  last_safe_.solve_time_us = 0.0;
   return out;
 }
 

@@ -76,8 +76,8 @@ class MpcaSlipStrategy final : public AllocationStrategy {
   ~MpcaSlipStrategy() override;
 
   [[nodiscard]] std::string_view name() const override;
-  void reset() override;
-  AllocationOutput allocate(const AllocationInput& in) noexcept override;
+  void on_reset() override;
+  AllocationOutput allocate_checked(const AllocationInput& in) noexcept override;
   [[nodiscard]] bool solves() const override { return true; }
   [[nodiscard]] std::vector<std::pair<std::string, double>> diagnostics() const override;
 
@@ -141,7 +141,6 @@ class MpcaSlipStrategy final : public AllocationStrategy {
   MpcaSampleInfo sample_;
   PerWheel<double> cmd_max_nm_{};
   PerWheel<double> cmd_min_nm_{};
-  AllocationOutput last_safe_;
   Stats stats_;
 };
 

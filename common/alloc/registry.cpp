@@ -63,6 +63,52 @@ std::unique_ptr<AllocationStrategy> make_strategy(std::string_view name, const S
   throw std::invalid_argument("unknown strategy '" + std::string(name) + "' (known: " + known + ")");
 }
 
+namespace {
+
+bool output_has_non_finite(const AllocationOutput& out) {
+  bool ok = all_finite(out.fx_unallocated_n, out.mz_unallocated_nm, out.solve_time_us);
+  for (std::size_t w = 0; w < kWheels; ++w) {
+    const WheelCommandIn& c = out.commands[w];
+    ok = ok && all_finite(c.torque_nm, c.u_d_v, c.u_q_v, out.torque_planned_nm[w]);
+  }
+  return !ok;
+}
+
+AllocationOutput zero_torque() {
+  AllocationOutput out;
+  for (auto& c : out.commands) {
+    c = WheelCommandIn{WheelMode::kTorque, 0.0, 0.0, 0.0};
+  }
+  return out;
+}
+
+}  // namespace
+
+AllocationOutput AllocationStrategy::allocate(const AllocationInput& in) noexcept {
+  std::uint32_t reject = 0;
+  if (input_has_non_finite(in)) {
+    reject = alloc_status::kInputRejected;
+  } else {
+    AllocationOutput out = allocate_checked(in);
+    if (!output_has_non_finite(out)) {
+      held_ = out;
+      return out;
+    }
+    reject = alloc_status::kFallback;
+  }
+  AllocationOutput held = held_;
+  held.status = reject;
+  held.solved = false;
+  held.solve_time_us = 0.0;
+  held.iterations = 0;
+  return held;
+}
+
+void AllocationStrategy::reset() {
+  held_ = zero_torque();
+  on_reset();
+}
+
 void AllocationStrategy::record_qps(const std::string& path) {
   (void)path;
   throw std::invalid_argument("strategy '" + std::string(name()) + "' solves no QPs to record");

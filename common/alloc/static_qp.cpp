@@ -83,26 +83,16 @@ void StaticQpStrategy::record_qps(const std::string& path) {
 
 StaticQpStrategy::StaticQpStrategy(const StrategyContext& ctx) : split_(ctx, StaticQpParams{}) { reset(); }
 
-void StaticQpStrategy::reset() {
-  last_safe_ = AllocationOutput{};
-  for (auto& c : last_safe_.commands) {
-    c = WheelCommandIn{WheelMode::kTorque, 0.0, 0.0, 0.0};
-  }
+void StaticQpStrategy::on_reset() {
 }
 
-AllocationOutput StaticQpStrategy::allocate(const AllocationInput& in) noexcept {
-  if (input_has_non_finite(in)) {
-    AllocationOutput held = last_safe_;
-    held.status = alloc_status::kInputRejected;
-    return held;
-  }
+AllocationOutput StaticQpStrategy::allocate_checked(const AllocationInput& in) noexcept {
   const auto t0 = std::chrono::steady_clock::now();
   AllocationOutput out;
   if (!split_.split(in, out)) {
     out.status |= alloc_status::kFallback;
   }
   out.solve_time_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
-  last_safe_ = out;
   return out;
 }
 

@@ -44,14 +44,13 @@ class StaticQpStrategy final : public AllocationStrategy {
  public:
   explicit StaticQpStrategy(const StrategyContext& ctx);
   [[nodiscard]] std::string_view name() const override { return "static-qp"; }
-  void reset() override;
-  AllocationOutput allocate(const AllocationInput& in) noexcept override;
+  void on_reset() override;
+  AllocationOutput allocate_checked(const AllocationInput& in) noexcept override;
   [[nodiscard]] bool solves() const override { return true; }
   void record_qps(const std::string& path) override;
 
  private:
   StaticQpSplit split_;
-  AllocationOutput last_safe_;
   std::unique_ptr<qp::QpRecorder> recorder_;
 };
 

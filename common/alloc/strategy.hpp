@@ -90,10 +90,16 @@ class AllocationStrategy {
   AllocationStrategy& operator=(const AllocationStrategy&) = delete;
 
   [[nodiscard]] virtual std::string_view name() const = 0;
-  /// Forget warm starts and filters (new run).
-  virtual void reset() = 0;
-  /// One allocation. noexcept: a strategy reports failure in the status, never by throwing.
-  virtual AllocationOutput allocate(const AllocationInput& in) noexcept = 0;
+
+  /// One allocation; the same guard for every strategy (the strategy's work is allocate_checked()). Input with a
+  /// non-finite field is rejected: the last accepted output is held with kInputRejected. An output with a
+  /// non-finite command or planned torque is never passed on: the last accepted output is held with kFallback.
+  /// Never throws, never allocates.
+  AllocationOutput allocate(const AllocationInput& in) noexcept;
+
+  /// Forget warm starts and filters (new run); the held output becomes zero torque.
+  void reset();
+
   /// Whether allocate() spends time in a solver (solve_time_us meaningful).
   [[nodiscard]] virtual bool solves() const { return false; }
   /// Strategy-specific run statistics (name, value) for summary.json's "strategy_diagnostics" (call at the end).
@@ -102,6 +108,15 @@ class AllocationStrategy {
   /// be replayed in another solver. File I/O in the loop: not for real-time use. Throws std::runtime_error if the
   /// file cannot be opened, std::invalid_argument if the strategy solves no QPs.
   virtual void record_qps(const std::string& path);
+
+ protected:
+  /// The strategy's allocation, for finite input. noexcept: failures are reported in the status.
+  virtual AllocationOutput allocate_checked(const AllocationInput& in) noexcept = 0;
+  /// The strategy's part of reset().
+  virtual void on_reset() = 0;
+
+ private:
+  AllocationOutput held_;
 };
 
 using StrategyFactory = std::unique_ptr<AllocationStrategy> (*)(const StrategyContext&);

@@ -23,23 +23,14 @@ TwuoStrategy::TwuoStrategy(const StrategyContext& ctx, const TwuoParams& params)
   reset();
 }
 
-void TwuoStrategy::reset() {
+void TwuoStrategy::on_reset() {
   have_warm_ = false;
   warm_x_.setZero();
-  last_safe_ = AllocationOutput{};
-  for (auto& c : last_safe_.commands) {
-    c = WheelCommandIn{WheelMode::kTorque, 0.0, 0.0, 0.0};
-  }
   qp_failures_ = 0;
   friction_violations_ = 0;
 }
 
-AllocationOutput TwuoStrategy::allocate(const AllocationInput& in) noexcept {
-  if (input_has_non_finite(in)) {
-    AllocationOutput held = last_safe_;
-    held.status = alloc_status::kInputRejected;
-    return held;
-  }
+AllocationOutput TwuoStrategy::allocate_checked(const AllocationInput& in) noexcept {
   const auto t0 = std::chrono::steady_clock::now();
   AllocationOutput out;
   PerWheel<double> lo{};
@@ -116,7 +107,6 @@ AllocationOutput TwuoStrategy::allocate(const AllocationInput& in) noexcept {
   if (std::abs(out.fx_unallocated_n) > 1.0 || std::abs(out.mz_unallocated_nm) > 1.0) {
     out.status |= alloc_status::kSaturated;
   }
-  last_safe_ = out;
   return out;
 }
 

@@ -25,8 +25,8 @@ class TwuoStrategy final : public AllocationStrategy {
  public:
   explicit TwuoStrategy(const StrategyContext& ctx, const TwuoParams& params = TwuoParams{});
   [[nodiscard]] std::string_view name() const override { return "twuo"; }
-  void reset() override;
-  AllocationOutput allocate(const AllocationInput& in) noexcept override;
+  void on_reset() override;
+  AllocationOutput allocate_checked(const AllocationInput& in) noexcept override;
   [[nodiscard]] bool solves() const override { return true; }
   [[nodiscard]] std::vector<std::pair<std::string, double>> diagnostics() const override;
 
@@ -40,7 +40,6 @@ class TwuoStrategy final : public AllocationStrategy {
   Eigen::Matrix<double, 2, 4> chi_;
   Eigen::VectorXd warm_x_;
   bool have_warm_ = false;
-  AllocationOutput last_safe_;
   std::uint64_t qp_failures_ = 0;
   std::uint64_t friction_violations_ = 0;
 };

@@ -75,6 +75,42 @@ TEST(Even, NonFiniteInputIsRejectedAndTheLastCommandHeld) {
   }
 }
 
+/// A strategy whose computation goes wrong on demand: the shared guard must never pass a NaN on.
+class FaultyStrategy final : public AllocationStrategy {
+ public:
+  FaultyStrategy() { reset(); }
+  [[nodiscard]] std::string_view name() const override { return "faulty"; }
+  bool emit_nan = false;
+
+ protected:
+  void on_reset() override {}
+  AllocationOutput allocate_checked(const AllocationInput& in) noexcept override {
+    AllocationOutput out;
+    for (std::size_t w = 0; w < kWheels; ++w) {
+      out.commands[w] = WheelCommandIn{WheelMode::kTorque, emit_nan ? std::nan("") : in.fx_demand_n, 0.0, 0.0};
+      out.torque_planned_nm[w] = out.commands[w].torque_nm;
+    }
+    return out;
+  }
+};
+
+TEST(Strategies, TheSharedGuardHoldsTheLastGoodOutputInsteadOfANan) {
+  FaultyStrategy s;
+  const AllocationOutput first = s.allocate(demand(0.0, 0.0));  // before any good output: zero torque
+  EXPECT_EQ(first.commands[0].torque_nm, 0.0);
+  EXPECT_EQ(s.allocate(demand(7.0, 0.0)).commands[0].torque_nm, 7.0);
+  s.emit_nan = true;
+  const AllocationOutput held = s.allocate(demand(9.0, 0.0));
+  EXPECT_EQ(held.commands[0].torque_nm, 7.0);
+  EXPECT_TRUE(held.status & alloc_status::kFallback);
+  s.reset();
+  s.emit_nan = false;
+  const AllocationOutput rejected = s.allocate(demand(std::numeric_limits<double>::infinity(), 0.0));
+  EXPECT_TRUE(rejected.status & alloc_status::kInputRejected);
+  EXPECT_EQ(rejected.commands[0].mode, WheelMode::kTorque);
+  EXPECT_EQ(rejected.commands[0].torque_nm, 0.0);
+}
+
 TEST(Strategies, UnknownNameIsRefusedAtSetup) {
   EXPECT_THROW((void)make_strategy("nope", StrategyContext{vehicle_a(), 1e-3}), std::invalid_argument);
 }
