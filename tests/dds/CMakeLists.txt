@@ -13,4 +13,4 @@ target_compile_definitions(test_dds PRIVATE
 
 # No allocation on the control path: malloc is interposed, so this test has its own executable.
 ev4wd_add_gtest(test_dds_alloc test_no_alloc.cpp)
-target_link_libraries(test_dds_alloc PRIVATE ev4wd_dds)
+target_link_libraries(test_dds_alloc PRIVATE ev4wd_dds ev4wd_test_alloc_counter)

@@ -1,40 +1,13 @@
 // The control path does not allocate: after warm-up, write + take of a fixed-size sample makes no heap
-// allocation in the calling thread (malloc/calloc/realloc are interposed and counted in this thread only).
+// allocation in the calling thread (tests/support's counter, read for this thread only).
 // Its own executable, so the interposition touches no other test.
 #include <gtest/gtest.h>
 
 #include <cstddef>
 
+#include "alloc_counter.hpp"
 #include "dds/all.hpp"
 #include "test_domain.hpp"
-
-extern "C" {
-void* __libc_malloc(std::size_t);
-void* __libc_calloc(std::size_t, std::size_t);
-void* __libc_realloc(void*, std::size_t);
-void __libc_free(void*);
-}
-
-namespace {
-thread_local bool t_counting = false;
-thread_local long t_allocations = 0;
-}  // namespace
-
-extern "C" {
-void* malloc(std::size_t size) {
-  t_allocations += t_counting ? 1 : 0;
-  return __libc_malloc(size);
-}
-void* calloc(std::size_t count, std::size_t size) {
-  t_allocations += t_counting ? 1 : 0;
-  return __libc_calloc(count, size);
-}
-void* realloc(void* p, std::size_t size) {
-  t_allocations += t_counting ? 1 : 0;
-  return __libc_realloc(p, size);
-}
-void free(void* p) { __libc_free(p); }
-}
 
 namespace ev4wd::dds {
 namespace {
@@ -55,17 +28,16 @@ long allocations_per_write_take_loop() {
     EXPECT_GE(writer.write(sent), 0);
     EXPECT_EQ(reader.take_one(received), 1);
   }
-  t_allocations = 0;
-  t_counting = true;
+  const std::size_t before = ::ev4wd::testing::thread_allocation_count();
   int failures = 0;
   for (int i = 0; i < kSamples; ++i) {
     sent.step = static_cast<unsigned long long>(i);
     failures += writer.write(sent) < 0 ? 1 : 0;
     failures += reader.take_one(received) != 1 ? 1 : 0;
   }
-  t_counting = false;
+  const std::size_t after = ::ev4wd::testing::thread_allocation_count();
   EXPECT_EQ(failures, 0);
-  return t_allocations;
+  return static_cast<long>(after - before);
 }
 
 TEST(DdsNoAlloc, WriteAndTakeOfWheelStateDoNotAllocate) {

@@ -279,16 +279,16 @@ TEST(CgmresAllocation, UpdateDoesNotAllocate) {
   VdpSolver solver(p, vdp_settings());
   Eigen::Vector2d x(2.0, 0.0);
   solver.initialize_full_horizon(0.0, x, VdpStacked::Zero());
-  const std::size_t before = test::allocation_count();
+  const std::size_t before = ::ev4wd::testing::allocation_count();
   for (int step = 1; step <= 100; ++step) {
     x += p.f(0.0, x, solver.input()) * kDt_s;
     solver.update(step * kDt_s, x);
   }
-  EXPECT_EQ(test::allocation_count() - before, 0u);
+  EXPECT_EQ(::ev4wd::testing::allocation_count() - before, 0u);
   // The counter works: an allocation is seen.
-  const std::size_t before2 = test::allocation_count();
+  const std::size_t before2 = ::ev4wd::testing::allocation_count();
   { Eigen::VectorXd v(100); v.setZero(); EXPECT_EQ(v.size(), 100); }
-  EXPECT_GT(test::allocation_count(), before2);
+  EXPECT_GT(::ev4wd::testing::allocation_count(), before2);
 }
 
 }  // namespace

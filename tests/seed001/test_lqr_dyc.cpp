@@ -149,7 +149,7 @@ TEST(LqrDyc, ReschedulesOnlyBeyondThresholdsWithoutAllocating) {
   in.mu = 0.85;
   (void)ctl.step(in, sched);
   EXPECT_EQ(sched.solves, 1);
-  const std::size_t before = test::allocation_count();
+  const std::size_t before = ::ev4wd::testing::allocation_count();
   in.vx_m_s = 20.1;                                 // below the 0.2 m/s threshold
   (void)ctl.step(in, sched);
   EXPECT_EQ(sched.solves, 1);
@@ -159,7 +159,7 @@ TEST(LqrDyc, ReschedulesOnlyBeyondThresholdsWithoutAllocating) {
   in.mu = 0.45;
   (void)ctl.step(in, sched);
   EXPECT_EQ(sched.solves, 3);
-  EXPECT_EQ(test::allocation_count() - before, 0u);
+  EXPECT_EQ(::ev4wd::testing::allocation_count() - before, 0u);
   // The scheduled gain equals a fresh solve at the scheduled point.
   const LqrGainSchedule fresh = ctl.compute_gains(21.0, 0.45, 0.0);
   EXPECT_LT((fresh.k - sched.k).norm(), 1e-9 * fresh.k.norm());

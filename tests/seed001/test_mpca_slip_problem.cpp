@@ -226,13 +226,13 @@ TEST(MpcaSlipCgmres, UpdateAndSetDataDoNotAllocate) {
   for (int i = 0; i < kNp; ++i) U0.segment<2>(2 * i) = u0;
   solver.set_stacked_input(0.0, U0);
   const MpcaSlipData d = cornering_data();
-  const std::size_t before = test::allocation_count();
+  const std::size_t before = ::ev4wd::testing::allocation_count();
   for (int step = 1; step <= 50; ++step) {
     solver.problem().set_data(d);
     x = plant_step(solver.problem(), x, solver.input(), 0.01);
     (void)solver.update(step * 0.01, x);
   }
-  EXPECT_EQ(test::allocation_count() - before, 0u);
+  EXPECT_EQ(::ev4wd::testing::allocation_count() - before, 0u);
 }
 
 }  // namespace

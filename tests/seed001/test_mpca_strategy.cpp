@@ -262,7 +262,7 @@ TEST(MpcaSlipStrategy, AllocatesNothingOnTheHeapAfterSetup) {
   MpcaSlipStrategy s(StrategyContext{v, 1e-3}, MpcaSlipStrategy::Mode::kCgmres);
   AllocationInput in = cruise_input(v, 0.85, 1500.0, 300.0, 600.0);
   (void)s.allocate(in);
-  const std::size_t before = seed001::test::allocation_count();
+  const std::size_t before = ::ev4wd::testing::allocation_count();
   int solved = 0;
   for (std::uint64_t k = 1; k < 2000; ++k) {
     in.step = k;
@@ -271,7 +271,7 @@ TEST(MpcaSlipStrategy, AllocatesNothingOnTheHeapAfterSetup) {
     in.mu = k > 1000 ? 0.3 : 0.85;   // includes re-initialisations
     solved += s.allocate(in).solved ? 1 : 0;
   }
-  EXPECT_EQ(seed001::test::allocation_count(), before);
+  EXPECT_EQ(::ev4wd::testing::allocation_count(), before);
   EXPECT_EQ(solved, 199);   // samples at steps 10, 20, ..., 1990
 }
 

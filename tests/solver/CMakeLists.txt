@@ -13,4 +13,4 @@ ev4wd_add_gtest(test_solver
   test_qp_recorder.cpp
   test_qp_vs_ipopt.cpp
 )
-target_link_libraries(test_solver PRIVATE ev4wd_qp_test_support)
+target_link_libraries(test_solver PRIVATE ev4wd_qp_test_support ev4wd_test_alloc_counter)

@@ -1,5 +1,5 @@
 // solve() does no heap allocation after setup(): every allocation in this executable goes through the counting
-// malloc / operator new below (malloc interposes glibc's for Eigen, which calls std::malloc directly).
+// malloc / operator new of tests/support (malloc interposes glibc's for Eigen, which calls std::malloc directly).
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -7,68 +7,21 @@
 #include <new>
 #include <random>
 
+#include "alloc_counter.hpp"
 #include "random_qp.hpp"
 #include "solver/qp.hpp"
-
-extern "C" {
-void* __libc_malloc(std::size_t size);
-void* __libc_calloc(std::size_t count, std::size_t size);
-void* __libc_realloc(void* ptr, std::size_t size);
-void* __libc_memalign(std::size_t alignment, std::size_t size);
-void __libc_free(void* ptr);
-}
-
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-extern "C" {
-void* malloc(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_malloc(size);
-}
-void* calloc(std::size_t count, std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_calloc(count, size);
-}
-void* realloc(void* ptr, std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_realloc(ptr, size);
-}
-void* aligned_alloc(std::size_t alignment, std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_memalign(alignment, size);
-}
-int posix_memalign(void** out, std::size_t alignment, std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  *out = __libc_memalign(alignment, size);
-  return *out == nullptr ? ENOMEM : 0;
-}
-void free(void* ptr) { __libc_free(ptr); }
-}
-
-void* operator new(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = __libc_malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) { return operator new(size); }
-void operator delete(void* ptr) noexcept { __libc_free(ptr); }
-void operator delete[](void* ptr) noexcept { __libc_free(ptr); }
-void operator delete(void* ptr, std::size_t) noexcept { __libc_free(ptr); }
-void operator delete[](void* ptr, std::size_t) noexcept { __libc_free(ptr); }
 
 namespace ev4wd::qp {
 namespace {
 
-long allocations() { return g_allocations.load(std::memory_order_relaxed); }
+long allocations() { return static_cast<long>(::ev4wd::testing::allocation_count()); }
 
 TEST(QpNoAllocation, CountingHookSeesAllocations) {
   const long before = allocations();
   const Eigen::VectorXd v = Eigen::VectorXd::Ones(100);  // Eigen's aligned_malloc -> malloc
   const long after_eigen = allocations();
-  auto* p = new int(3);
-  delete p;
+  void* p = ::operator new(16);  // a direct call: a new-expression may be elided by the optimiser
+  ::operator delete(p);
   EXPECT_GE(after_eigen - before, 1);
   EXPECT_GE(allocations() - after_eigen, 1);
   EXPECT_EQ(v.sum(), 100.0);

@@ -15,11 +15,16 @@ void __libc_free(void* p);
 
 namespace {
 std::atomic<std::size_t> g_allocations{0};
-void count() { g_allocations.fetch_add(1, std::memory_order_relaxed); }
+thread_local std::size_t t_allocations = 0;
+void count() {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  ++t_allocations;
+}
 }  // namespace
 
 namespace ev4wd::testing {
 std::size_t allocation_count() { return g_allocations.load(std::memory_order_relaxed); }
+std::size_t thread_allocation_count() { return t_allocations; }
 }  // namespace ev4wd::testing
 
 extern "C" {

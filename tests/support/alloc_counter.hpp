@@ -6,5 +6,8 @@
 #include <cstddef>
 
 namespace ev4wd::testing {
+/// Allocations in the whole process so far.
 std::size_t allocation_count();
+/// Allocations made by the calling thread so far (DDS tests: Cyclone's own threads allocate freely).
+std::size_t thread_allocation_count();
 }  // namespace ev4wd::testing
