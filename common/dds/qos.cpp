@@ -29,6 +29,7 @@ QosSpec qos_spec(TopicKind topic, Clock clock) noexcept {
       s.liveliness_lease_ns = kControlLivelinessLease_ns;
       break;
     case TopicKind::kAllocatorStatus:
+    case TopicKind::kPlantStep:
       // Telemetry for the spy and the logger, not read inside the control loop.
       // - reliable keep-last 16: a logger that lags a few steps loses nothing, and the writer never blocks.
       // - volatile, no deadline; lease 1 s: the allocator's death is noticed on WheelCommand (50 ms) by the

@@ -15,7 +15,7 @@ enum class Clock { kLockstep, kRealtime };
 
 /// The topics of idl/ev4wd.idl (plus the benchmark's ring topic, which mirrors WheelCommand's QoS).
 enum class TopicKind { kWheelCommand, kWheelState, kVehicleState, kMotionDemand, kAllocatorStatus, kRunControl,
-                       kServiceStatus };
+                       kServiceStatus, kPlantStep };
 
 /// Plain data: what we set on topic, writer and reader alike (request == offer, so they always match).
 struct QosSpec {

@@ -34,6 +34,7 @@ EV4WD_DDS_TOPIC(MotionDemand, "ev4wd_MotionDemand", TopicKind::kMotionDemand);
 EV4WD_DDS_TOPIC(AllocatorStatus, "ev4wd_AllocatorStatus", TopicKind::kAllocatorStatus);
 EV4WD_DDS_TOPIC(RunControl, "ev4wd_RunControl", TopicKind::kRunControl);
 EV4WD_DDS_TOPIC(ServiceStatus, "ev4wd_ServiceStatus", TopicKind::kServiceStatus);
+EV4WD_DDS_TOPIC(PlantStep, "ev4wd_PlantStep", TopicKind::kPlantStep);
 
 #undef EV4WD_DDS_TOPIC
 

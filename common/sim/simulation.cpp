@@ -4,6 +4,24 @@
 
 namespace ev4wd {
 
+WheelUnitState initial_wheel_state(const WheelUnit& unit, const VehiclePlant& plant, const VehicleParams& vehicle,
+                                   double initial_speed_m_s, std::size_t w, const VehicleState& start) {
+  WheelUnitState st{};
+  if (initial_speed_m_s > 0.0) {
+    const double f_res = plant.drag_force_n(initial_speed_m_s);
+    const double fz = vehicle.static_load_n(w);
+    const double t = vehicle.wheel_radius_m * (0.25 * f_res + vehicle.rolling_coefficient * fz);
+    const CurrentReference ref = unit.foc().reference(t, start.omega_rad_s[w]);
+    st.motor = PmsmState{ref.i_dt_a, ref.i_qt_a};
+    st.i_d_meas_a = ref.i_d_a;
+    st.i_q_meas_a = ref.i_q_a;
+    st.torque_mean_nm = ref.torque_nm;
+    st.foc.u_d_prev_v = ref.u_d_ff_v;
+    st.foc.u_q_prev_v = ref.u_q_ff_v;
+  }
+  return st;
+}
+
 Simulation::Simulation(const SimConfig& cfg)
     : cfg_(cfg),
       plant_(cfg.vehicle),
@@ -15,20 +33,9 @@ Simulation::Simulation(const SimConfig& cfg)
   }
   steps_total_ = static_cast<std::uint64_t>(std::llround(cfg.maneuver.duration_s / cfg.ts_s));
   vehicle_state_ = plant_.rolling_state(cfg.maneuver.initial_speed_m_s);
-  // Start in the steady state that holds the initial speed: each wheel carries a quarter of the resistances.
-  if (cfg.maneuver.initial_speed_m_s > 0.0) {
-    const double f_res = plant_.drag_force_n(cfg.maneuver.initial_speed_m_s);
-    for (std::size_t w = 0; w < kWheels; ++w) {
-      const double fz = cfg.vehicle.static_load_n(w);
-      const double t = cfg.vehicle.wheel_radius_m * (0.25 * f_res + cfg.vehicle.rolling_coefficient * fz);
-      const CurrentReference ref = wheels_[w].foc().reference(t, vehicle_state_.omega_rad_s[w]);
-      wheel_states_[w].motor = PmsmState{ref.i_dt_a, ref.i_qt_a};
-      wheel_states_[w].i_d_meas_a = ref.i_d_a;
-      wheel_states_[w].i_q_meas_a = ref.i_q_a;
-      wheel_states_[w].torque_mean_nm = ref.torque_nm;
-      wheel_states_[w].foc.u_d_prev_v = ref.u_d_ff_v;
-      wheel_states_[w].foc.u_q_prev_v = ref.u_q_ff_v;
-    }
+  for (std::size_t w = 0; w < kWheels; ++w) {
+    wheel_states_[w] = initial_wheel_state(wheels_[w], plant_, cfg.vehicle, cfg.maneuver.initial_speed_m_s, w,
+                                           vehicle_state_);
   }
   ledger_.set_kinetic_start(plant_.kinetic_energy_j(vehicle_state_));
 }

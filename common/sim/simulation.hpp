@@ -27,6 +27,11 @@ struct SimConfig {
   WheelUnitParams wheel;
 };
 
+/// The state of wheel `w` at the start of a run: at rest it is zero; rolling at v0 it is the steady state that
+/// holds the speed (each wheel carries a quarter of the resistances). Simulation and the wheel service both use it.
+WheelUnitState initial_wheel_state(const WheelUnit& unit, const VehiclePlant& plant, const VehicleParams& vehicle,
+                                   double initial_speed_m_s, std::size_t w, const VehicleState& start);
+
 /// The components and their states at one instant. Exposed so that services and tests can drive single steps.
 class Simulation {
  public:

@@ -59,10 +59,13 @@ int main(int argc, char** argv) {
   int trace_every = 10;
   std::string log_level = "info";
   bool list = false;
+  double duration_s = 0.0;
   app.add_option("--scenario", scenario, "built-in maneuver name or drive-cycle CSV file")->capture_default_str();
   app.add_option("--strategy", strategy, "allocation strategy")->capture_default_str();
   app.add_option("--vehicle", vehicle, "vehicle parameter file (YAML) or preset (vehicle-a, vehicle-b); default: "
                                        "the scenario's own vehicle");
+  app.add_option("--duration", duration_s, "simulate only the first S seconds of the maneuver (0: all of it)")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--out", out_dir, "output folder")->capture_default_str();
   app.add_flag("--mat", mat, "also write the trace as a MATLAB .mat file");
   app.add_option("--trace-every", trace_every, "keep one step in N in the trace (1 = every step)")
@@ -91,6 +94,9 @@ int main(int argc, char** argv) {
   try {
     ev4wd::SimConfig cfg;
     cfg.maneuver = ev4wd::load_maneuver(scenario);
+    if (duration_s > 0.0 && duration_s < cfg.maneuver.duration_s) {
+      cfg.maneuver.duration_s = duration_s;
+    }
     cfg.vehicle_source = vehicle.empty() ? cfg.maneuver.default_vehicle : vehicle;
     cfg.vehicle = ev4wd::vehicle_from_name_or_file(cfg.vehicle_source);
     cfg.strategy = strategy;

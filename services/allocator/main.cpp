@@ -1,0 +1,369 @@
+// ev4wd-allocator: the central torque allocator with every registered strategy (the online MPC embedded) as a DDS
+// service. A thin shell over AllocationStrategy (alloc/strategy.hpp): MotionDemand(k), VehicleState(k) and the
+// four WheelState(k) in; one WheelCommand per wheel (each on that wheel's own topic) and AllocatorStatus(k) out.
+//
+// The wheel feedback is what ev4wd-sim gives the strategy: measured currents and last mean torque from the
+// WheelState, the speed from VehicleState, and the drive's torque limits at that speed (evaluated from the same
+// drive model the wheel integrates; the wheel's own published limits are at the speed of its last step).
+//
+// lockstep: woken by listener; acts on step k once all inputs for k are in. Wheels are always counted alive (a
+//           lost wheel is a fault injected as scenario data; a liveliness loss is reported as a run fault).
+// realtime: own 1 kHz timer; at each tick waits (bounded by --input-wait-us) for the wheel states of this tick,
+//           then allocates over the wheels that are alive (WriterMonitor) and fresh (Staleness).
+#include <mutex>
+
+#include "alloc/strategy.hpp"
+#include "shell/realtime.hpp"
+#include "shell/shell.hpp"
+
+namespace {
+
+using namespace ev4wd;
+using namespace ev4wd::svc;
+
+constexpr std::array<std::string_view, kWheels> kWheelIdentities{"wheel=fl", "wheel=fr", "wheel=rl", "wheel=rr"};
+
+ev4wd_CommandMode to_idl(WheelMode m) {
+  switch (m) {
+    case WheelMode::kTorque:
+      return ev4wd_MODE_TORQUE;
+    case WheelMode::kVoltage:
+      return ev4wd_MODE_VOLTAGE;
+    case WheelMode::kSafe:
+      break;
+  }
+  return ev4wd_MODE_SAFE;
+}
+
+class AllocatorShell {
+ public:
+  AllocatorShell(const ServiceOptions& o, ServiceShell& shell, double input_wait_us)
+      : o_(o),
+        shell_(shell),
+        cfg_(make_sim_config(o)),
+        strategy_(make_strategy(cfg_.strategy, StrategyContext{cfg_.vehicle, cfg_.ts_s})),
+        steps_(steps_total(cfg_)),
+        input_wait_us_(input_wait_us),
+        vs_topic_(shell.participant(), shell.clock()),
+        md_topic_(shell.participant(), shell.clock()),
+        ws_topic_(shell.participant(), shell.clock()),
+        as_topic_(shell.participant(), shell.clock()),
+        as_writer_(shell.participant(), as_topic_,
+                   recorded_writer_spec(dds::TopicKind::kAllocatorStatus, shell.clock()), "allocator"),
+        vs_reader_(shell.participant(), vs_topic_),
+        md_reader_(shell.participant(), md_topic_),
+        ws_reader_(shell.participant(), ws_topic_),
+        listener_(&AllocatorShell::on_data, this),
+        monitor_(ws_reader_, &AllocatorShell::on_data, this) {
+    for (std::size_t w = 0; w < kWheels; ++w) {
+      units_.emplace_back(cfg_.vehicle.drives[w], cfg_.wheel);
+      cmd_topics_[w] = dds::Topic<ev4wd_WheelCommand>(
+          shell.participant(), dds::qos_spec(dds::TopicKind::kWheelCommand, shell.clock()),
+          wheel_command_topic_name(w).c_str());
+      cmd_writers_[w] = dds::Writer<ev4wd_WheelCommand>(shell.participant(), cmd_topics_[w], "allocator");
+    }
+  }
+
+  [[nodiscard]] bool matched() const {
+    for (const auto& wr : cmd_writers_) {
+      if (wr.matched_readers() < 1) {
+        return false;
+      }
+    }
+    return as_writer_.matched_readers() >= (o_.recorder ? 1 : 0) && vs_reader_.matched_writers() >= 1 &&
+           md_reader_.matched_writers() >= 1 && ws_reader_.matched_writers() >= 4 &&
+           monitor_.alive_mask(kWheelIdentities) == 0xFU;
+  }
+  [[nodiscard]] std::uint64_t step() const {
+    std::lock_guard lock(mutex_);
+    return k_;
+  }
+  [[nodiscard]] bool done() const { return step() >= steps_; }
+  [[nodiscard]] std::uint64_t steps() const { return steps_; }
+  [[nodiscard]] std::uint64_t rejected() const { return rejected_; }
+  [[nodiscard]] std::uint64_t liveliness_faults() const { return liveliness_faults_; }
+
+  void start_lockstep() {
+    {
+      std::lock_guard lock(mutex_);
+      started_ = true;
+    }
+    listener_.attach(vs_reader_);
+    listener_.attach(md_reader_);
+    on_data(0, this);  // inputs that arrived before the listeners were attached
+  }
+
+  void stop_listening() {
+    std::lock_guard lock(mutex_);
+    started_ = false;
+    dds::DataListener::detach(vs_reader_);
+    dds::DataListener::detach(md_reader_);
+  }
+
+  void run_realtime(const ev4wd_RunControl& start) {
+    apply_realtime(o_);
+    dds::WaitSet ws(shell_.participant());
+    dds::ReadCondition cond(ws_reader_, DDS_ANY_STATE);
+    ws.attach(cond, 1);
+    const PeriodicTimer timer(start.stamp_ns, static_cast<int64_t>(std::llround(cfg_.ts_s * 1e9)),
+                              static_cast<int64_t>(o_.phase_us * 1e3));
+    std::array<dds_attach_t, 1> triggered{};
+    std::uint64_t incomplete = 0;
+    for (std::uint64_t k = 0; k < steps_; ++k) {
+      timer.sleep_until_tick(k);
+      if ((k & 127U) == 0 && shell_.stop_requested()) {
+        break;
+      }
+      const int64_t wait_end = timer.due_ns(k) + static_cast<int64_t>(input_wait_us_ * 1e3);
+      std::lock_guard lock(mutex_);
+      for (;;) {
+        take_inputs(/*realtime=*/true);
+        std::uint32_t have = 0;
+        for (std::size_t w = 0; w < kWheels; ++w) {
+          have |= ws_[w].step >= k + 1 ? (1U << w) : 0U;  // published by the wheel at its tick k
+        }
+        const std::uint32_t expected = monitor_.alive_mask(kWheelIdentities);
+        if ((have & expected) == expected) {
+          break;
+        }
+        const int64_t left = wait_end - now_ns();
+        if (left <= 0) {
+          ++incomplete;
+          ++deadline_misses_;
+          break;
+        }
+        ws.wait(triggered, left);
+      }
+      k_ = k;
+      if (have_vs_ && have_md_) {
+        const int64_t now = now_ns();
+        const std::uint32_t alive = monitor_.alive_mask(kWheelIdentities) &
+                                    staleness_.fresh_mask_by_time(now, 5 * timer.period_ns());
+        compute(alive);
+      }
+      k_ = k + 1;
+    }
+    spdlog::info("real time: {} ticks with wheel states incomplete after {:.0f} us", incomplete, input_wait_us_);
+  }
+
+ private:
+  static void on_data(dds_entity_t /*reader*/, void* arg) {
+    auto* self = static_cast<AllocatorShell*>(arg);
+    std::lock_guard lock(self->mutex_);
+    if (!self->started_ || !lockstep(self->o_)) {
+      return;
+    }
+    self->take_inputs(/*realtime=*/false);
+    while (self->k_ < self->steps_ && self->have_vs_ && self->have_md_ && self->vs_.step == self->k_ &&
+           self->md_.step == self->k_ && self->wheels_at(self->k_) == 0xFU) {
+      if (self->monitor_.alive_mask(kWheelIdentities) != 0xFU && self->liveliness_faults_++ == 0) {
+        spdlog::error("lockstep: a wheel's liveliness was lost at step {}: run fault (not reallocated)", self->k_);
+        self->shell_.publish(ev4wd_SERVICE_FAULT, self->k_, 1);
+      }
+      self->compute(0xFU);
+      ++self->k_;
+    }
+  }
+
+  [[nodiscard]] std::uint32_t wheels_at(std::uint64_t k) const {
+    std::uint32_t m = 0;
+    for (std::size_t w = 0; w < kWheels; ++w) {
+      m |= have_ws_[w] && ws_[w].step == k ? (1U << w) : 0U;
+    }
+    return m;
+  }
+
+  // caller holds mutex_. Lockstep keeps samples of step >= k (never an older one); real time keeps the latest.
+  void take_inputs(bool realtime) {
+    ev4wd_VehicleState v{};
+    while (vs_reader_.take_one(v) == 1) {
+      if (!valid(v)) {
+        ++rejected_;
+        log_.warn("VehicleState step {} dropped: non-finite field", v.step);
+      } else if (realtime || v.step >= k_) {
+        vs_ = v;
+        have_vs_ = true;
+      }
+    }
+    ev4wd_MotionDemand d{};
+    while (md_reader_.take_one(d) == 1) {
+      if (!valid(d)) {
+        ++rejected_;
+        log_.warn("MotionDemand step {} dropped: non-finite field", d.step);
+      } else if (realtime || d.step >= k_) {
+        md_ = d;
+        have_md_ = true;
+      }
+    }
+    ev4wd_WheelState s{};
+    while (ws_reader_.take_one(s) == 1) {
+      if (!valid(s)) {
+        ++rejected_;
+        log_.warn("WheelState (wheel {}) step {} dropped: non-finite field or wheel out of range", s.wheel, s.step);
+      } else if (realtime || s.step >= k_) {
+        ws_[s.wheel] = s;
+        have_ws_[s.wheel] = true;
+        staleness_.mark(s.wheel, now_ns(), s.step);
+      }
+    }
+  }
+
+  // caller holds mutex_: exactly Simulation::step's allocator part
+  void compute(std::uint32_t alive) {
+    const double t = static_cast<double>(k_) * cfg_.ts_s;
+    AllocationInput in;
+    in.step = k_;
+    in.t_s = t;
+    in.fx_demand_n = md_.fx_total_n;
+    in.mz_demand_nm = md_.mz_nm;
+    in.vx_m_s = vs_.vx_m_s;
+    in.vy_m_s = vs_.vy_m_s;
+    in.yaw_rate_rad_s = vs_.yaw_rate_rad_s;
+    in.steer_rad = md_.steer_rad;
+    in.mu = cfg_.maneuver.mu;
+    for (std::size_t w = 0; w < kWheels; ++w) {
+      in.fz_n[w] = vs_.fz_n[w];
+      WheelFeedback& f = in.wheels[w];
+      f.i_d_a = ws_[w].i_d_a;
+      f.i_q_a = ws_[w].i_q_a;
+      f.omega_rad_s = vs_.omega_rad_s[w];
+      f.torque_nm = ws_[w].torque_nm;
+      f.limits = units_[w].circuit().torque_limits(vs_.omega_rad_s[w]);
+      f.alive = ((alive >> w) & 1U) != 0;
+    }
+    const AllocationOutput a = strategy_->allocate(in);
+    const int64_t stamp = now_ns();
+    double latency_us = 0.0;
+    std::uint32_t wheel_misses = 0;
+    for (std::size_t w = 0; w < kWheels; ++w) {
+      ev4wd_WheelCommand c{};
+      c.wheel = static_cast<std::uint16_t>(w);
+      c.step = k_;
+      c.stamp_ns = stamp;
+      c.mode = to_idl(a.commands[w].mode);
+      c.torque_nm = a.commands[w].torque_nm;
+      c.u_d_v = a.commands[w].u_d_v;
+      c.u_q_v = a.commands[w].u_q_v;
+      c.state_stamp_ns = ws_[w].stamp_ns;
+      const dds_return_t rc = cmd_writers_[w].write(c);
+      if (rc < 0) {
+        log_.warn("WheelCommand write failed: {}", dds::retcode_name(rc));
+      }
+      latency_us = std::max(latency_us, ws_[w].loop_latency_us);
+      wheel_misses += ws_[w].deadline_misses;
+    }
+    for (auto& wr : cmd_writers_) {
+      wr.flush();
+    }
+    ev4wd_AllocatorStatus st{};
+    st.step = k_;
+    st.stamp_ns = stamp;
+    st.status = a.status;
+    st.solve_time_us = a.solve_time_us;
+    st.iterations = static_cast<std::uint32_t>(a.iterations);
+    st.fx_unallocated_n = a.fx_unallocated_n;
+    st.mz_unallocated_nm = a.mz_unallocated_nm;
+    st.wheels_alive_mask = static_cast<std::uint16_t>(alive);
+    st.rejected_inputs = static_cast<std::uint32_t>(rejected_);
+    st.deadline_misses = static_cast<std::uint32_t>(deadline_misses_) + wheel_misses;
+    st.loop_latency_us = latency_us;
+    for (std::size_t w = 0; w < kWheels; ++w) {
+      st.torque_planned_nm[w] = a.torque_planned_nm[w];
+    }
+    st.fx_demand_n = md_.fx_total_n;
+    st.mz_demand_nm = md_.mz_nm;
+    const dds_return_t rc = as_writer_.write(st);
+    if (rc < 0) {
+      log_.warn("AllocatorStatus write failed: {}", dds::retcode_name(rc));
+    }
+    as_writer_.flush();
+  }
+
+  const ServiceOptions& o_;
+  ServiceShell& shell_;
+  SimConfig cfg_;
+  std::unique_ptr<AllocationStrategy> strategy_;
+  std::vector<WheelUnit> units_;
+  std::uint64_t steps_;
+  double input_wait_us_;
+  dds::Topic<ev4wd_VehicleState> vs_topic_;
+  dds::Topic<ev4wd_MotionDemand> md_topic_;
+  dds::Topic<ev4wd_WheelState> ws_topic_;
+  dds::Topic<ev4wd_AllocatorStatus> as_topic_;
+  std::array<dds::Topic<ev4wd_WheelCommand>, kWheels> cmd_topics_;
+  std::array<dds::Writer<ev4wd_WheelCommand>, kWheels> cmd_writers_;
+  dds::Writer<ev4wd_AllocatorStatus> as_writer_;
+  dds::Reader<ev4wd_VehicleState> vs_reader_;
+  dds::Reader<ev4wd_MotionDemand> md_reader_;
+  dds::Reader<ev4wd_WheelState> ws_reader_;
+  dds::DataListener listener_;
+  mutable std::mutex mutex_;
+  bool started_ = false;
+  dds::WriterMonitor monitor_;
+  dds::Staleness<kWheels> staleness_;
+  std::uint64_t k_ = 0;
+  ev4wd_VehicleState vs_{};
+  ev4wd_MotionDemand md_{};
+  PerWheel<ev4wd_WheelState> ws_{};
+  bool have_vs_ = false;
+  bool have_md_ = false;
+  PerWheel<bool> have_ws_{};
+  std::uint64_t rejected_ = 0;
+  std::uint64_t deadline_misses_ = 0;
+  std::uint64_t liveliness_faults_ = 0;
+  RateLimitedLog log_;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"ev4wd-allocator: the central torque allocator (every strategy, MPC embedded) as a DDS service"};
+  ServiceOptions o;
+  double input_wait_us = 400.0;
+  bool list = false;
+  add_common_options(app, o);
+  app.add_option("--input-wait-us", input_wait_us,
+                 "real time: how long after its tick the allocator waits for the wheel states of that tick")
+      ->capture_default_str();
+  app.add_flag("--list", list, "list strategies, then exit");
+  CLI11_PARSE(app, argc, argv);
+  if (list) {
+    for (const auto& n : strategy_names()) {
+      std::printf("%s\n", n.c_str());
+    }
+    return 0;
+  }
+  setup_logging("allocator", o);
+  dds::ShutdownSignal shutdown;
+  try {
+    ServiceShell shell("allocator", ev4wd_ROLE_ALLOCATOR, {0}, o);
+    AllocatorShell alloc(o, shell, input_wait_us);
+    spdlog::info("strategy {}, scenario {}, {} steps, mode {}, domain {}", o.strategy, o.scenario, alloc.steps(),
+                 o.mode, o.domain_id);
+    ev4wd_RunControl start{};
+    if (!shell.wait_for_start([&] { return alloc.matched(); }, start)) {
+      return dds::ShutdownSignal::requested() ? 0 : 1;
+    }
+    shell.publish(ev4wd_SERVICE_RUNNING, 0);
+    bool complete = false;
+    if (lockstep(o)) {
+      alloc.start_lockstep();
+      complete = shell.wait_until([&] { return alloc.done(); },
+                                  [&] { shell.publish(ev4wd_SERVICE_RUNNING, alloc.step()); });
+      alloc.stop_listening();
+    } else {
+      alloc.run_realtime(start);
+      complete = alloc.done();
+    }
+    const bool fault = alloc.liveliness_faults() > 0;
+    shell.publish(fault ? ev4wd_SERVICE_FAULT : (complete ? ev4wd_SERVICE_DONE : ev4wd_SERVICE_RUNNING), alloc.step(),
+                  fault ? 1U : 0U);
+    spdlog::info("{} after {} steps; {} inputs rejected", complete ? "done" : "stopped", alloc.step(),
+                 alloc.rejected());
+    shell.wait_until([] { return false; });
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,173 @@
+// ev4wd-motion: the maneuver (driver), the reference model and the vehicle dynamics controller as a DDS service.
+// A thin shell over MotionController (control/motion.hpp): VehicleState(k) in, MotionDemand(k) out.
+// lockstep: woken by listener on every VehicleState. realtime: own 1 kHz timer, latest VehicleState.
+#include <mutex>
+
+#include "control/motion.hpp"
+#include "shell/realtime.hpp"
+#include "shell/shell.hpp"
+
+namespace {
+
+using namespace ev4wd;
+using namespace ev4wd::svc;
+
+class MotionShell {
+ public:
+  MotionShell(const ServiceOptions& o, ServiceShell& shell)
+      : o_(o),
+        shell_(shell),
+        cfg_(make_sim_config(o)),
+        motion_(cfg_.vehicle, cfg_.maneuver, cfg_.motion),
+        steps_(steps_total(cfg_)),
+        vs_topic_(shell.participant(), shell.clock()),
+        md_topic_(shell.participant(), shell.clock()),
+        md_writer_(shell.participant(), md_topic_,
+                   recorded_writer_spec(dds::TopicKind::kMotionDemand, shell.clock()), "motion"),
+        vs_reader_(shell.participant(), vs_topic_),
+        listener_(&MotionShell::on_data, this) {}
+
+  [[nodiscard]] bool matched() const {
+    return md_writer_.matched_readers() >= 2 + (o_.recorder ? 1 : 0) && vs_reader_.matched_writers() >= 1;
+  }
+  [[nodiscard]] std::uint64_t step() const {
+    std::lock_guard lock(mutex_);
+    return k_;
+  }
+  [[nodiscard]] bool done() const { return step() >= steps_; }
+  [[nodiscard]] std::uint64_t steps() const { return steps_; }
+  [[nodiscard]] std::uint64_t rejected() const { return rejected_; }
+
+  void start_lockstep() { listener_.attach(vs_reader_); }
+  void stop_listening() { dds::DataListener::detach(vs_reader_); }
+
+  void run_realtime(const ev4wd_RunControl& start) {
+    apply_realtime(o_);
+    const PeriodicTimer timer(start.stamp_ns, static_cast<int64_t>(std::llround(cfg_.ts_s * 1e9)),
+                              static_cast<int64_t>(o_.phase_us * 1e3));
+    std::uint64_t misses = 0;
+    for (std::uint64_t k = 0; k < steps_; ++k) {
+      if (timer.sleep_until_tick(k) > timer.period_ns()) {
+        ++misses;
+      }
+      if ((k & 127U) == 0 && shell_.stop_requested()) {
+        break;
+      }
+      std::lock_guard lock(mutex_);
+      ev4wd_VehicleState v{};
+      while (vs_reader_.take_one(v) == 1) {
+        if (!valid(v)) {
+          ++rejected_;
+          log_.warn("VehicleState step {} dropped: non-finite field", v.step);
+          continue;
+        }
+        latest_ = v;
+        have_state_ = true;
+      }
+      if (have_state_) {
+        k_ = k;
+        compute(latest_);
+      }
+      k_ = k + 1;
+    }
+    spdlog::info("real time: {} late ticks (> 1 period)", misses);
+  }
+
+ private:
+  static void on_data(dds_entity_t /*reader*/, void* arg) {
+    auto* self = static_cast<MotionShell*>(arg);
+    std::lock_guard lock(self->mutex_);
+    ev4wd_VehicleState v{};
+    while (self->vs_reader_.take_one(v) == 1) {
+      if (!valid(v)) {
+        ++self->rejected_;
+        self->log_.warn("VehicleState step {} dropped: non-finite field", v.step);
+        continue;
+      }
+      if (v.step != self->k_) {
+        self->log_.warn("VehicleState step {} ignored (expecting {})", v.step, self->k_);
+        continue;
+      }
+      self->compute(v);
+      ++self->k_;
+    }
+  }
+
+  // caller holds mutex_: exactly Simulation::step's motion part
+  void compute(const ev4wd_VehicleState& v) {
+    const double t = static_cast<double>(k_) * cfg_.ts_s;
+    const VehicleState s = to_model(v);
+    const MotionDemandOut d = motion_.step(state_, t, s, cfg_.ts_s);
+    ev4wd_MotionDemand m{};
+    m.step = k_;
+    m.fx_total_n = d.fx_total_n;
+    m.mz_nm = d.mz_nm;
+    m.vx_ref_m_s = d.vx_ref_m_s;
+    m.yaw_rate_ref_rad_s = d.yaw_rate_ref_rad_s;
+    m.steer_rad = d.steer_rad;
+    m.finished = k_ + 1 >= steps_;
+    m.stamp_ns = now_ns();
+    const dds_return_t rc = md_writer_.write(m);
+    if (rc < 0) {
+      log_.warn("MotionDemand write failed: {}", dds::retcode_name(rc));
+    }
+    md_writer_.flush();
+  }
+
+  const ServiceOptions& o_;
+  ServiceShell& shell_;
+  SimConfig cfg_;
+  MotionController motion_;
+  MotionState state_{};
+  std::uint64_t steps_;
+  dds::Topic<ev4wd_VehicleState> vs_topic_;
+  dds::Topic<ev4wd_MotionDemand> md_topic_;
+  dds::Writer<ev4wd_MotionDemand> md_writer_;
+  dds::Reader<ev4wd_VehicleState> vs_reader_;
+  dds::DataListener listener_;
+  mutable std::mutex mutex_;
+  std::uint64_t k_ = 0;
+  ev4wd_VehicleState latest_{};
+  bool have_state_ = false;
+  std::uint64_t rejected_ = 0;
+  RateLimitedLog log_;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"ev4wd-motion: driver, reference model and vehicle dynamics controller as a DDS service"};
+  ServiceOptions o;
+  add_common_options(app, o);
+  CLI11_PARSE(app, argc, argv);
+  setup_logging("motion", o);
+  dds::ShutdownSignal shutdown;
+  try {
+    ServiceShell shell("motion", ev4wd_ROLE_MOTION, {0}, o);
+    MotionShell motion(o, shell);
+    spdlog::info("scenario {}, {} steps, mode {}, domain {}", o.scenario, motion.steps(), o.mode, o.domain_id);
+    ev4wd_RunControl start{};
+    if (!shell.wait_for_start([&] { return motion.matched(); }, start)) {
+      return dds::ShutdownSignal::requested() ? 0 : 1;
+    }
+    shell.publish(ev4wd_SERVICE_RUNNING, 0);
+    bool complete = false;
+    if (lockstep(o)) {
+      motion.start_lockstep();
+      complete = shell.wait_until([&] { return motion.done(); },
+                                  [&] { shell.publish(ev4wd_SERVICE_RUNNING, motion.step()); });
+      motion.stop_listening();
+    } else {
+      motion.run_realtime(start);
+      complete = motion.done();
+    }
+    shell.publish(complete ? ev4wd_SERVICE_DONE : ev4wd_SERVICE_RUNNING, motion.step());
+    spdlog::info("{} after {} steps; {} inputs rejected", complete ? "done" : "stopped", motion.step(),
+                 motion.rejected());
+    shell.wait_until([] { return false; });
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return 1;
+  }
+  return 0;
+}

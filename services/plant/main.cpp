@@ -1,0 +1,271 @@
+// ev4wd-plant: the vehicle (chassis, tires, wheel spin, load transfer, resistances) as a DDS service.
+// A thin shell over VehiclePlant (model/vehicle.hpp): inputs are the wheels' mean torques (WheelState) and the
+// steering (MotionDemand); outputs are VehicleState (state at the start of step k, with the vertical loads the
+// allocator uses) and PlantStep (what step k did: tire forces, energies; for the recorder).
+//
+// lockstep: publish VehicleState(0) on RUN_START; once MotionDemand(k) and the four WheelState(k + 1) (the
+//           torques of step k) are in, step, publish PlantStep(k) and VehicleState(k + 1). Woken by listener.
+// realtime: on its own 1 kHz timer, step with the latest torques and steering.
+#include <mutex>
+
+#include "shell/realtime.hpp"
+#include "shell/shell.hpp"
+
+namespace {
+
+using namespace ev4wd;
+using namespace ev4wd::svc;
+
+class PlantShell {
+ public:
+  PlantShell(const ServiceOptions& o, ServiceShell& shell)
+      : o_(o),
+        shell_(shell),
+        cfg_(make_sim_config(o)),
+        plant_(cfg_.vehicle),
+        steps_(steps_total(cfg_)),
+        state_(plant_.rolling_state(cfg_.maneuver.initial_speed_m_s)),
+        kinetic_start_j_(plant_.kinetic_energy_j(state_)),
+        vs_topic_(shell.participant(), shell.clock()),
+        md_topic_(shell.participant(), shell.clock()),
+        ws_topic_(shell.participant(), shell.clock()),
+        ps_topic_(shell.participant(), shell.clock()),
+        vs_writer_(shell.participant(), vs_topic_, recorded_writer_spec(dds::TopicKind::kVehicleState, shell.clock()),
+                   "plant"),
+        ps_writer_(shell.participant(), ps_topic_, recorded_writer_spec(dds::TopicKind::kPlantStep, shell.clock()),
+                   "plant"),
+        md_reader_(shell.participant(), md_topic_),
+        ws_reader_(shell.participant(), ws_topic_),
+        listener_(&PlantShell::on_data, this) {}
+
+  [[nodiscard]] bool matched() const {
+    const int readers_of_state = 2 + o_.wheel_processes + (o_.recorder ? 1 : 0);
+    return vs_writer_.matched_readers() >= readers_of_state && ps_writer_.matched_readers() >= (o_.recorder ? 1 : 0) &&
+           md_reader_.matched_writers() >= 1 && ws_reader_.matched_writers() >= 4;
+  }
+
+  [[nodiscard]] bool done() const {
+    std::lock_guard lock(mutex_);
+    return k_ >= steps_;
+  }
+  [[nodiscard]] std::uint64_t step() const {
+    std::lock_guard lock(mutex_);
+    return k_;
+  }
+  [[nodiscard]] std::uint64_t steps() const { return steps_; }
+  [[nodiscard]] std::uint64_t rejected() const { return rejected_; }
+
+  void start_lockstep() {
+    std::lock_guard lock(mutex_);
+    publish_state();
+    listener_.attach(md_reader_);
+    listener_.attach(ws_reader_);
+  }
+
+  void stop_listening() {
+    dds::DataListener::detach(md_reader_);
+    dds::DataListener::detach(ws_reader_);
+  }
+
+  void run_realtime(const ev4wd_RunControl& start) {
+    apply_realtime(o_);
+    const PeriodicTimer timer(start.stamp_ns, static_cast<int64_t>(std::llround(cfg_.ts_s * 1e9)),
+                              static_cast<int64_t>(o_.phase_us * 1e3));
+    {
+      std::lock_guard lock(mutex_);
+      publish_state();
+    }
+    std::uint64_t misses = 0;
+    for (std::uint64_t k = 0; k < steps_; ++k) {
+      const int64_t late_ns = timer.sleep_until_tick(k);
+      if (late_ns > timer.period_ns()) {
+        ++misses;
+      }
+      if ((k & 127U) == 0 && shell_.stop_requested()) {
+        break;
+      }
+      std::lock_guard lock(mutex_);
+      take_inputs(/*realtime=*/true);
+      advance();
+    }
+    spdlog::info("real time: {} steps, {} late ticks (> 1 period)", step(), misses);
+  }
+
+ private:
+  static void on_data(dds_entity_t /*reader*/, void* arg) {
+    auto* self = static_cast<PlantShell*>(arg);
+    std::lock_guard lock(self->mutex_);
+    self->take_inputs(/*realtime=*/false);
+    while (self->k_ < self->steps_ && self->have_demand_ && self->have_torque_ == 0xFU) {
+      self->advance();
+    }
+  }
+
+  // caller holds mutex_
+  void take_inputs(bool realtime) {
+    ev4wd_MotionDemand d{};
+    while (md_reader_.take_one(d) == 1) {
+      if (!valid(d)) {
+        ++rejected_;
+        log_.warn("MotionDemand step {} dropped: non-finite field", d.step);
+        continue;
+      }
+      if (realtime || d.step == k_) {
+        steer_rad_ = d.steer_rad;
+        have_demand_ = true;
+      }
+    }
+    ev4wd_WheelState s{};
+    while (ws_reader_.take_one(s) == 1) {
+      if (!valid(s)) {
+        ++rejected_;
+        log_.warn("WheelState (wheel {}) step {} dropped: non-finite field or wheel out of range", s.wheel, s.step);
+        continue;
+      }
+      if (realtime || s.step == k_ + 1) {  // the state after step k carries the mean torque of step k
+        torque_nm_[s.wheel] = s.torque_nm;
+        have_torque_ |= 1U << s.wheel;
+      }
+    }
+  }
+
+  // caller holds mutex_: one plant step, exactly as Simulation::step wires it
+  void advance() {
+    VehicleInput vin;
+    vin.steer_rad = steer_rad_;
+    vin.mu = cfg_.maneuver.mu;
+    for (std::size_t w = 0; w < kWheels; ++w) {
+      vin.torque_nm[w] = torque_nm_[w];
+    }
+    const VehicleStepResult p = plant_.step(state_, vin, cfg_.ts_s);
+    ev4wd_PlantStep ps{};
+    ps.step = k_;
+    for (std::size_t w = 0; w < kWheels; ++w) {
+      ps.fz_n[w] = p.contact.fz_n[w];
+      ps.fx_n[w] = p.contact.fx_n[w];
+      ps.fy_n[w] = p.contact.fy_n[w];
+      ps.slip_ratio[w] = p.contact.kappa[w];
+      ps.slip_angle_rad[w] = p.contact.alpha_rad[w];
+    }
+    ps.e_drive_j = p.e_drive_j;
+    ps.e_slip_long_j = p.e_slip_long_j;
+    ps.e_slip_lat_j = p.e_slip_lat_j;
+    ps.e_drag_j = p.e_drag_j;
+    ps.e_rolling_j = p.e_rolling_j;
+    state_ = p.next;
+    ps.kinetic_after_j = plant_.kinetic_energy_j(state_);
+    ps.kinetic_start_j = kinetic_start_j_;
+    last_contact_ = p.contact;
+    have_demand_ = false;
+    have_torque_ = 0;
+    ++k_;
+    if (k_ < steps_) {
+      publish_state();
+    }
+    ps.stamp_ns = now_ns();
+    write_checked(ps_writer_, ps, "PlantStep");
+    ps_writer_.flush();
+  }
+
+  // caller holds mutex_: VehicleState(k_) = state at the start of step k_
+  void publish_state() {
+    ev4wd_VehicleState v{};
+    v.step = k_;
+    v.t_s = static_cast<double>(k_) * cfg_.ts_s;
+    v.x_m = state_.x_m;
+    v.y_m = state_.y_m;
+    v.yaw_rad = state_.yaw_rad;
+    v.vx_m_s = state_.vx_m_s;
+    v.vy_m_s = state_.vy_m_s;
+    v.yaw_rate_rad_s = state_.yaw_rate_rad_s;
+    v.ax_m_s2 = state_.ax_m_s2;
+    v.ay_m_s2 = state_.ay_m_s2;
+    v.steer_rad = steer_rad_;
+    const PerWheel<double> fz = plant_.vertical_loads_n(state_.ax_m_s2, state_.ay_m_s2);
+    for (std::size_t w = 0; w < kWheels; ++w) {
+      v.omega_rad_s[w] = state_.omega_rad_s[w];
+      v.fz_n[w] = fz[w];  // quasi-static loads at the present accelerations: the allocator's input
+      v.fx_n[w] = last_contact_.fx_n[w];  // the last step's (telemetry)
+      v.fy_n[w] = last_contact_.fy_n[w];
+      v.slip_ratio[w] = last_contact_.kappa[w];
+      v.slip_angle_rad[w] = last_contact_.alpha_rad[w];
+    }
+    v.stamp_ns = now_ns();
+    write_checked(vs_writer_, v, "VehicleState");
+    vs_writer_.flush();
+  }
+
+  template <typename W, typename T>
+  void write_checked(W& writer, const T& sample, const char* what) {
+    const dds_return_t rc = writer.write(sample);
+    if (rc < 0) {
+      log_.warn("{} write failed: {}", what, dds::retcode_name(rc));
+    }
+  }
+
+  const ServiceOptions& o_;
+  ServiceShell& shell_;
+  SimConfig cfg_;
+  VehiclePlant plant_;
+  std::uint64_t steps_;
+  VehicleState state_;
+  double kinetic_start_j_;
+  WheelContact last_contact_{};
+  dds::Topic<ev4wd_VehicleState> vs_topic_;
+  dds::Topic<ev4wd_MotionDemand> md_topic_;
+  dds::Topic<ev4wd_WheelState> ws_topic_;
+  dds::Topic<ev4wd_PlantStep> ps_topic_;
+  dds::Writer<ev4wd_VehicleState> vs_writer_;
+  dds::Writer<ev4wd_PlantStep> ps_writer_;
+  dds::Reader<ev4wd_MotionDemand> md_reader_;
+  dds::Reader<ev4wd_WheelState> ws_reader_;
+  dds::DataListener listener_;
+  mutable std::mutex mutex_;
+  std::uint64_t k_ = 0;
+  double steer_rad_ = 0.0;
+  bool have_demand_ = false;
+  std::uint32_t have_torque_ = 0;
+  PerWheel<double> torque_nm_{};
+  std::uint64_t rejected_ = 0;
+  RateLimitedLog log_;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"ev4wd-plant: the vehicle plant (chassis, tires, wheel spin) as a DDS service"};
+  ServiceOptions o;
+  add_common_options(app, o);
+  CLI11_PARSE(app, argc, argv);
+  setup_logging("plant", o);
+  dds::ShutdownSignal shutdown;
+  try {
+    ServiceShell shell("plant", ev4wd_ROLE_PLANT, {0}, o);
+    PlantShell plant(o, shell);
+    spdlog::info("scenario {}, {} steps, mode {}, domain {}", o.scenario, plant.steps(), o.mode, o.domain_id);
+    ev4wd_RunControl start{};
+    if (!shell.wait_for_start([&] { return plant.matched(); }, start)) {
+      return dds::ShutdownSignal::requested() ? 0 : 1;
+    }
+    shell.publish(ev4wd_SERVICE_RUNNING, 0);
+    bool complete = false;
+    if (lockstep(o)) {
+      plant.start_lockstep();
+      complete = shell.wait_until([&] { return plant.done(); },
+                                  [&] { shell.publish(ev4wd_SERVICE_RUNNING, plant.step()); });
+      plant.stop_listening();
+    } else {
+      plant.run_realtime(start);
+      complete = plant.done();
+    }
+    shell.publish(complete ? ev4wd_SERVICE_DONE : ev4wd_SERVICE_RUNNING, plant.step());
+    spdlog::info("{} after {} steps; {} inputs rejected", complete ? "done" : "stopped", plant.step(),
+                 plant.rejected());
+    // Stay until told to go (the launcher stops everyone by SIGTERM): peers may still need our samples acked.
+    shell.wait_until([] { return false; });
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,65 @@
+#include "shell/options.hpp"
+
+#include <spdlog/sinks/basic_file_sink.h>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <memory>
+#include <vector>
+
+#include "params/params_io.hpp"
+#include "scenario/maneuver.hpp"
+
+namespace ev4wd::svc {
+
+void add_common_options(CLI::App& app, ServiceOptions& o) {
+  app.set_config("--config", "", "read options from this file (TOML / INI: key = value)");
+  app.add_option("--domain", o.domain_id, "DDS domain id")->capture_default_str();
+  app.add_option("--mode", o.mode, "clock: lockstep or realtime")
+      ->check(CLI::IsMember({"lockstep", "realtime"}))
+      ->capture_default_str();
+  app.add_option("--scenario", o.scenario, "built-in maneuver name or drive-cycle CSV")->capture_default_str();
+  app.add_option("--strategy", o.strategy, "allocation strategy")->capture_default_str();
+  app.add_option("--vehicle", o.vehicle, "vehicle preset or YAML file (default: the scenario's)");
+  app.add_option("--duration", o.duration_s, "run only the first S seconds of the maneuver (0: all)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--wheel-processes", o.wheel_processes, "processes hosting the wheels (for discovery)")
+      ->check(CLI::Range(1, 4))
+      ->capture_default_str();
+  app.add_option("--recorder", o.recorder, "a recorder takes part (for discovery)")->capture_default_str();
+  app.add_option("--log-file", o.log_file, "also log to this file");
+  app.add_option("--log-level", o.log_level, "trace, debug, info, warn, error")->capture_default_str();
+  app.add_option("--rt-priority", o.rt_priority, "real time: SCHED_FIFO priority, used when permitted (0: none)")
+      ->check(CLI::Range(0, 99));
+  app.add_option("--cpu", o.cpu, "real time: pin the control thread to this CPU (-1: none)");
+  app.add_option("--phase-us", o.phase_us, "real time: tick offset within the control period, us")
+      ->check(CLI::Range(0.0, 999.0));
+}
+
+void setup_logging(const std::string& name, const ServiceOptions& o) {
+  std::vector<spdlog::sink_ptr> sinks;
+  sinks.push_back(std::make_shared<spdlog::sinks::stderr_color_sink_mt>());
+  if (!o.log_file.empty()) {
+    sinks.push_back(std::make_shared<spdlog::sinks::basic_file_sink_mt>(o.log_file, true));
+  }
+  auto logger = std::make_shared<spdlog::logger>(name, sinks.begin(), sinks.end());
+  logger->set_pattern("[%H:%M:%S.%e] [%n] [%^%l%$] %v");
+  logger->set_level(spdlog::level::from_str(o.log_level));
+  logger->flush_on(spdlog::level::info);
+  spdlog::set_default_logger(logger);
+}
+
+SimConfig make_sim_config(const ServiceOptions& o) {
+  SimConfig cfg;
+  cfg.maneuver = load_maneuver(o.scenario);
+  if (o.duration_s > 0.0 && o.duration_s < cfg.maneuver.duration_s) {
+    cfg.maneuver.duration_s = o.duration_s;
+  }
+  cfg.vehicle_source = o.vehicle.empty() ? cfg.maneuver.default_vehicle : o.vehicle;
+  cfg.vehicle = vehicle_from_name_or_file(cfg.vehicle_source);
+  cfg.strategy = o.strategy;
+  cfg.ts_s = o.period_s;
+  return cfg;
+}
+
+}  // namespace ev4wd::svc

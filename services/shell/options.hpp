@@ -1,0 +1,45 @@
+// Options every service takes (command line or --config file), the scenario setup they all derive from the same
+// names, and logging to console and file.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <cstdint>
+#include <string>
+
+#include "sim/simulation.hpp"
+
+namespace ev4wd::svc {
+
+struct ServiceOptions {
+  int domain_id = 0;
+  std::string mode = "lockstep";   ///< lockstep | realtime
+  std::string scenario = "nedc";
+  std::string strategy = "even";   ///< the allocator's; the recorder writes it into summary.json
+  std::string vehicle;             ///< preset or YAML file; empty: the scenario's own
+  double duration_s = 0.0;         ///< 0: the whole maneuver
+  double period_s = 1e-3;          ///< control period
+  int wheel_processes = 4;         ///< how many processes host the wheels (4 or 1): discovery expectations
+  bool recorder = true;            ///< whether a recorder takes part (discovery expectations)
+  std::string log_file;            ///< empty: console only
+  std::string log_level = "info";
+  int rt_priority = 0;             ///< real time: SCHED_FIFO priority (0: do not ask)
+  int cpu = -1;                    ///< real time: pin the loop thread to this CPU (-1: do not)
+  double phase_us = 0.0;           ///< real time: offset of this service's tick within the period
+};
+
+/// Adds the common options (and --config FILE, TOML/INI as CLI11 reads it) to `app`.
+void add_common_options(CLI::App& app, ServiceOptions& o);
+
+/// Console + file sinks, pattern with the service name. Call after parsing.
+void setup_logging(const std::string& name, const ServiceOptions& o);
+
+/// The simulation config every component is built from (same names -> same numbers in every process).
+SimConfig make_sim_config(const ServiceOptions& o);
+
+[[nodiscard]] inline bool lockstep(const ServiceOptions& o) { return o.mode == "lockstep"; }
+
+[[nodiscard]] inline std::uint64_t steps_total(const SimConfig& c) {
+  return static_cast<std::uint64_t>(std::llround(c.maneuver.duration_s / c.ts_s));
+}
+
+}  // namespace ev4wd::svc

@@ -1,0 +1,184 @@
+#include "shell/shell.hpp"
+
+#include <array>
+#include <cmath>
+#include <thread>
+
+namespace ev4wd::svc {
+
+ServiceShell::ServiceShell(std::string name, ev4wd_ServiceRole role, std::vector<std::uint16_t> indices,
+                           const ServiceOptions& o)
+    : name_(std::move(name)),
+      role_(role),
+      indices_(std::move(indices)),
+      clock_(lockstep(o) ? dds::Clock::kLockstep : dds::Clock::kRealtime),
+      participant_(o.domain_id),
+      status_topic_(participant_, clock_),
+      run_topic_(participant_, clock_),
+      status_writer_(participant_, status_topic_, name_),
+      run_reader_(participant_, run_topic_) {}
+
+void ServiceShell::publish(ev4wd_ServiceState state, std::uint64_t last_step_done, std::uint32_t fault_code) {
+  state_ = state;
+  last_step_ = last_step_done;
+  for (const std::uint16_t index : indices_) {
+    ev4wd_ServiceStatus s{};
+    s.role = role_;
+    s.index = index;
+    s.run_id = run_id_;
+    s.stamp_ns = now_ns();
+    s.state = state;
+    s.last_step_done = last_step_done;
+    s.fault_code = fault_code;
+    const dds_return_t rc = status_writer_.write(s);
+    if (rc < 0) {
+      spdlog::warn("ServiceStatus write failed: {}", dds::retcode_name(rc));
+    }
+  }
+  status_writer_.flush();
+}
+
+bool ServiceShell::poll_run_control(ev4wd_RunControl* out) {
+  ev4wd_RunControl rc{};
+  bool got = false;
+  while (run_reader_.take_one(rc) == 1) {
+    if (rc.command == ev4wd_RUN_STOP) {
+      stop_ = true;
+    }
+    if (out != nullptr && rc.command == ev4wd_RUN_START) {
+      *out = rc;
+      got = true;
+    }
+  }
+  return got;
+}
+
+bool ServiceShell::stop_requested() {
+  poll_run_control(nullptr);
+  return stop_ || dds::ShutdownSignal::requested();
+}
+
+bool ServiceShell::wait_for_start(const std::function<bool()>& matched, ev4wd_RunControl& start, double timeout_s) {
+  publish(ev4wd_SERVICE_STARTING, 0);
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto deadline = t0 + std::chrono::duration<double>(timeout_s);
+  bool ready = false;
+  int64_t last_beat = now_ns();
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (dds::ShutdownSignal::requested()) {
+      return false;
+    }
+    if (!ready && matched()) {
+      ready = true;
+      publish(ev4wd_SERVICE_READY, 0);
+      spdlog::info("discovery complete after {:.0f} ms: READY",
+                   std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    }
+    if (ready && poll_run_control(&start)) {
+      run_id_ = start.run_id;
+      return true;
+    }
+    if (now_ns() - last_beat > 1'000'000'000) {
+      last_beat = now_ns();
+      publish(state_, 0);  // the launcher sees we are alive
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  spdlog::error("no {} after {:.0f} s", ready ? "RUN_START" : "complete discovery", timeout_s);
+  return false;
+}
+
+bool ServiceShell::wait_until(const std::function<bool()>& done, const std::function<void()>& heartbeat) {
+  int64_t last_beat = now_ns();
+  while (!done()) {
+    if (stop_requested()) {
+      return false;
+    }
+    if (now_ns() - last_beat > 1'000'000'000) {
+      last_beat = now_ns();
+      if (heartbeat) {
+        heartbeat();
+      }
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return true;
+}
+
+dds::QosSpec recorded_writer_spec(dds::TopicKind kind, dds::Clock clock) {
+  dds::QosSpec s = dds::qos_spec(kind, clock);
+  s.history_depth = kRecordedWriterDepth;
+  return s;
+}
+
+std::string wheel_command_topic_name(std::size_t wheel) {
+  return std::string("ev4wd_WheelCommand_") + std::string(kWheelNames[wheel]);
+}
+
+std::string wheel_identity(std::size_t wheel) { return std::string("wheel=") + std::string(kWheelNames[wheel]); }
+
+VehicleState to_model(const ev4wd_VehicleState& s) {
+  VehicleState m;
+  m.x_m = s.x_m;
+  m.y_m = s.y_m;
+  m.yaw_rad = s.yaw_rad;
+  m.vx_m_s = s.vx_m_s;
+  m.vy_m_s = s.vy_m_s;
+  m.yaw_rate_rad_s = s.yaw_rate_rad_s;
+  for (std::size_t w = 0; w < kWheels; ++w) {
+    m.omega_rad_s[w] = s.omega_rad_s[w];
+  }
+  m.ax_m_s2 = s.ax_m_s2;
+  m.ay_m_s2 = s.ay_m_s2;
+  return m;
+}
+
+namespace {
+template <std::size_t N>
+bool finite_array(const double (&a)[N]) {
+  for (const double v : a) {
+    if (!std::isfinite(v)) {
+      return false;
+    }
+  }
+  return true;
+}
+}  // namespace
+
+bool valid(const ev4wd_VehicleState& s) {
+  return all_finite(s.t_s, s.x_m, s.y_m, s.yaw_rad, s.vx_m_s, s.vy_m_s, s.yaw_rate_rad_s, s.ax_m_s2, s.ay_m_s2,
+                    s.steer_rad) &&
+         finite_array(s.omega_rad_s) && finite_array(s.fz_n) && finite_array(s.fx_n) && finite_array(s.fy_n) &&
+         finite_array(s.slip_ratio) && finite_array(s.slip_angle_rad);
+}
+
+bool valid(const ev4wd_MotionDemand& s) {
+  return all_finite(s.fx_total_n, s.mz_nm, s.vx_ref_m_s, s.yaw_rate_ref_rad_s, s.steer_rad);
+}
+
+bool valid(const ev4wd_WheelState& s) {
+  return s.wheel < kWheels &&
+         all_finite(s.i_d_a, s.i_q_a, s.i_dt_a, s.i_qt_a, s.torque_nm, s.omega_m_rad_s, s.p_in_w, s.p_copper_w,
+                    s.p_iron_w, s.p_series_w, s.torque_max_nm, s.torque_min_nm, s.u_d_v, s.u_q_v, s.e_in_j,
+                    s.e_copper_j, s.e_series_j, s.e_iron_j, s.e_mech_j, s.e_magnetic_change_j, s.loop_latency_us);
+}
+
+bool valid(const ev4wd_WheelCommand& s) {
+  const bool mode_ok = s.mode == ev4wd_MODE_TORQUE || s.mode == ev4wd_MODE_VOLTAGE || s.mode == ev4wd_MODE_SAFE;
+  return s.wheel < kWheels && mode_ok && all_finite(s.torque_nm, s.u_d_v, s.u_q_v);
+}
+
+bool valid(const ev4wd_AllocatorStatus& s) {
+  return all_finite(s.solve_time_us, s.fx_unallocated_n, s.mz_unallocated_nm, s.loop_latency_us, s.fx_demand_n,
+                    s.mz_demand_nm) &&
+         finite_array(s.torque_planned_nm);
+}
+
+bool valid(const ev4wd_PlantStep& s) {
+  return finite_array(s.fz_n) && finite_array(s.fx_n) && finite_array(s.fy_n) && finite_array(s.slip_ratio) &&
+         finite_array(s.slip_angle_rad) &&
+         all_finite(s.e_drive_j, s.e_slip_long_j, s.e_slip_lat_j, s.e_drag_j, s.e_rolling_j, s.kinetic_after_j,
+                    s.kinetic_start_j);
+}
+
+}  // namespace ev4wd::svc

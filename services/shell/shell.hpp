@@ -1,0 +1,111 @@
+// The part of every service that is not its component: the DDS participant, the run protocol (ServiceStatus as
+// the discovery barrier and health view, RunControl from the launcher), clean shutdown, and small helpers for
+// the adapters (rate-limited logging of dropped inputs, IDL <-> component conversions, validation).
+#pragma once
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <cstdint>
+#include <ctime>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "dds/all.hpp"
+#include "model/vehicle.hpp"
+#include "shell/options.hpp"
+
+namespace ev4wd::svc {
+
+[[nodiscard]] inline int64_t now_ns() noexcept {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+class ServiceShell {
+ public:
+  /// `indices`: the ServiceStatus instances this process answers for (a process hosting wheels fl and rr: {0, 3}).
+  ServiceShell(std::string name, ev4wd_ServiceRole role, std::vector<std::uint16_t> indices, const ServiceOptions& o);
+
+  [[nodiscard]] dds::Participant& participant() { return participant_; }
+  [[nodiscard]] dds::Clock clock() const { return clock_; }
+  [[nodiscard]] const std::string& name() const { return name_; }
+
+  void publish(ev4wd_ServiceState state, std::uint64_t last_step_done, std::uint32_t fault_code = 0);
+
+  /// Publishes STARTING, waits until `matched()` (every expected peer endpoint discovered), publishes READY, then
+  /// waits for RUN_START. Returns false on a signal or after `timeout_s`.
+  bool wait_for_start(const std::function<bool()>& matched, ev4wd_RunControl& start, double timeout_s = 120.0);
+
+  /// Sleeps in slices until `done()` holds, a signal arrives or the launcher sends RUN_STOP; every second calls
+  /// `heartbeat()` (may be empty). Returns true if `done()` held.
+  bool wait_until(const std::function<bool()>& done, const std::function<void()>& heartbeat = {});
+
+  /// True after a signal or RUN_STOP.
+  [[nodiscard]] bool stop_requested();
+
+ private:
+  bool poll_run_control(ev4wd_RunControl* out);
+
+  std::string name_;
+  ev4wd_ServiceRole role_;
+  std::vector<std::uint16_t> indices_;
+  dds::Clock clock_;
+  dds::Participant participant_;
+  dds::Topic<ev4wd_ServiceStatus> status_topic_;
+  dds::Topic<ev4wd_RunControl> run_topic_;
+  dds::Writer<ev4wd_ServiceStatus> status_writer_;
+  dds::Reader<ev4wd_RunControl> run_reader_;
+  std::uint64_t run_id_ = 0;
+  ev4wd_ServiceState state_ = ev4wd_SERVICE_STARTING;
+  std::uint64_t last_step_ = 0;
+  bool stop_ = false;
+};
+
+/// Logs at most once per second, counting what it suppressed (bad inputs must not flood the log).
+class RateLimitedLog {
+ public:
+  template <typename... Args>
+  void warn(fmt::format_string<Args...> f, Args&&... args) {
+    const int64_t t = now_ns();
+    if (t - last_ns_ < 1'000'000'000) {
+      ++suppressed_;
+      return;
+    }
+    last_ns_ = t;
+    if (suppressed_ > 0) {
+      spdlog::warn("({} similar messages suppressed)", suppressed_);
+      suppressed_ = 0;
+    }
+    spdlog::warn(f, std::forward<Args>(args)...);
+  }
+
+ private:
+  int64_t last_ns_ = -2'000'000'000;
+  std::uint64_t suppressed_ = 0;
+};
+
+/// Writer QoS for per-step topics that the recorder must receive without loss: the table's row with a deep
+/// writer history (a recorder lagging by fewer than this many steps loses nothing; beyond it, the gap is
+/// detected by step number and reported).
+dds::QosSpec recorded_writer_spec(dds::TopicKind kind, dds::Clock clock);
+inline constexpr int32_t kRecordedWriterDepth = 2000;
+
+/// Per-wheel command topics ("send each wheel only its own command", docs/dds.md).
+std::string wheel_command_topic_name(std::size_t wheel);
+std::string wheel_identity(std::size_t wheel);
+
+/// Conversions: doubles pass unchanged.
+VehicleState to_model(const ev4wd_VehicleState& s);
+
+/// Validation of received samples: every double finite, indices in range.
+bool valid(const ev4wd_VehicleState& s);
+bool valid(const ev4wd_MotionDemand& s);
+bool valid(const ev4wd_WheelState& s);
+bool valid(const ev4wd_WheelCommand& s);
+bool valid(const ev4wd_AllocatorStatus& s);
+bool valid(const ev4wd_PlantStep& s);
+
+}  // namespace ev4wd::svc

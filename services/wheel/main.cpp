@@ -1,0 +1,436 @@
+// ev4wd-wheel --wheel fl|fr|rl|rr (or a list, e.g. fl,fr,rl,rr: several wheels hosted in one process, one writer
+// and identity per wheel): the inverter proxy of one wheel as a DDS service. A thin shell over WheelUnit
+// (control/wheel_unit.hpp). Inputs: its own WheelCommand topic (ev4wd_WheelCommand_<wheel>) and VehicleState
+// (the wheel speed it integrates at, measured at the start of the step). Output: WheelState.
+//
+// lockstep: publishes WheelState(0) on RUN_START; once WheelCommand(k) and VehicleState(k) are in, steps the unit
+//           and publishes WheelState(k + 1) (the state at the start of step k + 1, the mean torque and energies of
+//           step k). Woken by listener.
+// realtime: own 1 kHz timer; latest command; no fresh command for --command-timeout periods -> the unit's safe
+//           ramp to zero torque, flagged in health. Measures the loop latency (its state published -> the command
+//           computed from it back here) and counts deadline misses (the loop did not close within one period).
+#include <array>
+#include <mutex>
+#include <sstream>
+
+#include "shell/realtime.hpp"
+#include "shell/shell.hpp"
+
+namespace {
+
+using namespace ev4wd;
+using namespace ev4wd::svc;
+
+std::vector<std::size_t> parse_wheels(const std::string& list) {
+  std::vector<std::size_t> out;
+  std::stringstream ss(list);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    bool found = false;
+    for (std::size_t w = 0; w < kWheels; ++w) {
+      if (item == kWheelNames[w]) {
+        for (const std::size_t seen : out) {
+          if (seen == w) {
+            throw CLI::ValidationError("--wheel", "wheel '" + item + "' given twice");
+          }
+        }
+        out.push_back(w);
+        found = true;
+      }
+    }
+    if (!found) {
+      throw CLI::ValidationError("--wheel", "unknown wheel '" + item + "' (fl, fr, rl, rr)");
+    }
+  }
+  if (out.empty()) {
+    throw CLI::ValidationError("--wheel", "no wheel given");
+  }
+  return out;
+}
+
+WheelCommandIn to_component(const ev4wd_WheelCommand& c) {
+  WheelCommandIn in;
+  in.mode = c.mode == ev4wd_MODE_TORQUE ? WheelMode::kTorque
+                                        : (c.mode == ev4wd_MODE_VOLTAGE ? WheelMode::kVoltage : WheelMode::kSafe);
+  in.torque_nm = c.torque_nm;
+  in.u_d_v = c.u_d_v;
+  in.u_q_v = c.u_q_v;
+  return in;
+}
+
+struct HostedWheel {
+  std::size_t w = 0;
+  WheelUnit unit;
+  WheelUnitState state{};
+  dds::Topic<ev4wd_WheelCommand> cmd_topic;
+  dds::Reader<ev4wd_WheelCommand> cmd_reader;
+  dds::Writer<ev4wd_WheelState> state_writer;
+  // inputs of the step in progress (lockstep) / latest (realtime)
+  bool have_cmd = false;
+  ev4wd_WheelCommand cmd{};
+  int64_t cmd_arrival_ns = 0;
+  std::uint64_t k = 0;             // lockstep: next step to integrate
+  double omega_last_rad_s = 0.0;   // the speed of the last step integrated
+  int64_t last_state_stamp_ns = 0;
+  double last_latency_us = 0.0;
+  std::uint32_t deadline_misses = 0;
+  std::uint32_t rejected = 0;
+  std::uint64_t stale_steps = 0;
+  LatencyStats latency{200'000};
+
+  HostedWheel(std::size_t wheel, const SimConfig& cfg, const VehiclePlant& plant, const VehicleState& start,
+              ServiceShell& shell)
+      : w(wheel),
+        unit(cfg.vehicle.drives[wheel], cfg.wheel),
+        state(initial_wheel_state(unit, plant, cfg.vehicle, cfg.maneuver.initial_speed_m_s, wheel, start)),
+        cmd_topic(shell.participant(), dds::qos_spec(dds::TopicKind::kWheelCommand, shell.clock()),
+                  wheel_command_topic_name(wheel).c_str()),
+        cmd_reader(shell.participant(), cmd_topic) {}
+};
+
+class WheelShell {
+ public:
+  WheelShell(const ServiceOptions& o, ServiceShell& shell, const std::vector<std::size_t>& wheels, int timeout_periods)
+      : o_(o),
+        shell_(shell),
+        cfg_(make_sim_config(o)),
+        steps_(steps_total(cfg_)),
+        timeout_periods_(timeout_periods),
+        ws_topic_(shell.participant(), shell.clock()),
+        vs_topic_(shell.participant(), shell.clock()),
+        vs_reader_(shell.participant(), vs_topic_),
+        listener_(&WheelShell::on_data, this) {
+    const VehiclePlant plant(cfg_.vehicle);  // only for the initial steady state (same function as ev4wd-sim)
+    const VehicleState start = plant.rolling_state(cfg_.maneuver.initial_speed_m_s);
+    for (const std::size_t w : wheels) {
+      auto& h = wheels_.emplace_back(std::make_unique<HostedWheel>(w, cfg_, plant, start, shell));
+      h->state_writer = dds::Writer<ev4wd_WheelState>(
+          shell.participant(), ws_topic_, recorded_writer_spec(dds::TopicKind::kWheelState, shell.clock()),
+          wheel_identity(w));
+      h->omega_last_rad_s = start.omega_rad_s[w];
+    }
+  }
+
+  [[nodiscard]] bool matched() const {
+    if (vs_reader_.matched_writers() < 1) {
+      return false;
+    }
+    for (const auto& h : wheels_) {
+      if (h->cmd_reader.matched_writers() < 1 || h->state_writer.matched_readers() < 2 + (o_.recorder ? 1 : 0)) {
+        return false;
+      }
+    }
+    return true;
+  }
+  [[nodiscard]] std::uint64_t step() const {
+    std::lock_guard lock(mutex_);
+    std::uint64_t k = steps_;
+    for (const auto& h : wheels_) {
+      k = std::min(k, h->k);
+    }
+    return k;
+  }
+  [[nodiscard]] bool done() const { return step() >= steps_; }
+  [[nodiscard]] std::uint64_t steps() const { return steps_; }
+
+  void start_lockstep() {
+    std::lock_guard lock(mutex_);
+    for (auto& h : wheels_) {
+      publish(*h, WheelStepOutput{}, 0, 0);
+      h->state_writer.flush();
+    }
+    listener_.attach(vs_reader_);
+    for (auto& h : wheels_) {
+      listener_.attach(h->cmd_reader);
+    }
+  }
+
+  void stop_listening() {
+    dds::DataListener::detach(vs_reader_);
+    for (auto& h : wheels_) {
+      dds::DataListener::detach(h->cmd_reader);
+    }
+  }
+
+  void run_realtime(const ev4wd_RunControl& start) {
+    apply_realtime(o_);
+    // Commands are taken by listener, so their arrival (and the loop latency) is seen when it happens.
+    for (auto& h : wheels_) {
+      listener_.attach(h->cmd_reader);
+    }
+    const PeriodicTimer timer(start.stamp_ns, static_cast<int64_t>(std::llround(cfg_.ts_s * 1e9)),
+                              static_cast<int64_t>(o_.phase_us * 1e3));
+    std::uint64_t late_ticks = 0;
+    for (std::uint64_t k = 0; k < steps_; ++k) {
+      if (timer.sleep_until_tick(k) > timer.period_ns()) {
+        ++late_ticks;
+      }
+      if ((k & 127U) == 0 && shell_.stop_requested()) {
+        break;
+      }
+      std::lock_guard lock(mutex_);
+      take_vehicle_state(/*realtime=*/true);
+      const int64_t now = now_ns();
+      for (auto& h : wheels_) {
+        if (k > 0 && (!h->have_cmd || h->cmd.state_stamp_ns != h->last_state_stamp_ns)) {
+          ++h->deadline_misses;  // no command computed from our last state arrived within the period
+        }
+        const bool fresh = h->have_cmd && now - h->cmd_arrival_ns <= timeout_periods_ * timer.period_ns();
+        std::uint32_t extra_health = 0;
+        ev4wd_WheelCommand c = h->cmd;
+        if (!fresh) {
+          c.mode = ev4wd_MODE_SAFE;
+          extra_health = wheel_health::kCommandStale;
+          ++h->stale_steps;
+        }
+        h->k = k;
+        integrate(*h, c, omega_[h->w], extra_health);
+        h->k = k + 1;
+      }
+      for (auto& h : wheels_) {
+        h->state_writer.flush();
+      }
+    }
+    detach_commands();
+    for (const auto& h : wheels_) {
+      const LatencyStats::Summary s = h->latency.summary();
+      spdlog::info("wheel {} real time: loop latency p50 {:.1f} us, p99 {:.1f} us, p99.9 {:.1f} us, max {:.1f} us "
+                   "over {} commands; deadline misses {} of {} steps ({:.3f} %); {} steps in safe state (stale)",
+                   kWheelNames[h->w], s.p50, s.p99, s.p999, s.max, s.n, h->deadline_misses, steps_,
+                   100.0 * h->deadline_misses / static_cast<double>(std::max<std::uint64_t>(steps_, 1)),
+                   h->stale_steps);
+    }
+    spdlog::info("real time: {} late ticks (> 1 period)", late_ticks);
+    if (!stats_file_.empty()) {
+      write_stats();
+    }
+  }
+
+  void set_stats_file(std::string f) { stats_file_ = std::move(f); }
+
+ private:
+  void detach_commands() {
+    for (auto& h : wheels_) {
+      dds::DataListener::detach(h->cmd_reader);
+    }
+  }
+
+  void write_stats() const {
+    std::FILE* f = std::fopen(stats_file_.c_str(), "w");
+    if (f == nullptr) {
+      spdlog::error("cannot write {}", stats_file_);
+      return;
+    }
+    std::fprintf(f, "{\n");
+    for (std::size_t i = 0; i < wheels_.size(); ++i) {
+      const auto& h = wheels_[i];
+      const LatencyStats::Summary s = h->latency.summary();
+      std::fprintf(f,
+                   "  \"%s\": {\"latency_us\": {\"p50\": %.3f, \"p99\": %.3f, \"p999\": %.3f, \"max\": %.3f, "
+                   "\"mean\": %.3f, \"n\": %llu}, \"deadline_misses\": %u, \"steps\": %llu, \"stale_steps\": %llu, "
+                   "\"rejected_samples\": %u}%s\n",
+                   std::string(kWheelNames[h->w]).c_str(), s.p50, s.p99, s.p999, s.max, s.mean,
+                   static_cast<unsigned long long>(s.n), h->deadline_misses, static_cast<unsigned long long>(steps_),
+                   static_cast<unsigned long long>(h->stale_steps), h->rejected, i + 1 < wheels_.size() ? "," : "");
+    }
+    std::fprintf(f, "}\n");
+    std::fclose(f);
+  }
+
+  static void on_data(dds_entity_t /*reader*/, void* arg) {
+    auto* self = static_cast<WheelShell*>(arg);
+    std::lock_guard lock(self->mutex_);
+    const bool realtime = !lockstep(self->o_);
+    if (!realtime) {
+      self->take_vehicle_state(false);
+    }
+    const int64_t now = now_ns();
+    for (auto& h : self->wheels_) {
+      ev4wd_WheelCommand c{};
+      while (h->cmd_reader.take_one(c) == 1) {
+        if (!valid(c) || c.wheel != h->w) {
+          ++h->rejected;
+          self->log_.warn("WheelCommand for {} step {} dropped: non-finite field, wrong wheel ({}) or bad mode ({})",
+                          kWheelNames[h->w], c.step, c.wheel, static_cast<int>(c.mode));
+          continue;
+        }
+        if (realtime) {
+          h->cmd = c;
+          h->have_cmd = true;
+          h->cmd_arrival_ns = now;
+          if (c.state_stamp_ns == h->last_state_stamp_ns) {
+            h->last_latency_us = static_cast<double>(now - c.state_stamp_ns) * 1e-3;
+            h->latency.add(h->last_latency_us);
+          }
+        } else if (c.step == h->k) {
+          h->cmd = c;
+          h->have_cmd = true;
+        } else {
+          self->log_.warn("WheelCommand for {} step {} ignored (expecting {})", kWheelNames[h->w], c.step, h->k);
+        }
+      }
+    }
+    if (realtime) {
+      return;
+    }
+    bool wrote = false;
+    for (auto& h : self->wheels_) {
+      if (h->have_cmd && self->have_omega_ && self->omega_step_ == h->k && h->k < self->steps_) {
+        self->integrate(*h, h->cmd, self->omega_[h->w], 0);
+        h->have_cmd = false;
+        ++h->k;
+        wrote = true;
+      }
+    }
+    if (wrote) {
+      for (auto& h : self->wheels_) {
+        h->state_writer.flush();
+      }
+    }
+  }
+
+  // caller holds mutex_
+  void take_vehicle_state(bool realtime) {
+    ev4wd_VehicleState v{};
+    while (vs_reader_.take_one(v) == 1) {
+      if (!valid(v)) {
+        ++rejected_vs_;
+        log_.warn("VehicleState step {} dropped: non-finite field", v.step);
+        continue;
+      }
+      for (std::size_t w = 0; w < kWheels; ++w) {
+        omega_[w] = v.omega_rad_s[w];
+      }
+      omega_step_ = v.step;
+      have_omega_ = true;
+      static_cast<void>(realtime);
+    }
+  }
+
+  // caller holds mutex_: exactly Simulation::step's wheel part
+  void integrate(HostedWheel& h, const ev4wd_WheelCommand& c, double omega_rad_s, std::uint32_t extra_health) {
+    const WheelStepOutput o = h.unit.step(h.state, to_component(c), omega_rad_s, cfg_.ts_s);
+    h.omega_last_rad_s = omega_rad_s;
+    publish(h, o, h.k + 1, extra_health);
+  }
+
+  // caller holds mutex_: WheelState(step) = state at the start of `step`, with what step - 1 did
+  void publish(HostedWheel& h, const WheelStepOutput& o, std::uint64_t step, std::uint32_t extra_health) {
+    const double ts = cfg_.ts_s;
+    ev4wd_WheelState s{};
+    s.wheel = static_cast<std::uint16_t>(h.w);
+    s.step = step;
+    s.i_d_a = h.state.i_d_meas_a;
+    s.i_q_a = h.state.i_q_meas_a;
+    s.i_dt_a = h.state.motor.i_dt_a;
+    s.i_qt_a = h.state.motor.i_qt_a;
+    s.torque_nm = h.state.torque_mean_nm;
+    s.omega_m_rad_s = h.omega_last_rad_s;
+    s.p_in_w = o.motor.e_in_j / ts;
+    s.p_copper_w = o.motor.e_copper_j / ts;
+    s.p_iron_w = o.motor.e_iron_j / ts;
+    s.p_series_w = o.motor.e_series_j / ts;
+    const TorqueLimits lim = step == 0 ? h.unit.circuit().torque_limits(h.omega_last_rad_s) : o.limits;
+    s.torque_max_nm = lim.max_nm;
+    s.torque_min_nm = lim.min_nm;
+    s.health = o.health | extra_health;
+    s.rejected_commands = static_cast<std::uint32_t>(h.state.rejected_commands);
+    s.u_d_v = o.applied.u_d_v;
+    s.u_q_v = o.applied.u_q_v;
+    s.e_in_j = o.motor.e_in_j;
+    s.e_copper_j = o.motor.e_copper_j;
+    s.e_series_j = o.motor.e_series_j;
+    s.e_iron_j = o.motor.e_iron_j;
+    s.e_mech_j = o.motor.e_mech_j;
+    s.e_magnetic_change_j = o.motor.e_magnetic_change_j;
+    s.loop_latency_us = h.last_latency_us;
+    s.deadline_misses = h.deadline_misses;
+    s.rejected_samples = h.rejected + rejected_vs_;
+    s.stamp_ns = now_ns();
+    h.last_state_stamp_ns = s.stamp_ns;
+    const dds_return_t rc = h.state_writer.write(s);
+    if (rc < 0) {
+      log_.warn("WheelState write failed: {}", dds::retcode_name(rc));
+    }
+  }
+
+  const ServiceOptions& o_;
+  ServiceShell& shell_;
+  SimConfig cfg_;
+  std::uint64_t steps_;
+  int timeout_periods_;
+  dds::Topic<ev4wd_WheelState> ws_topic_;
+  dds::Topic<ev4wd_VehicleState> vs_topic_;
+  dds::Reader<ev4wd_VehicleState> vs_reader_;
+  dds::DataListener listener_;
+  std::vector<std::unique_ptr<HostedWheel>> wheels_;
+  mutable std::mutex mutex_;
+  PerWheel<double> omega_{};
+  std::uint64_t omega_step_ = 0;
+  bool have_omega_ = false;
+  std::uint32_t rejected_vs_ = 0;
+  std::string stats_file_;
+  RateLimitedLog log_;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"ev4wd-wheel: one wheel's inverter proxy (PMSM circuit, FOC, safe state) as a DDS service"};
+  ServiceOptions o;
+  std::string wheel_list;
+  int timeout_periods = 5;
+  std::string stats_file;
+  add_common_options(app, o);
+  app.add_option("--wheel", wheel_list, "fl, fr, rl or rr; a comma list hosts several wheels in this process")
+      ->required();
+  app.add_option("--command-timeout", timeout_periods,
+                 "real time: control periods without a fresh command before the safe ramp to zero torque")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--stats-file", stats_file, "real time: write latency and deadline statistics (JSON) at exit");
+  CLI11_PARSE(app, argc, argv);
+  std::vector<std::size_t> wheels;
+  try {
+    wheels = parse_wheels(wheel_list);
+  } catch (const CLI::Error& e) {
+    return app.exit(e);
+  }
+  std::string name = "wheel-";
+  std::vector<std::uint16_t> indices;
+  for (const std::size_t w : wheels) {
+    name += std::string(kWheelNames[w]);
+    indices.push_back(static_cast<std::uint16_t>(w));
+  }
+  setup_logging(name, o);
+  dds::ShutdownSignal shutdown;
+  try {
+    ServiceShell shell(name, ev4wd_ROLE_WHEEL, indices, o);
+    WheelShell unit(o, shell, wheels, timeout_periods);
+    unit.set_stats_file(stats_file);
+    spdlog::info("wheels {}, scenario {}, {} steps, mode {}, domain {}", wheel_list, o.scenario, unit.steps(), o.mode,
+                 o.domain_id);
+    ev4wd_RunControl start{};
+    if (!shell.wait_for_start([&] { return unit.matched(); }, start)) {
+      return dds::ShutdownSignal::requested() ? 0 : 1;
+    }
+    shell.publish(ev4wd_SERVICE_RUNNING, 0);
+    bool complete = false;
+    if (lockstep(o)) {
+      unit.start_lockstep();
+      complete = shell.wait_until([&] { return unit.done(); },
+                                  [&] { shell.publish(ev4wd_SERVICE_RUNNING, unit.step()); });
+      unit.stop_listening();
+    } else {
+      unit.run_realtime(start);
+      complete = unit.done();
+    }
+    shell.publish(complete ? ev4wd_SERVICE_DONE : ev4wd_SERVICE_RUNNING, unit.step());
+    spdlog::info("{} after {} steps", complete ? "done" : "stopped", unit.step());
+    shell.wait_until([] { return false; });
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return 1;
+  }
+  return 0;
+}
