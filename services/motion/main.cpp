@@ -38,7 +38,10 @@ class MotionShell {
   [[nodiscard]] std::uint64_t steps() const { return steps_; }
   [[nodiscard]] std::uint64_t rejected() const { return rejected_; }
 
-  void start_lockstep() { listener_.attach(vs_reader_); }
+  void start_lockstep() {
+    listener_.attach(vs_reader_);
+    on_data(0, this);  // a VehicleState that arrived before the listener was attached
+  }
   void stop_listening() { dds::DataListener::detach(vs_reader_); }
 
   void run_realtime(const ev4wd_RunControl& start) {

@@ -56,10 +56,13 @@ class PlantShell {
   [[nodiscard]] std::uint64_t rejected() const { return rejected_; }
 
   void start_lockstep() {
-    std::lock_guard lock(mutex_);
-    publish_state();
+    {
+      std::lock_guard lock(mutex_);
+      publish_state();
+    }
     listener_.attach(md_reader_);
     listener_.attach(ws_reader_);
+    on_data(0, this);  // inputs that arrived before the listeners were attached
   }
 
   void stop_listening() {

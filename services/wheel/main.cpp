@@ -134,15 +134,18 @@ class WheelShell {
   [[nodiscard]] std::uint64_t steps() const { return steps_; }
 
   void start_lockstep() {
-    std::lock_guard lock(mutex_);
-    for (auto& h : wheels_) {
-      publish(*h, WheelStepOutput{}, 0, 0);
-      h->state_writer.flush();
+    {
+      std::lock_guard lock(mutex_);
+      for (auto& h : wheels_) {
+        publish(*h, WheelStepOutput{}, 0, 0);
+        h->state_writer.flush();
+      }
     }
     listener_.attach(vs_reader_);
     for (auto& h : wheels_) {
       listener_.attach(h->cmd_reader);
     }
+    on_data(0, this);  // inputs that arrived before the listeners were attached
   }
 
   void stop_listening() {

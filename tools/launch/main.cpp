@@ -1,0 +1,441 @@
+// ev4wd-launch (run it as deploy/ev4wd-up): starts the whole vehicle (four wheels, or the wheels hosted in one
+// process; allocator, plant, motion, recorder), waits for discovery (every service READY on ServiceStatus), sends
+// RUN_START, waits until the recorder is DONE, stops every process by PID (SIGTERM, then SIGKILL after a
+// timeout), reaps them and exits non-zero if any failed. The recorder writes OUT/summary.json, the same summary
+// as ev4wd-sim; the launcher adds its own block ("launcher", and "realtime" in real-time mode). Logs per process
+// in OUT/logs/.
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <thread>
+
+#include "shell/shell.hpp"
+#include "sim/summary.hpp"
+
+extern char** environ;
+
+namespace {
+
+using namespace ev4wd;
+using namespace ev4wd::svc;
+namespace fs = std::filesystem;
+
+struct Child {
+  std::string name;
+  std::vector<std::string> argv;
+  pid_t pid = -1;
+  bool exited = false;
+  int status = 0;
+  bool killed = false;  // needed SIGKILL
+};
+
+bool spawn(Child& c, const std::string& log_path) {
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&fa, STDOUT_FILENO, STDERR_FILENO);
+  posix_spawn_file_actions_addopen(&fa, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
+  std::vector<char*> args;
+  for (auto& a : c.argv) {
+    args.push_back(a.data());
+  }
+  args.push_back(nullptr);
+  const int rc = posix_spawn(&c.pid, args[0], &fa, nullptr, args.data(), environ);
+  posix_spawn_file_actions_destroy(&fa);
+  if (rc != 0) {
+    spdlog::error("cannot start {}: {}", c.argv[0], std::strerror(rc));
+    c.pid = -1;
+    return false;
+  }
+  return true;
+}
+
+/// Reaps whoever exited; returns the name of a child that exited (first seen) or empty.
+std::string reap(std::vector<Child>& children) {
+  std::string gone;
+  for (Child& c : children) {
+    if (c.pid > 0 && !c.exited) {
+      int st = 0;
+      if (waitpid(c.pid, &st, WNOHANG) == c.pid) {
+        c.exited = true;
+        c.status = st;
+        if (gone.empty()) {
+          gone = c.name;
+        }
+      }
+    }
+  }
+  return gone;
+}
+
+bool child_ok(const Child& c) { return c.exited && !c.killed && WIFEXITED(c.status) && WEXITSTATUS(c.status) == 0; }
+
+std::string describe(const Child& c) {
+  if (!c.exited) {
+    return "running";
+  }
+  if (c.killed) {
+    return "killed (SIGKILL after timeout)";
+  }
+  if (WIFEXITED(c.status)) {
+    return "exit " + std::to_string(WEXITSTATUS(c.status));
+  }
+  return std::string("signal ") + strsignal(WTERMSIG(c.status));
+}
+
+void stop_all(std::vector<Child>& children, double grace_s) {
+  for (Child& c : children) {
+    if (c.pid > 0 && !c.exited) {
+      kill(c.pid, SIGTERM);
+    }
+  }
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(grace_s);
+  while (std::chrono::steady_clock::now() < end) {
+    reap(children);
+    bool all = true;
+    for (const Child& c : children) {
+      all = all && (c.pid <= 0 || c.exited);
+    }
+    if (all) {
+      return;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  for (Child& c : children) {
+    if (c.pid > 0 && !c.exited) {
+      spdlog::error("{} (pid {}) did not stop within {:.0f} s: SIGKILL", c.name, c.pid, grace_s);
+      kill(c.pid, SIGKILL);
+      int st = 0;
+      waitpid(c.pid, &st, 0);
+      c.exited = true;
+      c.status = st;
+      c.killed = true;
+    }
+  }
+}
+
+std::string key(ev4wd_ServiceRole role, std::uint16_t index) {
+  static const char* names[] = {"plant", "motion", "allocator", "wheel", "tool"};
+  return std::string(names[role]) + "/" + std::to_string(index);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"ev4wd-up: run one scenario on the distributed system (all services as processes over DDS)"};
+  ServiceOptions o;
+  o.domain_id = -1;
+  std::string out_dir = "out";
+  bool hosted = false;
+  std::string bin_dir;
+  std::string dds_config;
+  double timeout_s = 0.0;
+  double stop_grace_s = 5.0;
+  bool no_trace = false;
+  bool print = false;
+  int trace_every = 10;
+  app.add_option("--scenario", o.scenario, "built-in maneuver name or drive-cycle CSV")->capture_default_str();
+  app.add_option("--strategy", o.strategy, "allocation strategy")->capture_default_str();
+  app.add_option("--vehicle", o.vehicle, "vehicle preset or YAML file (default: the scenario's)");
+  app.add_option("--out", out_dir, "output folder: summary.json, trace.csv, logs/")->capture_default_str();
+  app.add_option("--mode", o.mode, "lockstep or realtime")
+      ->check(CLI::IsMember({"lockstep", "realtime"}))
+      ->capture_default_str();
+  app.add_option("--duration", o.duration_s, "run only the first S seconds of the maneuver (0: all)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_flag("--hosted-wheels", hosted,
+               "host the four wheels in one ev4wd-wheel process (one writer and identity per wheel; fast lockstep)");
+  app.add_option("--domain", o.domain_id, "DDS domain id (default: private, 100 + pid % 100)");
+  app.add_option("--dds-config", dds_config,
+                 "Cyclone XML (default: $CYCLONEDDS_URI, else deploy/cyclonedds/single-host-batch.xml in lockstep, "
+                 "single-host.xml in real time)");
+  app.add_option("--bin-dir", bin_dir, "where the service executables are (default: next to this one)");
+  app.add_option("--timeout", timeout_s, "give up after S seconds of run (default: 900 lockstep, duration+60 realtime)");
+  app.add_option("--stop-grace", stop_grace_s, "seconds between SIGTERM and SIGKILL")->capture_default_str();
+  app.add_option("--rt-priority", o.rt_priority, "real time: SCHED_FIFO priority for the services (when permitted)");
+  app.add_option("--trace-every", trace_every, "recorder: keep one step in N in the trace")->capture_default_str();
+  app.add_flag("--no-trace", no_trace, "recorder: write no trace");
+  app.add_flag("--print", print, "print summary.json at the end");
+  app.add_option("--log-level", o.log_level, "for every process")->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+  setup_logging("ev4wd-up", o);
+  dds::ShutdownSignal shutdown;
+
+  if (o.domain_id < 0) {
+    o.domain_id = 100 + static_cast<int>(getpid() % 100);
+  }
+  if (bin_dir.empty()) {
+    bin_dir = fs::canonical("/proc/self/exe").parent_path().string();
+  }
+  if (!dds_config.empty()) {
+    setenv("CYCLONEDDS_URI", ("file://" + fs::absolute(dds_config).string()).c_str(), 1);
+  } else if (std::getenv("CYCLONEDDS_URI") == nullptr) {
+    const std::string f = std::string(EV4WD_DEPLOY_DIR) + "/cyclonedds/" +
+                          (lockstep(o) ? "single-host-batch.xml" : "single-host.xml");
+    setenv("CYCLONEDDS_URI", ("file://" + f).c_str(), 1);
+  }
+  o.wheel_processes = hosted ? 1 : 4;
+  const bool lock = lockstep(o);
+
+  SimConfig cfg;
+  try {
+    cfg = make_sim_config(o);
+    static_cast<void>(make_strategy(o.strategy, StrategyContext{cfg.vehicle, cfg.ts_s}));  // refuse unknown names
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return 2;
+  }
+  const std::uint64_t steps = steps_total(cfg);
+  if (timeout_s <= 0.0) {
+    timeout_s = lock ? 900.0 : cfg.maneuver.duration_s + 60.0;
+  }
+  fs::create_directories(out_dir + "/logs");
+  fs::remove(out_dir + "/summary.json");
+  const std::string logs = fs::absolute(out_dir + "/logs").string();
+
+  // The processes.
+  auto common = [&](const std::string& exe, const std::string& name) {
+    std::vector<std::string> a{bin_dir + "/" + exe,    "--domain",    std::to_string(o.domain_id),
+                               "--mode",               o.mode,        "--scenario",
+                               o.scenario,             "--strategy",  o.strategy,
+                               "--wheel-processes",    std::to_string(o.wheel_processes),
+                               "--log-file",           logs + "/" + name + ".log",
+                               "--log-level",          o.log_level};
+    if (!o.vehicle.empty()) {
+      a.insert(a.end(), {"--vehicle", o.vehicle});
+    }
+    if (o.duration_s > 0.0) {
+      a.insert(a.end(), {"--duration", fmt::format("{:.17g}", o.duration_s)});
+    }
+    if (!lock && o.rt_priority > 0) {
+      a.insert(a.end(), {"--rt-priority", std::to_string(o.rt_priority)});
+    }
+    return a;
+  };
+  std::vector<Child> children;
+  auto add = [&](const std::string& exe, const std::string& name, std::vector<std::string> extra) {
+    Child c;
+    c.name = name;
+    c.argv = common(exe, name);
+    c.argv.insert(c.argv.end(), extra.begin(), extra.end());
+    children.push_back(std::move(c));
+  };
+  // Real-time phases within the 1 ms period: wheels publish at 0 and the allocator answers at once; the plant
+  // integrates at 500 us with the torques of the step, motion follows the new vehicle state at 600 us.
+  add("ev4wd-recorder", "recorder",
+      {"--out", fs::absolute(out_dir).string(), "--trace-every", std::to_string(trace_every)});
+  if (no_trace) {
+    children.back().argv.push_back("--no-trace");
+  }
+  add("ev4wd-plant", "plant", lock ? std::vector<std::string>{} : std::vector<std::string>{"--phase-us", "500"});
+  add("ev4wd-motion", "motion", lock ? std::vector<std::string>{} : std::vector<std::string>{"--phase-us", "600"});
+  add("ev4wd-allocator", "allocator", {});
+  if (hosted) {
+    add("ev4wd-wheel", "wheel-flfrrlrr",
+        {"--wheel", "fl,fr,rl,rr", "--stats-file", logs + "/rt-wheel-flfrrlrr.json"});
+  } else {
+    for (std::size_t w = 0; w < kWheels; ++w) {
+      const std::string n(kWheelNames[w]);
+      add("ev4wd-wheel", "wheel-" + n, {"--wheel", n, "--stats-file", logs + "/rt-wheel-" + n + ".json"});
+    }
+  }
+
+  int rc = 0;
+  const auto t_launch = std::chrono::steady_clock::now();
+  double run_wall_s = 0.0;
+  bool recorder_done = false;
+  try {
+    dds::Participant participant(o.domain_id);
+    const dds::Clock clock = lock ? dds::Clock::kLockstep : dds::Clock::kRealtime;
+    dds::Topic<ev4wd_ServiceStatus> status_topic(participant, clock);
+    dds::Topic<ev4wd_RunControl> run_topic(participant, clock);
+    dds::Reader<ev4wd_ServiceStatus> status_reader(participant, status_topic);
+    dds::Writer<ev4wd_RunControl> run_writer(participant, run_topic, "launcher");
+
+    for (Child& c : children) {
+      if (!spawn(c, logs + "/" + c.name + ".console")) {
+        throw std::runtime_error("spawn failed");
+      }
+      spdlog::debug("started {} (pid {})", c.name, c.pid);
+    }
+    spdlog::info("{} processes started on domain {} ({}), {} steps of {} with {}, mode {}", children.size(),
+                 o.domain_id, std::getenv("CYCLONEDDS_URI"), steps, cfg.maneuver.name, o.strategy, o.mode);
+
+    std::map<std::string, ev4wd_ServiceStatus> status;
+    auto poll_status = [&] {
+      ev4wd_ServiceStatus s{};
+      while (status_reader.take_one(s) == 1) {
+        status[key(s.role, s.index)] = s;
+      }
+    };
+    std::vector<std::string> expected{"plant/0", "motion/0", "allocator/0", "wheel/0", "wheel/1", "wheel/2",
+                                      "wheel/3", "tool/0"};
+    auto all_in = [&](ev4wd_ServiceState st) {
+      for (const auto& k : expected) {
+        auto it = status.find(k);
+        if (it == status.end() || it->second.state < st) {
+          return false;
+        }
+      }
+      return true;
+    };
+    // 1. discovery barrier
+    const auto t_disc = std::chrono::steady_clock::now();
+    while (!all_in(ev4wd_SERVICE_READY)) {
+      poll_status();
+      const std::string gone = reap(children);
+      if (!gone.empty()) {
+        throw std::runtime_error(gone + " exited during start-up (see " + logs + "/" + gone + ".log)");
+      }
+      if (dds::ShutdownSignal::requested()) {
+        throw std::runtime_error("interrupted");
+      }
+      if (std::chrono::steady_clock::now() - t_disc > std::chrono::seconds(60)) {
+        std::string missing;
+        for (const auto& k : expected) {
+          if (status.find(k) == status.end() || status[k].state < ev4wd_SERVICE_READY) {
+            missing += " " + k;
+          }
+        }
+        throw std::runtime_error("discovery not complete after 60 s; not ready:" + missing);
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    spdlog::info("all services READY after {:.2f} s",
+                 std::chrono::duration<double>(std::chrono::steady_clock::now() - t_disc).count());
+    // 2. start
+    ev4wd_RunControl start{};
+    start.run_id = static_cast<std::uint64_t>(now_ns());
+    start.stamp_ns = now_ns() + (lock ? 0 : 200'000'000);  // real time: the common epoch of every timer
+    start.command = ev4wd_RUN_START;
+    start.clock = lock ? ev4wd_CLOCK_LOCKSTEP : ev4wd_CLOCK_REALTIME;
+    start.first_step = 0;
+    start.last_step = steps - 1;
+    start.dt_s = cfg.ts_s;
+    run_writer.write(start);
+    run_writer.flush();
+    const auto t_run = std::chrono::steady_clock::now();
+    // 3. run until the recorder is done
+    auto last_progress = t_run;
+    for (;;) {
+      poll_status();
+      const auto it = status.find("tool/0");
+      if (it != status.end() && (it->second.state == ev4wd_SERVICE_DONE || it->second.state == ev4wd_SERVICE_FAULT)) {
+        recorder_done = it->second.state == ev4wd_SERVICE_DONE;
+        break;
+      }
+      const std::string gone = reap(children);
+      if (!gone.empty()) {
+        throw std::runtime_error(gone + " exited during the run (see " + logs + "/" + gone + ".log)");
+      }
+      if (dds::ShutdownSignal::requested()) {
+        throw std::runtime_error("interrupted");
+      }
+      const auto now = std::chrono::steady_clock::now();
+      if (now - t_run > std::chrono::duration<double>(timeout_s)) {
+        throw std::runtime_error(fmt::format("run not finished after {:.0f} s", timeout_s));
+      }
+      if (now - last_progress > std::chrono::seconds(10)) {
+        last_progress = now;
+        spdlog::info("recorder at step {} of {}", it == status.end() ? 0 : it->second.last_step_done, steps);
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    run_wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_run).count();
+    for (const auto& [k, s] : status) {
+      if (s.state == ev4wd_SERVICE_FAULT) {
+        spdlog::error("{} reported FAULT (code {}) at step {}", k, s.fault_code, s.last_step_done);
+        rc = 1;
+      }
+    }
+    start.command = ev4wd_RUN_STOP;
+    start.stamp_ns = now_ns();
+    run_writer.write(start);
+    run_writer.flush();
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    rc = 1;
+  }
+  // 4. stop everyone by PID and reap
+  stop_all(children, stop_grace_s);
+  for (const Child& c : children) {
+    if (!child_ok(c)) {
+      spdlog::error("{} (pid {}): {}; log {}/{}.log", c.name, c.pid, describe(c), logs, c.name);
+      rc = 1;
+    }
+  }
+  if (!recorder_done) {
+    rc = 1;
+  }
+  const double total_wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_launch).count();
+  const std::string summary_path = out_dir + "/summary.json";
+  if (fs::exists(summary_path)) {
+    try {
+      nlohmann::json j;
+      {
+        std::ifstream f(summary_path);
+        f >> j;
+      }
+      j["launcher"] = {{"processes", children.size()},   {"hosted_wheels", hosted},
+                       {"domain", o.domain_id},          {"run_wall_s", run_wall_s},
+                       {"total_wall_s", total_wall_s},   {"all_exited_cleanly", rc == 0}};
+      if (!lock) {
+        nlohmann::json rt;
+        for (const auto& entry : fs::directory_iterator(logs)) {
+          const std::string n = entry.path().filename().string();
+          if (n.rfind("rt-wheel-", 0) == 0) {
+            std::ifstream f(entry.path());
+            nlohmann::json w;
+            f >> w;
+            for (auto& [wk, wv] : w.items()) {
+              rt["wheels"][wk] = wv;
+            }
+          }
+        }
+        double p50 = 0, p99 = 0, mx = 0;
+        std::uint64_t misses = 0, n_steps = 0;
+        for (auto& [wk, wv] : rt["wheels"].items()) {
+          p50 = std::max(p50, wv["latency_us"]["p50"].get<double>());
+          p99 = std::max(p99, wv["latency_us"]["p99"].get<double>());
+          mx = std::max(mx, wv["latency_us"]["max"].get<double>());
+          misses += wv["deadline_misses"].get<std::uint64_t>();
+          n_steps += wv["steps"].get<std::uint64_t>();
+        }
+        rt["worst_wheel_latency_us"] = {{"p50", p50}, {"p99", p99}, {"max", mx}};
+        rt["deadline_misses"] = misses;
+        rt["deadline_miss_rate"] = n_steps > 0 ? static_cast<double>(misses) / static_cast<double>(n_steps) : 0.0;
+        j["realtime"] = rt;
+        spdlog::info("real time: loop latency (worst wheel) p50 {:.1f} us, p99 {:.1f} us, max {:.1f} us; deadline "
+                     "misses {} ({:.3f} %)",
+                     p50, p99, mx, misses, 100.0 * j["realtime"]["deadline_miss_rate"].get<double>());
+      }
+      write_json_file(summary_path, j);
+      spdlog::info("energy {:.6f} kJ, tracking sse vx {:.9g}, yaw rate {:.9g}; run {:.2f} s wall ({} steps), total "
+                   "{:.2f} s",
+                   j["energy_kj"].get<double>(), j["tracking_sse"]["vx"].get<double>(),
+                   j["tracking_sse"]["yaw_rate"].get<double>(), run_wall_s, j["steps"].get<std::uint64_t>(),
+                   total_wall_s);
+      spdlog::info("wrote {}", summary_path);
+      if (print) {
+        std::cout << j.dump(2) << '\n';
+      }
+    } catch (const std::exception& e) {
+      spdlog::error("{}: {}", summary_path, e.what());
+      rc = 1;
+    }
+  } else {
+    spdlog::error("no summary.json was written");
+    rc = 1;
+  }
+  spdlog::info("{}", rc == 0 ? "all processes exited cleanly" : "FAILED");
+  return rc;
+}
