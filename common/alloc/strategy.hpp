@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <string>
 #include <string_view>
@@ -67,7 +68,15 @@ struct AllocationOutput {
 struct StrategyContext {
   VehicleParams vehicle;
   double ts_s = 1e-3;
+  /// Numeric strategy options by name, e.g. "mpc.horizon" (ev4wd-sim --option mpc.horizon=6). A strategy refuses
+  /// keys with its own prefix that it does not know.
+  std::map<std::string, double> options{};
 };
+
+/// The option `key` of ctx, or `fallback` if not given.
+double option_or(const StrategyContext& ctx, const std::string& key, double fallback);
+/// Throws std::invalid_argument if ctx has an option starting with `prefix` that is not in `known`.
+void check_options(const StrategyContext& ctx, const std::string& prefix, const std::vector<std::string>& known);
 
 class AllocationStrategy {
  public:
@@ -83,6 +92,10 @@ class AllocationStrategy {
   virtual AllocationOutput allocate(const AllocationInput& in) noexcept = 0;
   /// Whether allocate() spends time in a solver (solve_time_us meaningful).
   [[nodiscard]] virtual bool solves() const { return false; }
+  /// Debug option: append every QP this strategy solves to `path` (docs/qp-solver.md, QP dump format) so a run can
+  /// be replayed in another solver. File I/O in the loop: not for real-time use. Throws std::runtime_error if the
+  /// file cannot be opened, std::invalid_argument if the strategy solves no QPs.
+  virtual void record_qps(const std::string& path);
 };
 
 using StrategyFactory = std::unique_ptr<AllocationStrategy> (*)(const StrategyContext&);

@@ -41,7 +41,7 @@ class AllocatorShell {
       : o_(o),
         shell_(shell),
         cfg_(make_sim_config(o)),
-        strategy_(make_strategy(cfg_.strategy, StrategyContext{cfg_.vehicle, cfg_.ts_s})),
+        strategy_(make_strategy(cfg_.strategy, StrategyContext{cfg_.vehicle, cfg_.ts_s, cfg_.strategy_options})),
         steps_(steps_total(cfg_)),
         input_wait_us_(input_wait_us),
         vs_topic_(shell.participant(), shell.clock()),

@@ -5,6 +5,7 @@
 #include <spdlog/spdlog.h>
 
 #include <memory>
+#include <stdexcept>
 #include <vector>
 
 #include "params/params_io.hpp"
@@ -32,6 +33,7 @@ void add_common_options(CLI::App& app, ServiceOptions& o) {
   app.add_option("--rt-priority", o.rt_priority, "real time: SCHED_FIFO priority, used when permitted (0: none)")
       ->check(CLI::Range(0, 99));
   app.add_option("--cpu", o.cpu, "real time: pin the control thread to this CPU (-1: none)");
+  app.add_option("--option", o.strategy_options, "strategy option KEY=VALUE, repeatable (as ev4wd-sim --option)");
   app.add_option("--phase-us", o.phase_us, "real time: tick offset within the control period, us")
       ->check(CLI::Range(0.0, 999.0));
 }
@@ -58,6 +60,24 @@ SimConfig make_sim_config(const ServiceOptions& o) {
   cfg.vehicle_source = o.vehicle.empty() ? cfg.maneuver.default_vehicle : o.vehicle;
   cfg.vehicle = vehicle_from_name_or_file(cfg.vehicle_source);
   cfg.strategy = o.strategy;
+  for (const std::string& kv : o.strategy_options) {
+    const auto eq = kv.find('=');
+    if (eq == std::string::npos || eq == 0) {
+      throw std::invalid_argument("--option '" + kv + "': expected KEY=VALUE");
+    }
+    std::size_t used = 0;
+    const std::string value = kv.substr(eq + 1);
+    double v = 0.0;
+    try {
+      v = std::stod(value, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != value.size()) {
+      throw std::invalid_argument("--option '" + kv + "': value is not a number");
+    }
+    cfg.strategy_options[kv.substr(0, eq)] = v;
+  }
   cfg.ts_s = o.period_s;
   return cfg;
 }

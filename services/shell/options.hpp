@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "sim/simulation.hpp"
 
@@ -25,6 +26,7 @@ struct ServiceOptions {
   int rt_priority = 0;             ///< real time: SCHED_FIFO priority (0: do not ask)
   int cpu = -1;                    ///< real time: pin the loop thread to this CPU (-1: do not)
   double phase_us = 0.0;           ///< real time: offset of this service's tick within the period
+  std::vector<std::string> strategy_options;  ///< KEY=VALUE, as ev4wd-sim --option
 };
 
 /// Adds the common options (and --config FILE, TOML/INI as CLI11 reads it) to `app`.

@@ -166,6 +166,7 @@ int main(int argc, char** argv) {
   app.add_flag("--no-trace", no_trace, "recorder: write no trace");
   app.add_flag("--print", print, "print summary.json at the end");
   app.add_option("--log-level", o.log_level, "for every process")->capture_default_str();
+  app.add_option("--option", o.strategy_options, "strategy option KEY=VALUE, repeatable (as ev4wd-sim --option)");
   CLI11_PARSE(app, argc, argv);
   setup_logging("ev4wd-up", o);
   dds::ShutdownSignal shutdown;
@@ -189,7 +190,7 @@ int main(int argc, char** argv) {
   SimConfig cfg;
   try {
     cfg = make_sim_config(o);
-    static_cast<void>(make_strategy(o.strategy, StrategyContext{cfg.vehicle, cfg.ts_s}));  // refuse unknown names
+    static_cast<void>(make_strategy(o.strategy, StrategyContext{cfg.vehicle, cfg.ts_s, cfg.strategy_options}));  // refuse unknown names
   } catch (const std::exception& e) {
     spdlog::error("{}", e.what());
     return 2;
@@ -215,6 +216,9 @@ int main(int argc, char** argv) {
     }
     if (o.duration_s > 0.0) {
       a.insert(a.end(), {"--duration", fmt::format("{:.17g}", o.duration_s)});
+    }
+    for (const std::string& kv : o.strategy_options) {
+      a.insert(a.end(), {"--option", kv});
     }
     if (!lock && o.rt_priority > 0) {
       a.insert(a.end(), {"--rt-priority", std::to_string(o.rt_priority)});
