@@ -1,0 +1,110 @@
+// Test helpers: a child process in its own process group (so that the launcher and everything it started can be
+// killed together), killed and reaped by PID in the destructor whatever the test did; a private domain id.
+#pragma once
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace ev4wd::testing {
+
+inline int private_domain() { return 100 + static_cast<int>(getpid() % 100); }
+
+inline std::string bin(const std::string& exe) { return std::string(EV4WD_BIN_DIR) + "/" + exe; }
+
+class ProcessGroup {
+ public:
+  /// Starts argv[0] with stdout+stderr to `log` (empty: inherit), in a new process group.
+  ProcessGroup(std::vector<std::string> argv, const std::string& log = {}) {
+    pid_ = fork();
+    if (pid_ == 0) {
+      setpgid(0, 0);
+      if (!log.empty()) {
+        const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        dup2(fd, STDOUT_FILENO);
+        dup2(fd, STDERR_FILENO);
+      }
+      std::vector<char*> args;
+      for (auto& a : argv) {
+        args.push_back(a.data());
+      }
+      args.push_back(nullptr);
+      execv(args[0], args.data());
+      _exit(127);
+    }
+    if (pid_ > 0) {
+      setpgid(pid_, pid_);  // also from the parent: no race with kill(-pid)
+    }
+  }
+  ~ProcessGroup() {
+    if (pid_ > 0 && !reaped_) {
+      kill(-pid_, SIGKILL);  // the whole group: the launcher and the services it started
+      int st = 0;
+      waitpid(pid_, &st, 0);
+    }
+    if (pid_ > 0) {
+      kill(-pid_, SIGKILL);  // stragglers whose parent is gone (no-op when the group is empty)
+    }
+  }
+  ProcessGroup(const ProcessGroup&) = delete;
+  ProcessGroup& operator=(const ProcessGroup&) = delete;
+
+  [[nodiscard]] pid_t pid() const { return pid_; }
+
+  /// Waits for exit up to `bound`; returns the exit code, or -1 (timeout: the group is killed), or -2 (signal).
+  int wait(std::chrono::seconds bound) {
+    const auto end = std::chrono::steady_clock::now() + bound;
+    while (std::chrono::steady_clock::now() < end) {
+      int st = 0;
+      if (waitpid(pid_, &st, WNOHANG) == pid_) {
+        reaped_ = true;
+        return WIFEXITED(st) ? WEXITSTATUS(st) : -2;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    kill(-pid_, SIGKILL);
+    int st = 0;
+    waitpid(pid_, &st, 0);
+    reaped_ = true;
+    return -1;
+  }
+
+  void terminate() {
+    if (pid_ > 0 && !reaped_) {
+      kill(pid_, SIGTERM);
+    }
+  }
+
+ private:
+  pid_t pid_ = -1;
+  bool reaped_ = false;
+};
+
+inline nlohmann::json read_json(const std::string& path) {
+  std::ifstream f(path);
+  nlohmann::json j;
+  f >> j;
+  return j;
+}
+
+inline std::string temp_dir(const std::string& name) {
+  const std::string d = (std::filesystem::temp_directory_path() /
+                         ("ev4wd-test-" + std::to_string(getpid()) + "-" + name))
+                            .string();
+  std::filesystem::remove_all(d);
+  std::filesystem::create_directories(d);
+  return d;
+}
+
+}  // namespace ev4wd::testing

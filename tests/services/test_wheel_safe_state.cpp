@@ -1,0 +1,104 @@
+// One real-time wheel service, driven by the test (which plays plant and allocator): with fresh commands it
+// follows them; bad commands (non-finite, wrong wheel, bad mode) are dropped and counted; without a fresh command
+// for its timeout it ramps to zero torque by itself and says so in WheelState.health; SIGTERM ends it cleanly.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "control/wheel_unit.hpp"
+#include "dds/all.hpp"
+#include "process.hpp"
+#include "shell/shell.hpp"
+
+namespace {
+
+using namespace ev4wd;
+using namespace ev4wd::dds;
+using namespace ev4wd::testing;
+
+TEST(WheelService, GoesSafeWithoutFreshCommandsAndDropsBadOnes) {
+  setenv("CYCLONEDDS_URI", (std::string("file://") + EV4WD_CYCLONEDDS_DIR + "/single-host.xml").c_str(), 1);
+  const int domain = private_domain();
+  const std::string dir = temp_dir("wheel");
+  Participant p(domain);
+  Topic<ev4wd_VehicleState> vs_topic(p, Clock::kRealtime);
+  Topic<ev4wd_WheelState> ws_topic(p, Clock::kRealtime);
+  Topic<ev4wd_RunControl> run_topic(p, Clock::kRealtime);
+  Topic<ev4wd_WheelCommand> cmd_topic(p, qos_spec(TopicKind::kWheelCommand, Clock::kRealtime),
+                                      svc::wheel_command_topic_name(0).c_str());
+  Writer<ev4wd_VehicleState> vs_writer(p, vs_topic, "plant");
+  Writer<ev4wd_WheelCommand> cmd_writer(p, cmd_topic, "allocator");
+  Writer<ev4wd_RunControl> run_writer(p, run_topic, "launcher");
+  Reader<ev4wd_WheelState> ws_reader(p, ws_topic);
+  Reader<ev4wd_WheelState> ws_reader2(p, ws_topic);  // the wheel expects plant and allocator as readers
+
+  ProcessGroup wheel({bin("ev4wd-wheel"), "--wheel", "fl", "--mode", "realtime", "--domain", std::to_string(domain),
+                      "--scenario", "accel-lanechange-decel", "--duration", "2", "--recorder", "false",
+                      "--log-file", dir + "/wheel.log"},
+                     dir + "/wheel.console");
+  // Wait for discovery both ways.
+  const auto t0 = std::chrono::steady_clock::now();
+  while (cmd_writer.matched_readers() < 1 || ws_reader.matched_writers() < 1 || vs_writer.matched_readers() < 1) {
+    ASSERT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(20)) << "wheel not discovered";
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  ev4wd_VehicleState vs{};
+  ASSERT_GE(vs_writer.write(vs), 0);
+  ev4wd_RunControl start{};
+  start.run_id = 1;
+  start.stamp_ns = svc::now_ns() + 300'000'000;
+  start.command = ev4wd_RUN_START;
+  start.clock = ev4wd_CLOCK_REALTIME;
+  start.last_step = 1999;
+  start.dt_s = 1e-3;
+  ASSERT_GE(run_writer.write(start), 0);
+
+  // Phase 1: answer every wheel state with a 30 Nm torque command; throw in three bad commands.
+  constexpr double kTorqueNm = 30.0;
+  ev4wd_WheelState s{};
+  ev4wd_WheelState last{};
+  int answered = 0;
+  const auto phase1_end = std::chrono::steady_clock::now() + std::chrono::milliseconds(700);
+  while (std::chrono::steady_clock::now() < phase1_end) {
+    while (ws_reader.take_one(s) == 1) {
+      last = s;
+      ev4wd_WheelCommand c{};
+      c.wheel = 0;
+      c.step = s.step;
+      c.mode = ev4wd_MODE_TORQUE;
+      c.torque_nm = kTorqueNm;
+      c.state_stamp_ns = s.stamp_ns;
+      ++answered;
+      if (answered == 50) {
+        c.torque_nm = std::nan("");
+      } else if (answered == 60) {
+        c.wheel = 1;  // someone else's command on our topic
+      } else if (answered == 70) {
+        c.mode = static_cast<ev4wd_CommandMode>(7);
+      }
+      cmd_writer.write(c);
+    }
+    std::this_thread::sleep_for(std::chrono::microseconds(100));
+  }
+  ASSERT_GT(answered, 100) << "the wheel published too few states";
+  EXPECT_NEAR(last.torque_nm, kTorqueNm, 0.05 * kTorqueNm) << "the wheel follows fresh commands";
+  EXPECT_EQ(last.health & wheel_health::kCommandStale, 0U);
+  EXPECT_EQ(last.rejected_samples, 3U);
+
+  // Phase 2: silence. Within the timeout (5 periods) plus the ramp (30 Nm at 2000 Nm/s = 15 ms) it is at zero.
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  bool saw_stale = false;
+  while (ws_reader.take_one(s) == 1) {
+    last = s;
+    saw_stale = saw_stale || (s.health & wheel_health::kCommandStale) != 0;
+  }
+  EXPECT_TRUE(saw_stale);
+  EXPECT_NE(last.health & wheel_health::kSafeState, 0U);
+  EXPECT_NE(last.health & wheel_health::kCommandStale, 0U);
+  EXPECT_LT(std::abs(last.torque_nm), 0.5);
+
+  wheel.terminate();
+  EXPECT_EQ(wheel.wait(std::chrono::seconds(10)), 0) << "see " << dir;
+}
+
+}  // namespace
