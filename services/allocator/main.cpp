@@ -149,8 +149,11 @@ class AllocatorShell {
  private:
   static void on_data(dds_entity_t /*reader*/, void* arg) {
     auto* self = static_cast<AllocatorShell*>(arg);
+    if (!lockstep(self->o_)) {
+      return;  // real time: the loop takes; never block Cyclone's receive thread on our mutex
+    }
     std::lock_guard lock(self->mutex_);
-    if (!self->started_ || !lockstep(self->o_)) {
+    if (!self->started_) {
       return;
     }
     self->take_inputs(/*realtime=*/false);
@@ -360,7 +363,9 @@ int main(int argc, char** argv) {
                   fault ? 1U : 0U);
     spdlog::info("{} after {} steps; {} inputs rejected", complete ? "done" : "stopped", alloc.step(),
                  alloc.rejected());
-    shell.wait_until([] { return false; });
+    // Stay until SIGTERM (the launcher or systemd stops everyone): peers may still need our samples acked.
+    while (!dds::ShutdownSignal::wait_for(std::chrono::seconds(1))) {
+    }
   } catch (const std::exception& e) {
     spdlog::error("{}", e.what());
     return 1;

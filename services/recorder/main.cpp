@@ -383,9 +383,14 @@ int main(int argc, char** argv) {
     shell.wait_until([&] { return rec.done(); }, [&] { shell.publish(ev4wd_SERVICE_RUNNING, rec.step()); });
     rec.stop_listening();
     const bool complete = rec.finish();
-    shell.publish(complete ? ev4wd_SERVICE_DONE : ev4wd_SERVICE_FAULT, rec.step(), complete ? 0U : 2U);
-    shell.wait_until([] { return false; });
-    return complete ? 0 : 3;
+    // Real time has latest-sample semantics: a step that a service skipped is reported (loudly, in the summary)
+    // but is not a recorder failure. In lockstep every step must be complete.
+    const bool ok = complete || !lockstep(o);
+    shell.publish(ok ? ev4wd_SERVICE_DONE : ev4wd_SERVICE_FAULT, rec.step(), ok ? 0U : 2U);
+    // Stay until SIGTERM (the launcher or systemd stops everyone): peers may still need our samples acked.
+    while (!dds::ShutdownSignal::wait_for(std::chrono::seconds(1))) {
+    }
+    return ok ? 0 : 3;
   } catch (const std::exception& e) {
     spdlog::error("{}", e.what());
     return 1;

@@ -330,8 +330,31 @@ int main(int argc, char** argv) {
     const auto t_run = std::chrono::steady_clock::now();
     // 3. run until the recorder is done
     auto last_progress = t_run;
+    bool stop_sent = false;
+    std::chrono::steady_clock::time_point others_done_at{};
     for (;;) {
       poll_status();
+      // Every service but the recorder done: give the recorder a moment for the last samples, then tell it to
+      // finish with what it has (it reports missing samples loudly).
+      bool others_done = true;
+      for (const auto& k : expected) {
+        if (k != "tool/0") {
+          auto s = status.find(k);
+          others_done = others_done && s != status.end() && s->second.state >= ev4wd_SERVICE_DONE;
+        }
+      }
+      if (others_done && others_done_at == std::chrono::steady_clock::time_point{}) {
+        others_done_at = std::chrono::steady_clock::now();
+      }
+      if (others_done && !stop_sent && std::chrono::steady_clock::now() - others_done_at > std::chrono::seconds(2)) {
+        spdlog::warn("every service is done but the recorder: RUN_STOP");
+        ev4wd_RunControl stop = start;
+        stop.command = ev4wd_RUN_STOP;
+        stop.stamp_ns = now_ns();
+        run_writer.write(stop);
+        run_writer.flush();
+        stop_sent = true;
+      }
       const auto it = status.find("tool/0");
       if (it != status.end() && (it->second.state == ev4wd_SERVICE_DONE || it->second.state == ev4wd_SERVICE_FAULT)) {
         recorder_done = it->second.state == ev4wd_SERVICE_DONE;
