@@ -210,6 +210,8 @@ class WheelShell {
   }
 
   void set_stats_file(std::string f) { stats_file_ = std::move(f); }
+  /// Bit per ev4wd_CommandMode this wheel accepts; a command in another mode is dropped and counted.
+  void set_accepted_modes(std::uint32_t mask) { accepted_modes_ = mask; }
 
  private:
   void detach_commands() {
@@ -251,7 +253,8 @@ class WheelShell {
     for (auto& h : self->wheels_) {
       ev4wd_WheelCommand c{};
       while (h->cmd_reader.take_one(c) == 1) {
-        if (!valid(c) || c.wheel != h->w) {
+        const bool mode_accepted = c.mode >= 0 && c.mode < 3 && ((self->accepted_modes_ >> c.mode) & 1U) != 0;
+        if (!valid(c) || c.wheel != h->w || !mode_accepted) {
           ++h->rejected;
           self->log_.warn("WheelCommand for {} step {} dropped: non-finite field, wrong wheel ({}) or bad mode ({})",
                           kWheelNames[h->w], c.step, c.wheel, static_cast<int>(c.mode));
@@ -373,6 +376,7 @@ class WheelShell {
   bool have_omega_ = false;
   std::uint32_t rejected_vs_ = 0;
   std::string stats_file_;
+  std::uint32_t accepted_modes_ = 0x7U;
   RateLimitedLog log_;
 };
 
@@ -384,7 +388,12 @@ int main(int argc, char** argv) {
   std::string wheel_list;
   int timeout_periods = 5;
   std::string stats_file;
+  std::vector<std::string> modes{"torque", "voltage", "safe"};
   add_common_options(app, o);
+  app.add_option("--command-modes", modes, "command modes this inverter accepts (others are dropped and counted)")
+      ->check(CLI::IsMember({"torque", "voltage", "safe"}))
+      ->delimiter(',')
+      ->capture_default_str();
   app.add_option("--wheel", wheel_list, "fl, fr, rl or rr; a comma list hosts several wheels in this process")
       ->required();
   app.add_option("--command-timeout", timeout_periods,
@@ -411,6 +420,11 @@ int main(int argc, char** argv) {
     ServiceShell shell(name, ev4wd_ROLE_WHEEL, indices, o);
     WheelShell unit(o, shell, wheels, timeout_periods);
     unit.set_stats_file(stats_file);
+    std::uint32_t mask = 0;
+    for (const auto& m : modes) {
+      mask |= m == "torque" ? 1U << ev4wd_MODE_TORQUE : (m == "voltage" ? 1U << ev4wd_MODE_VOLTAGE : 1U << ev4wd_MODE_SAFE);
+    }
+    unit.set_accepted_modes(mask);
     spdlog::info("wheels {}, scenario {}, {} steps, mode {}, domain {}", wheel_list, o.scenario, unit.steps(), o.mode,
                  o.domain_id);
     ev4wd_RunControl start{};

@@ -33,7 +33,7 @@ TEST(WheelService, GoesSafeWithoutFreshCommandsAndDropsBadOnes) {
   Reader<ev4wd_WheelState> ws_reader2(p, ws_topic);  // the wheel expects plant and allocator as readers
 
   ProcessGroup wheel({bin("ev4wd-wheel"), "--wheel", "fl", "--mode", "realtime", "--domain", std::to_string(domain),
-                      "--scenario", "accel-lanechange-decel", "--duration", "2", "--recorder", "false",
+                      "--command-modes", "torque,safe", "--scenario", "accel-lanechange-decel", "--duration", "2", "--recorder", "false",
                       "--log-file", dir + "/wheel.log"},
                      dir + "/wheel.console");
   // Wait for discovery both ways.
@@ -74,7 +74,8 @@ TEST(WheelService, GoesSafeWithoutFreshCommandsAndDropsBadOnes) {
       } else if (answered == 60) {
         c.wheel = 1;  // someone else's command on our topic
       } else if (answered == 70) {
-        c.mode = static_cast<ev4wd_CommandMode>(7);
+        c.mode = ev4wd_MODE_VOLTAGE;  // this wheel accepts torque commands only
+        c.u_q_v = 10.0;
       }
       cmd_writer.write(c);
     }
