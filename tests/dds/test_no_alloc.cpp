@@ -68,8 +68,13 @@ long allocations_per_write_take_loop() {
   return t_allocations;
 }
 
-TEST(DdsNoAlloc, WriteAndTakeOfWheelStateDoNotAllocate) {
-  EXPECT_EQ(allocations_per_write_take_loop<ev4wd_WheelState>(), 0);
+// Measured: Cyclone's serdata starts at 128 bytes of payload; a sample that serialises to more grows the buffer
+// (malloc + realloc per write), whatever the 256-byte pool limit suggests. WheelState carries the step's
+// energies and applied voltages for the recorder (the distributed run's ledger) and is 208 bytes: two
+// allocations per write (take: none). This pins it; see docs/services.md for the trade-off.
+TEST(DdsNoAlloc, WheelStateAbove128BytesCostsCycloneTwoAllocationsPerWrite) {
+  static_assert(sizeof(ev4wd_WheelState) > 128);
+  EXPECT_EQ(allocations_per_write_take_loop<ev4wd_WheelState>(), 2L * kSamples);
 }
 
 // Cyclone 0.10 pools serialised samples only up to 256 bytes (MAX_SIZE_FOR_POOL in its default serdata);
