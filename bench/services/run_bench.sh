@@ -25,7 +25,7 @@ CYCLONEDDS_URI=$uri ddsperf -D 10 -i $dom ping > "$out/ddsperf-ping.txt" 2>&1 ||
 kill $pong 2>/dev/null || true
 wait $pong 2>/dev/null || true
 echo "ddsperf ping (one-way latency, last lines):" | tee -a "$report"
-grep -E "^\s*[0-9.]+ +[0-9]+ +[0-9]+" "$out/ddsperf-ping.txt" | tail -3 | tee -a "$report" || tail -5 "$out/ddsperf-ping.txt" | tee -a "$report"
+grep -E "size [0-9]+ mean" "$out/ddsperf-ping.txt" | tail -3 | tee -a "$report" || tail -5 "$out/ddsperf-ping.txt" | tee -a "$report"
 
 # 2. ev4wd-sim reference and lockstep NEDC, both deployments.
 /usr/bin/time -f "%e s wall" "$build/bin/ev4wd-sim" --scenario nedc --strategy "$strategy" --no-trace \
