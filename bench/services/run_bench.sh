@@ -30,9 +30,10 @@ grep -E "size [0-9]+ mean" "$out/ddsperf-ping.txt" | tail -3 | tee -a "$report" 
 # 2. ev4wd-sim reference and lockstep NEDC, both deployments.
 /usr/bin/time -f "%e s wall" "$build/bin/ev4wd-sim" --scenario nedc --strategy "$strategy" --no-trace \
   --out "$out/sim-nedc" 2>&1 | tail -2 | tee -a "$report"
-for dep in processes hosted; do
+for dep in processes hosted hosted-one-writer; do
   extra=()
   [ "$dep" = hosted ] && extra=(--hosted-wheels)
+  [ "$dep" = hosted-one-writer ] && extra=(--hosted-wheels --one-writer)
   start=$(date +%s.%N)
   "$here/deploy/ev4wd-up" --mode lockstep --scenario nedc --strategy "$strategy" --no-trace \
     --out "$out/lockstep-nedc-$dep" "${extra[@]}" > "$out/lockstep-nedc-$dep.log" 2>&1 || echo "FAILED ($dep)" | tee -a "$report"
@@ -46,6 +47,10 @@ print(f"lockstep nedc {sys.argv[3]}: {b['steps']} steps, run {b['launcher']['run
       f"equal to ev4wd-sim: {same}; record complete: {b['recorder']['complete']}")
 PY
 done
+
+# Transport reference in the same conditions: the wake-up study's ring (bench/dds), wheels in one process.
+CYCLONEDDS_URI="file://$here/deploy/cyclonedds/single-host-batch.xml" "$build/bin/ev4wd_dds_ring" --topology vehicle \
+  --shared-wheels --no-observer --mode listener --steps 20000 2>&1 | grep RESULT | sed 's/^/ring reference: /' | tee -a "$report"
 
 # 3. Real time, rt_s seconds of NEDC at 1 kHz, both deployments.
 for dep in processes hosted; do

@@ -21,7 +21,8 @@ namespace {
 using namespace ev4wd;
 using namespace ev4wd::svc;
 
-constexpr std::array<std::string_view, kWheels> kWheelIdentities{"wheel=fl", "wheel=fr", "wheel=rl", "wheel=rr"};
+constexpr std::uint64_t kTelemetryBatch = 16;
+
 
 ev4wd_CommandMode to_idl(WheelMode m) {
   switch (m) {
@@ -71,8 +72,8 @@ class AllocatorShell {
       }
     }
     return as_writer_.matched_readers() >= (o_.recorder ? 1 : 0) && vs_reader_.matched_writers() >= 1 &&
-           md_reader_.matched_writers() >= 1 && ws_reader_.matched_writers() >= 4 &&
-           monitor_.alive_mask(kWheelIdentities) == 0xFU;
+           md_reader_.matched_writers() >= 1 && ws_reader_.matched_writers() >= o_.wheel_writers &&
+           wheels_alive() == 0xFU;
   }
   [[nodiscard]] std::uint64_t step() const {
     std::lock_guard lock(mutex_);
@@ -122,7 +123,7 @@ class AllocatorShell {
         for (std::size_t w = 0; w < kWheels; ++w) {
           have |= ws_[w].step >= k + 1 ? (1U << w) : 0U;  // published by the wheel at its tick k
         }
-        const std::uint32_t expected = monitor_.alive_mask(kWheelIdentities);
+        const std::uint32_t expected = wheels_alive();
         if ((have & expected) == expected) {
           break;
         }
@@ -137,7 +138,7 @@ class AllocatorShell {
       k_ = k;
       if (have_vs_ && have_md_) {
         const int64_t now = now_ns();
-        const std::uint32_t alive = monitor_.alive_mask(kWheelIdentities) &
+        const std::uint32_t alive = wheels_alive() &
                                     staleness_.fresh_mask_by_time(now, 5 * timer.period_ns());
         compute(alive);
       }
@@ -159,13 +160,43 @@ class AllocatorShell {
     self->take_inputs(/*realtime=*/false);
     while (self->k_ < self->steps_ && self->have_vs_ && self->have_md_ && self->vs_.step == self->k_ &&
            self->md_.step == self->k_ && self->wheels_at(self->k_) == 0xFU) {
-      if (self->monitor_.alive_mask(kWheelIdentities) != 0xFU && self->liveliness_faults_++ == 0) {
+      if (self->wheels_alive() != 0xFU && self->liveliness_faults_++ == 0) {
         spdlog::error("lockstep: a wheel's liveliness was lost at step {}: run fault (not reallocated)", self->k_);
         self->shell_.publish(ev4wd_SERVICE_FAULT, self->k_, 1);
       }
       self->compute(0xFU);
       ++self->k_;
     }
+  }
+
+  /// Bit w set if a WheelState writer naming wheel w is alive. A writer's identity is "wheel=fl" or, for a
+  /// process hosting several wheels with one writer, "wheel=fl,fr,rl,rr". Recomputed only when the monitor
+  /// reports a change (no allocation: the snapshot buffer is a member).
+  [[nodiscard]] std::uint32_t wheels_alive() const {
+    const std::uint64_t g = monitor_.generation();
+    if (g == alive_generation_) {
+      return alive_cache_;
+    }
+    const std::size_t n = monitor_.snapshot(snapshot_);
+    std::uint32_t mask = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::string_view id = snapshot_[i].identity_view();
+      if (!snapshot_[i].alive || id.substr(0, 6) != "wheel=") {
+        continue;
+      }
+      std::string_view rest = id.substr(6);
+      while (!rest.empty()) {
+        const std::size_t comma = rest.find(',');
+        const std::string_view name = rest.substr(0, comma);
+        for (std::size_t w = 0; w < kWheels; ++w) {
+          mask |= name == kWheelNames[w] ? (1U << w) : 0U;
+        }
+        rest = comma == std::string_view::npos ? std::string_view{} : rest.substr(comma + 1);
+      }
+    }
+    alive_cache_ = mask;
+    alive_generation_ = g;
+    return mask;
   }
 
   [[nodiscard]] std::uint32_t wheels_at(std::uint64_t k) const {
@@ -279,7 +310,10 @@ class AllocatorShell {
     if (rc < 0) {
       log_.warn("AllocatorStatus write failed: {}", dds::retcode_name(rc));
     }
-    as_writer_.flush();
+    // Telemetry (recorder, spy): with batched writes (lockstep) sent every kTelemetryBatch steps, in one packet.
+    if ((k_ + 1) % kTelemetryBatch == 0 || k_ + 1 >= steps_) {
+      as_writer_.flush();
+    }
   }
 
   const ServiceOptions& o_;
@@ -302,6 +336,9 @@ class AllocatorShell {
   dds::DataListener listener_;
   mutable std::mutex mutex_;
   bool started_ = false;
+  mutable std::array<dds::WriterInfo, dds::WriterMonitor::kMaxWriters> snapshot_{};
+  mutable std::uint64_t alive_generation_ = ~0ULL;
+  mutable std::uint32_t alive_cache_ = 0;
   dds::WriterMonitor monitor_;
   dds::Staleness<kWheels> staleness_;
   std::uint64_t k_ = 0;

@@ -16,6 +16,8 @@ namespace {
 using namespace ev4wd;
 using namespace ev4wd::svc;
 
+constexpr std::uint64_t kTelemetryBatch = 16;
+
 class PlantShell {
  public:
   PlantShell(const ServiceOptions& o, ServiceShell& shell)
@@ -41,7 +43,7 @@ class PlantShell {
   [[nodiscard]] bool matched() const {
     const int readers_of_state = 2 + o_.wheel_processes + (o_.recorder ? 1 : 0);
     return vs_writer_.matched_readers() >= readers_of_state && ps_writer_.matched_readers() >= (o_.recorder ? 1 : 0) &&
-           md_reader_.matched_writers() >= 1 && ws_reader_.matched_writers() >= 4;
+           md_reader_.matched_writers() >= 1 && ws_reader_.matched_writers() >= o_.wheel_writers;
   }
 
   [[nodiscard]] bool done() const {
@@ -167,7 +169,10 @@ class PlantShell {
     }
     ps.stamp_ns = now_ns();
     write_checked(ps_writer_, ps, "PlantStep");
-    ps_writer_.flush();
+    // Recorder-only telemetry: with batched writes (lockstep) sent every kTelemetryBatch steps, in one packet.
+    if (k_ % kTelemetryBatch == 0 || k_ >= steps_) {
+      ps_writer_.flush();
+    }
   }
 
   // caller holds mutex_: VehicleState(k_) = state at the start of step k_

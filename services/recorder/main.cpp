@@ -71,7 +71,7 @@ class Recorder {
   }
 
   [[nodiscard]] bool matched() const {
-    return vs_reader_.matched_writers() >= 1 && md_reader_.matched_writers() >= 1 && ws_reader_.matched_writers() >= 4 &&
+    return vs_reader_.matched_writers() >= 1 && md_reader_.matched_writers() >= 1 && ws_reader_.matched_writers() >= o_.wheel_writers &&
            as_reader_.matched_writers() >= 1 && ps_reader_.matched_writers() >= 1;
   }
   [[nodiscard]] std::uint64_t step() const {

@@ -27,6 +27,9 @@ void add_common_options(CLI::App& app, ServiceOptions& o) {
   app.add_option("--wheel-processes", o.wheel_processes, "processes hosting the wheels (for discovery)")
       ->check(CLI::Range(1, 4))
       ->capture_default_str();
+  app.add_option("--wheel-writers", o.wheel_writers, "WheelState writers in the system (for discovery)")
+      ->check(CLI::Range(1, 4))
+      ->capture_default_str();
   app.add_option("--recorder", o.recorder, "a recorder takes part (for discovery)")->capture_default_str();
   app.add_option("--log-file", o.log_file, "also log to this file");
   app.add_option("--log-level", o.log_level, "trace, debug, info, warn, error")->capture_default_str();

@@ -20,6 +20,7 @@ struct ServiceOptions {
   double duration_s = 0.0;         ///< 0: the whole maneuver
   double period_s = 1e-3;          ///< control period
   int wheel_processes = 4;         ///< how many processes host the wheels (4 or 1): discovery expectations
+  int wheel_writers = 4;           ///< WheelState writers in the system: 4, or 1 (hosted wheels, one writer)
   bool recorder = true;            ///< whether a recorder takes part (discovery expectations)
   std::string log_file;            ///< empty: console only
   std::string log_level = "info";

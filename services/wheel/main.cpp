@@ -64,7 +64,8 @@ struct HostedWheel {
   WheelUnitState state{};
   dds::Topic<ev4wd_WheelCommand> cmd_topic;
   dds::Reader<ev4wd_WheelCommand> cmd_reader;
-  dds::Writer<ev4wd_WheelState> state_writer;
+  dds::Writer<ev4wd_WheelState> own_writer;
+  dds::Writer<ev4wd_WheelState>* state_writer = &own_writer;  // own, or the process's shared one
   // inputs of the step in progress (lockstep) / latest (realtime)
   bool have_cmd = false;
   ev4wd_WheelCommand cmd{};
@@ -90,7 +91,8 @@ struct HostedWheel {
 
 class WheelShell {
  public:
-  WheelShell(const ServiceOptions& o, ServiceShell& shell, const std::vector<std::size_t>& wheels, int timeout_periods)
+  WheelShell(const ServiceOptions& o, ServiceShell& shell, const std::vector<std::size_t>& wheels, int timeout_periods,
+             bool one_writer)
       : o_(o),
         shell_(shell),
         cfg_(make_sim_config(o)),
@@ -102,11 +104,25 @@ class WheelShell {
         listener_(&WheelShell::on_data, this) {
     const VehiclePlant plant(cfg_.vehicle);  // only for the initial steady state (same function as ev4wd-sim)
     const VehicleState start = plant.rolling_state(cfg_.maneuver.initial_speed_m_s);
+    std::string shared_identity = "wheel=";
+    for (const std::size_t w : wheels) {
+      shared_identity += std::string(shared_identity.size() > 6 ? "," : "") + std::string(kWheelNames[w]);
+    }
+    if (one_writer) {
+      // One keyed writer for every hosted wheel: the states of a step travel in one packet per reader.
+      shared_writer_ = dds::Writer<ev4wd_WheelState>(
+          shell.participant(), ws_topic_, recorded_writer_spec(dds::TopicKind::kWheelState, shell.clock()),
+          shared_identity);
+    }
     for (const std::size_t w : wheels) {
       auto& h = wheels_.emplace_back(std::make_unique<HostedWheel>(w, cfg_, plant, start, shell));
-      h->state_writer = dds::Writer<ev4wd_WheelState>(
-          shell.participant(), ws_topic_, recorded_writer_spec(dds::TopicKind::kWheelState, shell.clock()),
-          wheel_identity(w));
+      if (one_writer) {
+        h->state_writer = &shared_writer_;
+      } else {
+        h->own_writer = dds::Writer<ev4wd_WheelState>(
+            shell.participant(), ws_topic_, recorded_writer_spec(dds::TopicKind::kWheelState, shell.clock()),
+            wheel_identity(w));
+      }
       h->omega_last_rad_s = start.omega_rad_s[w];
     }
   }
@@ -116,7 +132,7 @@ class WheelShell {
       return false;
     }
     for (const auto& h : wheels_) {
-      if (h->cmd_reader.matched_writers() < 1 || h->state_writer.matched_readers() < 2 + (o_.recorder ? 1 : 0)) {
+      if (h->cmd_reader.matched_writers() < 1 || h->state_writer->matched_readers() < 2 + (o_.recorder ? 1 : 0)) {
         return false;
       }
     }
@@ -138,7 +154,7 @@ class WheelShell {
       std::lock_guard lock(mutex_);
       for (auto& h : wheels_) {
         publish(*h, WheelStepOutput{}, 0, 0);
-        h->state_writer.flush();
+        h->state_writer->flush();
       }
     }
     listener_.attach(vs_reader_);
@@ -191,7 +207,7 @@ class WheelShell {
         h->k = k + 1;
       }
       for (auto& h : wheels_) {
-        h->state_writer.flush();
+        h->state_writer->flush();
       }
     }
     detach_commands();
@@ -290,7 +306,7 @@ class WheelShell {
     }
     if (wrote) {
       for (auto& h : self->wheels_) {
-        h->state_writer.flush();
+        h->state_writer->flush();
       }
     }
   }
@@ -354,7 +370,7 @@ class WheelShell {
     s.rejected_samples = h.rejected + rejected_vs_;
     s.stamp_ns = now_ns();
     h.last_state_stamp_ns = s.stamp_ns;
-    const dds_return_t rc = h.state_writer.write(s);
+    const dds_return_t rc = h.state_writer->write(s);
     if (rc < 0) {
       log_.warn("WheelState write failed: {}", dds::retcode_name(rc));
     }
@@ -369,6 +385,7 @@ class WheelShell {
   dds::Topic<ev4wd_VehicleState> vs_topic_;
   dds::Reader<ev4wd_VehicleState> vs_reader_;
   dds::DataListener listener_;
+  dds::Writer<ev4wd_WheelState> shared_writer_;
   std::vector<std::unique_ptr<HostedWheel>> wheels_;
   mutable std::mutex mutex_;
   PerWheel<double> omega_{};
@@ -388,6 +405,7 @@ int main(int argc, char** argv) {
   std::string wheel_list;
   int timeout_periods = 5;
   std::string stats_file;
+  bool one_writer = false;
   std::vector<std::string> modes{"torque", "voltage", "safe"};
   add_common_options(app, o);
   app.add_option("--command-modes", modes, "command modes this inverter accepts (others are dropped and counted)")
@@ -400,6 +418,8 @@ int main(int argc, char** argv) {
                  "real time: control periods without a fresh command before the safe ramp to zero torque")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  app.add_flag("--one-writer", one_writer,
+               "hosted wheels: one keyed WheelState writer (identity wheel=fl,fr,...) instead of one per wheel");
   app.add_option("--stats-file", stats_file, "real time: write latency and deadline statistics (JSON) at exit");
   CLI11_PARSE(app, argc, argv);
   std::vector<std::size_t> wheels;
@@ -418,7 +438,7 @@ int main(int argc, char** argv) {
   dds::ShutdownSignal shutdown;
   try {
     ServiceShell shell(name, ev4wd_ROLE_WHEEL, indices, o);
-    WheelShell unit(o, shell, wheels, timeout_periods);
+    WheelShell unit(o, shell, wheels, timeout_periods, one_writer);
     unit.set_stats_file(stats_file);
     std::uint32_t mask = 0;
     for (const auto& m : modes) {

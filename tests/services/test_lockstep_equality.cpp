@@ -55,8 +55,8 @@ void expect_same_summary(const nlohmann::json& sim, const nlohmann::json& up) {
   EXPECT_EQ(up["recorder"]["samples_lost"].get<int>(), 0);
 }
 
-void run_and_compare(const std::string& strategy, double duration_s, bool hosted) {
-  const std::string dir = temp_dir(strategy + (hosted ? "-hosted" : ""));
+void run_and_compare(const std::string& strategy, double duration_s, bool hosted, bool one_writer = false) {
+  const std::string dir = temp_dir(strategy + (hosted ? "-hosted" : "") + (one_writer ? "-one" : ""));
   const std::string d = std::to_string(duration_s);
   {
     ProcessGroup sim({bin("ev4wd-sim"), "--scenario", kScenario, "--strategy", strategy, "--duration", d,
@@ -72,6 +72,9 @@ void run_and_compare(const std::string& strategy, double duration_s, bool hosted
   if (hosted) {
     args.emplace_back("--hosted-wheels");
   }
+  if (one_writer) {
+    args.emplace_back("--one-writer");
+  }
   ProcessGroup up(args, dir + "/up.log");
   ASSERT_EQ(up.wait(std::chrono::seconds(170)), 0) << "see " << dir << "/up.log and " << dir << "/up/logs";
   expect_same_summary(read_json(dir + "/sim/summary.json"), read_json(dir + "/up/summary.json"));
@@ -82,6 +85,10 @@ TEST(DistributedLockstep, StaticQpReproducesTheSimulator) { run_and_compare("sta
 TEST(DistributedLockstep, MpcMotorReproducesTheSimulator) { run_and_compare("mpc-motor", 2.0, false); }
 
 TEST(DistributedLockstep, HostedWheelsReproduceTheSimulator) { run_and_compare("static-qp", 2.0, true); }
+
+TEST(DistributedLockstep, HostedWheelsWithOneWriterReproduceTheSimulator) {
+  run_and_compare("even", 2.0, true, true);
+}
 
 TEST(DistributedLockstep, UnknownStrategyIsRefusedBeforeAnythingStarts) {
   const std::string dir = temp_dir("unknown");

@@ -136,6 +136,8 @@ int main(int argc, char** argv) {
   o.domain_id = -1;
   std::string out_dir = "out";
   bool hosted = false;
+  bool one_writer = false;
+  bool no_recorder = false;
   std::string bin_dir;
   std::string dds_config;
   double timeout_s = 0.0;
@@ -154,6 +156,10 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber);
   app.add_flag("--hosted-wheels", hosted,
                "host the four wheels in one ev4wd-wheel process (one writer and identity per wheel; fast lockstep)");
+  app.add_flag("--one-writer", one_writer,
+               "with --hosted-wheels: one keyed WheelState writer for the four wheels (one packet per reader)");
+  app.add_flag("--no-recorder", no_recorder,
+               "benchmark only: run without the recorder (no summary.json; done when the plant is done)");
   app.add_option("--domain", o.domain_id, "DDS domain id (default: private, 100 + pid % 100)");
   app.add_option("--dds-config", dds_config,
                  "Cyclone XML (default: $CYCLONEDDS_URI, else deploy/cyclonedds/single-host-batch.xml in lockstep, "
@@ -185,6 +191,12 @@ int main(int argc, char** argv) {
     setenv("CYCLONEDDS_URI", ("file://" + f).c_str(), 1);
   }
   o.wheel_processes = hosted ? 1 : 4;
+  if (one_writer && !hosted) {
+    spdlog::error("--one-writer needs --hosted-wheels");
+    return 2;
+  }
+  o.wheel_writers = one_writer ? 1 : 4;
+  o.recorder = !no_recorder;
   const bool lock = lockstep(o);
 
   SimConfig cfg;
@@ -209,6 +221,8 @@ int main(int argc, char** argv) {
                                "--mode",               o.mode,        "--scenario",
                                o.scenario,             "--strategy",  o.strategy,
                                "--wheel-processes",    std::to_string(o.wheel_processes),
+                               "--wheel-writers",      std::to_string(o.wheel_writers),
+                               "--recorder",           o.recorder ? "true" : "false",
                                "--log-file",           logs + "/" + name + ".log",
                                "--log-level",          o.log_level};
     if (!o.vehicle.empty()) {
@@ -235,10 +249,12 @@ int main(int argc, char** argv) {
   };
   // Real-time phases within the 1 ms period: wheels publish at 0 and the allocator answers at once; the plant
   // integrates at 500 us with the torques of the step, motion follows the new vehicle state at 600 us.
-  add("ev4wd-recorder", "recorder",
-      {"--out", fs::absolute(out_dir).string(), "--trace-every", std::to_string(trace_every)});
-  if (no_trace) {
-    children.back().argv.push_back("--no-trace");
+  if (!no_recorder) {
+    add("ev4wd-recorder", "recorder",
+        {"--out", fs::absolute(out_dir).string(), "--trace-every", std::to_string(trace_every)});
+    if (no_trace) {
+      children.back().argv.push_back("--no-trace");
+    }
   }
   add("ev4wd-plant", "plant", lock ? std::vector<std::string>{} : std::vector<std::string>{"--phase-us", "500"});
   add("ev4wd-motion", "motion", lock ? std::vector<std::string>{} : std::vector<std::string>{"--phase-us", "600"});
@@ -246,6 +262,9 @@ int main(int argc, char** argv) {
   if (hosted) {
     add("ev4wd-wheel", "wheel-flfrrlrr",
         {"--wheel", "fl,fr,rl,rr", "--stats-file", logs + "/rt-wheel-flfrrlrr.json"});
+    if (one_writer) {
+      children.back().argv.push_back("--one-writer");
+    }
   } else {
     for (std::size_t w = 0; w < kWheels; ++w) {
       const std::string n(kWheelNames[w]);
@@ -283,6 +302,9 @@ int main(int argc, char** argv) {
     };
     std::vector<std::string> expected{"plant/0", "motion/0", "allocator/0", "wheel/0", "wheel/1", "wheel/2",
                                       "wheel/3", "tool/0"};
+    if (no_recorder) {
+      expected.pop_back();
+    }
     auto all_in = [&](ev4wd_ServiceState st) {
       for (const auto& k : expected) {
         auto it = status.find(k);
@@ -355,7 +377,7 @@ int main(int argc, char** argv) {
         run_writer.flush();
         stop_sent = true;
       }
-      const auto it = status.find("tool/0");
+      const auto it = status.find(no_recorder ? "plant/0" : "tool/0");
       if (it != status.end() && (it->second.state == ev4wd_SERVICE_DONE || it->second.state == ev4wd_SERVICE_FAULT)) {
         recorder_done = it->second.state == ev4wd_SERVICE_DONE;
         break;
@@ -412,7 +434,7 @@ int main(int argc, char** argv) {
         std::ifstream f(summary_path);
         f >> j;
       }
-      j["launcher"] = {{"processes", children.size()},   {"hosted_wheels", hosted},
+      j["launcher"] = {{"processes", children.size()},   {"hosted_wheels", hosted}, {"one_writer", one_writer},
                        {"domain", o.domain_id},          {"run_wall_s", run_wall_s},
                        {"total_wall_s", total_wall_s},   {"all_exited_cleanly", rc == 0}};
       if (!lock) {
@@ -459,6 +481,8 @@ int main(int argc, char** argv) {
       spdlog::error("{}: {}", summary_path, e.what());
       rc = 1;
     }
+  } else if (no_recorder) {
+    spdlog::info("run {:.2f} s wall ({} steps, no recorder), total {:.2f} s", run_wall_s, steps, total_wall_s);
   } else {
     spdlog::error("no summary.json was written");
     rc = 1;
