@@ -2,7 +2,7 @@
 """Runs ev4wd-sim and ev4wd-optref bound for scenarios x strategies and prints the "gap to the Ipopt bound %"
 table (docs/optref.md). Every number comes from the runs' summary.json and bound JSON files, kept in --out.
 
-    tools/optref/gap_table.py --build build --map vehicle-a.map --out /tmp/gap \
+    tools/optref/gap_table.py --build build --map vehicle-a.map --out out/optref/gap \
         --scenarios accel-lanechange-decel nedc --strategies even map-opt --d-axis zero loss-min
 
 The bound of a scenario is `ev4wd-optref bound --scenario S` (demand of a closed-loop `even` run, default

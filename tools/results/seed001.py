@@ -4,7 +4,7 @@
 then writes docs/results-seed001.md (tables like seed 001 Tables IV-VIII) and docs/img/seed001-*.png (gnuplot,
 plots like Figs. 8-14).
 
-    python3 tools/results/seed001.py [--build build] [--work /tmp/ev4wd-seed001]
+    python3 tools/results/seed001.py [--build build] [--work out/seed001-runs]
 
 Standard library only; needs build/bin/ev4wd-sim and gnuplot.
 """
@@ -23,7 +23,7 @@ TRACED = {"twuo", "mpca-slip"}
 LABEL = {"twuo": "TWUO (QP)", "mpca-slip": "MPCA, C/GMRES", "mpca-slip-ipopt": "MPCA, Ipopt (converged)",
          "even": "even split"}
 
-# Seed 001 (Guo et al. 2020), /work/shared/reference/paper-results.md.
+# Seed 001 (Guo et al. 2020) as published (Tables IV-VIII).
 PAPER_ENERGY = {  # (longitudinal, lateral, total) J
     "high": {"twuo": (1266.77, 6740.70, 8007.47), "mpca": (1141.36, 6679.01, 7820.37), "red": (9.9, 0.92, 2.34)},
     "low": {"twuo": (773.18, 5906.66, 6679.84), "mpca": (636.79, 5829.67, 6466.46), "red": (17.64, 1.30, 3.19)},
@@ -156,7 +156,7 @@ def pct(a, b):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--build", default=os.path.join(ROOT, "build"))
-    ap.add_argument("--work", default="/tmp/ev4wd-seed001-results")
+    ap.add_argument("--work", default=os.path.join(ROOT, "out", "seed001-runs"))
     args = ap.parse_args()
     sim = os.path.join(args.build, "bin", "ev4wd-sim")
     img = os.path.join(ROOT, "docs", "img")
