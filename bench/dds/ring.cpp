@@ -64,9 +64,12 @@ struct Options {
 
 const char* mode_name(Mode m) {
   switch (m) {
-    case Mode::kWaitset: return "waitset";
-    case Mode::kListener: return "listener";
-    case Mode::kPoll: return "poll";
+    case Mode::kWaitset:
+      return "waitset";
+    case Mode::kListener:
+      return "listener";
+    case Mode::kPoll:
+      return "poll";
   }
   return "?";
 }
@@ -96,12 +99,30 @@ Wiring wiring(const Options& o) {
     return w;
   }
   switch (o.node) {
-    case 0: w.in = "ev4wd_bench_s"; w.out = "ev4wd_bench_v"; w.fan_in = 4; break;
-    case 1: w.in = "ev4wd_bench_v"; w.out = "ev4wd_bench_d"; break;
-    case 2: w.in = "ev4wd_bench_d"; w.out = "ev4wd_bench_c"; break;
-    case 3: case 4: case 5: case 6:
-      w.in = "ev4wd_bench_c"; w.out = "ev4wd_bench_s"; w.key = static_cast<unsigned short>(o.node - 3); break;
-    default: w.in = "ev4wd_bench_s"; break;  // observer (spy / logger)
+    case 0:
+      w.in = "ev4wd_bench_s";
+      w.out = "ev4wd_bench_v";
+      w.fan_in = 4;
+      break;
+    case 1:
+      w.in = "ev4wd_bench_v";
+      w.out = "ev4wd_bench_d";
+      break;
+    case 2:
+      w.in = "ev4wd_bench_d";
+      w.out = "ev4wd_bench_c";
+      break;
+    case 3:
+    case 4:
+    case 5:
+    case 6:
+      w.in = "ev4wd_bench_c";
+      w.out = "ev4wd_bench_s";
+      w.key = static_cast<unsigned short>(o.node - 3);
+      break;
+    default:
+      w.in = "ev4wd_bench_s";
+      break;  // observer (spy / logger)
   }
   return w;
 }
@@ -157,8 +178,7 @@ class Node {
   void on_sample(const Sample& s) {
     last_rx_ns_.store(now_ns(), std::memory_order_relaxed);
     if (o_.node != 0) {
-      const bool is_wheel =
-          o_.topology == Topology::kVehicle && !o_.shared_wheels && o_.node >= 3 && o_.node <= 6;
+      const bool is_wheel = o_.topology == Topology::kVehicle && !o_.shared_wheels && o_.node >= 3 && o_.node <= 6;
       if (is_wheel && o_.keyed_commands && s.mode != ev4wd_MODE_SAFE && s.wheel != w_.key) {
         return;  // another wheel's command: received, deserialised and dropped (the cost of keyed commands)
       }
@@ -465,10 +485,20 @@ int main(int argc, char** argv) {
     }
     std::vector<Child> children;
     for (int i = 1; i < o.nodes; ++i) {
-      std::vector<std::string> args{argv[0],     "--node",   std::to_string(i),       "--mode",
-                                    mode_name(o.mode), "--nodes", std::to_string(o.nodes), "--depth",
-                                    std::to_string(o.depth), "--domain", std::to_string(o.domain),
-                                    "--timeout", std::to_string(o.timeout_s), "--topology",
+      std::vector<std::string> args{argv[0],
+                                    "--node",
+                                    std::to_string(i),
+                                    "--mode",
+                                    mode_name(o.mode),
+                                    "--nodes",
+                                    std::to_string(o.nodes),
+                                    "--depth",
+                                    std::to_string(o.depth),
+                                    "--domain",
+                                    std::to_string(o.domain),
+                                    "--timeout",
+                                    std::to_string(o.timeout_s),
+                                    "--topology",
                                     o.topology == Topology::kVehicle ? "vehicle" : "ring"};
       if (o.best_effort) {
         args.emplace_back("--best-effort");
@@ -504,12 +534,11 @@ int main(int argc, char** argv) {
         "p99_us=%.1f p999_us=%.1f max_us=%.1f mean_us=%.1f wall_per_step_us=%.1f per_hop_median_us=%.1f "
         "retries=%llu reliability=%s commands=%s status=%s\n",
         o.label.empty() ? "-" : o.label.c_str(), o.topology == Topology::kVehicle ? "vehicle" : "ring",
-        mode_name(o.mode), o.depth, o.nodes, hops, static_cast<unsigned long long>(o.steps),
-        percentile_us(m, 0.5), percentile_us(m, 0.9), percentile_us(m, 0.99), percentile_us(m, 0.999),
-        m.empty() ? 0.0 : static_cast<double>(m.back()) / 1000.0, mean, wall_per_step_us,
-        percentile_us(m, 0.5) / hops, static_cast<unsigned long long>(node.retries_measured()),
-        o.best_effort ? "best-effort" : "reliable", o.keyed_commands ? "keyed" : "broadcast",
-        rc == 0 && children_ok ? "ok" : "incomplete");
+        mode_name(o.mode), o.depth, o.nodes, hops, static_cast<unsigned long long>(o.steps), percentile_us(m, 0.5),
+        percentile_us(m, 0.9), percentile_us(m, 0.99), percentile_us(m, 0.999),
+        m.empty() ? 0.0 : static_cast<double>(m.back()) / 1000.0, mean, wall_per_step_us, percentile_us(m, 0.5) / hops,
+        static_cast<unsigned long long>(node.retries_measured()), o.best_effort ? "best-effort" : "reliable",
+        o.keyed_commands ? "keyed" : "broadcast", rc == 0 && children_ok ? "ok" : "incomplete");
     return rc == 0 && children_ok ? 0 : 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "ev4wd_dds_ring: %s\n", e.what());

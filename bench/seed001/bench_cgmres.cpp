@@ -80,7 +80,7 @@ void BM_MpcaCgmresUpdate(benchmark::State& state) {
     for (std::size_t i = 0; i < kWheels; ++i) data.torque_prev_nm[i] = tq[static_cast<int>(i)];
     x += solver.problem().f(t, x, solver.input()) * 0.01;
     t += 0.01;
-    if (++k > 1000) {   // restart the episode now and then so the state stays realistic
+    if (++k > 1000) {  // restart the episode now and then so the state stays realistic
       k = 0;
       t = 0.0;
       x = MpcaSlipProblem::X(0.008, 0.006, 0.010, 0.009);

@@ -115,9 +115,15 @@ void run_mpc(benchmark::State& state, bool warm, bool check_data = true) {
   state.counters["m"] = static_cast<double>(m);
 }
 
-void BM_MpcWarm(benchmark::State& state) { run_mpc(state, true); }
-void BM_MpcCold(benchmark::State& state) { run_mpc(state, false); }
-void BM_MpcWarmNoDataCheck(benchmark::State& state) { run_mpc(state, true, false); }
+void BM_MpcWarm(benchmark::State& state) {
+  run_mpc(state, true);
+}
+void BM_MpcCold(benchmark::State& state) {
+  run_mpc(state, false);
+}
+void BM_MpcWarmNoDataCheck(benchmark::State& state) {
+  run_mpc(state, true, false);
+}
 
 // Random dense QPs (random_qp.hpp): cold, and warm from the solution of a neighbour (cost perturbed).
 void run_random(benchmark::State& state, bool warm) {
@@ -173,16 +179,15 @@ void run_random(benchmark::State& state, bool warm) {
   report(state, ours_s, ours_cpu_s, ipopt_s, iterations, max_obj_diff);
 }
 
-void BM_RandomCold(benchmark::State& state) { run_random(state, false); }
-void BM_RandomWarm(benchmark::State& state) { run_random(state, true); }
+void BM_RandomCold(benchmark::State& state) {
+  run_random(state, false);
+}
+void BM_RandomWarm(benchmark::State& state) {
+  run_random(state, true);
+}
 
 BENCHMARK(BM_MpcWarm)->Arg(4)->Arg(8)->Iterations(kMpcSteps)->UseManualTime()->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_MpcWarmNoDataCheck)
-    ->Arg(4)
-    ->Arg(8)
-    ->Iterations(kMpcSteps)
-    ->UseManualTime()
-    ->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_MpcWarmNoDataCheck)->Arg(4)->Arg(8)->Iterations(kMpcSteps)->UseManualTime()->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_MpcCold)->Arg(4)->Arg(8)->Iterations(kMpcSteps)->UseManualTime()->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_RandomCold)
     ->Args({48, 100})

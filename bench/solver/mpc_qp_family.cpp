@@ -8,10 +8,10 @@ namespace ev4wd::qp::bench {
 namespace {
 
 constexpr double kTs_s = 1e-3;
-constexpr double kDecay_1_s = 50.0;          // R / L of the current loop
-constexpr double kInputGain = 500.0;         // per-unit current per per-unit voltage per second
-constexpr double kCurrentMax = 1.0;          // per-unit current polygon radius
-constexpr double kVoltageMax = 1.0;          // per-unit voltage box
+constexpr double kDecay_1_s = 50.0;   // R / L of the current loop
+constexpr double kInputGain = 500.0;  // per-unit current per per-unit voltage per second
+constexpr double kCurrentMax = 1.0;   // per-unit current polygon radius
+constexpr double kVoltageMax = 1.0;   // per-unit voltage box
 constexpr double kInputWeight = 1e-3;
 constexpr double kInputRateWeight = 1e-2;
 constexpr double kPi = 3.14159265358979323846;

@@ -39,13 +39,13 @@ class MpcQpFamily {
   int facets_;
   std::mt19937_64 rng_;
   long t_ = 0;
-  Eigen::VectorXd x0_;        // current states (per unit)
-  Eigen::VectorXd u_prev_;    // last applied input
-  Eigen::VectorXd ref_;       // current references per state
-  Eigen::MatrixXd a_;         // discrete dynamics (block diagonal)
+  Eigen::VectorXd x0_;      // current states (per unit)
+  Eigen::VectorXd u_prev_;  // last applied input
+  Eigen::VectorXd ref_;     // current references per state
+  Eigen::MatrixXd a_;       // discrete dynamics (block diagonal)
   Eigen::MatrixXd b_;
-  Eigen::MatrixXd phi_;       // stacked A^k
-  Eigen::MatrixXd gamma_;     // stacked convolution
+  Eigen::MatrixXd phi_;    // stacked A^k
+  Eigen::MatrixXd gamma_;  // stacked convolution
   Problem problem_;
 };
 

@@ -70,11 +70,13 @@ VoltageCommand FocController::step(FocState& state, double torque_nm, double i_d
   const double rf = circuit_.iron_resistance_ohm(w);
   const double r = circuit_.circuit_resistance_ohm();
   // Magnetising currents from the stator currents and the last voltage: i_x = i_xt + (u_x - R i_xt) / (Rf + R).
-  const Eigen::Vector2d x((i_d_meas_a * (rf + r) - state.u_d_prev_v) / rf, (i_q_meas_a * (rf + r) - state.u_q_prev_v) / rf);
+  const Eigen::Vector2d x((i_d_meas_a * (rf + r) - state.u_d_prev_v) / rf,
+                          (i_q_meas_a * (rf + r) - state.u_q_prev_v) / rf);
   const Eigen::Vector2d e(ref.i_dt_a - x(0), ref.i_qt_a - x(1));
   const double band = params_.integrate_band_fraction * circuit_.motor().i_max_a;
   const bool in_band = std::abs(e(0)) < band && std::abs(e(1)) < band;
-  const Eigen::Vector2d target = x + params_.approach_fraction * e + Eigen::Vector2d(state.integral_d_a, state.integral_q_a);
+  const Eigen::Vector2d target =
+      x + params_.approach_fraction * e + Eigen::Vector2d(state.integral_d_a, state.integral_q_a);
   // Exact ZOH model of the drive at this speed: x+ = A x + B u + c.
   Eigen::Matrix2d f;
   Eigen::Matrix2d g;

@@ -19,25 +19,25 @@ enum class DAxisPolicy {
 
 struct FocParams {
   double ts_s = 1e-3;
-  double approach_fraction = 0.5;  ///< share of the current error removed per period (closed-loop pole 1 - it)
-  double ki_fraction = 0.05;       ///< integrator: this share of the error accumulated per period (in the band)
+  double approach_fraction = 0.5;         ///< share of the current error removed per period (closed-loop pole 1 - it)
+  double ki_fraction = 0.05;              ///< integrator: this share of the error accumulated per period (in the band)
   double integrate_band_fraction = 0.03;  ///< integrate only while |error| < fraction * i_max
   DAxisPolicy d_axis = DAxisPolicy::kZero;
 };
 
 struct FocState {
-  double integral_d_a = 0.0;   ///< integral correction of the current target
+  double integral_d_a = 0.0;  ///< integral correction of the current target
   double integral_q_a = 0.0;
-  double u_d_prev_v = 0.0;     ///< voltage applied over the last period (for the current reconstruction)
+  double u_d_prev_v = 0.0;  ///< voltage applied over the last period (for the current reconstruction)
   double u_q_prev_v = 0.0;
 };
 
 /// Current references for a torque, with the steady-state voltages that hold them.
 struct CurrentReference {
-  double torque_nm = 0.0;       ///< after clamping to the drive's limits at this speed
+  double torque_nm = 0.0;  ///< after clamping to the drive's limits at this speed
   double i_dt_a = 0.0;
   double i_qt_a = 0.0;
-  double i_d_a = 0.0;           ///< stator current references
+  double i_d_a = 0.0;  ///< stator current references
   double i_q_a = 0.0;
   double u_d_ff_v = 0.0;
   double u_q_ff_v = 0.0;

@@ -32,23 +32,23 @@ inline constexpr std::uint32_t kCommandStale = 1U << 5;     ///< no fresh comman
 
 struct WheelUnitParams {
   FocParams foc;
-  double safe_ramp_rate_nm_s = 2000.0;   ///< torque slope of the safe-state ramp
+  double safe_ramp_rate_nm_s = 2000.0;  ///< torque slope of the safe-state ramp
 };
 
 struct WheelUnitState {
   PmsmState motor;
   FocState foc;
-  double i_d_meas_a = 0.0;       ///< stator currents sampled at the start of the step
+  double i_d_meas_a = 0.0;  ///< stator currents sampled at the start of the step
   double i_q_meas_a = 0.0;
-  double torque_mean_nm = 0.0;   ///< mean torque of the last step
-  double safe_torque_nm = 0.0;   ///< present value of the safe-state ramp
+  double torque_mean_nm = 0.0;  ///< mean torque of the last step
+  double safe_torque_nm = 0.0;  ///< present value of the safe-state ramp
   std::uint64_t rejected_commands = 0;
 };
 
 struct WheelStepOutput {
   PmsmStepResult motor;
   VoltageCommand applied;
-  TorqueLimits limits;           ///< at the speed of this step
+  TorqueLimits limits;  ///< at the speed of this step
   std::uint32_t health = 0;
 };
 

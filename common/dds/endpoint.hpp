@@ -19,9 +19,9 @@ class Topic : public Entity {
   Topic() noexcept = default;
   /// `name` defaults to the type's topic name; benchmarks and tests use other names on the same type.
   explicit Topic(const Participant& participant, const QosSpec& spec, const char* name = TopicTraits<T>::kName)
-      : Entity(adopt(dds_create_topic(participant.handle(), TopicTraits<T>::descriptor(), name, Qos(spec).get(),
-                                      nullptr),
-                     "dds_create_topic")),
+      : Entity(
+            adopt(dds_create_topic(participant.handle(), TopicTraits<T>::descriptor(), name, Qos(spec).get(), nullptr),
+                  "dds_create_topic")),
         spec_(spec) {}
   explicit Topic(const Participant& participant, Clock clock)
       : Topic(participant, qos_spec(TopicTraits<T>::kKind, clock)) {}

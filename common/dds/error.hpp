@@ -24,7 +24,9 @@ class DdsError : public std::runtime_error {
 std::string error_message(std::string_view what, dds_return_t rc);
 
 /// Cyclone's static name of a return code (no allocation; safe in the control path).
-inline const char* retcode_name(dds_return_t rc) noexcept { return dds_strretcode(rc); }
+inline const char* retcode_name(dds_return_t rc) noexcept {
+  return dds_strretcode(rc);
+}
 
 /// Setup helper: returns `rc_or_handle` if it is >= 0, throws DdsError otherwise.
 inline dds_return_t check(dds_return_t rc_or_handle, std::string_view what) {

@@ -14,14 +14,22 @@ namespace ev4wd::dds {
 enum class Clock { kLockstep, kRealtime };
 
 /// The topics of idl/ev4wd.idl (plus the benchmark's ring topic, which mirrors WheelCommand's QoS).
-enum class TopicKind { kWheelCommand, kWheelState, kVehicleState, kMotionDemand, kAllocatorStatus, kRunControl,
-                       kServiceStatus, kPlantStep };
+enum class TopicKind {
+  kWheelCommand,
+  kWheelState,
+  kVehicleState,
+  kMotionDemand,
+  kAllocatorStatus,
+  kRunControl,
+  kServiceStatus,
+  kPlantStep
+};
 
 /// Plain data: what we set on topic, writer and reader alike (request == offer, so they always match).
 struct QosSpec {
   bool reliable = true;
-  int32_t history_depth = 1;           // KEEP_LAST depth; <= 0 means KEEP_ALL
-  bool transient_local = false;        // else VOLATILE
+  int32_t history_depth = 1;     // KEEP_LAST depth; <= 0 means KEEP_ALL
+  bool transient_local = false;  // else VOLATILE
   dds_duration_t deadline_ns = DDS_INFINITY;
   dds_duration_t liveliness_lease_ns = DDS_INFINITY;  // AUTOMATIC liveliness with this lease
   dds_duration_t max_blocking_ns = DDS_MSECS(100);    // reliable write blocks at most this long when full

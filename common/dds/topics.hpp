@@ -19,12 +19,12 @@ namespace ev4wd::dds {
 template <typename T>
 struct TopicTraits;
 
-#define EV4WD_DDS_TOPIC(type, topic_name, kind_value)                                       \
-  template <>                                                                                \
-  struct TopicTraits<ev4wd_##type> {                                                         \
+#define EV4WD_DDS_TOPIC(type, topic_name, kind_value)                                           \
+  template <>                                                                                   \
+  struct TopicTraits<ev4wd_##type> {                                                            \
     static const dds_topic_descriptor_t* descriptor() noexcept { return &ev4wd_##type##_desc; } \
-    static constexpr const char* kName = topic_name;                                         \
-    static constexpr TopicKind kKind = kind_value;                                           \
+    static constexpr const char* kName = topic_name;                                            \
+    static constexpr TopicKind kKind = kind_value;                                              \
   }
 
 EV4WD_DDS_TOPIC(WheelCommand, "ev4wd_WheelCommand", TopicKind::kWheelCommand);
@@ -42,8 +42,8 @@ EV4WD_DDS_TOPIC(PlantStep, "ev4wd_PlantStep", TopicKind::kPlantStep);
 /// allocates (the types are @final structs without strings or sequences).
 template <typename T>
 concept TopicType = std::is_trivially_copyable_v<T> && requires {
-  { TopicTraits<T>::descriptor() };
-  { TopicTraits<T>::kName };
+  {TopicTraits<T>::descriptor()};
+  {TopicTraits<T>::kName};
 };
 
 }  // namespace ev4wd::dds

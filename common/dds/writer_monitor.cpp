@@ -41,7 +41,9 @@ WriterMonitor::WriterMonitor(const Entity& reader, dds_on_data_available_fn on_d
   }
 }
 
-WriterMonitor::~WriterMonitor() { static_cast<void>(dds_set_listener(reader_, nullptr)); }
+WriterMonitor::~WriterMonitor() {
+  static_cast<void>(dds_set_listener(reader_, nullptr));
+}
 
 WriterInfo* WriterMonitor::find_or_add(dds_instance_handle_t handle) noexcept {
   for (std::size_t i = 0; i < count_; ++i) {
@@ -103,8 +105,7 @@ void WriterMonitor::on_liveliness_changed(dds_entity_t reader, dds_liveliness_ch
   self->generation_.fetch_add(1, std::memory_order_release);
 }
 
-void WriterMonitor::on_subscription_matched(dds_entity_t reader, dds_subscription_matched_status_t status,
-                                            void* arg) {
+void WriterMonitor::on_subscription_matched(dds_entity_t reader, dds_subscription_matched_status_t status, void* arg) {
   auto* self = static_cast<WriterMonitor*>(arg);
   std::lock_guard lock(self->mutex_);
   WriterInfo* w = self->find_or_add(status.last_publication_handle);
@@ -152,9 +153,9 @@ uint32_t WriterMonitor::alive_mask(std::span<const std::string_view> identities)
 
 std::size_t WriterMonitor::alive_count() const noexcept {
   std::lock_guard lock(mutex_);
-  return static_cast<std::size_t>(
-      std::count_if(writers_.begin(), writers_.begin() + static_cast<std::ptrdiff_t>(count_),
-                    [](const WriterInfo& w) { return w.alive; }));
+  return static_cast<std::size_t>(std::count_if(writers_.begin(),
+                                                writers_.begin() + static_cast<std::ptrdiff_t>(count_),
+                                                [](const WriterInfo& w) { return w.alive; }));
 }
 
 std::size_t WriterMonitor::snapshot(std::span<WriterInfo> out) const noexcept {

@@ -25,8 +25,8 @@ struct WriterInfo {
   dds_instance_handle_t publication_handle = 0;
   std::array<char, kIdentityCapacity> identity{};  // USER_DATA of the writer, NUL-terminated, truncated
   bool matched = false;
-  bool alive = false;                             // matched and its liveliness lease not expired
-  int64_t changed_ns = 0;                         // dds_time() of the last change
+  bool alive = false;      // matched and its liveliness lease not expired
+  int64_t changed_ns = 0;  // dds_time() of the last change
 
   [[nodiscard]] std::string_view identity_view() const noexcept { return {identity.data()}; }
 };

@@ -7,7 +7,9 @@
 
 namespace ev4wd {
 
-double InverterParams::u_max_v() const { return vdc_v / std::sqrt(3.0); }
+double InverterParams::u_max_v() const {
+  return vdc_v / std::sqrt(3.0);
+}
 
 PmsmCircuit::PmsmCircuit(const MotorParams& motor, const InverterParams& inverter)
     : motor_(motor), inverter_(inverter) {}
@@ -38,8 +40,7 @@ double PmsmCircuit::magnetic_energy_j(const PmsmState& x) const {
   return 0.75 * (motor_.ld_h * x.i_dt_a * x.i_dt_a + motor_.lq_h * x.i_qt_a * x.i_qt_a);
 }
 
-PmsmOperatingPoint PmsmCircuit::evaluate(const PmsmState& x, double u_d_v, double u_q_v,
-                                         double omega_m_rad_s) const {
+PmsmOperatingPoint PmsmCircuit::evaluate(const PmsmState& x, double u_d_v, double u_q_v, double omega_m_rad_s) const {
   const double w = motor_.pole_pairs * omega_m_rad_s;
   const double rf = iron_resistance_ohm(w);
   const double r = circuit_resistance_ohm();

@@ -12,20 +12,20 @@ namespace ev4wd {
 
 struct MotorParams {
   int pole_pairs = 8;
-  double psi_f_wb = 0.12;       ///< permanent-magnet flux linkage
-  double rs_ohm = 0.12;         ///< stator resistance per phase
-  double ld_h = 1.0e-3;         ///< d-axis inductance
-  double lq_h = 1.0e-3;         ///< q-axis inductance
-  double ke_s = 0.008;          ///< eddy-current term of 1/Rf (seed 000 eq. 18), siemens
-  double kh_s_rad_s = 4.5;      ///< hysteresis term of 1/Rf = Ke + Kh / w_e, siemens * electrical rad/s
+  double psi_f_wb = 0.12;                  ///< permanent-magnet flux linkage
+  double rs_ohm = 0.12;                    ///< stator resistance per phase
+  double ld_h = 1.0e-3;                    ///< d-axis inductance
+  double lq_h = 1.0e-3;                    ///< q-axis inductance
+  double ke_s = 0.008;                     ///< eddy-current term of 1/Rf (seed 000 eq. 18), siemens
+  double kh_s_rad_s = 4.5;                 ///< hysteresis term of 1/Rf = Ke + Kh / w_e, siemens * electrical rad/s
   double iron_omega_e_floor_rad_s = 50.0;  ///< below this |w_e|, Rf is held at its value here (safe at standstill)
-  double i_max_a = 70.0;        ///< peak phase-current amplitude (inverter and motor rating)
-  double power_max_w = 0.0;     ///< mechanical power limit, 0 = none
+  double i_max_a = 70.0;                   ///< peak phase-current amplitude (inverter and motor rating)
+  double power_max_w = 0.0;                ///< mechanical power limit, 0 = none
 };
 
 struct InverterParams {
-  double vdc_v = 300.0;         ///< DC bus voltage
-  double series_r_ohm = 0.0;    ///< power resistor in series with each phase (seed 000's low-efficiency rear pair)
+  double vdc_v = 300.0;       ///< DC bus voltage
+  double series_r_ohm = 0.0;  ///< power resistor in series with each phase (seed 000's low-efficiency rear pair)
   /// Linear-modulation limit: the voltage circle radius Vdc / sqrt(3) (models.md, inverter).
   [[nodiscard]] double u_max_v() const;
 };
@@ -43,34 +43,34 @@ struct PmsmState {
 
 /// Everything the circuit says at one instant for given terminal voltages and speed.
 struct PmsmOperatingPoint {
-  double i_d_a = 0.0;           ///< stator current = magnetising + iron-loss current
+  double i_d_a = 0.0;  ///< stator current = magnetising + iron-loss current
   double i_q_a = 0.0;
-  double v_dm_v = 0.0;          ///< magnetising-branch voltages
+  double v_dm_v = 0.0;  ///< magnetising-branch voltages
   double v_qm_v = 0.0;
-  double u_d_v = 0.0;           ///< terminal voltages at the inverter output
+  double u_d_v = 0.0;  ///< terminal voltages at the inverter output
   double u_q_v = 0.0;
-  double di_dt_dt = 0.0;        ///< d/dt of the state
+  double di_dt_dt = 0.0;  ///< d/dt of the state
   double di_qt_dt = 0.0;
   double torque_nm = 0.0;
-  double p_in_w = 0.0;          ///< 1.5 (u_d i_d + u_q i_q)
-  double p_copper_w = 0.0;      ///< 1.5 Rs |i|^2
-  double p_series_w = 0.0;      ///< 1.5 R_series |i|^2
-  double p_iron_w = 0.0;        ///< 1.5 |v_m|^2 / Rf
-  double p_mech_w = 0.0;        ///< T w_m
-  double p_magnetic_w = 0.0;    ///< d/dt 0.75 (Ld i_dt^2 + Lq i_qt^2)
+  double p_in_w = 0.0;        ///< 1.5 (u_d i_d + u_q i_q)
+  double p_copper_w = 0.0;    ///< 1.5 Rs |i|^2
+  double p_series_w = 0.0;    ///< 1.5 R_series |i|^2
+  double p_iron_w = 0.0;      ///< 1.5 |v_m|^2 / Rf
+  double p_mech_w = 0.0;      ///< T w_m
+  double p_magnetic_w = 0.0;  ///< d/dt 0.75 (Ld i_dt^2 + Lq i_qt^2)
 };
 
 /// Result of one zero-order-hold step: end state plus energies integrated over the step (Simpson's rule on the
 /// exact trajectory at 0, Ts/2, Ts).
 struct PmsmStepResult {
   PmsmState end;
-  PmsmOperatingPoint at_end;    ///< with the step's voltages; currents are those at the end of the step
+  PmsmOperatingPoint at_end;  ///< with the step's voltages; currents are those at the end of the step
   double torque_mean_nm = 0.0;
   double e_in_j = 0.0;
   double e_copper_j = 0.0;
   double e_series_j = 0.0;
   double e_iron_j = 0.0;
-  double e_mech_j = 0.0;        ///< torque times the (frozen) speed of the step
+  double e_mech_j = 0.0;  ///< torque times the (frozen) speed of the step
   double e_magnetic_change_j = 0.0;
 };
 
@@ -101,8 +101,7 @@ class PmsmCircuit {
   [[nodiscard]] double torque_nm(const PmsmState& x) const;
 
   /// The circuit at one instant.
-  [[nodiscard]] PmsmOperatingPoint evaluate(const PmsmState& x, double u_d_v, double u_q_v,
-                                            double omega_m_rad_s) const;
+  [[nodiscard]] PmsmOperatingPoint evaluate(const PmsmState& x, double u_d_v, double u_q_v, double omega_m_rad_s) const;
 
   /// Exact ZOH step over ts with constant voltages and speed (models.md: linear for fixed w_e).
   [[nodiscard]] PmsmStepResult step(const PmsmState& x, double u_d_v, double u_q_v, double omega_m_rad_s,

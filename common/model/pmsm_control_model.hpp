@@ -16,7 +16,7 @@ struct PmsmDiscreteModel {
   Eigen::Matrix2d b;
   Eigen::Vector2d c;
   Eigen::RowVector2d torque_row;  ///< dT/d(i_d, i_q)
-  double torque_offset_nm = 0.0;   ///< the iron-loss drag torque term of eq. 12
+  double torque_offset_nm = 0.0;  ///< the iron-loss drag torque term of eq. 12
 };
 
 class PmsmControlModel {
@@ -33,13 +33,15 @@ class PmsmControlModel {
   [[nodiscard]] double torque_nm(double i_d_a, double i_q_a, double omega_e_rad_s) const;
 
   [[nodiscard]] double resistance_ohm() const { return rs_ohm_; }
-  [[nodiscard]] double iron_resistance_ohm(double omega_e_rad_s) const { return circuit_.iron_resistance_ohm(omega_e_rad_s); }
+  [[nodiscard]] double iron_resistance_ohm(double omega_e_rad_s) const {
+    return circuit_.iron_resistance_ohm(omega_e_rad_s);
+  }
   [[nodiscard]] const MotorParams& motor() const { return circuit_.motor(); }
 
  private:
   PmsmCircuit circuit_;  // for Rf(w_e) only: one definition of eq. 18
   double ls_h_;
-  double rs_ohm_;        // stator + series resistance: the model knows about the rear power resistors
+  double rs_ohm_;  // stator + series resistance: the model knows about the rear power resistors
 };
 
 }  // namespace ev4wd

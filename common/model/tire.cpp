@@ -72,8 +72,7 @@ TireForces MagicFormulaTire::forces(double kappa, double alpha_rad, double fz_n,
   const double s = -kappa;
   // Fx reduced by side slip.
   const double bxa = p_.r_bx1 * std::cos(std::atan(p_.r_bx2 * s));
-  const double gx = weight(bxa, p_.r_cx1, p_.r_ex1, alpha_rad + p_.r_hx1) /
-                    weight(bxa, p_.r_cx1, p_.r_ex1, p_.r_hx1);
+  const double gx = weight(bxa, p_.r_cx1, p_.r_ex1, alpha_rad + p_.r_hx1) / weight(bxa, p_.r_cx1, p_.r_ex1, p_.r_hx1);
   // Fy reduced by longitudinal slip, plus the slip-induced side force S_vyk.
   const double byk = p_.r_by1 * std::cos(std::atan(p_.r_by2 * (alpha_rad - p_.r_by3)));
   const double gy = weight(byk, p_.r_cy1, p_.r_ey1, s + p_.r_hy1) / weight(byk, p_.r_cy1, p_.r_ey1, p_.r_hy1);

@@ -4,8 +4,8 @@
 // alpha = atan(v_y / |v_x|) of the wheel centre in the wheel frame, forces in the wheel frame, Fy opposing alpha.
 // The parameter set was fitted in CommonRoad's conventions (s = -kappa, p_ky1 < 0): converted where used below.
 // One deliberate change: the longitudinal curve passes through zero force at zero slip (the data set's small
-// shifts p_hx1, p_vx1 are not applied: they would make a parked car creep and let a tire return energy). With camber 0 the lateral
-// shifts vanish anyway.
+// shifts p_hx1, p_vx1 are not applied: they would make a parked car creep and let a tire return energy). With camber 0
+// the lateral shifts vanish anyway.
 #pragma once
 
 namespace ev4wd {
@@ -43,8 +43,8 @@ struct TireParams {
 };
 
 struct TireForces {
-  double fx_n = 0.0;   ///< longitudinal, wheel frame
-  double fy_n = 0.0;   ///< lateral, wheel frame
+  double fx_n = 0.0;  ///< longitudinal, wheel frame
+  double fy_n = 0.0;  ///< lateral, wheel frame
 };
 
 class MagicFormulaTire {

@@ -17,11 +17,11 @@ struct VehicleState {
   double x_m = 0.0;
   double y_m = 0.0;
   double yaw_rad = 0.0;
-  double vx_m_s = 0.0;           ///< body frame
+  double vx_m_s = 0.0;  ///< body frame
   double vy_m_s = 0.0;
   double yaw_rate_rad_s = 0.0;
   PerWheel<double> omega_rad_s{};
-  double ax_m_s2 = 0.0;          ///< body-frame accelerations, filtered (drive the load transfer)
+  double ax_m_s2 = 0.0;  ///< body-frame accelerations, filtered (drive the load transfer)
   double ay_m_s2 = 0.0;
 };
 
@@ -44,9 +44,9 @@ struct WheelContact {
 
 struct VehicleStepResult {
   VehicleState next;
-  WheelContact contact;          ///< at the start of the step (forces as applied)
-  double e_drive_j = 0.0;        ///< work of the drive torques on the wheels
-  double e_slip_long_j = 0.0;    ///< tire slip losses (seed 001 eqs. 44-45)
+  WheelContact contact;        ///< at the start of the step (forces as applied)
+  double e_drive_j = 0.0;      ///< work of the drive torques on the wheels
+  double e_slip_long_j = 0.0;  ///< tire slip losses (seed 001 eqs. 44-45)
   double e_slip_lat_j = 0.0;
   double e_drag_j = 0.0;
   double e_rolling_j = 0.0;

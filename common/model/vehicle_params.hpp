@@ -14,17 +14,17 @@ struct VehicleParams {
   std::string name = "vehicle-a";
   double mass_kg = 1110.0;
   double iz_kg_m2 = 1343.1;
-  double lf_m = 1.04;                   ///< CoG to front axle
-  double lr_m = 1.56;                   ///< CoG to rear axle
+  double lf_m = 1.04;  ///< CoG to front axle
+  double lr_m = 1.56;  ///< CoG to rear axle
   double track_m = 1.48;
   double cg_height_m = 0.54;
-  double wheel_radius_m = 0.298;        ///< effective rolling radius
-  double wheel_inertia_kg_m2 = 1.0;     ///< wheel + rotor, per wheel
+  double wheel_radius_m = 0.298;     ///< effective rolling radius
+  double wheel_inertia_kg_m2 = 1.0;  ///< wheel + rotor, per wheel
   double drag_coefficient = 0.31;
   double frontal_area_m2 = 2.1;
   double air_density_kg_m3 = 1.2;
   double rolling_coefficient = 0.010;
-  double steering_ratio = 16.0;         ///< steering-wheel angle / road-wheel angle
+  double steering_ratio = 16.0;                 ///< steering-wheel angle / road-wheel angle
   double load_transfer_time_constant_s = 0.01;  ///< lag of the quasi-static load transfer (suspension)
   double low_speed_slip_floor_m_s = 0.5;        ///< slip denominators never fall below this (standstill)
   TireParams tire;

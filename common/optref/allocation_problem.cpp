@@ -24,7 +24,9 @@ MotorSteadyState MotorSteadyState::at(const PmsmCircuit& circuit, double omega_m
   return m;
 }
 
-double MotorSteadyState::power_w(const Vec2& x) const { return 1.5 * voltage(x).dot(current(x)); }
+double MotorSteadyState::power_w(const Vec2& x) const {
+  return 1.5 * voltage(x).dot(current(x));
+}
 
 MotorSteadyState::Vec2 MotorSteadyState::power_gradient(const Vec2& x) const {
   return 1.5 * (a_u.transpose() * current(x) + a_i.transpose() * voltage(x));
@@ -34,7 +36,9 @@ MotorSteadyState::Mat2 MotorSteadyState::power_hessian() const {
   return 1.5 * (a_u.transpose() * a_i + a_i.transpose() * a_u);
 }
 
-double MotorSteadyState::torque_nm(const Vec2& x) const { return (kt_nm_a + kr_nm_a2 * x(0)) * x(1); }
+double MotorSteadyState::torque_nm(const Vec2& x) const {
+  return (kt_nm_a + kr_nm_a2 * x(0)) * x(1);
+}
 
 MotorSteadyState::Vec2 MotorSteadyState::torque_gradient(const Vec2& x) const {
   return Vec2(kr_nm_a2 * x(1), kt_nm_a + kr_nm_a2 * x(0));

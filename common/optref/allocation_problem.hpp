@@ -24,9 +24,9 @@ struct VehicleSetup {
   std::array<DriveParams, kWheels> drives{};  ///< motor + inverter (incl. series resistance) per wheel
   double wheel_radius_m = 0.298;
   double track_m = 1.48;
-  std::array<double, kWheels> fz_n{};         ///< vertical load per wheel (friction limit only)
-  double mu = 1.0;                             ///< road adhesion (friction limit only)
-  bool friction_limit = true;                  ///< add |T_j / R| <= mu Fz_j
+  std::array<double, kWheels> fz_n{};  ///< vertical load per wheel (friction limit only)
+  double mu = 1.0;                     ///< road adhesion (friction limit only)
+  bool friction_limit = true;          ///< add |T_j / R| <= mu Fz_j
 };
 
 /// The operating point: vehicle speed and the two demands of seed 000's upper controller.
@@ -51,8 +51,8 @@ struct MotorSteadyState {
   Vec2 b_i = Vec2::Zero();
   Mat2 a_u = Mat2::Zero();
   Vec2 b_u = Vec2::Zero();
-  double kt_nm_a = 0.0;     ///< 1.5 pn psi_f
-  double kr_nm_a2 = 0.0;    ///< 1.5 pn (Ld - Lq), reluctance torque coefficient
+  double kt_nm_a = 0.0;   ///< 1.5 pn psi_f
+  double kr_nm_a2 = 0.0;  ///< 1.5 pn (Ld - Lq), reluctance torque coefficient
   double i_max_a = 0.0;
   double u_max_v = 0.0;
 

@@ -29,11 +29,16 @@ namespace ev4wd::optref {
 
 std::string_view to_string(SolveStatus s) {
   switch (s) {
-    case SolveStatus::optimal: return "optimal";
-    case SolveStatus::acceptable: return "acceptable";
-    case SolveStatus::infeasible: return "infeasible";
-    case SolveStatus::iteration_limit: return "iteration_limit";
-    case SolveStatus::failed: return "failed";
+    case SolveStatus::optimal:
+      return "optimal";
+    case SolveStatus::acceptable:
+      return "acceptable";
+    case SolveStatus::infeasible:
+      return "infeasible";
+    case SolveStatus::iteration_limit:
+      return "iteration_limit";
+    case SolveStatus::failed:
+      return "failed";
   }
   return "failed";
 }
@@ -53,18 +58,20 @@ namespace {
 using Ipopt::Index;
 using Ipopt::Number;
 
-constexpr Number kInf = 1e19;            // Ipopt's default nlp_upper_bound_inf
+constexpr Number kInf = 1e19;             // Ipopt's default nlp_upper_bound_inf
 constexpr Number kObjectiveScale = 1e-3;  // W -> kW for Ipopt
 
 constexpr Index kRowFx = 0;
 constexpr Index kRowMz = 1;
-constexpr Index kRowCurrent = 2;   // + j
-constexpr Index kRowVoltage = 6;   // + j
-constexpr Index kRowFriction = 10; // + j
+constexpr Index kRowCurrent = 2;    // + j
+constexpr Index kRowVoltage = 6;    // + j
+constexpr Index kRowFriction = 10;  // + j
 constexpr Index kN = static_cast<Index>(2 * kWheels);
 constexpr Index kW = static_cast<Index>(kWheels);
 
-Eigen::Vector2d motor_x(const Number* x, std::size_t j) { return Eigen::Vector2d(x[2 * j], x[2 * j + 1]); }
+Eigen::Vector2d motor_x(const Number* x, std::size_t j) {
+  return Eigen::Vector2d(x[2 * j], x[2 * j + 1]);
+}
 
 /// The TNLP for one operating point. Constraint rows as in allocation_solver.hpp.
 class AllocationTnlp final : public Ipopt::TNLP {
@@ -173,8 +180,8 @@ class AllocationTnlp final : public Ipopt::TNLP {
     return true;
   }
 
-  bool eval_jac_g(Index /*n*/, const Number* x, bool /*new_x*/, Index /*m*/, Index nele_jac, Index* i_row,
-                  Index* j_col, Number* values) override {
+  bool eval_jac_g(Index /*n*/, const Number* x, bool /*new_x*/, Index /*m*/, Index nele_jac, Index* i_row, Index* j_col,
+                  Number* values) override {
     Index k = 0;
     if (values == nullptr) {
       for (const Index row : {kRowFx, kRowMz}) {
@@ -230,9 +237,8 @@ class AllocationTnlp final : public Ipopt::TNLP {
     return k == nele_jac;
   }
 
-  bool eval_h(Index /*n*/, const Number* /*x*/, bool /*new_x*/, Number obj_factor, Index /*m*/,
-              const Number* lambda, bool /*new_lambda*/, Index nele_hess, Index* i_row, Index* j_col,
-              Number* values) override {
+  bool eval_h(Index /*n*/, const Number* /*x*/, bool /*new_x*/, Number obj_factor, Index /*m*/, const Number* lambda,
+              bool /*new_lambda*/, Index nele_hess, Index* i_row, Index* j_col, Number* values) override {
     // The Lagrangian is separable by motor: one 2x2 block per wheel, lower triangle (0,0), (1,0), (1,1).
     if (values == nullptr) {
       for (Index j = 0; j < kW; ++j) {
@@ -341,12 +347,17 @@ Ipopt::SmartPtr<Ipopt::IpoptApplication> make_application(const SolverSettings& 
 
 SolveStatus classify(Ipopt::ApplicationReturnStatus st) {
   switch (st) {
-    case Ipopt::Solve_Succeeded: return SolveStatus::optimal;
-    case Ipopt::Solved_To_Acceptable_Level: return SolveStatus::acceptable;
-    case Ipopt::Infeasible_Problem_Detected: return SolveStatus::infeasible;
+    case Ipopt::Solve_Succeeded:
+      return SolveStatus::optimal;
+    case Ipopt::Solved_To_Acceptable_Level:
+      return SolveStatus::acceptable;
+    case Ipopt::Infeasible_Problem_Detected:
+      return SolveStatus::infeasible;
     case Ipopt::Maximum_Iterations_Exceeded:
-    case Ipopt::Maximum_CpuTime_Exceeded: return SolveStatus::iteration_limit;
-    default: return SolveStatus::failed;
+    case Ipopt::Maximum_CpuTime_Exceeded:
+      return SolveStatus::iteration_limit;
+    default:
+      return SolveStatus::failed;
   }
 }
 
@@ -368,7 +379,9 @@ AllocationSolver::AllocationSolver(const SolverSettings& settings) : impl_(std::
 
 AllocationSolver::~AllocationSolver() = default;
 
-const SolverSettings& AllocationSolver::settings() const { return impl_->settings; }
+const SolverSettings& AllocationSolver::settings() const {
+  return impl_->settings;
+}
 
 AllocationSolution evaluate_allocation(const AllocationProblem& problem, const Currents& x, SolveStatus status,
                                        int ipopt_status, int iterations) {

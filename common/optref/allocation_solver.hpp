@@ -49,20 +49,20 @@ inline constexpr int kIpoptNotRun = -1000;
 
 /// Ipopt options used (documented in docs/optref.md). Validated when the solver is constructed.
 struct SolverSettings {
-  double tol = 1e-9;               ///< Ipopt "tol" (scaled NLP error)
-  double acceptable_tol = 1e-6;    ///< Ipopt "acceptable_tol"
-  double constr_viol_tol = 1e-6;   ///< Ipopt "constr_viol_tol" (absolute, unscaled: N m and ratios)
-  int max_iter = 300;              ///< Ipopt "max_iter"
-  int print_level = 0;             ///< Ipopt "print_level" (console)
+  double tol = 1e-9;              ///< Ipopt "tol" (scaled NLP error)
+  double acceptable_tol = 1e-6;   ///< Ipopt "acceptable_tol"
+  double constr_viol_tol = 1e-6;  ///< Ipopt "constr_viol_tol" (absolute, unscaled: N m and ratios)
+  int max_iter = 300;             ///< Ipopt "max_iter"
+  int print_level = 0;            ///< Ipopt "print_level" (console)
   std::string linear_solver = "mumps";
   std::string mu_strategy = "adaptive";
 };
 
 struct AllocationSolution {
   SolveStatus status = SolveStatus::failed;
-  int ipopt_status = 0;            ///< Ipopt::ApplicationReturnStatus as an int, kept verbatim
+  int ipopt_status = 0;  ///< Ipopt::ApplicationReturnStatus as an int, kept verbatim
   int iterations = 0;
-  Currents x = Currents::Zero();   ///< last iterate (always finite; zero if Ipopt returned nothing finite)
+  Currents x = Currents::Zero();  ///< last iterate (always finite; zero if Ipopt returned nothing finite)
   std::array<double, kWheels> torque_nm{};
   std::array<double, kWheels> i_dt_a{};
   std::array<double, kWheels> i_qt_a{};
@@ -75,9 +75,9 @@ struct AllocationSolution {
 
 /// Result of Ipopt's derivative checker (derivative_test = second-order) at a given point.
 struct DerivativeCheckReport {
-  bool ran = false;               ///< the checker's start and end messages were seen
-  int errors = 0;                 ///< number of entries the checker flagged
-  std::string output;             ///< what the checker printed
+  bool ran = false;    ///< the checker's start and end messages were seen
+  int errors = 0;      ///< number of entries the checker flagged
+  std::string output;  ///< what the checker printed
 };
 
 /// Owns one Ipopt application (options parsed once); solve() may be called repeatedly. Not thread-safe, and since

@@ -22,16 +22,16 @@ VehicleParams vehicle_a() {
 VehicleParams vehicle_b() {
   VehicleParams p;
   p.name = "vehicle-b";
-  p.mass_kg = 1412.0;          // seed 001 Table III
+  p.mass_kg = 1412.0;  // seed 001 Table III
   p.iz_kg_m2 = 1536.7;
   p.lf_m = 1.015;
   p.lr_m = 1.895;
   p.track_m = 1.675;
   p.wheel_radius_m = 0.308;
   p.wheel_inertia_kg_m2 = 2.5;
-  p.cg_height_m = 0.55;        // chosen (not in the paper)
+  p.cg_height_m = 0.55;  // chosen (not in the paper)
   DriveParams d;
-  d.motor.pole_pairs = 10;     // motor set B (constructed, parameters.md)
+  d.motor.pole_pairs = 10;  // motor set B (constructed, parameters.md)
   d.motor.psi_f_wb = 0.15;
   d.motor.rs_ohm = 0.05;
   d.motor.ld_h = 0.5e-3;
@@ -74,13 +74,31 @@ std::string params_canonical_text(const VehicleParams& p) {
   add("load_transfer_time_constant_s", p.load_transfer_time_constant_s);
   add("low_speed_slip_floor_m_s", p.low_speed_slip_floor_m_s);
   const TireParams& t = p.tire;
-  for (const auto& [k, v] : {std::pair<const char*, double>{"p_cx1", t.p_cx1}, {"p_dx1", t.p_dx1},
-                             {"p_ex1", t.p_ex1}, {"p_kx1", t.p_kx1}, {"p_hx1", t.p_hx1}, {"p_vx1", t.p_vx1},
-                             {"r_bx1", t.r_bx1}, {"r_bx2", t.r_bx2}, {"r_cx1", t.r_cx1}, {"r_ex1", t.r_ex1},
-                             {"r_hx1", t.r_hx1}, {"p_cy1", t.p_cy1}, {"p_dy1", t.p_dy1}, {"p_ey1", t.p_ey1},
-                             {"p_ky1", t.p_ky1}, {"r_by1", t.r_by1}, {"r_by2", t.r_by2}, {"r_by3", t.r_by3},
-                             {"r_cy1", t.r_cy1}, {"r_ey1", t.r_ey1}, {"r_hy1", t.r_hy1}, {"r_vy1", t.r_vy1},
-                             {"r_vy4", t.r_vy4}, {"r_vy5", t.r_vy5}, {"r_vy6", t.r_vy6}}) {
+  for (const auto& [k, v] : {std::pair<const char*, double>{"p_cx1", t.p_cx1},
+                             {"p_dx1", t.p_dx1},
+                             {"p_ex1", t.p_ex1},
+                             {"p_kx1", t.p_kx1},
+                             {"p_hx1", t.p_hx1},
+                             {"p_vx1", t.p_vx1},
+                             {"r_bx1", t.r_bx1},
+                             {"r_bx2", t.r_bx2},
+                             {"r_cx1", t.r_cx1},
+                             {"r_ex1", t.r_ex1},
+                             {"r_hx1", t.r_hx1},
+                             {"p_cy1", t.p_cy1},
+                             {"p_dy1", t.p_dy1},
+                             {"p_ey1", t.p_ey1},
+                             {"p_ky1", t.p_ky1},
+                             {"r_by1", t.r_by1},
+                             {"r_by2", t.r_by2},
+                             {"r_by3", t.r_by3},
+                             {"r_cy1", t.r_cy1},
+                             {"r_ey1", t.r_ey1},
+                             {"r_hy1", t.r_hy1},
+                             {"r_vy1", t.r_vy1},
+                             {"r_vy4", t.r_vy4},
+                             {"r_vy5", t.r_vy5},
+                             {"r_vy6", t.r_vy6}}) {
     add(std::string("tire.") + k, v);
   }
   for (std::size_t w = 0; w < kWheels; ++w) {

@@ -50,8 +50,7 @@ struct BarrierTerm {
   if (!(a > 0.0 && b > 0.0)) {
     return {std::numeric_limits<double>::infinity(), 0.0, 0.0, false};
   }
-  return {-rho * (std::log(a) + std::log(b)), -rho * (1.0 / a - 1.0 / b), rho * (1.0 / (a * a) + 1.0 / (b * b)),
-          true};
+  return {-rho * (std::log(a) + std::log(b)), -rho * (1.0 / a - 1.0 / b), rho * (1.0 / (a * a) + 1.0 / (b * b)), true};
 }
 
 /// Circle ||v - centre||^2 <= radius^2 (e.g. the friction circle Fx^2 + Fy^2 <= (eta mu Fz)^2 of eq. 24).

@@ -39,14 +39,14 @@ namespace ev4wd::seed001 {
 
 /// Settings, validated by Cgmres::validate(). Times in seconds.
 struct CgmresSettings {
-  double horizon_s = 0.06;             ///< T (seed 001: Np dt = 6 x 10 ms)
-  double horizon_rise_1_s = 0.0;       ///< alpha of T(t) = T (1 - exp(-alpha (t - t0))); 0 = constant horizon
-  double zeta_1_s = 100.0;             ///< stabilisation of F = 0 (Ohtsuka recommends about 1 / sample time)
-  double fd_step_s = 1.0e-6;           ///< forward-difference step h (in time units; also scales U directions)
-  int kmax = 4;                        ///< GMRES iterations per update (seed 001 Table I)
-  double sample_time_s = 0.01;         ///< dt between updates (seed 001 Table III)
+  double horizon_s = 0.06;        ///< T (seed 001: Np dt = 6 x 10 ms)
+  double horizon_rise_1_s = 0.0;  ///< alpha of T(t) = T (1 - exp(-alpha (t - t0))); 0 = constant horizon
+  double zeta_1_s = 100.0;        ///< stabilisation of F = 0 (Ohtsuka recommends about 1 / sample time)
+  double fd_step_s = 1.0e-6;      ///< forward-difference step h (in time units; also scales U directions)
+  int kmax = 4;                   ///< GMRES iterations per update (seed 001 Table I)
+  double sample_time_s = 0.01;    ///< dt between updates (seed 001 Table III)
   int init_max_newton_iterations = 50;
-  double init_tolerance = 1.0e-10;     ///< on ||F|| (or ||H_u|| for the single-stage start)
+  double init_tolerance = 1.0e-10;  ///< on ||F|| (or ||H_u|| for the single-stage start)
 };
 
 enum class CgmresError { kNone, kBadHorizon, kBadZeta, kBadFdStep, kBadKmax, kBadSampleTime };
@@ -54,9 +54,9 @@ enum class CgmresError { kNone, kBadHorizon, kBadZeta, kBadFdStep, kBadKmax, kBa
 enum class CgmresStatus {
   kNotInitialised,
   kOk,
-  kInitNotConverged,   ///< Newton stopped at the iteration limit; U holds the best point found
-  kNonFinite,          ///< a non-finite residual (e.g. a barrier left its domain); U was left unchanged
-  kNoFeasibleStep,     ///< every scaled step left the feasible set (strictly_feasible); U was left unchanged
+  kInitNotConverged,  ///< Newton stopped at the iteration limit; U holds the best point found
+  kNonFinite,         ///< a non-finite residual (e.g. a barrier left its domain); U was left unchanged
+  kNoFeasibleStep,    ///< every scaled step left the feasible set (strictly_feasible); U was left unchanged
 };
 
 template <class Problem>
@@ -66,11 +66,11 @@ concept HasStrictFeasibility = requires(const Problem& p, const Eigen::Matrix<do
 
 struct CgmresInfo {
   CgmresStatus status = CgmresStatus::kNotInitialised;
-  double step_scale = 1.0;             ///< fraction of dU/dt dt applied (< 1 when the feasibility safeguard cut it)
-  double residual_norm = 0.0;          ///< ||F(U, x, t)|| at the start of the update (or at the end of init)
-  double gmres_residual_norm = 0.0;    ///< GMRES residual of the linear system after the iterations
+  double step_scale = 1.0;           ///< fraction of dU/dt dt applied (< 1 when the feasibility safeguard cut it)
+  double residual_norm = 0.0;        ///< ||F(U, x, t)|| at the start of the update (or at the end of init)
+  double gmres_residual_norm = 0.0;  ///< GMRES residual of the linear system after the iterations
   int gmres_iterations = 0;
-  int newton_iterations = 0;           ///< initialisation only
+  int newton_iterations = 0;  ///< initialisation only
 };
 
 template <class Problem, int N>
@@ -152,7 +152,7 @@ class Cgmres {
       for (int j = 0; j < kNu; ++j) {
         double h = newton_fd_step(u);
         Input gp;
-        for (int attempt = 0; attempt < 12; ++attempt, h /= 16.0) {   // shrink probes that leave a barrier
+        for (int attempt = 0; attempt < 12; ++attempt, h /= 16.0) {  // shrink probes that leave a barrier
           Input up = u;
           up[j] += h;
           gp = problem_.hu(t, x, up, lambda);
@@ -188,7 +188,7 @@ class Cgmres {
     for (; it < settings_.init_max_newton_iterations && g.norm() > settings_.init_tolerance; ++it) {
       for (int j = 0; j < kDim; ++j) {
         double h = newton_fd_step(U);
-        for (int attempt = 0; attempt < 12; ++attempt, h /= 16.0) {   // shrink probes that leave a barrier
+        for (int attempt = 0; attempt < 12; ++attempt, h /= 16.0) {  // shrink probes that leave a barrier
           Stacked up = U;
           up[j] += h;
           optimality_residual(t, x, up, work_);
@@ -238,8 +238,8 @@ class Cgmres {
     const double h = settings_.fd_step_s;
     const State xh = x + h * xdot;
     const double th = t + h;
-    optimality_residual(t, x, u_, f_);            // F(U, x, t)
-    optimality_residual(th, xh, u_, fxh_);        // F(U, x + h xdot, t + h)
+    optimality_residual(t, x, u_, f_);      // F(U, x, t)
+    optimality_residual(th, xh, u_, fxh_);  // F(U, x + h xdot, t + h)
     if (!f_.allFinite() || !fxh_.allFinite()) return non_finite(info);
     info.residual_norm = f_.norm();
 
@@ -258,13 +258,13 @@ class Cgmres {
       g_[0] = beta;
       for (int k = 0; k < kmax; ++k) {
         if (!directional_derivative(th, xh, v_.col(k), w_)) return non_finite(info);
-        for (int j = 0; j <= k; ++j) {           // modified Gram-Schmidt
+        for (int j = 0; j <= k; ++j) {  // modified Gram-Schmidt
           hess_(j, k) = w_.dot(v_.col(j));
           w_ -= hess_(j, k) * v_.col(j);
         }
         const double wn = w_.norm();
         hess_(k + 1, k) = wn;
-        for (int j = 0; j < k; ++j) {            // previous Givens rotations on the new column
+        for (int j = 0; j < k; ++j) {  // previous Givens rotations on the new column
           const double a = hess_(j, k);
           const double c = hess_(j + 1, k);
           hess_(j, k) = cos_[j] * a + sin_[j] * c;
@@ -279,7 +279,7 @@ class Cgmres {
         g_[k + 1] = -sin_[k] * g_[k];
         g_[k] = cos_[k] * g_[k];
         k_done = k + 1;
-        if (!(wn > 1.0e-14 * beta) || k + 1 >= kDim) break;   // lucky breakdown or full Krylov space
+        if (!(wn > 1.0e-14 * beta) || k + 1 >= kDim) break;  // lucky breakdown or full Krylov space
         v_.col(k + 1) = w_ / wn;
       }
       // Back substitution on the k_done x k_done upper triangle.
@@ -375,8 +375,8 @@ class Cgmres {
   bool initialised_ = false;
   double t0_ = 0.0;
 
-  Stacked u_;      ///< U
-  Stacked udot_;   ///< dU/dt of the last update (warm start of the next GMRES)
+  Stacked u_;     ///< U
+  Stacked udot_;  ///< dU/dt of the last update (warm start of the next GMRES)
   // Workspace (fixed-size).
   mutable State xs_[N + 1];
   Stacked f_, fxh_, fuh_, b_, r_, w_, work_;

@@ -65,7 +65,8 @@ LqrGainSchedule LqrDyc::compute_gains(double vx_m_s, double mu, double ax_m_s2) 
 
 bool LqrDyc::needs_reschedule(const LqrGainSchedule& s, const LqrDycInput& in) const {
   return !s.valid || std::abs(in.vx_m_s - s.vx_m_s) > params_.reschedule_speed_m_s ||
-         std::abs(in.mu - s.mu) > params_.reschedule_mu || std::abs(in.ax_m_s2 - s.ax_m_s2) > params_.reschedule_ax_m_s2;
+         std::abs(in.mu - s.mu) > params_.reschedule_mu ||
+         std::abs(in.ax_m_s2 - s.ax_m_s2) > params_.reschedule_ax_m_s2;
 }
 
 LqrDycOutput LqrDyc::step(const LqrDycInput& in, LqrGainSchedule& schedule) const {

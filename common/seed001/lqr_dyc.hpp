@@ -30,10 +30,10 @@ namespace ev4wd::seed001 {
 struct LqrDycParams {
   // Vehicle B (seed 001 Table III; parameters.md).
   double mass_kg = 1412.0;
-  double lf_m = 1.015;                         ///< CoG to front axle (the paper's l_a)
-  double lr_m = 1.895;                         ///< CoG to rear axle (l_b)
+  double lf_m = 1.015;  ///< CoG to front axle (the paper's l_a)
+  double lr_m = 1.895;  ///< CoG to rear axle (l_b)
   double yaw_inertia_kg_m2 = 1536.7;
-  double cog_height_m = 0.55;                  ///< not in the paper (parameters.md)
+  double cog_height_m = 0.55;  ///< not in the paper (parameters.md)
   // Eq. 3: per-tire cornering stiffness at the nominal load and mu = 1 (CommonRoad MF at Fz 2722 N: 59.7 kN/rad).
   double front_cornering_stiffness0_n_rad = 59.7e3;
   double rear_cornering_stiffness0_n_rad = 59.7e3;
@@ -44,11 +44,11 @@ struct LqrDycParams {
   double q_yaw_rate = 1.0e7;
   double r_yaw_moment = 1.0e-3;
   double yaw_moment_limit_nm = 4000.0;
-  double yaw_rate_limit_factor = 0.85;         ///< eq. 12: |r_r| <= 0.85 mu g / vx
+  double yaw_rate_limit_factor = 0.85;  ///< eq. 12: |r_r| <= 0.85 mu g / vx
   bool use_feedforward = false;
   // Safety and scheduling.
-  double min_speed_m_s = 2.0;                  ///< below: no yaw moment (the model is singular at vx = 0)
-  double min_load_fraction = 0.05;             ///< per-tire loads floored at this fraction of the static load
+  double min_speed_m_s = 2.0;       ///< below: no yaw moment (the model is singular at vx = 0)
+  double min_load_fraction = 0.05;  ///< per-tire loads floored at this fraction of the static load
   double reschedule_speed_m_s = 0.2;
   double reschedule_mu = 0.01;
   double reschedule_ax_m_s2 = 0.2;
@@ -59,20 +59,20 @@ struct BicycleModel {
   Eigen::Matrix2d a = Eigen::Matrix2d::Zero();
   Eigen::Vector2d b = Eigen::Vector2d::Zero();
   Eigen::Vector2d d = Eigen::Vector2d::Zero();
-  double front_load_n = 0.0;                   ///< per tire, eq. 4
+  double front_load_n = 0.0;  ///< per tire, eq. 4
   double rear_load_n = 0.0;
-  double front_cornering_stiffness_n_rad = 0.0;   ///< per tire, eq. 3
+  double front_cornering_stiffness_n_rad = 0.0;  ///< per tire, eq. 3
   double rear_cornering_stiffness_n_rad = 0.0;
-  double understeer_gradient_s2_m2 = 0.0;      ///< K of r_ss = vx delta / (L (1 + K vx^2))
+  double understeer_gradient_s2_m2 = 0.0;  ///< K of r_ss = vx delta / (L (1 + K vx^2))
 };
 
 struct LqrDycInput {
   double vx_m_s = 0.0;
-  double sideslip_rad = 0.0;                   ///< beta (assumed estimated, Section 3.2)
+  double sideslip_rad = 0.0;  ///< beta (assumed estimated, Section 3.2)
   double yaw_rate_rad_s = 0.0;
-  double steer_rad = 0.0;                      ///< front wheel angle delta
-  double mu = 0.85;                            ///< road adhesion (assumed estimated)
-  double ax_m_s2 = 0.0;                        ///< measured longitudinal acceleration (eq. 4)
+  double steer_rad = 0.0;  ///< front wheel angle delta
+  double mu = 0.85;        ///< road adhesion (assumed estimated)
+  double ax_m_s2 = 0.0;    ///< measured longitudinal acceleration (eq. 4)
 };
 
 /// The gains and the operating point they were computed for: the controller's only state.
@@ -83,18 +83,18 @@ struct LqrGainSchedule {
   double ax_m_s2 = 0.0;
   Eigen::RowVector2d k = Eigen::RowVector2d::Zero();
   double riccati_residual = 0.0;
-  int solves = 0;                              ///< how many Riccati solves so far (diagnostics)
+  int solves = 0;  ///< how many Riccati solves so far (diagnostics)
 };
 
 struct LqrDycOutput {
-  double yaw_moment_nm = 0.0;                  ///< saturated demand dM
+  double yaw_moment_nm = 0.0;  ///< saturated demand dM
   double yaw_moment_unsaturated_nm = 0.0;
-  double unallocated_yaw_moment_nm = 0.0;      ///< unsaturated - saturated
+  double unallocated_yaw_moment_nm = 0.0;  ///< unsaturated - saturated
   double feedforward_nm = 0.0;
-  double ref_yaw_rate_rad_s = 0.0;             ///< eq. 12
-  double ref_sideslip_rad = 0.0;               ///< 0 (Section 3.2)
+  double ref_yaw_rate_rad_s = 0.0;  ///< eq. 12
+  double ref_sideslip_rad = 0.0;    ///< 0 (Section 3.2)
   bool saturated = false;
-  bool active = false;                         ///< false below min_speed_m_s or when no valid gain exists
+  bool active = false;  ///< false below min_speed_m_s or when no valid gain exists
 };
 
 class LqrDyc {

@@ -15,7 +15,8 @@ void MpcaSlipProblem::set_data(const MpcaSlipData& data) {
   for (std::size_t i = 0; i < kWheels; ++i) {
     // Eq. 24.
     const double fz = data.vertical_load_n[i];
-    const double arg = p.friction_margin * data.mu * data.mu * fz * fz - data.lateral_force_n[i] * data.lateral_force_n[i];
+    const double arg =
+        p.friction_margin * data.mu * data.mu * fz * fz - data.lateral_force_n[i] * data.lateral_force_n[i];
     const double adhesion_nm = p.wheel_radius_m * std::sqrt(std::max(arg, 0.0));
     b.u_max_nm[i] = std::min(p.torque_max_nm, adhesion_nm);
     b.u_min_nm[i] = std::max(p.torque_min_nm, -adhesion_nm);
@@ -138,7 +139,8 @@ MpcaSlipProblem::U MpcaSlipProblem::kkt_initial_input(const X& x0) const {
     const double o = bounds_.offset_nm[k];
     const double bf = j * data_.omega_dot_rad_s2[front];
     const double br = j * data_.omega_dot_rad_s2[rear];
-    const double num = af * bf + rf * data_.torque_prev_nm[front] + ar * (o - br) + rr * (o - data_.torque_prev_nm[rear]);
+    const double num =
+        af * bf + rf * data_.torque_prev_nm[front] + ar * (o - br) + rr * (o - data_.torque_prev_nm[rear]);
     const double unconstrained = num / (af + rf + ar + rr);
     // Table II step 2: clamp the active bound (the other multiplier is zero) — exact for a separable QP.
     const double lo = bounds_.ut_min_nm[k] + params_.init_offset_nm;

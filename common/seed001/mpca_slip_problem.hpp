@@ -27,33 +27,33 @@
 namespace ev4wd::seed001 {
 
 struct MpcaSlipParams {
-  double wheel_radius_m = 0.308;               ///< r_w (Table III)
-  double track_m = 1.675;                      ///< d_s
-  double wheel_inertia_kg_m2 = 2.5;            ///< J_s
-  PerWheel<double> q{1.0, 1.0, 2.0, 2.0};      ///< slip-power weights (Table III)
-  PerWheel<double> r{1000.0, 1000.0, 2000.0, 2000.0};   ///< torque-change weights (Table III)
-  double rho = 0.001;                          ///< barrier weight (Table III)
-  double friction_margin = 0.85;               ///< eta of eq. 24
-  double torque_max_nm = 540.0;                ///< IWM limits (Table III)
+  double wheel_radius_m = 0.308;                       ///< r_w (Table III)
+  double track_m = 1.675;                              ///< d_s
+  double wheel_inertia_kg_m2 = 2.5;                    ///< J_s
+  PerWheel<double> q{1.0, 1.0, 2.0, 2.0};              ///< slip-power weights (Table III)
+  PerWheel<double> r{1000.0, 1000.0, 2000.0, 2000.0};  ///< torque-change weights (Table III)
+  double rho = 0.001;                                  ///< barrier weight (Table III)
+  double friction_margin = 0.85;                       ///< eta of eq. 24
+  double torque_max_nm = 540.0;                        ///< IWM limits (Table III)
   double torque_min_nm = -540.0;
-  double init_offset_nm = 1.0e-10;             ///< xi of eq. 41
-  double min_box_width_nm = 1.0e-6;            ///< an empty / collapsed u~ box is widened to this (flagged)
-  double min_wheel_speed_rad_s = 1.0;          ///< |w_i| floor in the 1/w_i of eq. 9
+  double init_offset_nm = 1.0e-10;     ///< xi of eq. 41
+  double min_box_width_nm = 1.0e-6;    ///< an empty / collapsed u~ box is widened to this (flagged)
+  double min_wheel_speed_rad_s = 1.0;  ///< |w_i| floor in the 1/w_i of eq. 9
 };
 
 /// What the problem needs at each sample (from the estimator, the motors and the upper level).
 struct MpcaSlipData {
-  PerWheel<double> slip_stiffness_n{50e3, 50e3, 50e3, 50e3};   ///< C_xi (eq. 18)
+  PerWheel<double> slip_stiffness_n{50e3, 50e3, 50e3, 50e3};  ///< C_xi (eq. 18)
   PerWheel<double> vertical_load_n{3500.0, 3500.0, 3500.0, 3500.0};
-  PerWheel<double> lateral_force_n{};          ///< F_yi for eq. 24
+  PerWheel<double> lateral_force_n{};  ///< F_yi for eq. 24
   double mu = 0.85;
-  PerWheel<double> omega_rad_s{};              ///< w_i
-  PerWheel<double> omega_dot_rad_s2{};         ///< dw_i/dt in l_1 (held over the horizon)
-  PerWheel<double> vx_centre_m_s{};            ///< v_xi (eq. 15)
-  PerWheel<double> ax_centre_m_s2{};           ///< a_xi
-  PerWheel<double> torque_prev_nm{};           ///< T_i(t0 - dt) of l_2
-  double total_torque_nm = 0.0;                ///< T_tot
-  double yaw_moment_nm = 0.0;                  ///< dM
+  PerWheel<double> omega_rad_s{};       ///< w_i
+  PerWheel<double> omega_dot_rad_s2{};  ///< dw_i/dt in l_1 (held over the horizon)
+  PerWheel<double> vx_centre_m_s{};     ///< v_xi (eq. 15)
+  PerWheel<double> ax_centre_m_s2{};    ///< a_xi
+  PerWheel<double> torque_prev_nm{};    ///< T_i(t0 - dt) of l_2
+  double total_torque_nm = 0.0;         ///< T_tot
+  double yaw_moment_nm = 0.0;           ///< dM
 };
 
 /// Bounds of eqs. 24 and 27.
@@ -62,8 +62,8 @@ struct MpcaSlipBounds {
   PerWheel<double> u_min_nm{};
   Eigen::Vector2d ut_max_nm = Eigen::Vector2d::Zero();
   Eigen::Vector2d ut_min_nm = Eigen::Vector2d::Zero();
-  Eigen::Vector2d offset_nm = Eigen::Vector2d::Zero();   ///< Z_2 entries: T_3 = offset_0 - T_1, T_4 = offset_1 - T_2
-  bool widened = false;                        ///< the demanded (T_tot, dM) is not reachable inside the limits
+  Eigen::Vector2d offset_nm = Eigen::Vector2d::Zero();  ///< Z_2 entries: T_3 = offset_0 - T_1, T_4 = offset_1 - T_2
+  bool widened = false;                                 ///< the demanded (T_tot, dM) is not reachable inside the limits
 };
 
 class MpcaSlipProblem {
@@ -103,7 +103,7 @@ class MpcaSlipProblem {
   MpcaSlipParams params_;
   MpcaSlipData data_;
   MpcaSlipBounds bounds_;
-  PerWheel<double> inv_omega_{};               ///< 1 / w_i with the floor
+  PerWheel<double> inv_omega_{};  ///< 1 / w_i with the floor
 };
 
 }  // namespace ev4wd::seed001

@@ -7,8 +7,8 @@
 
 namespace ev4wd::seed001 {
 
-Eigen::Matrix2d care_residual(const Eigen::Matrix2d& a, const Eigen::Vector2d& b, const Eigen::Matrix2d& q,
-                              double r, const Eigen::Matrix2d& p) {
+Eigen::Matrix2d care_residual(const Eigen::Matrix2d& a, const Eigen::Vector2d& b, const Eigen::Matrix2d& q, double r,
+                              const Eigen::Matrix2d& p) {
   return a.transpose() * p + p * a - (p * b) * (b.transpose() * p) / r + q;
 }
 
@@ -32,7 +32,9 @@ Eigen::Matrix2d solve_lyapunov_2x2(const Eigen::Matrix2d& f, const Eigen::Matrix
 
 namespace {
 
-bool hurwitz(const Eigen::Matrix2d& f) { return f.trace() < 0.0 && f.determinant() > 0.0; }
+bool hurwitz(const Eigen::Matrix2d& f) {
+  return f.trace() < 0.0 && f.determinant() > 0.0;
+}
 
 double relative_residual(const Eigen::Matrix2d& a, const Eigen::Vector2d& b, const Eigen::Matrix2d& q, double r,
                          const Eigen::Matrix2d& p) {
@@ -76,7 +78,7 @@ Care2Result solve_care_2x2(const Eigen::Matrix2d& a, const Eigen::Vector2d& b, c
   if (std::abs(x1.determinant()) < 1e-14 * x1.norm() * x1.norm()) return out;
   Eigen::Matrix2d ps = (x2 * x1.inverse()).real();
   ps = 0.5 * (ps + ps.transpose()).eval();
-  Eigen::Matrix2d p = sinv * ps * sinv;   // back to the original state: P = S^-1 Ps S^-1
+  Eigen::Matrix2d p = sinv * ps * sinv;  // back to the original state: P = S^-1 Ps S^-1
 
   // Newton-Kleinman polish: K = R^-1 B'P, (A - BK)'P+ + P+(A - BK) + Q + K'RK = 0.
   for (int it = 0; it < newton_polish_iterations; ++it) {

@@ -12,8 +12,8 @@ namespace ev4wd::seed001 {
 struct Care2Result {
   Eigen::Matrix2d p = Eigen::Matrix2d::Zero();
   Eigen::RowVector2d k = Eigen::RowVector2d::Zero();
-  double residual_norm = 0.0;      ///< Frobenius norm of the ARE residual, relative to ||Q|| + ||A'P + PA||
-  bool ok = false;                 ///< P symmetric positive semidefinite, A - BK Hurwitz, residual small
+  double residual_norm = 0.0;  ///< Frobenius norm of the ARE residual, relative to ||Q|| + ||A'P + PA||
+  bool ok = false;             ///< P symmetric positive semidefinite, A - BK Hurwitz, residual small
 };
 
 /// Riccati residual A'P + PA - P B R^-1 B' P + Q.

@@ -47,7 +47,7 @@ SlipEstimatorOutput SlipEstimator::step(const SlipEstimatorInput& in, double dt_
   SlipEstimatorOutput out;
   const PerWheel<double> v = wheel_centre_vx(p, in.vx_m_s, in.vy_m_s, in.yaw_rate_rad_s, in.steer_rad);
   const double eps = p.force_filter_time_constant_s;
-  const double blend = eps > 0.0 ? 1.0 - std::exp(-dt_s / eps) : 1.0;   // exact ZOH of 1/(eps s + 1)
+  const double blend = eps > 0.0 ? 1.0 - std::exp(-dt_s / eps) : 1.0;  // exact ZOH of 1/(eps s + 1)
   for (std::size_t i = 0; i < kWheels; ++i) {
     SlipWheelState& ws = state.wheel[i];
     SlipWheelEstimate& est = out.wheel[i];
@@ -57,7 +57,7 @@ SlipEstimatorOutput SlipEstimator::step(const SlipEstimatorInput& in, double dt_
     est.low_speed = sr.low_speed;
     const double drive_force_n = in.torque_nm[i] / p.wheel_radius_m;
     double omega_lag_prev = ws.omega_lag_rad_s;
-    if (!ws.initialised) {   // start the filters at their steady state for this sample
+    if (!ws.initialised) {  // start the filters at their steady state for this sample
       omega_lag_prev = in.omega_rad_s[i];
       ws.force_lag_n = drive_force_n;
       ws.omega_lag_rad_s = in.omega_rad_s[i];

@@ -24,39 +24,39 @@
 namespace ev4wd::seed001 {
 
 struct SlipEstimatorParams {
-  double track_m = 1.675;                     ///< d_s (vehicle B)
-  double lf_m = 1.015;                        ///< l_a
-  double wheel_radius_m = 0.308;              ///< r_w
-  double wheel_inertia_kg_m2 = 2.5;           ///< J_s
-  double force_filter_time_constant_s = 0.01; ///< eps of eq. 16 (not given in the paper)
+  double track_m = 1.675;                      ///< d_s (vehicle B)
+  double lf_m = 1.015;                         ///< l_a
+  double wheel_radius_m = 0.308;               ///< r_w
+  double wheel_inertia_kg_m2 = 2.5;            ///< J_s
+  double force_filter_time_constant_s = 0.01;  ///< eps of eq. 16 (not given in the paper)
   bool filter_regressor = true;
-  double forgetting_factor = 0.98;            ///< eta of eq. 18 (not given in the paper)
-  double slip_dead_zone = 0.002;              ///< kappa_thres (not given in the paper)
+  double forgetting_factor = 0.98;  ///< eta of eq. 18 (not given in the paper)
+  double slip_dead_zone = 0.002;    ///< kappa_thres (not given in the paper)
   double min_speed_m_s = 1.0;
-  double initial_stiffness_n = 50.0e3;        ///< per unit slip
-  double initial_covariance = 1.0e10;         ///< (N per unit slip)^2
+  double initial_stiffness_n = 50.0e3;  ///< per unit slip
+  double initial_covariance = 1.0e10;   ///< (N per unit slip)^2
   double covariance_max = 1.0e12;
   double stiffness_min_n = 1.0e3;
   double stiffness_max_n = 1.0e6;
 };
 
 struct SlipEstimatorInput {
-  double vx_m_s = 0.0;                        ///< CoG velocity, vehicle frame
+  double vx_m_s = 0.0;  ///< CoG velocity, vehicle frame
   double vy_m_s = 0.0;
   double yaw_rate_rad_s = 0.0;
-  double steer_rad = 0.0;                     ///< front wheel angle
-  PerWheel<double> omega_rad_s{};             ///< wheel speeds (motor feedback)
-  PerWheel<double> torque_nm{};               ///< applied wheel torques (motor feedback)
+  double steer_rad = 0.0;          ///< front wheel angle
+  PerWheel<double> omega_rad_s{};  ///< wheel speeds (motor feedback)
+  PerWheel<double> torque_nm{};    ///< applied wheel torques (motor feedback)
 };
 
 /// Per-wheel filter and RLS memory.
 struct SlipWheelState {
   bool initialised = false;
-  double force_lag_n = 0.0;                   ///< 1/(eps s+1) T / R
-  double omega_lag_rad_s = 0.0;               ///< 1/(eps s+1) w
-  double slip_lag = 0.0;                      ///< 1/(eps s+1) kappa
-  double stiffness_n = 0.0;                   ///< theta
-  double covariance = 0.0;                    ///< P
+  double force_lag_n = 0.0;      ///< 1/(eps s+1) T / R
+  double omega_lag_rad_s = 0.0;  ///< 1/(eps s+1) w
+  double slip_lag = 0.0;         ///< 1/(eps s+1) kappa
+  double stiffness_n = 0.0;      ///< theta
+  double covariance = 0.0;       ///< P
 };
 
 struct SlipEstimatorState {
@@ -64,13 +64,13 @@ struct SlipEstimatorState {
 };
 
 struct SlipWheelEstimate {
-  double vx_centre_m_s = 0.0;                 ///< eq. 15
-  double slip = 0.0;                          ///< eq. 6
-  double force_n = 0.0;                       ///< eq. 16
-  double stiffness_n = 0.0;                   ///< eq. 18 (held value when not updated)
-  bool low_speed = false;                     ///< slip denominator was floored
+  double vx_centre_m_s = 0.0;  ///< eq. 15
+  double slip = 0.0;           ///< eq. 6
+  double force_n = 0.0;        ///< eq. 16
+  double stiffness_n = 0.0;    ///< eq. 18 (held value when not updated)
+  bool low_speed = false;      ///< slip denominator was floored
   bool in_dead_zone = false;
-  bool updated = false;                       ///< the RLS took this sample
+  bool updated = false;  ///< the RLS took this sample
 };
 
 struct SlipEstimatorOutput {

@@ -9,19 +9,31 @@ namespace ev4wd {
 
 const std::vector<std::string>& trace_columns() {
   static const std::vector<std::string> cols = [] {
-    std::vector<std::string> c{"t_s",          "x_m",          "y_m",          "yaw_rad",
-                               "vx_m_s",       "vy_m_s",       "yaw_rate_rad_s", "vx_ref_m_s",
-                               "yaw_rate_ref_rad_s", "steer_rad", "fx_demand_n", "mz_demand_nm",
-                               "fx_unallocated_n", "mz_unallocated_nm", "alloc_status", "solve_time_us",
+    std::vector<std::string> c{"t_s",
+                               "x_m",
+                               "y_m",
+                               "yaw_rad",
+                               "vx_m_s",
+                               "vy_m_s",
+                               "yaw_rate_rad_s",
+                               "vx_ref_m_s",
+                               "yaw_rate_ref_rad_s",
+                               "steer_rad",
+                               "fx_demand_n",
+                               "mz_demand_nm",
+                               "fx_unallocated_n",
+                               "mz_unallocated_nm",
+                               "alloc_status",
+                               "solve_time_us",
                                "iterations"};
-    for (const char* q : {"torque_planned_nm", "torque_nm", "omega_rad_s", "i_d_a", "i_q_a", "u_d_v", "u_q_v",
-                          "p_in_w", "fz_n", "fx_n", "fy_n", "kappa", "alpha_rad", "health"}) {
+    for (const char* q : {"torque_planned_nm", "torque_nm", "omega_rad_s", "i_d_a", "i_q_a", "u_d_v", "u_q_v", "p_in_w",
+                          "fz_n", "fx_n", "fy_n", "kappa", "alpha_rad", "health"}) {
       for (const auto& w : kWheelNames) {
         c.push_back(std::string(q) + "_" + std::string(w));
       }
     }
-    for (const char* e : {"e_in_j", "e_copper_j", "e_series_j", "e_iron_j", "e_slip_long_j", "e_slip_lat_j",
-                          "e_drag_j", "e_rolling_j"}) {
+    for (const char* e : {"e_in_j", "e_copper_j", "e_series_j", "e_iron_j", "e_slip_long_j", "e_slip_lat_j", "e_drag_j",
+                          "e_rolling_j"}) {
       c.emplace_back(e);
     }
     return c;
@@ -32,15 +44,14 @@ const std::vector<std::string>& trace_columns() {
 void trace_row(const StepRecord& r, std::vector<double>& row) {
   row.resize(trace_columns().size());
   std::size_t i = 0;
-  for (double v : {r.t_s, r.x_m, r.y_m, r.yaw_rad, r.vx_m_s, r.vy_m_s, r.yaw_rate_rad_s, r.vx_ref_m_s,
-                   r.yaw_rate_ref_rad_s, r.steer_rad, r.fx_demand_n, r.mz_demand_nm, r.fx_unallocated_n,
-                   r.mz_unallocated_nm, static_cast<double>(r.alloc_status), r.solve_time_us,
-                   static_cast<double>(r.iterations)}) {
+  for (double v :
+       {r.t_s, r.x_m, r.y_m, r.yaw_rad, r.vx_m_s, r.vy_m_s, r.yaw_rate_rad_s, r.vx_ref_m_s, r.yaw_rate_ref_rad_s,
+        r.steer_rad, r.fx_demand_n, r.mz_demand_nm, r.fx_unallocated_n, r.mz_unallocated_nm,
+        static_cast<double>(r.alloc_status), r.solve_time_us, static_cast<double>(r.iterations)}) {
     row[i++] = v;
   }
-  for (const PerWheel<double>* q : {&r.torque_planned_nm, &r.torque_nm, &r.omega_rad_s, &r.i_d_a, &r.i_q_a,
-                                    &r.u_d_v, &r.u_q_v, &r.p_in_w, &r.fz_n, &r.fx_n, &r.fy_n, &r.kappa,
-                                    &r.alpha_rad}) {
+  for (const PerWheel<double>* q : {&r.torque_planned_nm, &r.torque_nm, &r.omega_rad_s, &r.i_d_a, &r.i_q_a, &r.u_d_v,
+                                    &r.u_q_v, &r.p_in_w, &r.fz_n, &r.fx_n, &r.fy_n, &r.kappa, &r.alpha_rad}) {
     for (double v : *q) {
       row[i++] = v;
     }
@@ -48,8 +59,8 @@ void trace_row(const StepRecord& r, std::vector<double>& row) {
   for (std::uint32_t h : r.wheel_health) {
     row[i++] = static_cast<double>(h);
   }
-  for (double v : {r.e_in_j, r.e_copper_j, r.e_series_j, r.e_iron_j, r.e_slip_long_j, r.e_slip_lat_j, r.e_drag_j,
-                   r.e_rolling_j}) {
+  for (double v :
+       {r.e_in_j, r.e_copper_j, r.e_series_j, r.e_iron_j, r.e_slip_long_j, r.e_slip_lat_j, r.e_drag_j, r.e_rolling_j}) {
     row[i++] = v;
   }
 }

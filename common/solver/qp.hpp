@@ -68,21 +68,21 @@ class Solver {
   Eigen::MatrixXd l_;
   Eigen::MatrixXd v_;
   Eigen::MatrixXd r_;
-  Eigen::Index q_ = 0;                  // active set size
-  std::vector<int> active_;             // id of the constraint in R column i
-  std::vector<char> active_is_eq_;      // equality (never dropped, free multiplier sign)
-  std::vector<char> is_active_;         // per id (2 (n + m))
-  Eigen::VectorXd mult_;                // multipliers of the active set (n + 1)
+  Eigen::Index q_ = 0;              // active set size
+  std::vector<int> active_;         // id of the constraint in R column i
+  std::vector<char> active_is_eq_;  // equality (never dropped, free multiplier sign)
+  std::vector<char> is_active_;     // per id (2 (n + m))
+  Eigen::VectorXd mult_;            // multipliers of the active set (n + 1)
   Eigen::VectorXd x_;
-  Eigen::VectorXd w_;                   // L^-1 np, then its component orthogonal to V
-  Eigen::VectorXd d_;                   // V' L^-1 np (the new column of R)
-  Eigen::VectorXd z_;                   // primal step direction
-  Eigen::VectorXd rr_;                  // dual step direction R^-1 d
+  Eigen::VectorXd w_;   // L^-1 np, then its component orthogonal to V
+  Eigen::VectorXd d_;   // V' L^-1 np (the new column of R)
+  Eigen::VectorXd z_;   // primal step direction
+  Eigen::VectorXd rr_;  // dual step direction R^-1 d
   Eigen::VectorXd tmp_n_;
   Eigen::VectorXd tmp_q_;
-  Eigen::VectorXd ax_;                  // A x
-  Eigen::VectorXd inv_row_norm_;        // 1 / ||a_i|| (1 for a zero row), -1 until first needed in a solve
-  std::vector<int> warm_ids_;           // warm-start guess, copied before anything is written
+  Eigen::VectorXd ax_;            // A x
+  Eigen::VectorXd inv_row_norm_;  // 1 / ||a_i|| (1 for a zero row), -1 until first needed in a solve
+  std::vector<int> warm_ids_;     // warm-start guess, copied before anything is written
   Eigen::Index warm_count_ = 0;
 
   Solution solution_;

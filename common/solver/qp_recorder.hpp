@@ -14,8 +14,8 @@ namespace ev4wd::qp {
 struct QpRecord {
   Problem problem;
   bool has_warm_x = false;
-  Eigen::VectorXd warm_x;                 ///< size n when has_warm_x
-  std::vector<ActiveState> warm_bounds;   ///< empty when no active-set warm start was given
+  Eigen::VectorXd warm_x;                ///< size n when has_warm_x
+  std::vector<ActiveState> warm_bounds;  ///< empty when no active-set warm start was given
   std::vector<ActiveState> warm_rows;
   Solution solution;
   Status status = Status::kSolved;

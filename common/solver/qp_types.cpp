@@ -18,25 +18,38 @@ Problem Problem::zeros(Eigen::Index n, Eigen::Index m) {
 
 std::string_view to_string(Error error) {
   switch (error) {
-    case Error::kOk: return "ok";
-    case Error::kInvalidSettings: return "invalid_settings";
-    case Error::kInvalidDimension: return "invalid_dimension";
-    case Error::kNotSetUp: return "not_set_up";
-    case Error::kDimensionMismatch: return "dimension_mismatch";
-    case Error::kNonFiniteData: return "non_finite_data";
-    case Error::kInvalidBounds: return "invalid_bounds";
-    case Error::kNotSymmetric: return "not_symmetric";
-    case Error::kNotPositiveDefinite: return "not_positive_definite";
+    case Error::kOk:
+      return "ok";
+    case Error::kInvalidSettings:
+      return "invalid_settings";
+    case Error::kInvalidDimension:
+      return "invalid_dimension";
+    case Error::kNotSetUp:
+      return "not_set_up";
+    case Error::kDimensionMismatch:
+      return "dimension_mismatch";
+    case Error::kNonFiniteData:
+      return "non_finite_data";
+    case Error::kInvalidBounds:
+      return "invalid_bounds";
+    case Error::kNotSymmetric:
+      return "not_symmetric";
+    case Error::kNotPositiveDefinite:
+      return "not_positive_definite";
   }
   return "unknown";
 }
 
 std::string_view to_string(Status status) {
   switch (status) {
-    case Status::kSolved: return "solved";
-    case Status::kInaccurate: return "inaccurate";
-    case Status::kInfeasible: return "infeasible";
-    case Status::kMaxIterations: return "max_iterations";
+    case Status::kSolved:
+      return "solved";
+    case Status::kInaccurate:
+      return "inaccurate";
+    case Status::kInfeasible:
+      return "infeasible";
+    case Status::kMaxIterations:
+      return "max_iterations";
   }
   return "unknown";
 }

@@ -37,9 +37,9 @@ enum class ActiveState : std::int8_t { kInactive = 0, kLower = 1, kUpper = 2, kE
 /// previous Solution). Empty spans / null x mean "none". If active states are given they are used; otherwise, if x is
 /// given, the constraints active at x (within Settings::warm_start_active_tol) are the guess.
 struct WarmStart {
-  const Eigen::VectorXd* x = nullptr;       ///< primal guess, size n, or null
-  std::span<const ActiveState> bounds;      ///< size n or empty
-  std::span<const ActiveState> rows;        ///< size m or empty
+  const Eigen::VectorXd* x = nullptr;   ///< primal guess, size n, or null
+  std::span<const ActiveState> bounds;  ///< size n or empty
+  std::span<const ActiveState> rows;    ///< size m or empty
 };
 
 /// Solver settings, validated by Solver::setup(). Tolerances are dimensionless or in the units of the data.
@@ -89,20 +89,20 @@ enum class Status : std::int8_t {
 /// Primal-dual solution. KKT: Hx + f + A'y + z = 0 with y_i >= 0 at an active upper side, <= 0 at an active lower
 /// side, 0 when inactive (same for z and the variable bounds).
 struct Solution {
-  Eigen::VectorXd x;                      ///< n primal
-  Eigen::VectorXd y;                      ///< m row duals
-  Eigen::VectorXd z;                      ///< n bound duals
-  std::vector<ActiveState> bound_state;   ///< n final active set of the bounds (feeds the next WarmStart)
-  std::vector<ActiveState> row_state;     ///< m final active set of the rows
+  Eigen::VectorXd x;                     ///< n primal
+  Eigen::VectorXd y;                     ///< m row duals
+  Eigen::VectorXd z;                     ///< n bound duals
+  std::vector<ActiveState> bound_state;  ///< n final active set of the bounds (feeds the next WarmStart)
+  std::vector<ActiveState> row_state;    ///< m final active set of the rows
 };
 
 struct Info {
   Status status = Status::kSolved;
-  int iterations = 0;                ///< active-set changes (adds + drops)
-  int active_constraints = 0;        ///< size of the final active set
-  double objective = 0.0;            ///< 0.5 x'Hx + f'x at the returned x
-  double max_violation = 0.0;        ///< max absolute bound / row violation at x (data units)
-  double dual_residual = 0.0;        ///< ||Hx + f + A'y + z||_inf
+  int iterations = 0;          ///< active-set changes (adds + drops)
+  int active_constraints = 0;  ///< size of the final active set
+  double objective = 0.0;      ///< 0.5 x'Hx + f'x at the returned x
+  double max_violation = 0.0;  ///< max absolute bound / row violation at x (data units)
+  double dual_residual = 0.0;  ///< ||Hx + f + A'y + z||_inf
 };
 
 [[nodiscard]] std::string_view to_string(Error error);

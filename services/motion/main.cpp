@@ -22,8 +22,8 @@ class MotionShell {
         steps_(steps_total(cfg_)),
         vs_topic_(shell.participant(), shell.clock()),
         md_topic_(shell.participant(), shell.clock()),
-        md_writer_(shell.participant(), md_topic_,
-                   recorded_writer_spec(dds::TopicKind::kMotionDemand, shell.clock()), "motion"),
+        md_writer_(shell.participant(), md_topic_, recorded_writer_spec(dds::TopicKind::kMotionDemand, shell.clock()),
+                   "motion"),
         vs_reader_(shell.participant(), vs_topic_),
         listener_(&MotionShell::on_data, this) {}
 
@@ -157,8 +157,8 @@ int main(int argc, char** argv) {
     bool complete = false;
     if (lockstep(o)) {
       motion.start_lockstep();
-      complete = shell.wait_until([&] { return motion.done(); },
-                                  [&] { shell.publish(ev4wd_SERVICE_RUNNING, motion.step()); });
+      complete =
+          shell.wait_until([&] { return motion.done(); }, [&] { shell.publish(ev4wd_SERVICE_RUNNING, motion.step()); });
       motion.stop_listening();
     } else {
       motion.run_realtime(start);

@@ -192,7 +192,7 @@ class PlantShell {
     const PerWheel<double> fz = plant_.vertical_loads_n(state_.ax_m_s2, state_.ay_m_s2);
     for (std::size_t w = 0; w < kWheels; ++w) {
       v.omega_rad_s[w] = state_.omega_rad_s[w];
-      v.fz_n[w] = fz[w];  // quasi-static loads at the present accelerations: the allocator's input
+      v.fz_n[w] = fz[w];                  // quasi-static loads at the present accelerations: the allocator's input
       v.fx_n[w] = last_contact_.fx_n[w];  // the last step's (telemetry)
       v.fy_n[w] = last_contact_.fy_n[w];
       v.slip_ratio[w] = last_contact_.kappa[w];
@@ -259,8 +259,8 @@ int main(int argc, char** argv) {
     bool complete = false;
     if (lockstep(o)) {
       plant.start_lockstep();
-      complete = shell.wait_until([&] { return plant.done(); },
-                                  [&] { shell.publish(ev4wd_SERVICE_RUNNING, plant.step()); });
+      complete =
+          shell.wait_until([&] { return plant.done(); }, [&] { shell.publish(ev4wd_SERVICE_RUNNING, plant.step()); });
       plant.stop_listening();
     } else {
       plant.run_realtime(start);

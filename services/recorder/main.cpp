@@ -71,8 +71,9 @@ class Recorder {
   }
 
   [[nodiscard]] bool matched() const {
-    return vs_reader_.matched_writers() >= 1 && md_reader_.matched_writers() >= 1 && ws_reader_.matched_writers() >= o_.wheel_writers &&
-           as_reader_.matched_writers() >= 1 && ps_reader_.matched_writers() >= 1;
+    return vs_reader_.matched_writers() >= 1 && md_reader_.matched_writers() >= 1 &&
+           ws_reader_.matched_writers() >= o_.wheel_writers && as_reader_.matched_writers() >= 1 &&
+           ps_reader_.matched_writers() >= 1;
   }
   [[nodiscard]] std::uint64_t step() const {
     std::lock_guard lock(mutex_);
@@ -126,9 +127,10 @@ class Recorder {
                      {"samples_out_of_order", out_of_order_},
                      {"samples_rejected", rejected_}};
     if (!complete) {
-      j["warning"] = fmt::format("INCOMPLETE RECORD: {} samples lost, {} steps incomplete or missing; the numbers "
-                                 "above are built on missing samples",
-                                 lost_, missing_steps);
+      j["warning"] = fmt::format(
+          "INCOMPLETE RECORD: {} samples lost, {} steps incomplete or missing; the numbers "
+          "above are built on missing samples",
+          lost_, missing_steps);
       spdlog::error("{}", j["warning"].get<std::string>());
     }
     write_json_file(out_dir_ + "/summary.json", j);

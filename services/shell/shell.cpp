@@ -115,7 +115,9 @@ std::string wheel_command_topic_name(std::size_t wheel) {
   return std::string("ev4wd_WheelCommand_") + std::string(kWheelNames[wheel]);
 }
 
-std::string wheel_identity(std::size_t wheel) { return std::string("wheel=") + std::string(kWheelNames[wheel]); }
+std::string wheel_identity(std::size_t wheel) {
+  return std::string("wheel=") + std::string(kWheelNames[wheel]);
+}
 
 VehicleState to_model(const ev4wd_VehicleState& s) {
   VehicleState m;

@@ -70,8 +70,8 @@ struct HostedWheel {
   bool have_cmd = false;
   ev4wd_WheelCommand cmd{};
   int64_t cmd_arrival_ns = 0;
-  std::uint64_t k = 0;             // lockstep: next step to integrate
-  double omega_last_rad_s = 0.0;   // the speed of the last step integrated
+  std::uint64_t k = 0;            // lockstep: next step to integrate
+  double omega_last_rad_s = 0.0;  // the speed of the last step integrated
   int64_t last_state_stamp_ns = 0;
   double last_latency_us = 0.0;
   std::uint32_t deadline_misses = 0;
@@ -110,18 +110,18 @@ class WheelShell {
     }
     if (one_writer) {
       // One keyed writer for every hosted wheel: the states of a step travel in one packet per reader.
-      shared_writer_ = dds::Writer<ev4wd_WheelState>(
-          shell.participant(), ws_topic_, recorded_writer_spec(dds::TopicKind::kWheelState, shell.clock()),
-          shared_identity);
+      shared_writer_ = dds::Writer<ev4wd_WheelState>(shell.participant(), ws_topic_,
+                                                     recorded_writer_spec(dds::TopicKind::kWheelState, shell.clock()),
+                                                     shared_identity);
     }
     for (const std::size_t w : wheels) {
       auto& h = wheels_.emplace_back(std::make_unique<HostedWheel>(w, cfg_, plant, start, shell));
       if (one_writer) {
         h->state_writer = &shared_writer_;
       } else {
-        h->own_writer = dds::Writer<ev4wd_WheelState>(
-            shell.participant(), ws_topic_, recorded_writer_spec(dds::TopicKind::kWheelState, shell.clock()),
-            wheel_identity(w));
+        h->own_writer = dds::Writer<ev4wd_WheelState>(shell.participant(), ws_topic_,
+                                                      recorded_writer_spec(dds::TopicKind::kWheelState, shell.clock()),
+                                                      wheel_identity(w));
       }
       h->omega_last_rad_s = start.omega_rad_s[w];
     }
@@ -213,11 +213,11 @@ class WheelShell {
     detach_commands();
     for (const auto& h : wheels_) {
       const LatencyStats::Summary s = h->latency.summary();
-      spdlog::info("wheel {} real time: loop latency p50 {:.1f} us, p99 {:.1f} us, p99.9 {:.1f} us, max {:.1f} us "
-                   "over {} commands; deadline misses {} of {} steps ({:.3f} %); {} steps in safe state (stale)",
-                   kWheelNames[h->w], s.p50, s.p99, s.p999, s.max, s.n, h->deadline_misses, steps_,
-                   100.0 * h->deadline_misses / static_cast<double>(std::max<std::uint64_t>(steps_, 1)),
-                   h->stale_steps);
+      spdlog::info(
+          "wheel {} real time: loop latency p50 {:.1f} us, p99 {:.1f} us, p99.9 {:.1f} us, max {:.1f} us "
+          "over {} commands; deadline misses {} of {} steps ({:.3f} %); {} steps in safe state (stale)",
+          kWheelNames[h->w], s.p50, s.p99, s.p999, s.max, s.n, h->deadline_misses, steps_,
+          100.0 * h->deadline_misses / static_cast<double>(std::max<std::uint64_t>(steps_, 1)), h->stale_steps);
     }
     spdlog::info("real time: {} late ticks (> 1 period)", late_ticks);
     if (!stats_file_.empty()) {
@@ -442,7 +442,8 @@ int main(int argc, char** argv) {
     unit.set_stats_file(stats_file);
     std::uint32_t mask = 0;
     for (const auto& m : modes) {
-      mask |= m == "torque" ? 1U << ev4wd_MODE_TORQUE : (m == "voltage" ? 1U << ev4wd_MODE_VOLTAGE : 1U << ev4wd_MODE_SAFE);
+      mask |=
+          m == "torque" ? 1U << ev4wd_MODE_TORQUE : (m == "voltage" ? 1U << ev4wd_MODE_VOLTAGE : 1U << ev4wd_MODE_SAFE);
     }
     unit.set_accepted_modes(mask);
     spdlog::info("wheels {}, scenario {}, {} steps, mode {}, domain {}", wheel_list, o.scenario, unit.steps(), o.mode,
@@ -455,8 +456,8 @@ int main(int argc, char** argv) {
     bool complete = false;
     if (lockstep(o)) {
       unit.start_lockstep();
-      complete = shell.wait_until([&] { return unit.done(); },
-                                  [&] { shell.publish(ev4wd_SERVICE_RUNNING, unit.step()); });
+      complete =
+          shell.wait_until([&] { return unit.done(); }, [&] { shell.publish(ev4wd_SERVICE_RUNNING, unit.step()); });
       unit.stop_listening();
     } else {
       unit.run_realtime(start);

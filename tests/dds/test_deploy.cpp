@@ -33,8 +33,8 @@ TEST(DdsDeployment, SingleHostConfigLetsTwentyOneParticipantsMeet) {
 
   std::vector<std::unique_ptr<testing::ChildProcess>> helpers;
   for (int i = 0; i < kHelpers; ++i) {
-    helpers.push_back(std::make_unique<testing::ChildProcess>(std::vector<std::string>{
-        EV4WD_DDS_TEST_PUBLISHER, std::to_string(domain), std::to_string(i % 4), "30"}));
+    helpers.push_back(std::make_unique<testing::ChildProcess>(
+        std::vector<std::string>{EV4WD_DDS_TEST_PUBLISHER, std::to_string(domain), std::to_string(i % 4), "30"}));
     ASSERT_TRUE(helpers.back()->started());
   }
   const auto end = std::chrono::steady_clock::now() + 20s;

@@ -8,6 +8,8 @@
 namespace ev4wd::dds::testing {
 
 /// 100..199 from the PID: outside the default domain 0 and the benchmarks' 200+ range.
-inline dds_domainid_t private_domain() { return static_cast<dds_domainid_t>(100 + getpid() % 100); }
+inline dds_domainid_t private_domain() {
+  return static_cast<dds_domainid_t>(100 + getpid() % 100);
+}
 
 }  // namespace ev4wd::dds::testing

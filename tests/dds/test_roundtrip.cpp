@@ -132,8 +132,8 @@ TEST(DdsRoundTrip, MotionDemandArrivesFieldForField) {
   s.finished = true;
   round_trip<ev4wd_MotionDemand>(s, [](const auto& a, const auto& b) {
     return a.step == b.step && a.stamp_ns == b.stamp_ns && a.fx_total_n == b.fx_total_n && a.mz_nm == b.mz_nm &&
-           a.vx_ref_m_s == b.vx_ref_m_s && a.yaw_rate_ref_rad_s == b.yaw_rate_ref_rad_s &&
-           a.steer_rad == b.steer_rad && a.finished == b.finished;
+           a.vx_ref_m_s == b.vx_ref_m_s && a.yaw_rate_ref_rad_s == b.yaw_rate_ref_rad_s && a.steer_rad == b.steer_rad &&
+           a.finished == b.finished;
   });
 }
 
@@ -151,11 +151,11 @@ TEST(DdsRoundTrip, AllocatorStatusArrivesFieldForField) {
   s.deadline_misses = 2;
   s.loop_latency_us = 33.0;
   round_trip<ev4wd_AllocatorStatus>(s, [](const auto& a, const auto& b) {
-    return a.step == b.step && a.stamp_ns == b.stamp_ns && a.status == b.status &&
-           a.solve_time_us == b.solve_time_us && a.iterations == b.iterations &&
-           a.fx_unallocated_n == b.fx_unallocated_n && a.mz_unallocated_nm == b.mz_unallocated_nm &&
-           a.wheels_alive_mask == b.wheels_alive_mask && a.rejected_inputs == b.rejected_inputs &&
-           a.deadline_misses == b.deadline_misses && a.loop_latency_us == b.loop_latency_us;
+    return a.step == b.step && a.stamp_ns == b.stamp_ns && a.status == b.status && a.solve_time_us == b.solve_time_us &&
+           a.iterations == b.iterations && a.fx_unallocated_n == b.fx_unallocated_n &&
+           a.mz_unallocated_nm == b.mz_unallocated_nm && a.wheels_alive_mask == b.wheels_alive_mask &&
+           a.rejected_inputs == b.rejected_inputs && a.deadline_misses == b.deadline_misses &&
+           a.loop_latency_us == b.loop_latency_us;
   });
 }
 

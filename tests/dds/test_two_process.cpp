@@ -49,8 +49,8 @@ struct Subscriber {
 };
 
 ChildProcess start_publisher(unsigned short wheel) {
-  return ChildProcess({EV4WD_DDS_TEST_PUBLISHER, std::to_string(testing::private_domain()), std::to_string(wheel),
-                       "30"});
+  return ChildProcess(
+      {EV4WD_DDS_TEST_PUBLISHER, std::to_string(testing::private_domain()), std::to_string(wheel), "30"});
 }
 
 TEST(DdsTwoProcess, KilledWheelIsReportedLostByTheLivelinessApi) {

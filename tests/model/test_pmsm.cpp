@@ -11,10 +11,14 @@ namespace ev4wd {
 namespace {
 
 // Motor set A (reference parameters.md) with its 300 V bus.
-MotorParams motor_a() { return MotorParams{}; }
-InverterParams inverter_a() { return InverterParams{}; }
+MotorParams motor_a() {
+  return MotorParams{};
+}
+InverterParams inverter_a() {
+  return InverterParams{};
+}
 
-constexpr double kWheelRadius_m = 0.298;        // vehicle A
+constexpr double kWheelRadius_m = 0.298;  // vehicle A
 constexpr double kSpeed50kmh_m_s = 50.0 / 3.6;
 
 TEST(PmsmCircuit, SteadyStateTorqueIsOnePointFivePnPsiIqt) {

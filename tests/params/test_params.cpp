@@ -10,7 +10,9 @@
 namespace ev4wd {
 namespace {
 
-std::string source_file(const std::string& rel) { return std::string(EV4WD_SOURCE_DIR) + "/" + rel; }
+std::string source_file(const std::string& rel) {
+  return std::string(EV4WD_SOURCE_DIR) + "/" + rel;
+}
 
 std::string read_file(const std::string& path) {
   std::ifstream f(path);

@@ -31,16 +31,15 @@ Peak find_peak(F f, double lo, double hi) {
 TEST(MagicFormulaTire, LongitudinalPeakAndInitialSlopeMatchTheDataSet) {
   const MagicFormulaTire tire{TireParams{}};
   const Peak pk = find_peak([&](double k) { return tire.pure_longitudinal_n(k, kFz_n, 1.0); }, 0.0, 0.5);
-  EXPECT_NEAR(pk.at, 0.15, 0.03);                    // peak near kappa 0.15
-  EXPECT_NEAR(pk.value / kFz_n, 1.17, 0.02);         // mu_x 1.17
+  EXPECT_NEAR(pk.at, 0.15, 0.03);             // peak near kappa 0.15
+  EXPECT_NEAR(pk.value / kFz_n, 1.17, 0.02);  // mu_x 1.17
   const double h = 1e-5;
   const double slope = (tire.pure_longitudinal_n(h, kFz_n, 1.0) - tire.pure_longitudinal_n(-h, kFz_n, 1.0)) / (2 * h);
-  EXPECT_NEAR(slope, 60.7e3, 0.01 * 60.7e3);         // about 60.7 kN per unit slip
+  EXPECT_NEAR(slope, 60.7e3, 0.01 * 60.7e3);  // about 60.7 kN per unit slip
   EXPECT_NEAR(tire.pure_longitudinal_slope_n(0.0, kFz_n, 1.0), slope, 1e-3 * slope);
-  EXPECT_NEAR(tire.pure_longitudinal_slope_n(0.08, kFz_n, 1.0),
-              (tire.pure_longitudinal_n(0.08 + h, kFz_n, 1.0) - tire.pure_longitudinal_n(0.08 - h, kFz_n, 1.0)) /
-                  (2 * h),
-              1.0);
+  EXPECT_NEAR(
+      tire.pure_longitudinal_slope_n(0.08, kFz_n, 1.0),
+      (tire.pure_longitudinal_n(0.08 + h, kFz_n, 1.0) - tire.pure_longitudinal_n(0.08 - h, kFz_n, 1.0)) / (2 * h), 1.0);
 }
 
 TEST(MagicFormulaTire, LateralPeakAndCorneringStiffnessMatchTheDataSet) {
@@ -48,10 +47,10 @@ TEST(MagicFormulaTire, LateralPeakAndCorneringStiffnessMatchTheDataSet) {
   // Fy opposes the slip angle: look at -Fy.
   const Peak pk = find_peak([&](double a) { return -tire.pure_lateral_n(a, kFz_n, 1.0); }, 0.0, 0.4);
   EXPECT_NEAR(pk.at * 180.0 / 3.14159265358979, 8.5, 1.0);  // peak near 8.5 deg
-  EXPECT_NEAR(pk.value / kFz_n, 1.05, 0.02);                  // mu_y 1.05
+  EXPECT_NEAR(pk.value / kFz_n, 1.05, 0.02);                // mu_y 1.05
   const double h = 1e-6;
   const double slope = -(tire.pure_lateral_n(h, kFz_n, 1.0) - tire.pure_lateral_n(-h, kFz_n, 1.0)) / (2 * h);
-  EXPECT_NEAR(slope, 59.7e3, 0.01 * 59.7e3);         // about 59.7 kN/rad
+  EXPECT_NEAR(slope, 59.7e3, 0.01 * 59.7e3);  // about 59.7 kN/rad
   EXPECT_NEAR(tire.cornering_stiffness_n_rad(kFz_n), slope, 0.005 * slope);
 }
 

@@ -9,11 +9,11 @@
 namespace ev4wd::seed001 {
 namespace {
 
-constexpr double kTrueStiffness_n = 60.0e3;        // linear tire, per unit slip
+constexpr double kTrueStiffness_n = 60.0e3;  // linear tire, per unit slip
 constexpr double kSample_s = 1.0e-3;
-constexpr int kSubsteps = 20;                      // plant integrates at 50 us (wheel-slip time constant ~10 ms)
+constexpr int kSubsteps = 20;  // plant integrates at 50 us (wheel-slip time constant ~10 ms)
 
-using TireCurve = std::function<double(double)>;   // Fx(kappa)
+using TireCurve = std::function<double(double)>;  // Fx(kappa)
 
 // Magic-Formula-like tire of parameters.md: B 10, C 1.9, D = mu Fz, E 0.97.
 double magic_formula_n(double kappa, double mu, double fz_n) {
@@ -60,7 +60,7 @@ SyntheticRun run_wheels(const SlipEstimator& est, const TireCurve& tire, const s
       }
     }
     SlipEstimatorInput in;
-    in.vx_m_s = vx + 2.0 * 0.3 * std::cos(0.3 * t) * kSample_s;   // speed at the end of the sample
+    in.vx_m_s = vx + 2.0 * 0.3 * std::cos(0.3 * t) * kSample_s;  // speed at the end of the sample
     in.omega_rad_s = omega;
     in.torque_nm.fill(tq);
     run.last = est.step(in, kSample_s, state);
@@ -69,7 +69,9 @@ SyntheticRun run_wheels(const SlipEstimator& est, const TireCurve& tire, const s
   return run;
 }
 
-double excitation_nm(double t) { return 300.0 + 200.0 * std::sin(2.0 * kPi * 1.5 * t); }
+double excitation_nm(double t) {
+  return 300.0 + 200.0 * std::sin(2.0 * kPi * 1.5 * t);
+}
 
 TEST(SlipKinematics, WheelCentreSpeedsFollowEquationFifteen) {
   const SlipEstimatorParams p;
@@ -89,7 +91,7 @@ TEST(SlipKinematics, SlipRatioIsFiniteAndFlaggedAtStandstill) {
   const SlipRatio still = slip_ratio(0.0, 0.0, 0.308, 1.0);
   EXPECT_EQ(still.slip, 0.0);
   EXPECT_TRUE(still.low_speed);
-  const SlipRatio spin = slip_ratio(3.0, 0.2, 0.308, 1.0);   // launch: denominator held at 1 m/s
+  const SlipRatio spin = slip_ratio(3.0, 0.2, 0.308, 1.0);  // launch: denominator held at 1 m/s
   EXPECT_NEAR(spin.slip, 3.0 * 0.308 - 0.2, 1e-12);
   EXPECT_TRUE(spin.low_speed);
 }
@@ -114,7 +116,7 @@ TEST(SlipEstimator, RlsTracksTheSecantStiffnessOfAMagicFormulaTire) {
   const double mu = 0.85, fz = 3500.0;
   const SyntheticRun run = run_wheels(
       est, [&](double kappa) { return magic_formula_n(kappa, mu, fz); }, excitation_nm, 3.0, start(est));
-  const double initial_slope = 10.0 * 1.9 * mu * fz;                       // B C D
+  const double initial_slope = 10.0 * 1.9 * mu * fz;  // B C D
   const double secant_at_max = magic_formula_n(run.max_abs_slip, mu, fz) / run.max_abs_slip;
   const double c_hat = run.last.wheel[0].stiffness_n;
   EXPECT_LE(c_hat, 1.01 * initial_slope);
@@ -129,7 +131,8 @@ TEST(SlipEstimator, HoldsItsEstimateInTheDeadZone) {
   const TireCurve linear = [](double kappa) { return kTrueStiffness_n * kappa; };
   const SyntheticRun excited = run_wheels(est, linear, excitation_nm, 2.0, start(est));
   // Torque nearly off: the slip decays into the dead zone.
-  const SyntheticRun learnt = run_wheels(est, linear, [](double) { return 5.0; }, 0.5, excited);
+  const SyntheticRun learnt = run_wheels(
+      est, linear, [](double) { return 5.0; }, 0.5, excited);
   ASSERT_TRUE(learnt.last.wheel[0].in_dead_zone);
   // Still coasting, now on a tire that would imply a very different stiffness: |kappa| stays tiny, nothing moves.
   const SyntheticRun coast = run_wheels(
@@ -169,10 +172,10 @@ TEST(SlipEstimator, ForceEstimateRemovesTheWheelInertiaTerm) {
   PerWheel<double> omega{};
   omega.fill(10.0 / p.wheel_radius_m);
   in.omega_rad_s = omega;
-  SlipEstimatorOutput out = est.step(in, kSample_s, state);   // first sample: filters start settled
+  SlipEstimatorOutput out = est.step(in, kSample_s, state);  // first sample: filters start settled
   EXPECT_NEAR(out.wheel[0].force_n, 100.0 / p.wheel_radius_m, 1e-9);
   for (int k = 0; k < 200; ++k) {
-    for (double& w : omega) w += 100.0 / p.wheel_inertia_kg_m2 * kSample_s;   // dw/dt = T / J
+    for (double& w : omega) w += 100.0 / p.wheel_inertia_kg_m2 * kSample_s;  // dw/dt = T / J
     in.omega_rad_s = omega;
     out = est.step(in, kSample_s, state);
   }

@@ -19,9 +19,13 @@
 
 namespace ev4wd::testing {
 
-inline int private_domain() { return 100 + static_cast<int>(getpid() % 100); }
+inline int private_domain() {
+  return 100 + static_cast<int>(getpid() % 100);
+}
 
-inline std::string bin(const std::string& exe) { return std::string(EV4WD_BIN_DIR) + "/" + exe; }
+inline std::string bin(const std::string& exe) {
+  return std::string(EV4WD_BIN_DIR) + "/" + exe;
+}
 
 class ProcessGroup {
  public:
@@ -99,9 +103,8 @@ inline nlohmann::json read_json(const std::string& path) {
 }
 
 inline std::string temp_dir(const std::string& name) {
-  const std::string d = (std::filesystem::temp_directory_path() /
-                         ("ev4wd-test-" + std::to_string(getpid()) + "-" + name))
-                            .string();
+  const std::string d =
+      (std::filesystem::temp_directory_path() / ("ev4wd-test-" + std::to_string(getpid()) + "-" + name)).string();
   std::filesystem::remove_all(d);
   std::filesystem::create_directories(d);
   return d;

@@ -59,16 +59,31 @@ void run_and_compare(const std::string& strategy, double duration_s, bool hosted
   const std::string dir = temp_dir(strategy + (hosted ? "-hosted" : "") + (one_writer ? "-one" : ""));
   const std::string d = std::to_string(duration_s);
   {
-    ProcessGroup sim({bin("ev4wd-sim"), "--scenario", kScenario, "--strategy", strategy, "--duration", d,
-                      "--no-trace", "--out", dir + "/sim"},
+    ProcessGroup sim({bin("ev4wd-sim"), "--scenario", kScenario, "--strategy", strategy, "--duration", d, "--no-trace",
+                      "--out", dir + "/sim"},
                      dir + "/sim.log");
     ASSERT_EQ(sim.wait(std::chrono::seconds(120)), 0);
   }
-  std::vector<std::string> args{bin("ev4wd-launch"), "--bin-dir", EV4WD_BIN_DIR,         "--mode",   "lockstep",
-                                "--scenario",        kScenario,  "--strategy",          strategy,   "--duration",
-                                d,                   "--out",    dir + "/up",           "--domain", std::to_string(private_domain()),
-                                "--no-trace",        "--timeout", "150",
-                                "--dds-config",      std::string(EV4WD_CYCLONEDDS_DIR) + "/single-host-batch.xml"};
+  std::vector<std::string> args{bin("ev4wd-launch"),
+                                "--bin-dir",
+                                EV4WD_BIN_DIR,
+                                "--mode",
+                                "lockstep",
+                                "--scenario",
+                                kScenario,
+                                "--strategy",
+                                strategy,
+                                "--duration",
+                                d,
+                                "--out",
+                                dir + "/up",
+                                "--domain",
+                                std::to_string(private_domain()),
+                                "--no-trace",
+                                "--timeout",
+                                "150",
+                                "--dds-config",
+                                std::string(EV4WD_CYCLONEDDS_DIR) + "/single-host-batch.xml"};
   if (hosted) {
     args.emplace_back("--hosted-wheels");
   }
@@ -80,11 +95,17 @@ void run_and_compare(const std::string& strategy, double duration_s, bool hosted
   expect_same_summary(read_json(dir + "/sim/summary.json"), read_json(dir + "/up/summary.json"));
 }
 
-TEST(DistributedLockstep, StaticQpReproducesTheSimulator) { run_and_compare("static-qp", 3.0, false); }
+TEST(DistributedLockstep, StaticQpReproducesTheSimulator) {
+  run_and_compare("static-qp", 3.0, false);
+}
 
-TEST(DistributedLockstep, MpcMotorReproducesTheSimulator) { run_and_compare("mpc-motor", 2.0, false); }
+TEST(DistributedLockstep, MpcMotorReproducesTheSimulator) {
+  run_and_compare("mpc-motor", 2.0, false);
+}
 
-TEST(DistributedLockstep, HostedWheelsReproduceTheSimulator) { run_and_compare("static-qp", 2.0, true); }
+TEST(DistributedLockstep, HostedWheelsReproduceTheSimulator) {
+  run_and_compare("static-qp", 2.0, true);
+}
 
 TEST(DistributedLockstep, HostedWheelsWithOneWriterReproduceTheSimulator) {
   run_and_compare("even", 2.0, true, true);

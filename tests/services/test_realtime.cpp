@@ -10,11 +10,11 @@ using namespace ev4wd::testing;
 
 TEST(DistributedRealtime, ShortRunCompletesAndReportsLatency) {
   const std::string dir = temp_dir("realtime");
-  ProcessGroup up({bin("ev4wd-launch"), "--bin-dir", EV4WD_BIN_DIR, "--mode", "realtime", "--scenario",
-                   "accel-lanechange-decel", "--strategy", "static-qp", "--duration", "1", "--out", dir + "/up",
-                   "--domain", std::to_string(private_domain()), "--no-trace", "--dds-config",
-                   std::string(EV4WD_CYCLONEDDS_DIR) + "/single-host.xml"},
-                  dir + "/up.log");
+  ProcessGroup up(
+      {bin("ev4wd-launch"), "--bin-dir", EV4WD_BIN_DIR, "--mode", "realtime", "--scenario", "accel-lanechange-decel",
+       "--strategy", "static-qp", "--duration", "1", "--out", dir + "/up", "--domain", std::to_string(private_domain()),
+       "--no-trace", "--dds-config", std::string(EV4WD_CYCLONEDDS_DIR) + "/single-host.xml"},
+      dir + "/up.log");
   ASSERT_EQ(up.wait(std::chrono::seconds(90)), 0) << "see " << dir;
   const auto j = read_json(dir + "/up/summary.json");
   EXPECT_EQ(j["mode"], "distributed-realtime");

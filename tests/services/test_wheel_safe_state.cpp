@@ -33,8 +33,8 @@ TEST(WheelService, GoesSafeWithoutFreshCommandsAndDropsBadOnes) {
   Reader<ev4wd_WheelState> ws_reader2(p, ws_topic);  // the wheel expects plant and allocator as readers
 
   ProcessGroup wheel({bin("ev4wd-wheel"), "--wheel", "fl", "--mode", "realtime", "--domain", std::to_string(domain),
-                      "--command-modes", "torque,safe", "--scenario", "accel-lanechange-decel", "--duration", "2", "--recorder", "false",
-                      "--log-file", dir + "/wheel.log"},
+                      "--command-modes", "torque,safe", "--scenario", "accel-lanechange-decel", "--duration", "2",
+                      "--recorder", "false", "--log-file", dir + "/wheel.log"},
                      dir + "/wheel.console");
   // Wait for discovery both ways.
   const auto t0 = std::chrono::steady_clock::now();

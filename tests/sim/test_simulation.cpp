@@ -64,8 +64,8 @@ TEST(Summary, CarriesEveryContractKey) {
   sim.run({});
   SummaryMeta meta{"lanechange-80-high-mu", "even", "vehicle-b", params_fingerprint(vehicle_b()), 1e-3, 1.0};
   const nlohmann::json j = make_summary(meta, sim.ledger());
-  for (const char* k : {"scenario", "strategy", "vehicle", "steps", "sim_time_s", "wall_s", "energy_kj",
-                        "energy_balance_rel_error"}) {
+  for (const char* k :
+       {"scenario", "strategy", "vehicle", "steps", "sim_time_s", "wall_s", "energy_kj", "energy_balance_rel_error"}) {
     EXPECT_TRUE(j.contains(k)) << k;
   }
   for (const char* k : {"copper", "iron", "tire_slip_long", "tire_slip_lat"}) {
@@ -82,7 +82,8 @@ TEST(Summary, CarriesEveryContractKey) {
 }
 
 TEST(Trace, CsvAndMatHoldTheSameColumns) {
-  const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("ev4wd-trace-" + std::to_string(getpid()));
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("ev4wd-trace-" + std::to_string(getpid()));
   std::filesystem::create_directories(dir);
   {
     Simulation sim(config("lanechange-80-high-mu", "even"));

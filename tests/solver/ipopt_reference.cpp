@@ -13,7 +13,9 @@ using Ipopt::Number;
 
 constexpr double kIpoptInf = 1e20;  // Ipopt's default nlp_{lower,upper}_bound_inf is +-1e19
 
-double clip(double v) { return std::clamp(v, -kIpoptInf, kIpoptInf); }
+double clip(double v) {
+  return std::clamp(v, -kIpoptInf, kIpoptInf);
+}
 
 class QpTnlp : public Ipopt::TNLP {
  public:

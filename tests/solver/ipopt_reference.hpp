@@ -13,7 +13,7 @@ struct IpoptResult {
   bool infeasible = false;  ///< Ipopt returned Infeasible_Problem_Detected
   Eigen::VectorXd x;
   double objective = 0.0;
-  int status_code = 0;      ///< Ipopt's ApplicationReturnStatus
+  int status_code = 0;  ///< Ipopt's ApplicationReturnStatus
 };
 
 /// Solves the QP with Ipopt (tol 1e-10, adaptive mu, print_level 0, no bound relaxation).

@@ -20,9 +20,13 @@ inline double scaled_violation(const Problem& p, const Eigen::VectorXd& x) {
   return v;
 }
 
-inline double objective(const Problem& p, const Eigen::VectorXd& x) { return 0.5 * x.dot(p.h * x) + p.f.dot(x); }
+inline double objective(const Problem& p, const Eigen::VectorXd& x) {
+  return 0.5 * x.dot(p.h * x) + p.f.dot(x);
+}
 
 /// Relative difference used for objectives: |a - b| / max(1, |b|).
-inline double relative_difference(double a, double b) { return std::abs(a - b) / std::max(1.0, std::abs(b)); }
+inline double relative_difference(double a, double b) {
+  return std::abs(a - b) / std::max(1.0, std::abs(b));
+}
 
 }  // namespace ev4wd::qp::testing

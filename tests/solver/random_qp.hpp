@@ -11,7 +11,7 @@ struct RandomQpOptions {
   double equality_fraction = 0.1;   ///< of the rows (at most n / 2 equalities in total)
   double free_row_fraction = 0.05;  ///< rows with both sides infinite
   double bounded_var_fraction = 0.6;
-  double cost_scale = 5.0;          ///< |f| large enough that many constraints are active
+  double cost_scale = 5.0;  ///< |f| large enough that many constraints are active
 };
 
 /// H = M M' / n + 0.1 I, x0 ~ N(0, 1) strictly feasible for the inequalities; rows are two-sided, one-sided,

@@ -12,7 +12,9 @@
 namespace ev4wd::qp {
 namespace {
 
-std::string temp_path(const char* name) { return ::testing::TempDir() + name; }
+std::string temp_path(const char* name) {
+  return ::testing::TempDir() + name;
+}
 
 TEST(QpRecorder, ReplayOfADumpedRunReproducesTheSolutions) {
   const std::string path = temp_path("ev4wd_qp_dump_replay.txt");

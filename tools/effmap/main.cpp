@@ -2,9 +2,9 @@
 // regenerating (seed 000 Fig. 5), as CSV and, where gnuplot is installed, PNG. Operating points as the FOC runs
 // them (i_dt = 0, or the loss-minimising i_dt with --d-axis loss-min), inside the drive's current, voltage and
 // power limits. Users compare it with their own motor's map.
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
 
 #include <cmath>
 #include <cstdio>
@@ -99,7 +99,9 @@ int main(int argc, char** argv) {
   int n_torque = 40;
   app.add_option("--vehicle", vehicle, "vehicle preset or parameter file")->capture_default_str();
   app.add_option("--out", out_dir, "output folder")->capture_default_str();
-  app.add_option("--d-axis", d_axis, "zero | loss-min")->check(CLI::IsMember({"zero", "loss-min"}))->capture_default_str();
+  app.add_option("--d-axis", d_axis, "zero | loss-min")
+      ->check(CLI::IsMember({"zero", "loss-min"}))
+      ->capture_default_str();
   app.add_option("--max-speed-kmh", max_speed_kmh, "top of the speed axis")->check(CLI::PositiveNumber);
   app.add_option("--speed-points", n_speed, "grid points in speed")->check(CLI::Range(2, 1000));
   app.add_option("--torque-points", n_torque, "grid points per torque sign")->check(CLI::Range(2, 1000));
