@@ -217,7 +217,7 @@ void MpcMotorStrategy::build(const AllocationInput& in) {
         problem_.u(r) = apothem;
       }
       if (params_.adhesion_limits) {
-        const Eigen::Index ra = base + 8 + 4 * half + static_cast<Eigen::Index>(j);
+        const Eigen::Index ra = base + 8 + 4 * static_cast<Eigen::Index>(half) + static_cast<Eigen::Index>(j);
         const Eigen::Index trow = 4 * h + static_cast<Eigen::Index>(j);
         const double t_adh = in.mu * in.fz_n[j] * ctx_.vehicle.wheel_radius_m;
         problem_.a.row(ra) = torque_.row(trow);
