@@ -6,7 +6,10 @@
 #include "alloc/even.hpp"
 #include "alloc/mpc_motor.hpp"
 #include "alloc/static_qp.hpp"
+#include "alloc/mpca_slip.hpp"
+#include "alloc/map_opt.hpp"
 #include "alloc/strategy.hpp"
+#include "alloc/twuo.hpp"
 
 namespace ev4wd {
 namespace {
@@ -14,6 +17,11 @@ namespace {
 template <typename T>
 std::unique_ptr<AllocationStrategy> make(const StrategyContext& ctx) {
   return std::make_unique<T>(ctx);
+}
+
+template <MpcaSlipStrategy::Mode M>
+std::unique_ptr<AllocationStrategy> make_mpca(const StrategyContext& ctx) {
+  return std::make_unique<MpcaSlipStrategy>(ctx, M);
 }
 
 struct Entry {
@@ -25,6 +33,11 @@ const Entry kStrategies[] = {
     {"even", &make<EvenStrategy>},
     {"static-qp", &make<StaticQpStrategy>},
     {"mpc-motor", &make<MpcMotorStrategy>},
+    {"mpca-slip", &make_mpca<MpcaSlipStrategy::Mode::kCgmres>},
+    {"mpca-slip-ipopt", &make_mpca<MpcaSlipStrategy::Mode::kIpopt>},      // offline converged reference
+    {"twuo", &make<TwuoStrategy>},
+    {"mpca-slip-shadow", &make_mpca<MpcaSlipStrategy::Mode::kCgmresShadow>},  // C/GMRES + Ipopt alongside
+    {"map-opt", &make<MapOptStrategy>},
 };
 
 }  // namespace
@@ -48,6 +61,52 @@ std::unique_ptr<AllocationStrategy> make_strategy(std::string_view name, const S
     known += (known.empty() ? "" : ", ") + std::string(e.name);
   }
   throw std::invalid_argument("unknown strategy '" + std::string(name) + "' (known: " + known + ")");
+}
+
+namespace {
+
+bool output_has_non_finite(const AllocationOutput& out) {
+  bool ok = all_finite(out.fx_unallocated_n, out.mz_unallocated_nm, out.solve_time_us);
+  for (std::size_t w = 0; w < kWheels; ++w) {
+    const WheelCommandIn& c = out.commands[w];
+    ok = ok && all_finite(c.torque_nm, c.u_d_v, c.u_q_v, out.torque_planned_nm[w]);
+  }
+  return !ok;
+}
+
+AllocationOutput zero_torque() {
+  AllocationOutput out;
+  for (auto& c : out.commands) {
+    c = WheelCommandIn{WheelMode::kTorque, 0.0, 0.0, 0.0};
+  }
+  return out;
+}
+
+}  // namespace
+
+AllocationOutput AllocationStrategy::allocate(const AllocationInput& in) noexcept {
+  std::uint32_t reject = 0;
+  if (input_has_non_finite(in)) {
+    reject = alloc_status::kInputRejected;
+  } else {
+    AllocationOutput out = allocate_checked(in);
+    if (!output_has_non_finite(out)) {
+      held_ = out;
+      return out;
+    }
+    reject = alloc_status::kFallback;
+  }
+  AllocationOutput held = held_;
+  held.status = reject;
+  held.solved = false;
+  held.solve_time_us = 0.0;
+  held.iterations = 0;
+  return held;
+}
+
+void AllocationStrategy::reset() {
+  held_ = zero_torque();
+  on_reset();
 }
 
 void AllocationStrategy::record_qps(const std::string& path) {
@@ -83,7 +142,7 @@ bool input_has_non_finite(const AllocationInput& in) {
                        in.steer_rad, in.mu);
   for (std::size_t w = 0; w < kWheels; ++w) {
     const WheelFeedback& f = in.wheels[w];
-    ok = ok && all_finite(in.fz_n[w], f.i_d_a, f.i_q_a, f.omega_rad_s, f.torque_nm, f.limits.max_nm, f.limits.min_nm);
+    ok = ok && all_finite(in.fz_n[w], in.fy_n[w], f.i_d_a, f.i_q_a, f.omega_rad_s, f.torque_nm, f.limits.max_nm, f.limits.min_nm);
   }
   return !ok;
 }

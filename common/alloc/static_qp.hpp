@@ -15,6 +15,9 @@
 
 namespace ev4wd {
 
+/// Opens a QP dump file for a strategy's record_qps(); throws std::runtime_error naming the file if it cannot.
+std::unique_ptr<qp::QpRecorder> open_qp_dump(const std::string& path);
+
 struct StaticQpParams {
   double fx_scale_n = 5.0;       ///< tracking weights 1 / scale^2 (same scales as mpc-motor)
   double mz_scale_nm = 5.0;
@@ -41,14 +44,13 @@ class StaticQpStrategy final : public AllocationStrategy {
  public:
   explicit StaticQpStrategy(const StrategyContext& ctx);
   [[nodiscard]] std::string_view name() const override { return "static-qp"; }
-  void reset() override;
-  AllocationOutput allocate(const AllocationInput& in) noexcept override;
+  void on_reset() override;
+  AllocationOutput allocate_checked(const AllocationInput& in) noexcept override;
   [[nodiscard]] bool solves() const override { return true; }
   void record_qps(const std::string& path) override;
 
  private:
   StaticQpSplit split_;
-  AllocationOutput last_safe_;
   std::unique_ptr<qp::QpRecorder> recorder_;
 };
 

@@ -9,6 +9,7 @@
 #include <memory>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "control/wheel_unit.hpp"
@@ -39,6 +40,7 @@ struct AllocationInput {
   double steer_rad = 0.0;
   double mu = 1.0;
   PerWheel<double> fz_n{};     ///< vertical loads (estimated or measured)
+  PerWheel<double> fy_n{};     ///< lateral tire forces (measured at the end of the previous step; seed 001 eq. 24)
   PerWheel<WheelFeedback> wheels{};
 };
 
@@ -61,6 +63,7 @@ struct AllocationOutput {
   double mz_unallocated_nm = 0.0;
   std::uint32_t status = alloc_status::kOk;
   double solve_time_us = 0.0;            ///< 0 for strategies that do not solve
+  bool solved = false;                   ///< a solver ran in this step (only such steps enter solve-time stats)
   int iterations = 0;
   PerWheel<bool> saturated{};
 };
@@ -68,6 +71,7 @@ struct AllocationOutput {
 struct StrategyContext {
   VehicleParams vehicle;
   double ts_s = 1e-3;
+  std::string map_path{};  ///< optimal-allocation map file (optref) for strategies that use one (map-opt)
   /// Numeric strategy options by name, e.g. "mpc.horizon" (ev4wd-sim --option mpc.horizon=6). A strategy refuses
   /// keys with its own prefix that it does not know.
   std::map<std::string, double> options{};
@@ -86,16 +90,33 @@ class AllocationStrategy {
   AllocationStrategy& operator=(const AllocationStrategy&) = delete;
 
   [[nodiscard]] virtual std::string_view name() const = 0;
-  /// Forget warm starts and filters (new run).
-  virtual void reset() = 0;
-  /// One allocation. noexcept: a strategy reports failure in the status, never by throwing.
-  virtual AllocationOutput allocate(const AllocationInput& in) noexcept = 0;
+
+  /// One allocation; the same guard for every strategy (the strategy's work is allocate_checked()). Input with a
+  /// non-finite field is rejected: the last accepted output is held with kInputRejected. An output with a
+  /// non-finite command or planned torque is never passed on: the last accepted output is held with kFallback.
+  /// Never throws, never allocates.
+  AllocationOutput allocate(const AllocationInput& in) noexcept;
+
+  /// Forget warm starts and filters (new run); the held output becomes zero torque.
+  void reset();
+
   /// Whether allocate() spends time in a solver (solve_time_us meaningful).
   [[nodiscard]] virtual bool solves() const { return false; }
+  /// Strategy-specific run statistics (name, value) for summary.json's "strategy_diagnostics" (call at the end).
+  [[nodiscard]] virtual std::vector<std::pair<std::string, double>> diagnostics() const { return {}; }
   /// Debug option: append every QP this strategy solves to `path` (docs/qp-solver.md, QP dump format) so a run can
   /// be replayed in another solver. File I/O in the loop: not for real-time use. Throws std::runtime_error if the
   /// file cannot be opened, std::invalid_argument if the strategy solves no QPs.
   virtual void record_qps(const std::string& path);
+
+ protected:
+  /// The strategy's allocation, for finite input. noexcept: failures are reported in the status.
+  virtual AllocationOutput allocate_checked(const AllocationInput& in) noexcept = 0;
+  /// The strategy's part of reset().
+  virtual void on_reset() = 0;
+
+ private:
+  AllocationOutput held_;
 };
 
 using StrategyFactory = std::unique_ptr<AllocationStrategy> (*)(const StrategyContext&);

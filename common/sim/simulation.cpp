@@ -26,7 +26,7 @@ Simulation::Simulation(const SimConfig& cfg)
     : cfg_(cfg),
       plant_(cfg.vehicle),
       motion_(cfg.vehicle, cfg.maneuver, cfg.motion),
-      strategy_(make_strategy(cfg.strategy, StrategyContext{cfg.vehicle, cfg.ts_s, cfg.strategy_options})),
+      strategy_(make_strategy(cfg.strategy, StrategyContext{cfg.vehicle, cfg.ts_s, cfg.map_path, cfg.strategy_options})),
       ledger_(static_cast<std::size_t>(std::llround(cfg.maneuver.duration_s / cfg.ts_s)) + 1) {
   if (!cfg.record_qps_path.empty()) {
     strategy_->record_qps(cfg.record_qps_path);
@@ -67,7 +67,8 @@ const StepRecord& Simulation::step() {
   r.mz_demand_nm = d.mz_nm;
 
   // Allocator.
-  AllocationInput in;
+  AllocationInput& in = alloc_in_;
+  in = AllocationInput{};
   in.step = k_;
   in.t_s = t;
   in.fx_demand_n = d.fx_total_n;
@@ -78,6 +79,8 @@ const StepRecord& Simulation::step() {
   in.steer_rad = d.steer_rad;
   in.mu = cfg_.maneuver.mu;
   in.fz_n = plant_.vertical_loads_n(s.ax_m_s2, s.ay_m_s2);
+  in.fy_n = last_fy_n_;
+  r.mu = cfg_.maneuver.mu;
   for (std::size_t w = 0; w < kWheels; ++w) {
     WheelFeedback& f = in.wheels[w];
     f.i_d_a = wheel_states_[w].i_d_meas_a;
@@ -92,6 +95,9 @@ const StepRecord& Simulation::step() {
   r.mz_unallocated_nm = a.mz_unallocated_nm;
   r.alloc_status = a.status;
   r.solve_time_us = a.solve_time_us;
+  // Steps that enter the solve-time statistics: flagged by the strategy, or (strategies that do not flag) any step
+  // with a measured solve time.
+  r.solved = a.solved || a.solve_time_us > 0.0;
   r.iterations = a.iterations;
 
   // Wheels: inverter proxy + motor circuit, at the speed measured at the start of the step.
@@ -126,6 +132,7 @@ const StepRecord& Simulation::step() {
     r.fy_n[w] = p.contact.fy_n[w];
     r.kappa[w] = p.contact.kappa[w];
     r.alpha_rad[w] = p.contact.alpha_rad[w];
+    last_fy_n_[w] = p.contact.fy_n[w];
   }
   r.e_drive_j = p.e_drive_j;
   r.e_slip_long_j = p.e_slip_long_j;

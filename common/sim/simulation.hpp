@@ -25,6 +25,7 @@ struct SimConfig {
   std::string strategy = "even";
   std::map<std::string, double> strategy_options{};  ///< e.g. mpc.horizon
   std::string record_qps_path{};                      ///< non-empty: dump every QP the strategy solves
+  std::string map_path{};                             ///< optref map for strategies that need one (map-opt)
   double ts_s = 1e-3;           ///< control period (1 kHz)
   MotionParams motion;
   WheelUnitParams wheel;
@@ -53,6 +54,8 @@ class Simulation {
   [[nodiscard]] const SimConfig& config() const { return cfg_; }
   [[nodiscard]] const VehicleState& vehicle_state() const { return vehicle_state_; }
   [[nodiscard]] const AllocationStrategy& strategy() const { return *strategy_; }
+  /// What the allocator was given in the last step (benchmarks replay these).
+  [[nodiscard]] const AllocationInput& last_allocation_input() const { return alloc_in_; }
 
  private:
   SimConfig cfg_;
@@ -63,8 +66,10 @@ class Simulation {
   VehicleState vehicle_state_;
   MotionState motion_state_;
   PerWheel<WheelUnitState> wheel_states_{};
+  PerWheel<double> last_fy_n_{};   ///< lateral tire forces of the last step (the allocator's measurement)
   Ledger ledger_;
   StepRecord record_;
+  AllocationInput alloc_in_;
   std::uint64_t k_ = 0;
   std::uint64_t steps_total_ = 0;
 };

@@ -13,6 +13,7 @@
 #include <mutex>
 
 #include "alloc/strategy.hpp"
+#include "sim/summary.hpp"
 #include "shell/realtime.hpp"
 #include "shell/shell.hpp"
 
@@ -42,7 +43,7 @@ class AllocatorShell {
       : o_(o),
         shell_(shell),
         cfg_(make_sim_config(o)),
-        strategy_(make_strategy(cfg_.strategy, StrategyContext{cfg_.vehicle, cfg_.ts_s, cfg_.strategy_options})),
+        strategy_(make_strategy(cfg_.strategy, StrategyContext{cfg_.vehicle, cfg_.ts_s, cfg_.map_path, cfg_.strategy_options})),
         steps_(steps_total(cfg_)),
         input_wait_us_(input_wait_us),
         vs_topic_(shell.participant(), shell.clock()),
@@ -83,6 +84,16 @@ class AllocatorShell {
   [[nodiscard]] std::uint64_t steps() const { return steps_; }
   [[nodiscard]] std::uint64_t rejected() const { return rejected_; }
   [[nodiscard]] std::uint64_t liveliness_faults() const { return liveliness_faults_; }
+
+  /// The strategy's run statistics (ev4wd-sim's "strategy_diagnostics"), as JSON, at the end of the run.
+  void write_diagnostics(const std::string& path) const {
+    nlohmann::json j = nlohmann::json::object();
+    std::lock_guard lock(mutex_);
+    for (const auto& [key, value] : strategy_->diagnostics()) {
+      j[key] = value;
+    }
+    write_json_file(path, j);
+  }
 
   void start_lockstep() {
     {
@@ -361,7 +372,9 @@ int main(int argc, char** argv) {
   ServiceOptions o;
   double input_wait_us = 400.0;
   bool list = false;
+  std::string diagnostics_file;
   add_common_options(app, o);
+  app.add_option("--diagnostics-file", diagnostics_file, "write the strategy's run statistics (JSON) at the end");
   app.add_option("--input-wait-us", input_wait_us,
                  "real time: how long after its tick the allocator waits for the wheel states of that tick")
       ->capture_default_str();
@@ -394,6 +407,9 @@ int main(int argc, char** argv) {
     } else {
       alloc.run_realtime(start);
       complete = alloc.done();
+    }
+    if (!diagnostics_file.empty()) {
+      alloc.write_diagnostics(diagnostics_file);
     }
     const bool fault = alloc.liveliness_faults() > 0;
     shell.publish(fault ? ev4wd_SERVICE_FAULT : (complete ? ev4wd_SERVICE_DONE : ev4wd_SERVICE_RUNNING), alloc.step(),

@@ -37,6 +37,10 @@ void add_common_options(CLI::App& app, ServiceOptions& o) {
       ->check(CLI::Range(0, 99));
   app.add_option("--cpu", o.cpu, "real time: pin the control thread to this CPU (-1: none)");
   app.add_option("--option", o.strategy_options, "strategy option KEY=VALUE, repeatable (as ev4wd-sim --option)");
+  app.add_option("--map", o.map_path, "optref map file for strategies that use one (as ev4wd-sim --map)");
+  app.add_option("--d-axis", o.d_axis, "wheel FOC d-axis policy: zero or loss-min (as ev4wd-sim --d-axis)")
+      ->check(CLI::IsMember({"zero", "loss-min"}))
+      ->capture_default_str();
   app.add_option("--phase-us", o.phase_us, "real time: tick offset within the control period, us")
       ->check(CLI::Range(0.0, 999.0));
 }
@@ -63,6 +67,8 @@ SimConfig make_sim_config(const ServiceOptions& o) {
   cfg.vehicle_source = o.vehicle.empty() ? cfg.maneuver.default_vehicle : o.vehicle;
   cfg.vehicle = vehicle_from_name_or_file(cfg.vehicle_source);
   cfg.strategy = o.strategy;
+  cfg.map_path = o.map_path;
+  cfg.wheel.foc.d_axis = o.d_axis == "loss-min" ? DAxisPolicy::kLossMinimising : DAxisPolicy::kZero;
   for (const std::string& kv : o.strategy_options) {
     const auto eq = kv.find('=');
     if (eq == std::string::npos || eq == 0) {

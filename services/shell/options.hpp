@@ -28,6 +28,8 @@ struct ServiceOptions {
   int cpu = -1;                    ///< real time: pin the loop thread to this CPU (-1: do not)
   double phase_us = 0.0;           ///< real time: offset of this service's tick within the period
   std::vector<std::string> strategy_options;  ///< KEY=VALUE, as ev4wd-sim --option
+  std::string map_path;            ///< optref map for strategies that use one (map-opt), as ev4wd-sim --map
+  std::string d_axis = "zero";     ///< wheel FOC d-axis policy, as ev4wd-sim --d-axis
 };
 
 /// Adds the common options (and --config FILE, TOML/INI as CLI11 reads it) to `app`.

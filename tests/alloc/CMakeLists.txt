@@ -4,3 +4,6 @@ target_link_libraries(test_alloc PRIVATE ev4wd_alloc ev4wd_params ev4wd_sim ev4w
 # Its own executable: the allocation counter replaces malloc for the whole binary.
 ev4wd_add_gtest(test_mpc_alloc test_mpc_no_allocation.cpp)
 target_link_libraries(test_mpc_alloc PRIVATE ev4wd_alloc ev4wd_params ev4wd_test_alloc_counter)
+ev4wd_add_gtest(test_map_opt test_map_opt.cpp)
+target_link_libraries(test_map_opt PRIVATE ev4wd_alloc ev4wd_optref ev4wd_params ev4wd_sim)
+target_compile_definitions(test_map_opt PRIVATE EV4WD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

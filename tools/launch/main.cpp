@@ -173,6 +173,10 @@ int main(int argc, char** argv) {
   app.add_flag("--print", print, "print summary.json at the end");
   app.add_option("--log-level", o.log_level, "for every process")->capture_default_str();
   app.add_option("--option", o.strategy_options, "strategy option KEY=VALUE, repeatable (as ev4wd-sim --option)");
+  app.add_option("--map", o.map_path, "optref map file for strategies that use one (as ev4wd-sim --map)");
+  app.add_option("--d-axis", o.d_axis, "wheel FOC d-axis policy: zero or loss-min (as ev4wd-sim --d-axis)")
+      ->check(CLI::IsMember({"zero", "loss-min"}))
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   setup_logging("ev4wd-up", o);
   dds::ShutdownSignal shutdown;
@@ -202,7 +206,7 @@ int main(int argc, char** argv) {
   SimConfig cfg;
   try {
     cfg = make_sim_config(o);
-    static_cast<void>(make_strategy(o.strategy, StrategyContext{cfg.vehicle, cfg.ts_s, cfg.strategy_options}));  // refuse unknown names
+    static_cast<void>(make_strategy(o.strategy, StrategyContext{cfg.vehicle, cfg.ts_s, cfg.map_path, cfg.strategy_options}));  // refuse unknown names
   } catch (const std::exception& e) {
     spdlog::error("{}", e.what());
     return 2;
@@ -234,6 +238,10 @@ int main(int argc, char** argv) {
     for (const std::string& kv : o.strategy_options) {
       a.insert(a.end(), {"--option", kv});
     }
+    if (!o.map_path.empty()) {
+      a.insert(a.end(), {"--map", fs::absolute(o.map_path).string()});
+    }
+    a.insert(a.end(), {"--d-axis", o.d_axis});
     if (!lock && o.rt_priority > 0) {
       a.insert(a.end(), {"--rt-priority", std::to_string(o.rt_priority)});
     }
@@ -258,7 +266,7 @@ int main(int argc, char** argv) {
   }
   add("ev4wd-plant", "plant", lock ? std::vector<std::string>{} : std::vector<std::string>{"--phase-us", "500"});
   add("ev4wd-motion", "motion", lock ? std::vector<std::string>{} : std::vector<std::string>{"--phase-us", "600"});
-  add("ev4wd-allocator", "allocator", {});
+  add("ev4wd-allocator", "allocator", {"--diagnostics-file", logs + "/allocator-diagnostics.json"});
   if (hosted) {
     add("ev4wd-wheel", "wheel-flfrrlrr",
         {"--wheel", "fl,fr,rl,rr", "--stats-file", logs + "/rt-wheel-flfrrlrr.json"});
@@ -433,6 +441,11 @@ int main(int argc, char** argv) {
       {
         std::ifstream f(summary_path);
         f >> j;
+      }
+      j["strategy_diagnostics"] = nlohmann::json::object();
+      if (fs::exists(logs + "/allocator-diagnostics.json")) {
+        std::ifstream df(logs + "/allocator-diagnostics.json");
+        df >> j["strategy_diagnostics"];
       }
       j["launcher"] = {{"processes", children.size()},   {"hosted_wheels", hosted}, {"one_writer", one_writer},
                        {"domain", o.domain_id},          {"run_wall_s", run_wall_s},
