@@ -268,6 +268,7 @@ class AllocatorShell {
     in.mu = cfg_.maneuver.mu;
     for (std::size_t w = 0; w < kWheels; ++w) {
       in.fz_n[w] = vs_.fz_n[w];
+      in.fy_n[w] = vs_.fy_n[w];  // lateral tire forces of the last step (zero before the first)
       WheelFeedback& f = in.wheels[w];
       f.i_d_a = ws_[w].i_d_a;
       f.i_q_a = ws_[w].i_q_a;
@@ -315,6 +316,7 @@ class AllocatorShell {
     for (std::size_t w = 0; w < kWheels; ++w) {
       st.torque_planned_nm[w] = a.torque_planned_nm[w];
     }
+    st.solved = a.solved;
     st.fx_demand_n = md_.fx_total_n;
     st.mz_demand_nm = md_.mz_nm;
     const dds_return_t rc = as_writer_.write(st);

@@ -171,6 +171,7 @@ class Recorder {
       s.k = k;
       s.r.step = k;
       s.r.t_s = static_cast<double>(k) * cfg_.ts_s;
+      s.r.mu = cfg_.maneuver.mu;
     }
     return &s;
   }
@@ -226,6 +227,7 @@ class Recorder {
         s->r.alloc_status = a.status;
         s->r.solve_time_us = a.solve_time_us;
         s->r.iterations = static_cast<int>(a.iterations);
+        s->r.solved = a.solved || a.solve_time_us > 0.0;  // as Simulation::step
         for (std::size_t w = 0; w < kWheels; ++w) {
           s->r.torque_planned_nm[w] = a.torque_planned_nm[w];
         }

@@ -55,17 +55,18 @@ void expect_same_summary(const nlohmann::json& sim, const nlohmann::json& up) {
   EXPECT_EQ(up["recorder"]["samples_lost"].get<int>(), 0);
 }
 
-void run_and_compare(const std::string& strategy, double duration_s, bool hosted, bool one_writer = false) {
+void run_and_compare(const std::string& strategy, double duration_s, bool hosted, bool one_writer = false,
+                     const std::string& scenario = kScenario) {
   const std::string dir = temp_dir(strategy + (hosted ? "-hosted" : "") + (one_writer ? "-one" : ""));
   const std::string d = std::to_string(duration_s);
   {
-    ProcessGroup sim({bin("ev4wd-sim"), "--scenario", kScenario, "--strategy", strategy, "--duration", d,
+    ProcessGroup sim({bin("ev4wd-sim"), "--scenario", scenario, "--strategy", strategy, "--duration", d,
                       "--no-trace", "--out", dir + "/sim"},
                      dir + "/sim.log");
     ASSERT_EQ(sim.wait(std::chrono::seconds(120)), 0);
   }
   std::vector<std::string> args{bin("ev4wd-launch"), "--bin-dir", EV4WD_BIN_DIR,         "--mode",   "lockstep",
-                                "--scenario",        kScenario,  "--strategy",          strategy,   "--duration",
+                                "--scenario",        scenario,   "--strategy",          strategy,   "--duration",
                                 d,                   "--out",    dir + "/up",           "--domain", std::to_string(private_domain()),
                                 "--no-trace",        "--timeout", "150",
                                 "--dds-config",      std::string(EV4WD_CYCLONEDDS_DIR) + "/single-host-batch.xml"};
@@ -85,6 +86,11 @@ TEST(DistributedLockstep, StaticQpReproducesTheSimulator) { run_and_compare("sta
 TEST(DistributedLockstep, MpcMotorReproducesTheSimulator) { run_and_compare("mpc-motor", 2.0, false); }
 
 TEST(DistributedLockstep, HostedWheelsReproduceTheSimulator) { run_and_compare("static-qp", 2.0, true); }
+
+// Seed 001's baseline on its own maneuver: tire workload usage (which needs mu and the lateral forces) too.
+TEST(DistributedLockstep, TwuoReproducesTheSimulatorOnTheLaneChange) {
+  run_and_compare("twuo", 2.0, true, false, "lanechange-80-high-mu");
+}
 
 TEST(DistributedLockstep, HostedWheelsWithOneWriterReproduceTheSimulator) {
   run_and_compare("even", 2.0, true, true);
