@@ -317,8 +317,6 @@ class AllocatorShell {
       st.torque_planned_nm[w] = a.torque_planned_nm[w];
     }
     st.solved = a.solved;
-    st.fx_demand_n = md_.fx_total_n;
-    st.mz_demand_nm = md_.mz_nm;
     const dds_return_t rc = as_writer_.write(st);
     if (rc < 0) {
       log_.warn("AllocatorStatus write failed: {}", dds::retcode_name(rc));

@@ -169,8 +169,7 @@ bool valid(const ev4wd_WheelCommand& s) {
 }
 
 bool valid(const ev4wd_AllocatorStatus& s) {
-  return all_finite(s.solve_time_us, s.fx_unallocated_n, s.mz_unallocated_nm, s.loop_latency_us, s.fx_demand_n,
-                    s.mz_demand_nm) &&
+  return all_finite(s.solve_time_us, s.fx_unallocated_n, s.mz_unallocated_nm, s.loop_latency_us) &&
          finite_array(s.torque_planned_nm);
 }
 
