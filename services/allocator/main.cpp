@@ -13,9 +13,9 @@
 #include <mutex>
 
 #include "alloc/strategy.hpp"
-#include "sim/summary.hpp"
 #include "shell/realtime.hpp"
 #include "shell/shell.hpp"
+#include "sim/summary.hpp"
 
 namespace {
 
@@ -23,7 +23,6 @@ using namespace ev4wd;
 using namespace ev4wd::svc;
 
 constexpr std::uint64_t kTelemetryBatch = 16;
-
 
 ev4wd_CommandMode to_idl(WheelMode m) {
   switch (m) {
@@ -43,7 +42,8 @@ class AllocatorShell {
       : o_(o),
         shell_(shell),
         cfg_(make_sim_config(o)),
-        strategy_(make_strategy(cfg_.strategy, StrategyContext{cfg_.vehicle, cfg_.ts_s, cfg_.map_path, cfg_.strategy_options})),
+        strategy_(make_strategy(cfg_.strategy,
+                                StrategyContext{cfg_.vehicle, cfg_.ts_s, cfg_.map_path, cfg_.strategy_options})),
         steps_(steps_total(cfg_)),
         input_wait_us_(input_wait_us),
         vs_topic_(shell.participant(), shell.clock()),
@@ -59,9 +59,9 @@ class AllocatorShell {
         monitor_(ws_reader_, &AllocatorShell::on_data, this) {
     for (std::size_t w = 0; w < kWheels; ++w) {
       units_.emplace_back(cfg_.vehicle.drives[w], cfg_.wheel);
-      cmd_topics_[w] = dds::Topic<ev4wd_WheelCommand>(
-          shell.participant(), dds::qos_spec(dds::TopicKind::kWheelCommand, shell.clock()),
-          wheel_command_topic_name(w).c_str());
+      cmd_topics_[w] = dds::Topic<ev4wd_WheelCommand>(shell.participant(),
+                                                      dds::qos_spec(dds::TopicKind::kWheelCommand, shell.clock()),
+                                                      wheel_command_topic_name(w).c_str());
       cmd_writers_[w] = dds::Writer<ev4wd_WheelCommand>(shell.participant(), cmd_topics_[w], "allocator");
     }
   }
@@ -149,8 +149,7 @@ class AllocatorShell {
       k_ = k;
       if (have_vs_ && have_md_) {
         const int64_t now = now_ns();
-        const std::uint32_t alive = wheels_alive() &
-                                    staleness_.fresh_mask_by_time(now, 5 * timer.period_ns());
+        const std::uint32_t alive = wheels_alive() & staleness_.fresh_mask_by_time(now, 5 * timer.period_ns());
         compute(alive);
       }
       k_ = k + 1;
@@ -401,8 +400,8 @@ int main(int argc, char** argv) {
     bool complete = false;
     if (lockstep(o)) {
       alloc.start_lockstep();
-      complete = shell.wait_until([&] { return alloc.done(); },
-                                  [&] { shell.publish(ev4wd_SERVICE_RUNNING, alloc.step()); });
+      complete =
+          shell.wait_until([&] { return alloc.done(); }, [&] { shell.publish(ev4wd_SERVICE_RUNNING, alloc.step()); });
       alloc.stop_listening();
     } else {
       alloc.run_realtime(start);

@@ -68,14 +68,14 @@ int main(int argc, char** argv) {
   app.add_option("--strategy", strategy, "allocation strategy")->capture_default_str();
   app.add_option("--vehicle", vehicle, "vehicle parameter file (YAML) or preset (vehicle-a, vehicle-b); default: "
                                        "the scenario's own vehicle");
-  app.add_option("--duration", duration_s, "simulate only the first S seconds of the maneuver (0: all of it)")
-      ->check(CLI::NonNegativeNumber);
   app.add_option("--map", map_path, "optref map file for strategies that use one (map-opt); built for the same "
                                   "vehicle parameters (ev4wd-optref map --vehicle ...)");
   app.add_option("--d-axis", d_axis, "wheel FOC d-axis policy: zero (i_dt = 0) or loss-min (closed-form "
                                     "loss-minimising i_dt), for every strategy's torque commands")
       ->capture_default_str()
       ->check(CLI::IsMember({"zero", "loss-min"}));
+  app.add_option("--duration", duration_s, "simulate only the first S seconds of the maneuver (0: all of it)")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--out", out_dir, "output folder")->capture_default_str();
   app.add_flag("--mat", mat, "also write the trace as a MATLAB .mat file");
   app.add_option("--trace-every", trace_every, "keep one step in N in the trace (1 = every step)")
