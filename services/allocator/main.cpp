@@ -15,6 +15,7 @@
 #include "alloc/strategy.hpp"
 #include "shell/realtime.hpp"
 #include "shell/shell.hpp"
+#include "sim/summary.hpp"
 
 namespace {
 
@@ -22,7 +23,6 @@ using namespace ev4wd;
 using namespace ev4wd::svc;
 
 constexpr std::uint64_t kTelemetryBatch = 16;
-
 
 ev4wd_CommandMode to_idl(WheelMode m) {
   switch (m) {
@@ -42,7 +42,8 @@ class AllocatorShell {
       : o_(o),
         shell_(shell),
         cfg_(make_sim_config(o)),
-        strategy_(make_strategy(cfg_.strategy, StrategyContext{cfg_.vehicle, cfg_.ts_s, cfg_.map_path, cfg_.strategy_options})),
+        strategy_(make_strategy(cfg_.strategy,
+                                StrategyContext{cfg_.vehicle, cfg_.ts_s, cfg_.map_path, cfg_.strategy_options})),
         steps_(steps_total(cfg_)),
         input_wait_us_(input_wait_us),
         vs_topic_(shell.participant(), shell.clock()),
@@ -58,9 +59,9 @@ class AllocatorShell {
         monitor_(ws_reader_, &AllocatorShell::on_data, this) {
     for (std::size_t w = 0; w < kWheels; ++w) {
       units_.emplace_back(cfg_.vehicle.drives[w], cfg_.wheel);
-      cmd_topics_[w] = dds::Topic<ev4wd_WheelCommand>(
-          shell.participant(), dds::qos_spec(dds::TopicKind::kWheelCommand, shell.clock()),
-          wheel_command_topic_name(w).c_str());
+      cmd_topics_[w] = dds::Topic<ev4wd_WheelCommand>(shell.participant(),
+                                                      dds::qos_spec(dds::TopicKind::kWheelCommand, shell.clock()),
+                                                      wheel_command_topic_name(w).c_str());
       cmd_writers_[w] = dds::Writer<ev4wd_WheelCommand>(shell.participant(), cmd_topics_[w], "allocator");
     }
   }
@@ -83,6 +84,16 @@ class AllocatorShell {
   [[nodiscard]] std::uint64_t steps() const { return steps_; }
   [[nodiscard]] std::uint64_t rejected() const { return rejected_; }
   [[nodiscard]] std::uint64_t liveliness_faults() const { return liveliness_faults_; }
+
+  /// The strategy's run statistics (ev4wd-sim's "strategy_diagnostics"), as JSON, at the end of the run.
+  void write_diagnostics(const std::string& path) const {
+    nlohmann::json j = nlohmann::json::object();
+    std::lock_guard lock(mutex_);
+    for (const auto& [key, value] : strategy_->diagnostics()) {
+      j[key] = value;
+    }
+    write_json_file(path, j);
+  }
 
   void start_lockstep() {
     {
@@ -138,8 +149,7 @@ class AllocatorShell {
       k_ = k;
       if (have_vs_ && have_md_) {
         const int64_t now = now_ns();
-        const std::uint32_t alive = wheels_alive() &
-                                    staleness_.fresh_mask_by_time(now, 5 * timer.period_ns());
+        const std::uint32_t alive = wheels_alive() & staleness_.fresh_mask_by_time(now, 5 * timer.period_ns());
         compute(alive);
       }
       k_ = k + 1;
@@ -257,6 +267,7 @@ class AllocatorShell {
     in.mu = cfg_.maneuver.mu;
     for (std::size_t w = 0; w < kWheels; ++w) {
       in.fz_n[w] = vs_.fz_n[w];
+      in.fy_n[w] = vs_.fy_n[w];  // lateral tire forces of the last step (zero before the first)
       WheelFeedback& f = in.wheels[w];
       f.i_d_a = ws_[w].i_d_a;
       f.i_q_a = ws_[w].i_q_a;
@@ -304,8 +315,7 @@ class AllocatorShell {
     for (std::size_t w = 0; w < kWheels; ++w) {
       st.torque_planned_nm[w] = a.torque_planned_nm[w];
     }
-    st.fx_demand_n = md_.fx_total_n;
-    st.mz_demand_nm = md_.mz_nm;
+    st.solved = a.solved;
     const dds_return_t rc = as_writer_.write(st);
     if (rc < 0) {
       log_.warn("AllocatorStatus write failed: {}", dds::retcode_name(rc));
@@ -361,7 +371,9 @@ int main(int argc, char** argv) {
   ServiceOptions o;
   double input_wait_us = 400.0;
   bool list = false;
+  std::string diagnostics_file;
   add_common_options(app, o);
+  app.add_option("--diagnostics-file", diagnostics_file, "write the strategy's run statistics (JSON) at the end");
   app.add_option("--input-wait-us", input_wait_us,
                  "real time: how long after its tick the allocator waits for the wheel states of that tick")
       ->capture_default_str();
@@ -388,12 +400,15 @@ int main(int argc, char** argv) {
     bool complete = false;
     if (lockstep(o)) {
       alloc.start_lockstep();
-      complete = shell.wait_until([&] { return alloc.done(); },
-                                  [&] { shell.publish(ev4wd_SERVICE_RUNNING, alloc.step()); });
+      complete =
+          shell.wait_until([&] { return alloc.done(); }, [&] { shell.publish(ev4wd_SERVICE_RUNNING, alloc.step()); });
       alloc.stop_listening();
     } else {
       alloc.run_realtime(start);
       complete = alloc.done();
+    }
+    if (!diagnostics_file.empty()) {
+      alloc.write_diagnostics(diagnostics_file);
     }
     const bool fault = alloc.liveliness_faults() > 0;
     shell.publish(fault ? ev4wd_SERVICE_FAULT : (complete ? ev4wd_SERVICE_DONE : ev4wd_SERVICE_RUNNING), alloc.step(),

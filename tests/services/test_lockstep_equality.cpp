@@ -55,11 +55,12 @@ void expect_same_summary(const nlohmann::json& sim, const nlohmann::json& up) {
   EXPECT_EQ(up["recorder"]["samples_lost"].get<int>(), 0);
 }
 
-void run_and_compare(const std::string& strategy, double duration_s, bool hosted, bool one_writer = false) {
+void run_and_compare(const std::string& strategy, double duration_s, bool hosted, bool one_writer = false,
+                     const std::string& scenario = kScenario) {
   const std::string dir = temp_dir(strategy + (hosted ? "-hosted" : "") + (one_writer ? "-one" : ""));
   const std::string d = std::to_string(duration_s);
   {
-    ProcessGroup sim({bin("ev4wd-sim"), "--scenario", kScenario, "--strategy", strategy, "--duration", d, "--no-trace",
+    ProcessGroup sim({bin("ev4wd-sim"), "--scenario", scenario, "--strategy", strategy, "--duration", d, "--no-trace",
                       "--out", dir + "/sim"},
                      dir + "/sim.log");
     ASSERT_EQ(sim.wait(std::chrono::seconds(120)), 0);
@@ -70,7 +71,7 @@ void run_and_compare(const std::string& strategy, double duration_s, bool hosted
                                 "--mode",
                                 "lockstep",
                                 "--scenario",
-                                kScenario,
+                                scenario,
                                 "--strategy",
                                 strategy,
                                 "--duration",
@@ -105,6 +106,11 @@ TEST(DistributedLockstep, MpcMotorReproducesTheSimulator) {
 
 TEST(DistributedLockstep, HostedWheelsReproduceTheSimulator) {
   run_and_compare("static-qp", 2.0, true);
+}
+
+// Seed 001's baseline on its own maneuver: tire workload usage (which needs mu and the lateral forces) too.
+TEST(DistributedLockstep, TwuoReproducesTheSimulatorOnTheLaneChange) {
+  run_and_compare("twuo", 2.0, true, false, "lanechange-80-high-mu");
 }
 
 TEST(DistributedLockstep, HostedWheelsWithOneWriterReproduceTheSimulator) {

@@ -77,7 +77,9 @@ std::string reap(std::vector<Child>& children) {
   return gone;
 }
 
-bool child_ok(const Child& c) { return c.exited && !c.killed && WIFEXITED(c.status) && WEXITSTATUS(c.status) == 0; }
+bool child_ok(const Child& c) {
+  return c.exited && !c.killed && WIFEXITED(c.status) && WEXITSTATUS(c.status) == 0;
+}
 
 std::string describe(const Child& c) {
   if (!c.exited) {
@@ -165,7 +167,8 @@ int main(int argc, char** argv) {
                  "Cyclone XML (default: $CYCLONEDDS_URI, else deploy/cyclonedds/single-host-batch.xml in lockstep, "
                  "single-host.xml in real time)");
   app.add_option("--bin-dir", bin_dir, "where the service executables are (default: next to this one)");
-  app.add_option("--timeout", timeout_s, "give up after S seconds of run (default: 900 lockstep, duration+60 realtime)");
+  app.add_option("--timeout", timeout_s,
+                 "give up after S seconds of run (default: 900 lockstep, duration+60 realtime)");
   app.add_option("--stop-grace", stop_grace_s, "seconds between SIGTERM and SIGKILL")->capture_default_str();
   app.add_option("--rt-priority", o.rt_priority, "real time: SCHED_FIFO priority for the services (when permitted)");
   app.add_option("--trace-every", trace_every, "recorder: keep one step in N in the trace")->capture_default_str();
@@ -173,6 +176,10 @@ int main(int argc, char** argv) {
   app.add_flag("--print", print, "print summary.json at the end");
   app.add_option("--log-level", o.log_level, "for every process")->capture_default_str();
   app.add_option("--option", o.strategy_options, "strategy option KEY=VALUE, repeatable (as ev4wd-sim --option)");
+  app.add_option("--map", o.map_path, "optref map file for strategies that use one (as ev4wd-sim --map)");
+  app.add_option("--d-axis", o.d_axis, "wheel FOC d-axis policy: zero or loss-min (as ev4wd-sim --d-axis)")
+      ->check(CLI::IsMember({"zero", "loss-min"}))
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   setup_logging("ev4wd-up", o);
   dds::ShutdownSignal shutdown;
@@ -186,8 +193,8 @@ int main(int argc, char** argv) {
   if (!dds_config.empty()) {
     setenv("CYCLONEDDS_URI", ("file://" + fs::absolute(dds_config).string()).c_str(), 1);
   } else if (std::getenv("CYCLONEDDS_URI") == nullptr) {
-    const std::string f = std::string(EV4WD_DEPLOY_DIR) + "/cyclonedds/" +
-                          (lockstep(o) ? "single-host-batch.xml" : "single-host.xml");
+    const std::string f =
+        std::string(EV4WD_DEPLOY_DIR) + "/cyclonedds/" + (lockstep(o) ? "single-host-batch.xml" : "single-host.xml");
     setenv("CYCLONEDDS_URI", ("file://" + f).c_str(), 1);
   }
   o.wheel_processes = hosted ? 1 : 4;
@@ -202,7 +209,8 @@ int main(int argc, char** argv) {
   SimConfig cfg;
   try {
     cfg = make_sim_config(o);
-    static_cast<void>(make_strategy(o.strategy, StrategyContext{cfg.vehicle, cfg.ts_s, cfg.map_path, cfg.strategy_options}));  // refuse unknown names
+    static_cast<void>(make_strategy(o.strategy, StrategyContext{cfg.vehicle, cfg.ts_s, cfg.map_path,
+                                                                cfg.strategy_options}));  // refuse unknown names
   } catch (const std::exception& e) {
     spdlog::error("{}", e.what());
     return 2;
@@ -217,14 +225,25 @@ int main(int argc, char** argv) {
 
   // The processes.
   auto common = [&](const std::string& exe, const std::string& name) {
-    std::vector<std::string> a{bin_dir + "/" + exe,    "--domain",    std::to_string(o.domain_id),
-                               "--mode",               o.mode,        "--scenario",
-                               o.scenario,             "--strategy",  o.strategy,
-                               "--wheel-processes",    std::to_string(o.wheel_processes),
-                               "--wheel-writers",      std::to_string(o.wheel_writers),
-                               "--recorder",           o.recorder ? "true" : "false",
-                               "--log-file",           logs + "/" + name + ".log",
-                               "--log-level",          o.log_level};
+    std::vector<std::string> a{bin_dir + "/" + exe,
+                               "--domain",
+                               std::to_string(o.domain_id),
+                               "--mode",
+                               o.mode,
+                               "--scenario",
+                               o.scenario,
+                               "--strategy",
+                               o.strategy,
+                               "--wheel-processes",
+                               std::to_string(o.wheel_processes),
+                               "--wheel-writers",
+                               std::to_string(o.wheel_writers),
+                               "--recorder",
+                               o.recorder ? "true" : "false",
+                               "--log-file",
+                               logs + "/" + name + ".log",
+                               "--log-level",
+                               o.log_level};
     if (!o.vehicle.empty()) {
       a.insert(a.end(), {"--vehicle", o.vehicle});
     }
@@ -234,6 +253,10 @@ int main(int argc, char** argv) {
     for (const std::string& kv : o.strategy_options) {
       a.insert(a.end(), {"--option", kv});
     }
+    if (!o.map_path.empty()) {
+      a.insert(a.end(), {"--map", fs::absolute(o.map_path).string()});
+    }
+    a.insert(a.end(), {"--d-axis", o.d_axis});
     if (!lock && o.rt_priority > 0) {
       a.insert(a.end(), {"--rt-priority", std::to_string(o.rt_priority)});
     }
@@ -258,10 +281,9 @@ int main(int argc, char** argv) {
   }
   add("ev4wd-plant", "plant", lock ? std::vector<std::string>{} : std::vector<std::string>{"--phase-us", "500"});
   add("ev4wd-motion", "motion", lock ? std::vector<std::string>{} : std::vector<std::string>{"--phase-us", "600"});
-  add("ev4wd-allocator", "allocator", {});
+  add("ev4wd-allocator", "allocator", {"--diagnostics-file", logs + "/allocator-diagnostics.json"});
   if (hosted) {
-    add("ev4wd-wheel", "wheel-flfrrlrr",
-        {"--wheel", "fl,fr,rl,rr", "--stats-file", logs + "/rt-wheel-flfrrlrr.json"});
+    add("ev4wd-wheel", "wheel-flfrrlrr", {"--wheel", "fl,fr,rl,rr", "--stats-file", logs + "/rt-wheel-flfrrlrr.json"});
     if (one_writer) {
       children.back().argv.push_back("--one-writer");
     }
@@ -300,8 +322,8 @@ int main(int argc, char** argv) {
         status[key(s.role, s.index)] = s;
       }
     };
-    std::vector<std::string> expected{"plant/0", "motion/0", "allocator/0", "wheel/0", "wheel/1", "wheel/2",
-                                      "wheel/3", "tool/0"};
+    std::vector<std::string> expected{"plant/0", "motion/0", "allocator/0", "wheel/0",
+                                      "wheel/1", "wheel/2",  "wheel/3",     "tool/0"};
     if (no_recorder) {
       expected.pop_back();
     }
@@ -434,9 +456,14 @@ int main(int argc, char** argv) {
         std::ifstream f(summary_path);
         f >> j;
       }
-      j["launcher"] = {{"processes", children.size()},   {"hosted_wheels", hosted}, {"one_writer", one_writer},
-                       {"domain", o.domain_id},          {"run_wall_s", run_wall_s},
-                       {"total_wall_s", total_wall_s},   {"all_exited_cleanly", rc == 0}};
+      j["strategy_diagnostics"] = nlohmann::json::object();
+      if (fs::exists(logs + "/allocator-diagnostics.json")) {
+        std::ifstream df(logs + "/allocator-diagnostics.json");
+        df >> j["strategy_diagnostics"];
+      }
+      j["launcher"] = {{"processes", children.size()}, {"hosted_wheels", hosted},  {"one_writer", one_writer},
+                       {"domain", o.domain_id},        {"run_wall_s", run_wall_s}, {"total_wall_s", total_wall_s},
+                       {"all_exited_cleanly", rc == 0}};
       if (!lock) {
         nlohmann::json rt;
         for (const auto& entry : fs::directory_iterator(logs)) {
@@ -463,16 +490,17 @@ int main(int argc, char** argv) {
         rt["deadline_misses"] = misses;
         rt["deadline_miss_rate"] = n_steps > 0 ? static_cast<double>(misses) / static_cast<double>(n_steps) : 0.0;
         j["realtime"] = rt;
-        spdlog::info("real time: loop latency (worst wheel) p50 {:.1f} us, p99 {:.1f} us, max {:.1f} us; deadline "
-                     "misses {} ({:.3f} %)",
-                     p50, p99, mx, misses, 100.0 * j["realtime"]["deadline_miss_rate"].get<double>());
+        spdlog::info(
+            "real time: loop latency (worst wheel) p50 {:.1f} us, p99 {:.1f} us, max {:.1f} us; deadline "
+            "misses {} ({:.3f} %)",
+            p50, p99, mx, misses, 100.0 * j["realtime"]["deadline_miss_rate"].get<double>());
       }
       write_json_file(summary_path, j);
-      spdlog::info("energy {:.6f} kJ, tracking sse vx {:.9g}, yaw rate {:.9g}; run {:.2f} s wall ({} steps), total "
-                   "{:.2f} s",
-                   j["energy_kj"].get<double>(), j["tracking_sse"]["vx"].get<double>(),
-                   j["tracking_sse"]["yaw_rate"].get<double>(), run_wall_s, j["steps"].get<std::uint64_t>(),
-                   total_wall_s);
+      spdlog::info(
+          "energy {:.6f} kJ, tracking sse vx {:.9g}, yaw rate {:.9g}; run {:.2f} s wall ({} steps), total "
+          "{:.2f} s",
+          j["energy_kj"].get<double>(), j["tracking_sse"]["vx"].get<double>(),
+          j["tracking_sse"]["yaw_rate"].get<double>(), run_wall_s, j["steps"].get<std::uint64_t>(), total_wall_s);
       spdlog::info("wrote {}", summary_path);
       if (print) {
         std::cout << j.dump(2) << '\n';
