@@ -53,7 +53,8 @@ void report(benchmark::State& state, std::vector<double>& us) {
     return;
   }
   state.counters["median_us"] = us[us.size() / 2];
-  state.counters["p99_us"] = us[std::min(us.size() - 1, static_cast<std::size_t>(0.99 * static_cast<double>(us.size())))];
+  state.counters["p99_us"] =
+      us[std::min(us.size() - 1, static_cast<std::size_t>(0.99 * static_cast<double>(us.size())))];
   state.counters["max_us"] = us.back();
 }
 

@@ -2,21 +2,18 @@
 
 namespace ev4wd {
 
-void torque_commands(const PerWheel<double>& torque_nm, const PerWheel<WheelFeedback>& wheels,
-                     AllocationOutput& out) {
+void torque_commands(const PerWheel<double>& torque_nm, const PerWheel<WheelFeedback>& wheels, AllocationOutput& out) {
   for (std::size_t w = 0; w < kWheels; ++w) {
     out.torque_planned_nm[w] = wheels[w].alive ? torque_nm[w] : 0.0;
     out.commands[w] = wheels[w].alive ? WheelCommandIn{WheelMode::kTorque, torque_nm[w], 0.0, 0.0} : WheelCommandIn{};
   }
 }
 
-EvenStrategy::EvenStrategy(const StrategyContext& ctx)
-    : eff_(ctx.vehicle.wheel_radius_m, ctx.vehicle.track_m) {
+EvenStrategy::EvenStrategy(const StrategyContext& ctx) : eff_(ctx.vehicle.wheel_radius_m, ctx.vehicle.track_m) {
   reset();
 }
 
-void EvenStrategy::on_reset() {
-}
+void EvenStrategy::on_reset() {}
 
 AllocationOutput EvenStrategy::allocate_checked(const AllocationInput& in) noexcept {
   PerWheel<TorqueLimits> limits{};

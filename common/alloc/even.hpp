@@ -20,7 +20,6 @@ class EvenStrategy final : public AllocationStrategy {
 };
 
 /// Torque commands for every wheel from planned torques (lost wheels get the safe mode).
-void torque_commands(const PerWheel<double>& torque_nm, const PerWheel<WheelFeedback>& wheels,
-                     AllocationOutput& out);
+void torque_commands(const PerWheel<double>& torque_nm, const PerWheel<WheelFeedback>& wheels, AllocationOutput& out);
 
 }  // namespace ev4wd

@@ -31,8 +31,7 @@ MapOptStrategy::MapOptStrategy(const StrategyContext& ctx)
   reset();
 }
 
-void MapOptStrategy::on_reset() {
-}
+void MapOptStrategy::on_reset() {}
 
 AllocationOutput MapOptStrategy::allocate_checked(const AllocationInput& in) noexcept {
   bool all_alive = true;
@@ -44,8 +43,7 @@ AllocationOutput MapOptStrategy::allocate_checked(const AllocationInput& in) noe
   AllocationOutput out;
   bool use_map = all_alive;
   if (use_map) {
-    const optref::MapQuery q =
-        optref::interpolate(map_, optref::Demand{in.vx_m_s, in.fx_demand_n, in.mz_demand_nm});
+    const optref::MapQuery q = optref::interpolate(map_, optref::Demand{in.vx_m_s, in.fx_demand_n, in.mz_demand_nm});
     use_map = q.valid && !q.outside_grid && q.unsolved_weight <= kMaxUnsolvedWeight;
     PerWheel<double> t{};
     for (std::size_t w = 0; w < kWheels; ++w) {

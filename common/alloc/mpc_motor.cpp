@@ -20,10 +20,10 @@ Eigen::Index idx(Eigen::Index step, std::size_t motor, Eigen::Index axis) {
 }  // namespace
 
 MpcMotorParams MpcMotorParams::from_options(const StrategyContext& ctx) {
-  check_options(ctx, "mpc.",
-                {"mpc.horizon", "mpc.a", "mpc.fx_scale_n", "mpc.mz_scale_nm", "mpc.power_scale_w",
-                 "mpc.input_rate_weight", "mpc.voltage_box_fraction", "mpc.voltage_polygon_sides",
-                 "mpc.adhesion_limits", "mpc.max_qp_iterations"});
+  check_options(
+      ctx, "mpc.",
+      {"mpc.horizon", "mpc.a", "mpc.fx_scale_n", "mpc.mz_scale_nm", "mpc.power_scale_w", "mpc.input_rate_weight",
+       "mpc.voltage_box_fraction", "mpc.voltage_polygon_sides", "mpc.adhesion_limits", "mpc.max_qp_iterations"});
   MpcMotorParams p;
   p.horizon = static_cast<int>(option_or(ctx, "mpc.horizon", p.horizon));
   p.a = option_or(ctx, "mpc.a", p.a);
@@ -249,8 +249,8 @@ AllocationOutput MpcMotorStrategy::allocate_checked(const AllocationInput& in) n
       warm_rows_[static_cast<std::size_t>(r)] = prev.row_state[static_cast<std::size_t>(src)];
     }
   }
-  const qp::Error e = warm ? solver_.solve(problem_, qp::WarmStart{&warm_x_, warm_bounds_, warm_rows_})
-                           : solver_.solve(problem_);
+  const qp::Error e =
+      warm ? solver_.solve(problem_, qp::WarmStart{&warm_x_, warm_bounds_, warm_rows_}) : solver_.solve(problem_);
   const qp::Status st = solver_.info().status;
   const bool ok = e == qp::Error::kOk && (st == qp::Status::kSolved || st == qp::Status::kInaccurate) &&
                   solver_.solution().x.allFinite();
@@ -265,10 +265,9 @@ AllocationOutput MpcMotorStrategy::allocate_checked(const AllocationInput& in) n
         out.torque_planned_nm[j] = 0.0;
       }
       last_u_.segment<2>(2 * static_cast<Eigen::Index>(j)) = x.segment<2>(idx(0, j, 0));
-      out.saturated[j] = solver_.solution().bound_state[static_cast<std::size_t>(idx(0, j, 0))] !=
-                             qp::ActiveState::kInactive ||
-                         solver_.solution().bound_state[static_cast<std::size_t>(idx(0, j, 1))] !=
-                             qp::ActiveState::kInactive;
+      out.saturated[j] =
+          solver_.solution().bound_state[static_cast<std::size_t>(idx(0, j, 0))] != qp::ActiveState::kInactive ||
+          solver_.solution().bound_state[static_cast<std::size_t>(idx(0, j, 1))] != qp::ActiveState::kInactive;
     }
     const Eigen::Vector2d y1 = psi_.topRows<2>() * x + y0_.head<2>();
     out.fx_unallocated_n = in.fx_demand_n - y1(0);

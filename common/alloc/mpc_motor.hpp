@@ -15,10 +15,10 @@
 
 #include <vector>
 
+#include <memory>
 #include "alloc/static_qp.hpp"
 #include "alloc/strategy.hpp"
 #include "model/pmsm_control_model.hpp"
-#include <memory>
 
 #include "solver/qp.hpp"
 #include "solver/qp_recorder.hpp"
@@ -26,15 +26,15 @@
 namespace ev4wd {
 
 struct MpcMotorParams {
-  int horizon = 6;                      ///< H (seed 000: 6, from its sweep of 1..10)
-  double a = 0.5;                       ///< eq. 15 trade-off between tracking and power
+  int horizon = 6;  ///< H (seed 000: 6, from its sweep of 1..10)
+  double a = 0.5;   ///< eq. 15 trade-off between tracking and power
   double fx_scale_n = 5.0;
   double mz_scale_nm = 5.0;
   double power_scale_w = 1000.0;
-  double input_rate_weight = 1e-6;      ///< per V^2, on u(k+h) - u(k+h-1) (and u(k) - last applied)
+  double input_rate_weight = 1e-6;                    ///< per V^2, on u(k+h) - u(k+h-1) (and u(k) - last applied)
   double voltage_box_fraction = 0.70710678118654752;  ///< |u_d|, |u_q| <= fraction * Vdc / sqrt 3 (box in circle)
-  int voltage_polygon_sides = 0;        ///< 0: boxes only; else an inscribed polygon (even, >= 4)
-  bool adhesion_limits = false;         ///< |T_j| <= mu Fz_j R
+  int voltage_polygon_sides = 0;                      ///< 0: boxes only; else an inscribed polygon (even, >= 4)
+  bool adhesion_limits = false;                       ///< |T_j| <= mu Fz_j R
   int max_qp_iterations = 200;
 
   /// From StrategyContext options "mpc.*"; throws std::invalid_argument on bad values.
@@ -70,17 +70,17 @@ class MpcMotorStrategy final : public AllocationStrategy {
   qp::Problem problem_;
   qp::Solver solver_;
   // condensing workspace, all sized at construction
-  Eigen::MatrixXd gamma_;     ///< predicted currents X = gamma U + d   (8H x 8H)
+  Eigen::MatrixXd gamma_;  ///< predicted currents X = gamma U + d   (8H x 8H)
   Eigen::VectorXd d_;
-  Eigen::MatrixXd psi_;       ///< predicted outputs Y = psi U + y0     (2H x 8H)
+  Eigen::MatrixXd psi_;  ///< predicted outputs Y = psi U + y0     (2H x 8H)
   Eigen::VectorXd y0_;
-  Eigen::MatrixXd wpsi_;      ///< psi with rows scaled by the tracking weights
+  Eigen::MatrixXd wpsi_;  ///< psi with rows scaled by the tracking weights
   Eigen::VectorXd wres_;
-  Eigen::MatrixXd torque_;    ///< predicted torques T = torque U + t0  (4H x 8H)
+  Eigen::MatrixXd torque_;  ///< predicted torques T = torque U + t0  (4H x 8H)
   Eigen::VectorXd t0_;
-  Eigen::MatrixXd e_mean_;    ///< mean currents over each step Xbar = e_mean U + e0
+  Eigen::MatrixXd e_mean_;  ///< mean currents over each step Xbar = e_mean U + e0
   Eigen::VectorXd e0_;
-  Eigen::MatrixXd rate_;      ///< 2 D'D of the input-rate term (constant)
+  Eigen::MatrixXd rate_;  ///< 2 D'D of the input-rate term (constant)
   std::vector<Eigen::Matrix2d> a_pow_;
   Eigen::VectorXd warm_x_;
   std::vector<qp::ActiveState> warm_bounds_;

@@ -73,9 +73,12 @@ MpcaSlipStrategy::~MpcaSlipStrategy() = default;
 
 std::string_view MpcaSlipStrategy::name() const {
   switch (mode_) {
-    case Mode::kIpopt: return "mpca-slip-ipopt";
-    case Mode::kCgmresShadow: return "mpca-slip-shadow";
-    case Mode::kCgmres: break;
+    case Mode::kIpopt:
+      return "mpca-slip-ipopt";
+    case Mode::kCgmresShadow:
+      return "mpca-slip-shadow";
+    case Mode::kCgmres:
+      break;
   }
   return "mpca-slip";
 }
@@ -177,8 +180,8 @@ AllocationOutput MpcaSlipStrategy::allocate_checked(const AllocationInput& in) n
   bool low_speed = std::abs(in.vx_m_s) < params_.min_speed_m_s;
   for (std::size_t w = 0; w < kWheels; ++w) {
     all_alive = all_alive && in.wheels[w].alive;
-    low_speed = low_speed || std::abs(in.wheels[w].omega_rad_s) < params_.min_wheel_speed_rad_s ||
-                estimate_.wheel[w].low_speed;
+    low_speed =
+        low_speed || std::abs(in.wheels[w].omega_rad_s) < params_.min_wheel_speed_rad_s || estimate_.wheel[w].low_speed;
     // Euler prediction of eq. 9 over dtau: the slip relaxation rate r_w C_x (1 + kappa) / (J w) grows as 1 / w;
     // beyond rate dtau = max_euler_rate_dtau the predicted slips oscillate or diverge (components doc).
     const double rate = params_.problem.wheel_radius_m * estimate_.wheel[w].stiffness_n *
@@ -244,13 +247,13 @@ AllocationOutput MpcaSlipStrategy::allocate_checked(const AllocationInput& in) n
     if (problem.bounds().widened) {
       // The demand is beyond the friction circle: no interior to optimise in; the collapsed box's KKT point.
       initialise_horizon(t, x0);
-      initialised_ = false;   // re-initialise once the box opens again
+      initialised_ = false;  // re-initialise once the box opens again
       ++stats_.collapsed_boxes;
       sample_.cgmres_status = CgmresStatus::kNotInitialised;
     } else if (mode_ == Mode::kIpopt) {
       if (!initialised_ || !horizon_feasible()) {
         initialise_horizon(t, x0);
-        reinit = started_;   // the first start is not a re-initialisation
+        reinit = started_;  // the first start is not a re-initialisation
         initialised_ = true;
         started_ = true;
       }

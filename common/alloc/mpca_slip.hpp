@@ -36,17 +36,17 @@
 
 namespace ev4wd {
 
-inline constexpr int kMpcaHorizonSteps = 6;   ///< Np (Table III)
+inline constexpr int kMpcaHorizonSteps = 6;  ///< Np (Table III)
 using MpcaCgmres = seed001::Cgmres<seed001::MpcaSlipProblem, kMpcaHorizonSteps>;
 
 class MpcaIpoptReference;
 
 struct MpcaSlipStrategyParams {
-  seed001::MpcaSlipParams problem;             ///< Table III (R, d_s, J taken from the vehicle)
-  seed001::CgmresSettings cgmres;              ///< T = Np dt = 60 ms, dt = 10 ms, kmax = 4
-  seed001::SlipEstimatorParams estimator;      ///< geometry taken from the vehicle
-  double min_speed_m_s = 3.0;                  ///< below: low-speed fallback (slip ratios ill-defined, Euler unstable)
-  double min_wheel_speed_rad_s = 10.0;         ///< any wheel below: low-speed fallback
+  seed001::MpcaSlipParams problem;         ///< Table III (R, d_s, J taken from the vehicle)
+  seed001::CgmresSettings cgmres;          ///< T = Np dt = 60 ms, dt = 10 ms, kmax = 4
+  seed001::SlipEstimatorParams estimator;  ///< geometry taken from the vehicle
+  double min_speed_m_s = 3.0;              ///< below: low-speed fallback (slip ratios ill-defined, Euler unstable)
+  double min_wheel_speed_rad_s = 10.0;     ///< any wheel below: low-speed fallback
   /// Low-speed fallback also when the Euler step of eq. 9 is near instability: r_w C_x (1 + kappa) dtau / (J w) above
   /// this (2 is the stability limit of forward Euler on the linearised slip dynamics).
   double max_euler_rate_dtau = 1.8;
@@ -54,17 +54,17 @@ struct MpcaSlipStrategyParams {
 
 /// Per-sample diagnostics of the last MPC sample (for tests and the results tool).
 struct MpcaSampleInfo {
-  bool sampled = false;                        ///< this step was an MPC sample
+  bool sampled = false;  ///< this step was an MPC sample
   seed001::CgmresStatus cgmres_status = seed001::CgmresStatus::kNotInitialised;
   double step_scale = 1.0;
   double residual_norm = 0.0;
   bool reinitialised = false;
   bool box_collapsed = false;
-  Eigen::Vector2d u_applied = Eigen::Vector2d::Zero();   ///< u~ = (T1, T2) chosen at this sample
-  Eigen::Vector2d u_reference = Eigen::Vector2d::Zero(); ///< Ipopt's u~ (shadow / reference modes)
-  double cost = 0.0;                           ///< horizon cost of the applied U (discretised, with barrier)
-  double cost_reference = 0.0;                 ///< horizon cost of Ipopt's U
-  seed001::MpcaSlipBounds bounds;              ///< eqs. 24, 27 at this sample
+  Eigen::Vector2d u_applied = Eigen::Vector2d::Zero();    ///< u~ = (T1, T2) chosen at this sample
+  Eigen::Vector2d u_reference = Eigen::Vector2d::Zero();  ///< Ipopt's u~ (shadow / reference modes)
+  double cost = 0.0;                                      ///< horizon cost of the applied U (discretised, with barrier)
+  double cost_reference = 0.0;                            ///< horizon cost of Ipopt's U
+  seed001::MpcaSlipBounds bounds;                         ///< eqs. 24, 27 at this sample
 };
 
 class MpcaSlipStrategy final : public AllocationStrategy {
@@ -100,13 +100,13 @@ class MpcaSlipStrategy final : public AllocationStrategy {
     std::uint64_t collapsed_boxes = 0;
     std::uint64_t reduced_steps = 0;
     std::uint64_t low_speed_steps = 0;
-    std::uint64_t friction_violations = 0;     ///< commands outside the eq. 24 box (must stay 0)
+    std::uint64_t friction_violations = 0;  ///< commands outside the eq. 24 box (must stay 0)
     std::uint64_t reference_samples = 0;
     std::uint64_t reference_failures = 0;
-    double gap_sum_nm = 0.0;                   ///< sum over samples of max_j |u~_j - u~_j*|
+    double gap_sum_nm = 0.0;  ///< sum over samples of max_j |u~_j - u~_j*|
     double gap_max_nm = 0.0;
     double gap_sq_sum_nm2 = 0.0;
-    double cost_gap_rel_sum = 0.0;             ///< (J - J*) / |J*|
+    double cost_gap_rel_sum = 0.0;  ///< (J - J*) / |J*|
     double cost_gap_rel_max = 0.0;
     double reference_time_sum_us = 0.0;
     double reference_time_max_us = 0.0;
@@ -129,12 +129,12 @@ class MpcaSlipStrategy final : public AllocationStrategy {
   seed001::SlipEstimatorOutput estimate_;
   MpcaCgmres solver_;
   std::unique_ptr<MpcaIpoptReference> reference_;
-  bool initialised_ = false;                   ///< the horizon holds a strictly feasible warm start
-  bool started_ = false;                       ///< C/GMRES has run since reset() (later starts are re-initialisations)
+  bool initialised_ = false;  ///< the horizon holds a strictly feasible warm start
+  bool started_ = false;      ///< C/GMRES has run since reset() (later starts are re-initialisations)
   std::uint64_t next_sample_step_ = 0;
   bool have_previous_sample_ = false;
   bool sample_pending_ = false;
-  PerWheel<double> torque_at_sample_nm_{};     ///< commands of the previous MPC sample: T_i(t0 - dt) of eq. 21
+  PerWheel<double> torque_at_sample_nm_{};  ///< commands of the previous MPC sample: T_i(t0 - dt) of eq. 21
   PerWheel<double> omega_prev_{};
   PerWheel<double> vx_centre_prev_{};
   Eigen::Vector2d u_hold_ = Eigen::Vector2d::Zero();

@@ -103,7 +103,7 @@ class MpcaTnlp final : public Ipopt::TNLP {
       const double hi = b.ut_max_nm[j % 2];
       const double room = std::min(u[j] - lo, hi - u[j]);
       double step = std::min(1.0e-6 * std::max(1.0, std::abs(u[j])), 0.5 * room);
-      const double dir = (hi - u[j] >= u[j] - lo) ? 1.0 : -1.0;   // probe towards the farther bound
+      const double dir = (hi - u[j] >= u[j] - lo) ? 1.0 : -1.0;  // probe towards the farther bound
       Stacked up = u;
       up[j] += dir * step;
       Stacked g1;
@@ -112,8 +112,9 @@ class MpcaTnlp final : public Ipopt::TNLP {
     }
     h = 0.5 * (h + h.transpose()).eval();
     for (int j = 0; j < kDim; ++j) {
-      h(j, j) += seed001::quadratic_box_barrier(u[j], b.ut_min_nm[j % 2], b.ut_max_nm[j % 2],
-                                                s_.problem().params().rho).hessian * dtau_;
+      h(j, j) += seed001::quadratic_box_barrier(u[j], b.ut_min_nm[j % 2], b.ut_max_nm[j % 2], s_.problem().params().rho)
+                     .hessian *
+                 dtau_;
     }
     Index k = 0;
     for (Index i = 0; i < kDim; ++i) {
@@ -180,8 +181,8 @@ MpcaIpoptReference::MpcaIpoptReference() : impl_(std::make_unique<Impl>()) {
 
 MpcaIpoptReference::~MpcaIpoptReference() = default;
 
-MpcaReferenceResult MpcaIpoptReference::solve(const MpcaCgmres& solver, double t,
-                                              const seed001::MpcaSlipProblem::X& x0, Stacked& u) noexcept {
+MpcaReferenceResult MpcaIpoptReference::solve(const MpcaCgmres& solver, double t, const seed001::MpcaSlipProblem::X& x0,
+                                              Stacked& u) noexcept {
   MpcaReferenceResult r;
   try {
     Ipopt::SmartPtr<MpcaTnlp> nlp = new MpcaTnlp(solver, t, x0, u);

@@ -13,7 +13,7 @@
 namespace ev4wd {
 
 struct MpcaReferenceResult {
-  bool ok = false;          ///< Ipopt reported success (or an acceptable level)
+  bool ok = false;  ///< Ipopt reported success (or an acceptable level)
   int iterations = 0;
   double objective = 0.0;
 };

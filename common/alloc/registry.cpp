@@ -4,10 +4,10 @@
 #include <stdexcept>
 
 #include "alloc/even.hpp"
-#include "alloc/mpc_motor.hpp"
-#include "alloc/static_qp.hpp"
-#include "alloc/mpca_slip.hpp"
 #include "alloc/map_opt.hpp"
+#include "alloc/mpc_motor.hpp"
+#include "alloc/mpca_slip.hpp"
+#include "alloc/static_qp.hpp"
 #include "alloc/strategy.hpp"
 #include "alloc/twuo.hpp"
 
@@ -34,7 +34,7 @@ const Entry kStrategies[] = {
     {"static-qp", &make<StaticQpStrategy>},
     {"mpc-motor", &make<MpcMotorStrategy>},
     {"mpca-slip", &make_mpca<MpcaSlipStrategy::Mode::kCgmres>},
-    {"mpca-slip-ipopt", &make_mpca<MpcaSlipStrategy::Mode::kIpopt>},      // offline converged reference
+    {"mpca-slip-ipopt", &make_mpca<MpcaSlipStrategy::Mode::kIpopt>},  // offline converged reference
     {"twuo", &make<TwuoStrategy>},
     {"mpca-slip-shadow", &make_mpca<MpcaSlipStrategy::Mode::kCgmresShadow>},  // C/GMRES + Ipopt alongside
     {"map-opt", &make<MapOptStrategy>},
@@ -114,6 +114,25 @@ void AllocationStrategy::record_qps(const std::string& path) {
   throw std::invalid_argument("strategy '" + std::string(name()) + "' solves no QPs to record");
 }
 
+void add_strategy_option(std::map<std::string, double>& options, const std::string& key_value) {
+  const auto eq = key_value.find('=');
+  if (eq == std::string::npos || eq == 0) {
+    throw std::invalid_argument("--option '" + key_value + "': expected KEY=VALUE");
+  }
+  const std::string value = key_value.substr(eq + 1);
+  std::size_t used = 0;
+  double v = 0.0;
+  try {
+    v = std::stod(value, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != value.size()) {
+    throw std::invalid_argument("--option '" + key_value + "': value is not a number");
+  }
+  options[key_value.substr(0, eq)] = v;
+}
+
 double option_or(const StrategyContext& ctx, const std::string& key, double fallback) {
   const auto it = ctx.options.find(key);
   return it == ctx.options.end() ? fallback : it->second;
@@ -138,11 +157,12 @@ void check_options(const StrategyContext& ctx, const std::string& prefix, const 
 }
 
 bool input_has_non_finite(const AllocationInput& in) {
-  bool ok = all_finite(in.t_s, in.fx_demand_n, in.mz_demand_nm, in.vx_m_s, in.vy_m_s, in.yaw_rate_rad_s,
-                       in.steer_rad, in.mu);
+  bool ok =
+      all_finite(in.t_s, in.fx_demand_n, in.mz_demand_nm, in.vx_m_s, in.vy_m_s, in.yaw_rate_rad_s, in.steer_rad, in.mu);
   for (std::size_t w = 0; w < kWheels; ++w) {
     const WheelFeedback& f = in.wheels[w];
-    ok = ok && all_finite(in.fz_n[w], in.fy_n[w], f.i_d_a, f.i_q_a, f.omega_rad_s, f.torque_nm, f.limits.max_nm, f.limits.min_nm);
+    ok = ok && all_finite(in.fz_n[w], in.fy_n[w], f.i_d_a, f.i_q_a, f.omega_rad_s, f.torque_nm, f.limits.max_nm,
+                          f.limits.min_nm);
   }
   return !ok;
 }

@@ -13,9 +13,9 @@ StaticQpSplit::StaticQpSplit(const StrategyContext& ctx, const StaticQpParams& p
       params_(params),
       problem_(qp::Problem::zeros(4, 0)),
       warm_x_(Eigen::VectorXd::Zero(4)) {
-  const Eigen::Matrix2d w = Eigen::Vector2d(1.0 / (params.fx_scale_n * params.fx_scale_n),
-                                            1.0 / (params.mz_scale_nm * params.mz_scale_nm))
-                                .asDiagonal();
+  const Eigen::Matrix2d w =
+      Eigen::Vector2d(1.0 / (params.fx_scale_n * params.fx_scale_n), 1.0 / (params.mz_scale_nm * params.mz_scale_nm))
+          .asDiagonal();
   const Eigen::Matrix<double, 2, 4>& b = eff_.matrix();
   problem_.h = 2.0 * (b.transpose() * w * b + params.torque_weight * Eigen::Matrix4d::Identity());
   if (solver_.setup(4, 0) != qp::Error::kOk) {
@@ -81,10 +81,11 @@ void StaticQpStrategy::record_qps(const std::string& path) {
   split_.set_recorder(recorder_.get());
 }
 
-StaticQpStrategy::StaticQpStrategy(const StrategyContext& ctx) : split_(ctx, StaticQpParams{}) { reset(); }
-
-void StaticQpStrategy::on_reset() {
+StaticQpStrategy::StaticQpStrategy(const StrategyContext& ctx) : split_(ctx, StaticQpParams{}) {
+  reset();
 }
+
+void StaticQpStrategy::on_reset() {}
 
 AllocationOutput StaticQpStrategy::allocate_checked(const AllocationInput& in) noexcept {
   const auto t0 = std::chrono::steady_clock::now();

@@ -6,9 +6,9 @@
 
 #include <chrono>
 
+#include <memory>
 #include "alloc/effectiveness.hpp"
 #include "alloc/strategy.hpp"
-#include <memory>
 
 #include "solver/qp.hpp"
 #include "solver/qp_recorder.hpp"
@@ -19,9 +19,9 @@ namespace ev4wd {
 std::unique_ptr<qp::QpRecorder> open_qp_dump(const std::string& path);
 
 struct StaticQpParams {
-  double fx_scale_n = 5.0;       ///< tracking weights 1 / scale^2 (same scales as mpc-motor)
+  double fx_scale_n = 5.0;  ///< tracking weights 1 / scale^2 (same scales as mpc-motor)
   double mz_scale_nm = 5.0;
-  double torque_weight = 1e-6;    ///< eps, per (N m)^2: makes the split unique (minimum norm)
+  double torque_weight = 1e-6;  ///< eps, per (N m)^2: makes the split unique (minimum norm)
 };
 
 /// The QP split itself, reusable (mpc-motor falls back to it). allocate() never allocates after construction.

@@ -21,12 +21,12 @@ namespace ev4wd {
 
 /// What the allocator knows of each wheel at the start of a step.
 struct WheelFeedback {
-  double i_d_a = 0.0;          ///< measured stator currents
+  double i_d_a = 0.0;  ///< measured stator currents
   double i_q_a = 0.0;
   double omega_rad_s = 0.0;
-  double torque_nm = 0.0;      ///< mean torque of the last step
-  TorqueLimits limits;         ///< at the present speed
-  bool alive = true;           ///< false: the wheel is lost; allocate over the others
+  double torque_nm = 0.0;  ///< mean torque of the last step
+  TorqueLimits limits;     ///< at the present speed
+  bool alive = true;       ///< false: the wheel is lost; allocate over the others
 };
 
 struct AllocationInput {
@@ -39,20 +39,20 @@ struct AllocationInput {
   double yaw_rate_rad_s = 0.0;
   double steer_rad = 0.0;
   double mu = 1.0;
-  PerWheel<double> fz_n{};     ///< vertical loads (estimated or measured)
-  PerWheel<double> fy_n{};     ///< lateral tire forces (measured at the end of the previous step; seed 001 eq. 24)
+  PerWheel<double> fz_n{};  ///< vertical loads (estimated or measured)
+  PerWheel<double> fy_n{};  ///< lateral tire forces (measured at the end of the previous step; seed 001 eq. 24)
   PerWheel<WheelFeedback> wheels{};
 };
 
 /// Status bits of an allocation.
 namespace alloc_status {
 inline constexpr std::uint32_t kOk = 0;
-inline constexpr std::uint32_t kInputRejected = 1U << 0;   ///< non-finite input: last safe command held
-inline constexpr std::uint32_t kSaturated = 1U << 1;       ///< some demand could not be allocated
-inline constexpr std::uint32_t kFallback = 1U << 2;        ///< solver failed: the static split was used
-inline constexpr std::uint32_t kInaccurate = 1U << 3;      ///< solver stopped before full accuracy
-inline constexpr std::uint32_t kNoWheels = 1U << 4;        ///< no wheel alive
-inline constexpr std::uint32_t kReinitialised = 1U << 5;   ///< warm start discarded (strategy-specific)
+inline constexpr std::uint32_t kInputRejected = 1U << 0;  ///< non-finite input: last safe command held
+inline constexpr std::uint32_t kSaturated = 1U << 1;      ///< some demand could not be allocated
+inline constexpr std::uint32_t kFallback = 1U << 2;       ///< solver failed: the static split was used
+inline constexpr std::uint32_t kInaccurate = 1U << 3;     ///< solver stopped before full accuracy
+inline constexpr std::uint32_t kNoWheels = 1U << 4;       ///< no wheel alive
+inline constexpr std::uint32_t kReinitialised = 1U << 5;  ///< warm start discarded (strategy-specific)
 inline constexpr std::uint32_t kLowSpeedFallback = 1U << 6;
 }  // namespace alloc_status
 
@@ -62,8 +62,8 @@ struct AllocationOutput {
   double fx_unallocated_n = 0.0;
   double mz_unallocated_nm = 0.0;
   std::uint32_t status = alloc_status::kOk;
-  double solve_time_us = 0.0;            ///< 0 for strategies that do not solve
-  bool solved = false;                   ///< a solver ran in this step (only such steps enter solve-time stats)
+  double solve_time_us = 0.0;  ///< 0 for strategies that do not solve
+  bool solved = false;         ///< a solver ran in this step (only such steps enter solve-time stats)
   int iterations = 0;
   PerWheel<bool> saturated{};
 };
@@ -76,6 +76,10 @@ struct StrategyContext {
   /// keys with its own prefix that it does not know.
   std::map<std::string, double> options{};
 };
+
+/// Parse "KEY=VALUE" (a command-line --option) into options; throws std::invalid_argument naming the text if the
+/// form is wrong or the value is not a number.
+void add_strategy_option(std::map<std::string, double>& options, const std::string& key_value);
 
 /// The option `key` of ctx, or `fallback` if not given.
 double option_or(const StrategyContext& ctx, const std::string& key, double fallback);

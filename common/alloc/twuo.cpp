@@ -67,8 +67,8 @@ AllocationOutput TwuoStrategy::allocate_checked(const AllocationInput& in) noexc
   }
   const qp::Error err = solver_.solve(qp_, warm);
   PerWheel<double> t{};
-  const bool ok = err == qp::Error::kOk && (solver_.info().status == qp::Status::kSolved ||
-                                            solver_.info().status == qp::Status::kInaccurate) &&
+  const bool ok = err == qp::Error::kOk &&
+                  (solver_.info().status == qp::Status::kSolved || solver_.info().status == qp::Status::kInaccurate) &&
                   solver_.solution().x.allFinite();
   if (ok) {
     for (std::size_t w = 0; w < kWheels; ++w) {

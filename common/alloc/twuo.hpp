@@ -15,9 +15,9 @@
 namespace ev4wd {
 
 struct TwuoParams {
-  double friction_margin = 0.85;      ///< eta of eq. 24 (as mpca-slip)
-  double torque_max_nm = 540.0;       ///< IWM limits (Table III)
-  double psi_scale = 1.0e4;           ///< Psi = psi_scale diag(1 / (4 T_max)^2, 1 / yaw_moment_scale^2)
+  double friction_margin = 0.85;  ///< eta of eq. 24 (as mpca-slip)
+  double torque_max_nm = 540.0;   ///< IWM limits (Table III)
+  double psi_scale = 1.0e4;       ///< Psi = psi_scale diag(1 / (4 T_max)^2, 1 / yaw_moment_scale^2)
   double yaw_moment_scale_nm = 4000.0;
 };
 

@@ -105,9 +105,9 @@ void MotionController::longitudinal_demand(MotionState& state, const VehicleStat
                       s.vx_m_s * std::abs(s.vx_m_s);
   const double rolling = vehicle_.rolling_coefficient * vehicle_.mass_kg * kGravity_m_s2 *
                          smooth_sign(std::max(s.vx_m_s, d.vx_ref_m_s), 0.05);
-  d.fx_total_n = m_eff * (d.ax_ref_m_s2 + params_.speed_kp_1_s * e_v +
-                          params_.speed_ki_1_s2 * state.speed_error_integral_m_s) +
-                 drag + rolling;
+  d.fx_total_n =
+      m_eff * (d.ax_ref_m_s2 + params_.speed_kp_1_s * e_v + params_.speed_ki_1_s2 * state.speed_error_integral_m_s) +
+      drag + rolling;
   if (d.vx_ref_m_s <= 0.0 && s.vx_m_s < 0.05) {
     // Standing still with a zero reference: hold, do not creep backwards against rolling resistance.
     d.fx_total_n = m_eff * params_.speed_kp_1_s * e_v;

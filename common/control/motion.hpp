@@ -18,17 +18,17 @@ struct MotionDemandOut {
   double vx_ref_m_s = 0.0;
   double ax_ref_m_s2 = 0.0;
   double yaw_rate_ref_rad_s = 0.0;
-  double steer_rad = 0.0;            ///< road-wheel angle commanded by the driver
+  double steer_rad = 0.0;  ///< road-wheel angle commanded by the driver
   double steering_wheel_rad = 0.0;
-  double mz_unsaturated_nm = 0.0;    ///< before the upper controller's own limit (LQR: |dM| <= 4000 N m)
+  double mz_unsaturated_nm = 0.0;  ///< before the upper controller's own limit (LQR: |dM| <= 4000 N m)
 };
 
 struct MotionParams {
   // Vehicle dynamics controller (seed 000 Fig. 3): PI on speed, P on yaw rate, with feedforward.
-  double speed_kp_1_s = 2.0;          ///< Fx = m_eff (a_ref + kp e_v + ki int e_v) + resistances
+  double speed_kp_1_s = 2.0;  ///< Fx = m_eff (a_ref + kp e_v + ki int e_v) + resistances
   double speed_ki_1_s2 = 0.5;
   double speed_integral_limit_m_s = 2.0;
-  double yaw_kp_1_s = 10.0;           ///< Mz = Iz (dr_ref/dt + kp e_r)
+  double yaw_kp_1_s = 10.0;                    ///< Mz = Iz (dr_ref/dt + kp e_r)
   double yaw_rate_ref_time_constant_s = 0.05;  ///< first-order lag of the reference model
   double max_road_wheel_rad = 0.6;
   bool yaw_control = true;
@@ -60,7 +60,7 @@ class ReferenceModel {
 struct MotionState {
   double speed_error_integral_m_s = 0.0;
   double yaw_rate_ref_rad_s = 0.0;
-  seed001::LqrGainSchedule lqr_schedule;   ///< the LQR's gains (seed 001 upper controller only)
+  seed001::LqrGainSchedule lqr_schedule;  ///< the LQR's gains (seed 001 upper controller only)
 };
 
 class MotionController {

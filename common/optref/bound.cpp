@@ -86,10 +86,10 @@ DemandTrace trace_demand(const std::string& path) {
     if (static_cast<int>(row.size()) <= needed) {
       throw std::runtime_error(path + ":" + std::to_string(line_no) + ": short row");
     }
-    trace.samples.push_back(DemandSample{row[static_cast<std::size_t>(col_t)],
-                                         Demand{std::max(0.0, row[static_cast<std::size_t>(col_v)]),
-                                                row[static_cast<std::size_t>(col_fx)],
-                                                row[static_cast<std::size_t>(col_mz)]}});
+    trace.samples.push_back(
+        DemandSample{row[static_cast<std::size_t>(col_t)],
+                     Demand{std::max(0.0, row[static_cast<std::size_t>(col_v)]), row[static_cast<std::size_t>(col_fx)],
+                            row[static_cast<std::size_t>(col_mz)]}});
   }
   if (trace.samples.size() < 2) {
     throw std::runtime_error(path + ": fewer than two rows");
@@ -175,8 +175,8 @@ BoundResult energy_bound(const VehicleSetup& vehicle, const DemandTrace& trace, 
   }
   if (n % 2 == 1) {
     std::optional<Currents> none;
-    r.bound_coarse_j += block_power(solver, vehicle, trace.samples[(n - 1) * stride + stride / 2].demand, none)
-                            .power_w * block;
+    r.bound_coarse_j +=
+        block_power(solver, vehicle, trace.samples[(n - 1) * stride + stride / 2].demand, none).power_w * block;
     ++r.solves;
   }
   r.error_estimate_j = std::abs(r.bound_j - r.bound_coarse_j) / 3.0;

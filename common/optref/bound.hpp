@@ -28,7 +28,7 @@ struct DemandSample {
 };
 
 struct DemandTrace {
-  double dt_s = 1e-3;                 ///< spacing of the samples; sample k holds over [t_k, t_k + dt)
+  double dt_s = 1e-3;  ///< spacing of the samples; sample k holds over [t_k, t_k + dt)
   std::vector<DemandSample> samples;
 };
 
@@ -41,27 +41,27 @@ struct DemandTrace {
 [[nodiscard]] DemandTrace trace_demand(const std::string& trace_csv_path);
 
 struct BoundOptions {
-  int stride = 50;                    ///< samples per integration block (50 x 1 ms: one Ipopt solve per 50 ms)
-  bool zero_yaw_variant = true;       ///< also integrate with Mz = 0 (bound_zero_yaw_j)
+  int stride = 50;               ///< samples per integration block (50 x 1 ms: one Ipopt solve per 50 ms)
+  bool zero_yaw_variant = true;  ///< also integrate with Mz = 0 (bound_zero_yaw_j)
   SolverSettings solver;
 };
 
 struct BoundResult {
-  double bound_j = 0.0;               ///< midpoint rule over blocks of `stride` samples
-  double bound_coarse_j = 0.0;        ///< the same with blocks of 2 stride (for the error estimate)
-  double error_estimate_j = 0.0;      ///< |bound - bound_coarse| / 3 (midpoint rule, Richardson)
-  double mechanical_j = 0.0;          ///< integral of Fx v over the same blocks (lossless motor)
-  double equal_split_j = 0.0;         ///< the same demand with the equal split at i_dt = 0 (steady state)
+  double bound_j = 0.0;           ///< midpoint rule over blocks of `stride` samples
+  double bound_coarse_j = 0.0;    ///< the same with blocks of 2 stride (for the error estimate)
+  double error_estimate_j = 0.0;  ///< |bound - bound_coarse| / 3 (midpoint rule, Richardson)
+  double mechanical_j = 0.0;      ///< integral of Fx v over the same blocks (lossless motor)
+  double equal_split_j = 0.0;     ///< the same demand with the equal split at i_dt = 0 (steady state)
   /// The same speeds and Fx with Mz = 0. For left/right-identical drives with Ld = Lq, P*(v, Fx, Mz) is convex
   /// (value of a convex QCQP in its right-hand side) and even in Mz (mirror symmetry), so this is a lower bound
   /// for any yaw-moment demand, whatever the yaw controller asked for.
   double bound_zero_yaw_j = 0.0;
-  double block_s = 0.0;               ///< stride * dt
-  int solves = 0;                     ///< fine + coarse
-  int samples = 0;                    ///< fine blocks
-  int solved = 0;                     ///< fine blocks solved to optimal / acceptable
-  int infeasible = 0;                 ///< fine blocks whose demand no allocation meets (count only Fx v there)
-  int failed = 0;                     ///< fine blocks Ipopt did not solve (iteration limit, failure): Fx v there
+  double block_s = 0.0;  ///< stride * dt
+  int solves = 0;        ///< fine + coarse
+  int samples = 0;       ///< fine blocks
+  int solved = 0;        ///< fine blocks solved to optimal / acceptable
+  int infeasible = 0;    ///< fine blocks whose demand no allocation meets (count only Fx v there)
+  int failed = 0;        ///< fine blocks Ipopt did not solve (iteration limit, failure): Fx v there
   double max_power_w = 0.0;
   double min_power_w = 0.0;
 };

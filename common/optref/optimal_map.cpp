@@ -24,7 +24,9 @@ namespace ev4wd::optref {
 
 static_assert(std::is_trivially_copyable_v<MapPoint>, "MapPoint is written into shared memory by worker processes");
 
-double GridAxis::value(int i) const { return count > 1 ? min + (max - min) * i / (count - 1) : min; }
+double GridAxis::value(int i) const {
+  return count > 1 ? min + (max - min) * i / (count - 1) : min;
+}
 
 std::size_t MapGrid::size() const {
   return static_cast<std::size_t>(speed_m_s.count) * static_cast<std::size_t>(fx_n.count) *
@@ -38,8 +40,8 @@ std::size_t MapGrid::index(int i_speed, int i_fx, int i_mz) const {
 }
 
 void MapGrid::validate() const {
-  for (const auto& [name, a] : {std::pair<const char*, const GridAxis&>{"speed", speed_m_s}, {"fx", fx_n},
-                                {"mz", mz_nm}}) {
+  for (const auto& [name, a] :
+       {std::pair<const char*, const GridAxis&>{"speed", speed_m_s}, {"fx", fx_n}, {"mz", mz_nm}}) {
     const bool ok = std::isfinite(a.min) && std::isfinite(a.max) && a.count >= 1 && a.count <= 100000 &&
                     (a.count == 1 ? a.max == a.min : a.max > a.min);
     if (!ok) {
@@ -161,7 +163,8 @@ OptimalMap build_map(const VehicleSetup& vehicle, const MapGrid& grid, std::stri
   }
 
   // Shared anonymous mapping: header, then the points. Children write disjoint points and exit.
-  const std::size_t header_bytes = (sizeof(SharedHeader) + alignof(MapPoint) - 1) / alignof(MapPoint) * alignof(MapPoint);
+  const std::size_t header_bytes =
+      (sizeof(SharedHeader) + alignof(MapPoint) - 1) / alignof(MapPoint) * alignof(MapPoint);
   const std::size_t bytes = header_bytes + n * sizeof(MapPoint);
   void* mem = ::mmap(nullptr, bytes, PROT_READ | PROT_WRITE, MAP_SHARED | MAP_ANONYMOUS, -1, 0);
   if (mem == MAP_FAILED) {
@@ -235,8 +238,8 @@ namespace {
 
 const std::vector<std::string>& columns() {
   static const std::vector<std::string> c = [] {
-    std::vector<std::string> v{"i_speed", "i_fx", "i_mz", "speed_m_s", "fx_n", "mz_nm", "status", "ipopt_status",
-                               "power_w"};
+    std::vector<std::string> v{"i_speed", "i_fx",   "i_mz",         "speed_m_s", "fx_n",
+                               "mz_nm",   "status", "ipopt_status", "power_w"};
     for (const char* q : {"torque_nm", "i_dt_a", "i_qt_a"}) {
       for (std::size_t j = 0; j < kWheels; ++j) {
         v.push_back(std::string(q) + "_" + std::to_string(j));
@@ -258,7 +261,9 @@ std::string join(const std::vector<std::string>& v) {
   return s;
 }
 
-nlohmann::json axis_json(const GridAxis& a) { return {{"min", a.min}, {"max", a.max}, {"count", a.count}}; }
+nlohmann::json axis_json(const GridAxis& a) {
+  return {{"min", a.min}, {"max", a.max}, {"count", a.count}};
+}
 
 GridAxis axis_from(const nlohmann::json& j) {
   return GridAxis{j.at("min").get<double>(), j.at("max").get<double>(), j.at("count").get<int>()};
@@ -313,9 +318,9 @@ void save_map(const OptimalMap& map, const std::filesystem::path& path) {
       for (int ifx = 0; ifx < g.fx_n.count; ++ifx) {
         for (int imz = 0; imz < g.mz_nm.count; ++imz) {
           const MapPoint& p = map.at(is, ifx, imz);
-          out << is << ',' << ifx << ',' << imz << ',' << num(g.speed_m_s.value(is)) << ','
-              << num(g.fx_n.value(ifx)) << ',' << num(g.mz_nm.value(imz)) << ',' << to_string(p.status) << ','
-              << p.ipopt_status << ',' << num(p.power_w);
+          out << is << ',' << ifx << ',' << imz << ',' << num(g.speed_m_s.value(is)) << ',' << num(g.fx_n.value(ifx))
+              << ',' << num(g.mz_nm.value(imz)) << ',' << to_string(p.status) << ',' << p.ipopt_status << ','
+              << num(p.power_w);
           for (const auto* arr : {&p.torque_nm, &p.i_dt_a, &p.i_qt_a}) {
             for (const double v : *arr) {
               out << ',' << num(v);
@@ -338,7 +343,9 @@ OptimalMap load_map(const std::filesystem::path& path, std::string_view expected
   if (!in) {
     throw MapFormatError("optref: cannot open map " + path.string());
   }
-  const auto fail = [&path](const std::string& what) { return MapFormatError("optref map " + path.string() + ": " + what); };
+  const auto fail = [&path](const std::string& what) {
+    return MapFormatError("optref map " + path.string() + ": " + what);
+  };
   std::string line;
   if (!std::getline(in, line)) {
     throw fail("empty file");
@@ -413,8 +420,8 @@ OptimalMap load_map(const std::filesystem::path& path, std::string_view expected
       }
       return v;
     };
-    const std::size_t idx = map.grid.index(static_cast<int>(to_d(0)), static_cast<int>(to_d(1)),
-                                           static_cast<int>(to_d(2)));
+    const std::size_t idx =
+        map.grid.index(static_cast<int>(to_d(0)), static_cast<int>(to_d(1)), static_cast<int>(to_d(2)));
     if (idx != k) {
       throw fail("row " + std::to_string(k) + " is out of order");
     }
@@ -477,8 +484,8 @@ MapQuery interpolate(const OptimalMap& map, const Demand& demand) {
     for (int cf = 0; cf < (g.fx_n.count > 1 ? 2 : 1); ++cf) {
       for (int cm = 0; cm < (g.mz_nm.count > 1 ? 2 : 1); ++cm) {
         const MapPoint& p = map.at(ps.i0 + cs, pf.i0 + cf, pm.i0 + cm);
-        const double w = (cs ? ps.frac : 1.0 - ps.frac) * (cf ? pf.frac : 1.0 - pf.frac) *
-                         (cm ? pm.frac : 1.0 - pm.frac);
+        const double w =
+            (cs ? ps.frac : 1.0 - ps.frac) * (cf ? pf.frac : 1.0 - pf.frac) * (cm ? pm.frac : 1.0 - pm.frac);
         if (!is_solved(p.status)) {
           q.near_infeasible = true;
           q.unsolved_weight += w;

@@ -50,9 +50,9 @@ struct MapPoint {
 };
 
 struct OptimalMap {
-  std::string fingerprint;     ///< the vehicle-parameter fingerprint the map was built for
+  std::string fingerprint;  ///< the vehicle-parameter fingerprint the map was built for
   MapGrid grid;
-  SolverSettings solver;       ///< recorded in the header for provenance
+  SolverSettings solver;         ///< recorded in the header for provenance
   std::vector<MapPoint> points;  ///< grid.size() entries in grid.index() order
 
   [[nodiscard]] const MapPoint& at(int i_speed, int i_fx, int i_mz) const {
@@ -61,8 +61,8 @@ struct OptimalMap {
 };
 
 struct MapBuildOptions {
-  int workers = 2;             ///< worker processes (1: in this process)
-  bool progress = true;        ///< progress bar on stderr, only if stderr is a terminal
+  int workers = 2;       ///< worker processes (1: in this process)
+  bool progress = true;  ///< progress bar on stderr, only if stderr is a terminal
   SolverSettings solver;
 };
 

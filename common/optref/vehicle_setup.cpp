@@ -17,6 +17,8 @@ VehicleSetup vehicle_setup(const VehicleParams& params, double mu, bool friction
   return v;
 }
 
-std::string vehicle_fingerprint(const VehicleParams& params) { return params_fingerprint(params); }
+std::string vehicle_fingerprint(const VehicleParams& params) {
+  return params_fingerprint(params);
+}
 
 }  // namespace ev4wd::optref

@@ -87,10 +87,10 @@ double LaneChangePath::y_m(double x_m) const {
 
 Maneuver nedc_maneuver() {
   // ECE-15 breakpoints of the regulation's operation table (reference nedc-ece15.csv; distance 1014.6 m).
-  const std::vector<double> t{0, 11, 15, 23, 25, 28, 49, 54, 56, 61, 85, 93, 96, 117, 122, 124, 133, 135, 143,
-                              155, 163, 176, 178, 185, 188, 195};
-  const std::vector<double> v_kmh{0, 0, 15, 15, 10, 0, 0, 15, 15, 32, 32, 10, 0, 0, 15, 15, 35, 35, 50, 50, 35,
-                                  35, 32, 10, 0, 0};
+  const std::vector<double> t{0,   11,  15,  23,  25,  28,  49,  54,  56,  61,  85,  93,  96,
+                              117, 122, 124, 133, 135, 143, 155, 163, 176, 178, 185, 188, 195};
+  const std::vector<double> v_kmh{0, 0,  15, 15, 10, 0,  0,  15, 15, 32, 32, 10, 0,
+                                  0, 15, 15, 35, 35, 50, 50, 35, 35, 32, 10, 0,  0};
   std::vector<double> v(v_kmh.size());
   std::transform(v_kmh.begin(), v_kmh.end(), v.begin(), [](double k) { return k / 3.6; });
   Maneuver m;
@@ -177,7 +177,9 @@ Maneuver parse_drive_cycle_csv(std::string_view text, std::string_view source) {
   std::vector<double> t;
   std::vector<double> v;
   std::vector<double> s;
-  auto fail = [&](const std::string& what) { throw std::runtime_error(src + ":" + std::to_string(line_no) + ": " + what); };
+  auto fail = [&](const std::string& what) {
+    throw std::runtime_error(src + ":" + std::to_string(line_no) + ": " + what);
+  };
   while (std::getline(in, line)) {
     ++line_no;
     if (line.find_first_not_of(" \t\r") == std::string::npos || line[line.find_first_not_of(" \t")] == '#') {
@@ -204,8 +206,9 @@ Maneuver parse_drive_cycle_csv(std::string_view text, std::string_view source) {
         }
       }
       if (col_t < 0) {
-        fail("missing column time_s (header must name time_s, speed_kmh or speed_m_s, optional steering_wheel_rad "
-             "or steering_wheel_deg)");
+        fail(
+            "missing column time_s (header must name time_s, speed_kmh or speed_m_s, optional steering_wheel_rad "
+            "or steering_wheel_deg)");
       }
       if (col_v < 0) {
         fail("missing column speed_kmh or speed_m_s");

@@ -39,21 +39,21 @@ struct LaneChangePath {
 
 /// The upper-level yaw controller a maneuver is meant to be driven with (the motion layer's default for it).
 enum class UpperController {
-  kPYaw,     ///< seed 000: Mz = Iz (dr_ref/dt + kp e_r) around the 2-DOF reference model
-  kLqrDyc,   ///< seed 001: LQR direct-yaw-moment control (eqs. 1-4, 11-14), common/seed001/lqr_dyc.hpp
+  kPYaw,    ///< seed 000: Mz = Iz (dr_ref/dt + kp e_r) around the 2-DOF reference model
+  kLqrDyc,  ///< seed 001: LQR direct-yaw-moment control (eqs. 1-4, 11-14), common/seed001/lqr_dyc.hpp
 };
 
 struct Maneuver {
   std::string name;
   std::string description;
-  std::string default_vehicle;            ///< "vehicle-a" or "vehicle-b"
+  std::string default_vehicle;  ///< "vehicle-a" or "vehicle-b"
   double duration_s = 0.0;
   double initial_speed_m_s = 0.0;
-  double mu = 1.0;                        ///< road adhesion
-  PiecewiseLinear speed_m_s;              ///< reference speed over time
-  PiecewiseLinear steering_wheel_rad;     ///< open-loop steering over time (empty: none)
-  std::optional<LaneChangePath> path;     ///< path to follow (driver model with preview)
-  double preview_time_s = 0.8;            ///< driver preview (seed 001: 0.8 s)
+  double mu = 1.0;                     ///< road adhesion
+  PiecewiseLinear speed_m_s;           ///< reference speed over time
+  PiecewiseLinear steering_wheel_rad;  ///< open-loop steering over time (empty: none)
+  std::optional<LaneChangePath> path;  ///< path to follow (driver model with preview)
+  double preview_time_s = 0.8;         ///< driver preview (seed 001: 0.8 s)
   UpperController upper_controller = UpperController::kPYaw;
 };
 

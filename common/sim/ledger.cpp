@@ -17,7 +17,9 @@ double EnergyTotals::balance_rel_error() const {
   return scale > 0.0 ? std::abs(balance_residual_j()) / scale : 0.0;
 }
 
-Ledger::Ledger(std::size_t expected_steps) { solve_times_us_.reserve(expected_steps); }
+Ledger::Ledger(std::size_t expected_steps) {
+  solve_times_us_.reserve(expected_steps);
+}
 
 void Ledger::add(const StepRecord& r) {
   ++steps_;
@@ -138,6 +140,8 @@ Percentiles percentiles(std::vector<double> v) {
   return p;
 }
 
-Percentiles Ledger::solve_time_us() const { return percentiles(solve_times_us_); }
+Percentiles Ledger::solve_time_us() const {
+  return percentiles(solve_times_us_);
+}
 
 }  // namespace ev4wd

@@ -10,9 +10,9 @@
 namespace ev4wd {
 
 struct EnergyTotals {
-  double in_j = 0.0;             ///< integral of the summed motor input power (regeneration negative)
-  double in_positive_j = 0.0;    ///< drawn from the battery
-  double in_negative_j = 0.0;    ///< returned to it (<= 0)
+  double in_j = 0.0;           ///< integral of the summed motor input power (regeneration negative)
+  double in_positive_j = 0.0;  ///< drawn from the battery
+  double in_negative_j = 0.0;  ///< returned to it (<= 0)
   double copper_j = 0.0;
   double series_j = 0.0;
   double iron_j = 0.0;
@@ -33,15 +33,15 @@ struct EnergyTotals {
 };
 
 struct TrackingTotals {
-  double sse_vx_m2_s2 = 0.0;       ///< sum over control steps of (vx_ref - vx)^2
+  double sse_vx_m2_s2 = 0.0;  ///< sum over control steps of (vx_ref - vx)^2
   double sse_yaw_rate_rad2_s2 = 0.0;
   double max_abs_vx_kmh = 0.0;
   double max_abs_yaw_rate_rad_s = 0.0;
 };
 
 struct TorqueExtremes {
-  double front_drive_nm = 0.0;     ///< largest driving torque of the front pair
-  double front_regen_nm = 0.0;     ///< largest regenerative torque (positive number)
+  double front_drive_nm = 0.0;  ///< largest driving torque of the front pair
+  double front_regen_nm = 0.0;  ///< largest regenerative torque (positive number)
   double rear_drive_nm = 0.0;
   double rear_regen_nm = 0.0;
   double max_front_rear_diff_drive_nm = 0.0;
@@ -53,7 +53,7 @@ struct WorkloadStats {
   std::uint64_t samples = 0;
   double mean = 0.0;
   double max = 0.0;
-  double m2 = 0.0;                 ///< Welford sum of squared deviations
+  double m2 = 0.0;  ///< Welford sum of squared deviations
   [[nodiscard]] double variance() const { return samples > 1 ? m2 / static_cast<double>(samples) : 0.0; }
 };
 
@@ -62,7 +62,7 @@ struct Percentiles {
   double p50 = 0.0;
   double p99 = 0.0;
   double max = 0.0;
-  double variance = 0.0;           ///< population variance
+  double variance = 0.0;  ///< population variance
 };
 
 class Ledger {

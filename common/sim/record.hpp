@@ -29,18 +29,18 @@ struct StepRecord {
   double mz_unallocated_nm = 0.0;
   std::uint32_t alloc_status = 0;
   double solve_time_us = 0.0;
-  bool solved = false;               ///< a solver ran (only these steps enter the solve-time statistics)
+  bool solved = false;  ///< a solver ran (only these steps enter the solve-time statistics)
   int iterations = 0;
-  double mu = 1.0;                   ///< road adhesion of this step (tire workload usage)
+  double mu = 1.0;  ///< road adhesion of this step (tire workload usage)
   // wheels
   PerWheel<double> torque_planned_nm{};
-  PerWheel<double> torque_nm{};      ///< mean over the step
+  PerWheel<double> torque_nm{};  ///< mean over the step
   PerWheel<double> omega_rad_s{};
-  PerWheel<double> i_d_a{};          ///< at the end of the step
+  PerWheel<double> i_d_a{};  ///< at the end of the step
   PerWheel<double> i_q_a{};
-  PerWheel<double> u_d_v{};          ///< applied over the step
+  PerWheel<double> u_d_v{};  ///< applied over the step
   PerWheel<double> u_q_v{};
-  PerWheel<double> p_in_w{};         ///< mean over the step
+  PerWheel<double> p_in_w{};  ///< mean over the step
   PerWheel<double> fz_n{};
   PerWheel<double> fx_n{};
   PerWheel<double> fy_n{};
@@ -59,7 +59,7 @@ struct StepRecord {
   double e_slip_lat_j = 0.0;
   double e_drag_j = 0.0;
   double e_rolling_j = 0.0;
-  double kinetic_after_j = 0.0;      ///< kinetic energy at the end of the step
+  double kinetic_after_j = 0.0;  ///< kinetic energy at the end of the step
 };
 
 }  // namespace ev4wd

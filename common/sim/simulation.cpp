@@ -26,7 +26,8 @@ Simulation::Simulation(const SimConfig& cfg)
     : cfg_(cfg),
       plant_(cfg.vehicle),
       motion_(cfg.vehicle, cfg.maneuver, cfg.motion),
-      strategy_(make_strategy(cfg.strategy, StrategyContext{cfg.vehicle, cfg.ts_s, cfg.map_path, cfg.strategy_options})),
+      strategy_(
+          make_strategy(cfg.strategy, StrategyContext{cfg.vehicle, cfg.ts_s, cfg.map_path, cfg.strategy_options})),
       ledger_(static_cast<std::size_t>(std::llround(cfg.maneuver.duration_s / cfg.ts_s)) + 1) {
   if (!cfg.record_qps_path.empty()) {
     strategy_->record_qps(cfg.record_qps_path);
@@ -37,8 +38,8 @@ Simulation::Simulation(const SimConfig& cfg)
   steps_total_ = static_cast<std::uint64_t>(std::llround(cfg.maneuver.duration_s / cfg.ts_s));
   vehicle_state_ = plant_.rolling_state(cfg.maneuver.initial_speed_m_s);
   for (std::size_t w = 0; w < kWheels; ++w) {
-    wheel_states_[w] = initial_wheel_state(wheels_[w], plant_, cfg.vehicle, cfg.maneuver.initial_speed_m_s, w,
-                                           vehicle_state_);
+    wheel_states_[w] =
+        initial_wheel_state(wheels_[w], plant_, cfg.vehicle, cfg.maneuver.initial_speed_m_s, w, vehicle_state_);
   }
   ledger_.set_kinetic_start(plant_.kinetic_energy_j(vehicle_state_));
 }

@@ -21,12 +21,12 @@ namespace ev4wd {
 struct SimConfig {
   Maneuver maneuver;
   VehicleParams vehicle;
-  std::string vehicle_source;   ///< preset name or file, for the summary
+  std::string vehicle_source;  ///< preset name or file, for the summary
   std::string strategy = "even";
   std::map<std::string, double> strategy_options{};  ///< e.g. mpc.horizon
-  std::string record_qps_path{};                      ///< non-empty: dump every QP the strategy solves
-  std::string map_path{};                             ///< optref map for strategies that need one (map-opt)
-  double ts_s = 1e-3;           ///< control period (1 kHz)
+  std::string record_qps_path{};                     ///< non-empty: dump every QP the strategy solves
+  std::string map_path{};                            ///< optref map for strategies that need one (map-opt)
+  double ts_s = 1e-3;                                ///< control period (1 kHz)
   MotionParams motion;
   WheelUnitParams wheel;
 };
@@ -66,7 +66,7 @@ class Simulation {
   VehicleState vehicle_state_;
   MotionState motion_state_;
   PerWheel<WheelUnitState> wheel_states_{};
-  PerWheel<double> last_fy_n_{};   ///< lateral tire forces of the last step (the allocator's measurement)
+  PerWheel<double> last_fy_n_{};  ///< lateral tire forces of the last step (the allocator's measurement)
   Ledger ledger_;
   StepRecord record_;
   AllocationInput alloc_in_;

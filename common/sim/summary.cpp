@@ -29,8 +29,10 @@ nlohmann::json make_summary(const SummaryMeta& meta, const Ledger& ledger) {
   j["energy_kj"] = e.in_j / 1e3;
   j["energy_drawn_kj"] = e.in_positive_j / 1e3;
   j["energy_regenerated_kj"] = -e.in_negative_j / 1e3;
-  j["losses_kj"] = {{"copper", e.copper_j / 1e3},          {"iron", e.iron_j / 1e3},
-                    {"series_resistor", e.series_j / 1e3}, {"tire_slip_long", e.slip_long_j / 1e3},
+  j["losses_kj"] = {{"copper", e.copper_j / 1e3},
+                    {"iron", e.iron_j / 1e3},
+                    {"series_resistor", e.series_j / 1e3},
+                    {"tire_slip_long", e.slip_long_j / 1e3},
                     {"tire_slip_lat", e.slip_lat_j / 1e3}};
   j["resistance_kj"] = {{"drag", e.drag_j / 1e3}, {"rolling", e.rolling_j / 1e3}};
   j["stored_change_kj"] = {{"kinetic", (e.kinetic_end_j - e.kinetic_start_j) / 1e3},
@@ -48,12 +50,11 @@ nlohmann::json make_summary(const SummaryMeta& meta, const Ledger& ledger) {
                         {"front_rear_diff_regen", q.max_front_rear_diff_regen_nm}};
   j["peak_power_kw"] = ledger.peak_power_w() / 1e3;
   j["unallocated_max"] = {{"fx_n", ledger.max_unallocated_fx_n()}, {"mz_nm", ledger.max_unallocated_mz_nm()}};
-  j["solve_time_us"] = {{"mean", st.mean}, {"p50", st.p50}, {"p99", st.p99}, {"max", st.max},
-                        {"variance", st.variance}, {"solved_steps", ledger.solved_steps()}};
+  j["solve_time_us"] = {{"mean", st.mean}, {"p50", st.p50},           {"p99", st.p99},
+                        {"max", st.max},   {"variance", st.variance}, {"solved_steps", ledger.solved_steps()}};
   // Seed 001 eqs. 44-45 (the plant integrates F_x (w R - v_x) and -F_y v_y per tire) and Tables V, VII.
-  j["tire_slip_energy_j"] = {{"longitudinal", e.slip_long_j},
-                             {"lateral", e.slip_lat_j},
-                             {"total", e.slip_long_j + e.slip_lat_j}};
+  j["tire_slip_energy_j"] = {
+      {"longitudinal", e.slip_long_j}, {"lateral", e.slip_lat_j}, {"total", e.slip_long_j + e.slip_lat_j}};
   const WorkloadStats& wl = ledger.workload();
   j["tire_workload_usage"] = {{"mean", wl.mean}, {"max", wl.max}, {"variance", wl.variance()}};
   j["allocator_status_steps"] = {{"input_rejected", ledger.status_count(alloc_status::kInputRejected)},

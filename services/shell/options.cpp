@@ -70,22 +70,7 @@ SimConfig make_sim_config(const ServiceOptions& o) {
   cfg.map_path = o.map_path;
   cfg.wheel.foc.d_axis = o.d_axis == "loss-min" ? DAxisPolicy::kLossMinimising : DAxisPolicy::kZero;
   for (const std::string& kv : o.strategy_options) {
-    const auto eq = kv.find('=');
-    if (eq == std::string::npos || eq == 0) {
-      throw std::invalid_argument("--option '" + kv + "': expected KEY=VALUE");
-    }
-    std::size_t used = 0;
-    const std::string value = kv.substr(eq + 1);
-    double v = 0.0;
-    try {
-      v = std::stod(value, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used == 0 || used != value.size()) {
-      throw std::invalid_argument("--option '" + kv + "': value is not a number");
-    }
-    cfg.strategy_options[kv.substr(0, eq)] = v;
+    add_strategy_option(cfg.strategy_options, kv);
   }
   cfg.ts_s = o.period_s;
   return cfg;

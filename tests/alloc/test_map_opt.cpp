@@ -191,8 +191,8 @@ TEST(MapOpt, MapDAxisCurrentIsTheFocLossMinimisingOne) {
   optref::AllocationSolver solver;
   FocParams fp;
   fp.d_axis = DAxisPolicy::kLossMinimising;
-  for (const optref::Demand d : {optref::Demand{13.9, 500.0, 300.0}, optref::Demand{8.0, -300.0, 0.0},
-                                 optref::Demand{25.0, 200.0, -150.0}}) {
+  for (const optref::Demand d :
+       {optref::Demand{13.9, 500.0, 300.0}, optref::Demand{8.0, -300.0, 0.0}, optref::Demand{25.0, 200.0, -150.0}}) {
     const optref::AllocationSolution s = solver.solve(optref::make_problem(optref::vehicle_setup(p), d));
     ASSERT_TRUE(optref::is_solved(s.status));
     ASSERT_LT(s.max_current_ratio, 0.99);  // no limit active: the interior optimum

@@ -24,10 +24,14 @@ VehicleSetup identical_motors() {
   p.drives[3].inverter.series_r_ohm = 0.0;
   return vehicle_setup(p);
 }
-VehicleSetup rear_series() { return vehicle_setup(ev4wd::vehicle_a()); }
+VehicleSetup rear_series() {
+  return vehicle_setup(ev4wd::vehicle_a());
+}
 
 /// Equal split with i_dt = 0: the baseline any allocator should beat.
-double equal_split_power_w(const AllocationProblem& p) { return total_power_w(p, equal_split_currents(p)); }
+double equal_split_power_w(const AllocationProblem& p) {
+  return total_power_w(p, equal_split_currents(p));
+}
 
 TEST(MotorSteadyState, AffineMapsReproduceTheCircuitExactly) {
   DriveParams d;

@@ -2,12 +2,12 @@
 // interpolation accuracy and flags.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <string>
-#include <unistd.h>
 
 #include "optref/optimal_map.hpp"
 #include "optref/vehicle_setup.hpp"
@@ -208,8 +208,7 @@ TEST(OptimalMapInterpolation, MidpointErrorIsBounded) {
         ++checked;
         const double dp = std::abs(q.power_w - s.power_w);
         worst_power = std::max(worst_power, dp);
-        EXPECT_LE(dp, kMidpointPowerAbsW)
-            << d.speed_m_s << " " << d.fx_n << " " << d.mz_nm;
+        EXPECT_LE(dp, kMidpointPowerAbsW) << d.speed_m_s << " " << d.fx_n << " " << d.mz_nm;
         for (std::size_t j = 0; j < kWheels; ++j) {
           worst_torque = std::max(worst_torque, std::abs(q.torque_nm[j] - s.torque_nm[j]));
           EXPECT_LE(std::abs(q.torque_nm[j] - s.torque_nm[j]), kMidpointTorqueNm);

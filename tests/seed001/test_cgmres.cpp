@@ -96,7 +96,7 @@ void run_lq_closed_loop(int kmax, double dt_s, double tolerance_rel) {
   const int steps = static_cast<int>(std::lround(3.0 / dt_s));
   for (int step = 1; step <= steps; ++step) {
     const double u = solver.input()[0];
-    x += p.f(0.0, x, DoubleIntegratorLq::U(u)) * dt_s;   // plant = the model, Euler at the sample time
+    x += p.f(0.0, x, DoubleIntegratorLq::U(u)) * dt_s;  // plant = the model, Euler at the sample time
     const CgmresInfo info = solver.update(step * dt_s, x);
     ASSERT_EQ(info.status, CgmresStatus::kOk);
     const double u_ref = -k0 * x;
@@ -168,9 +168,7 @@ struct VanDerPolBarrier {
   double rho = 1e-2;
   double q1 = 1.0, q2 = 1.0, r = 1.0, s1 = 1.0, s2 = 1.0;
 
-  X f(double, const X& x, const U& u) const {
-    return X(x[1], (1.0 - x[0] * x[0]) * x[1] - x[0] + u[0]);
-  }
+  X f(double, const X& x, const U& u) const { return X(x[1], (1.0 - x[0] * x[0]) * x[1] - x[0] + u[0]); }
   X hx(double, const X& x, const U&, const X& l) const {
     return X(q1 * x[0] + l[1] * (-2.0 * x[0] * x[1] - 1.0), q2 * x[1] + l[0] + l[1] * (1.0 - x[0] * x[0]));
   }
@@ -258,9 +256,9 @@ TEST(CgmresNonlinear, VanDerPolTracksNewtonOptimumAndStaysStrictlyFeasible) {
   }
   std::printf("van der Pol: worst |u - u_newton| = %.3g, worst ||F|| = %.3g, |x_end| = %.3g\n", worst_du,
               worst_residual, x.norm());
-  EXPECT_LT(worst_du, 2e-2);    // first order in the 10 ms sample time, as in the LQ case (u ranges over +-1)
+  EXPECT_LT(worst_du, 2e-2);  // first order in the 10 ms sample time, as in the LQ case (u ranges over +-1)
   EXPECT_LT(worst_residual, 5e-2);
-  EXPECT_LT(x.norm(), 0.05);    // the oscillator is stabilised
+  EXPECT_LT(x.norm(), 0.05);  // the oscillator is stabilised
 }
 
 TEST(CgmresNonlinear, SingleStageStartSolvesTheZeroHorizonCondition) {
@@ -271,7 +269,8 @@ TEST(CgmresNonlinear, SingleStageStartSolvesTheZeroHorizonCondition) {
   EXPECT_EQ(info.status, CgmresStatus::kOk);
   const VanDerPolBarrier::U u = solver.input();
   EXPECT_NEAR(p.hu(0.0, x, u, p.phix(0.0, x))[0], 0.0, 1e-9);
-  EXPECT_TRUE(strictly_inside_box(u[0], -p.u_max, p.u_max));   // r u + lambda_2 = 0 would give u = -2 (x2 = 2): barrier holds
+  EXPECT_TRUE(
+      strictly_inside_box(u[0], -p.u_max, p.u_max));  // r u + lambda_2 = 0 would give u = -2 (x2 = 2): barrier holds
 }
 
 TEST(CgmresAllocation, UpdateDoesNotAllocate) {
@@ -287,7 +286,11 @@ TEST(CgmresAllocation, UpdateDoesNotAllocate) {
   EXPECT_EQ(::ev4wd::testing::allocation_count() - before, 0u);
   // The counter works: an allocation is seen.
   const std::size_t before2 = ::ev4wd::testing::allocation_count();
-  { Eigen::VectorXd v(100); v.setZero(); EXPECT_EQ(v.size(), 100); }
+  {
+    Eigen::VectorXd v(100);
+    v.setZero();
+    EXPECT_EQ(v.size(), 100);
+  }
   EXPECT_GT(::ev4wd::testing::allocation_count(), before2);
 }
 

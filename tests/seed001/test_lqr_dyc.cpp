@@ -20,8 +20,8 @@ TEST(Riccati2x2, DecoupledSystemMatchesClosedForm) {
   const Eigen::Matrix2d q = Eigen::Vector2d(1.0, 3.0).asDiagonal();
   const Care2Result res = solve_care_2x2(a, b, q, 2.0);
   ASSERT_TRUE(res.ok);
-  const double p11_expected = 0.5;                              // Lyapunov: -2 p11 + 1 = 0
-  const double p22_expected = 2.0 * (2.0 + std::sqrt(4.0 + 3.0 / 2.0));   // r (a + sqrt(a^2 + q b^2 / r)) / b^2
+  const double p11_expected = 0.5;                                       // Lyapunov: -2 p11 + 1 = 0
+  const double p22_expected = 2.0 * (2.0 + std::sqrt(4.0 + 3.0 / 2.0));  // r (a + sqrt(a^2 + q b^2 / r)) / b^2
   EXPECT_NEAR(res.p(0, 0), p11_expected, 1e-12);
   EXPECT_NEAR(res.p(0, 1), 0.0, 1e-12);
   EXPECT_NEAR(res.p(1, 1), p22_expected, 1e-12);
@@ -75,13 +75,13 @@ TEST(LqrDyc, LoadsAndStiffnessFollowEquationsThreeAndFour) {
 
 TEST(LqrDyc, ReferenceYawRateIsTheModelSteadyStateBelowTheFrictionLimit) {
   LqrDycParams p;
-  p.rear_cornering_stiffness0_n_rad = 75e3;   // make the model clearly understeering (K != 0)
+  p.rear_cornering_stiffness0_n_rad = 75e3;  // make the model clearly understeering (K != 0)
   const LqrDyc ctl(p);
   const double vx = 15.0;
   const double steer = 0.01;
   const BicycleModel m = ctl.model(vx, 0.85, 0.0);
   ASSERT_GT(m.understeer_gradient_s2_m2, 0.0);
-  const Eigen::Vector2d x_ss = -m.a.inverse() * m.d * steer;   // A x + D delta = 0
+  const Eigen::Vector2d x_ss = -m.a.inverse() * m.d * steer;  // A x + D delta = 0
   EXPECT_NEAR(ctl.reference_yaw_rate_rad_s(m, vx, 0.85, steer), x_ss[1], 1e-12);
 }
 
@@ -99,7 +99,7 @@ TEST(LqrDyc, YawMomentOpposesTheErrorAndSaturatesAtFourKiloNewtonMetre) {
   LqrDycInput in;
   in.vx_m_s = kSpeed80kmh_m_s;
   in.mu = 0.85;
-  in.yaw_rate_rad_s = 0.001;                       // small excess yaw rate, straight steering
+  in.yaw_rate_rad_s = 0.001;  // small excess yaw rate, straight steering
   const LqrDycOutput small = ctl.step(in, sched);
   ASSERT_TRUE(small.active);
   EXPECT_LT(small.yaw_moment_nm, 0.0);
@@ -121,7 +121,7 @@ TEST(LqrDyc, OptionalFeedforwardHoldsTheReferenceYawRate) {
   const double r_ref = ctl.reference_yaw_rate_rad_s(m, kSpeed80kmh_m_s, 0.85, steer);
   const LqrDycOutput out = ctl.step(LqrDycInput{kSpeed80kmh_m_s, 0.0, r_ref, steer, 0.85, 0.0}, sched);
   ASSERT_TRUE(out.active);
-  EXPECT_DOUBLE_EQ(out.yaw_moment_unsaturated_nm, out.feedforward_nm);   // zero error: feedforward only
+  EXPECT_DOUBLE_EQ(out.yaw_moment_unsaturated_nm, out.feedforward_nm);  // zero error: feedforward only
   // At beta = 0 and r = r_ref the yaw equation is in equilibrium with this moment.
   const double r_dot = m.a(1, 1) * r_ref + m.b[1] * out.yaw_moment_nm + m.d[1] * steer;
   EXPECT_NEAR(r_dot, 0.0, 1e-12);
@@ -150,7 +150,7 @@ TEST(LqrDyc, ReschedulesOnlyBeyondThresholdsWithoutAllocating) {
   (void)ctl.step(in, sched);
   EXPECT_EQ(sched.solves, 1);
   const std::size_t before = ::ev4wd::testing::allocation_count();
-  in.vx_m_s = 20.1;                                 // below the 0.2 m/s threshold
+  in.vx_m_s = 20.1;  // below the 0.2 m/s threshold
   (void)ctl.step(in, sched);
   EXPECT_EQ(sched.solves, 1);
   in.vx_m_s = 21.0;

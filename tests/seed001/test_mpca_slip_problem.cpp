@@ -43,8 +43,8 @@ TEST(MpcaSlipProblem, EliminatedTorquesMeetTheVirtualControls) {
   const MpcaSlipProblem p = cornering_problem();
   const MpcaSlipProblem::Torques t = p.torques(U(120.0, 95.0));
   const double rw = p.params().wheel_radius_m, ds = p.params().track_m;
-  EXPECT_NEAR(t.sum(), 450.0, 1e-9);                                           // eq. 22 row 1
-  EXPECT_NEAR(ds / (2 * rw) * (-t[0] + t[1] - t[2] + t[3]), 600.0, 1e-9);      // eq. 22 row 2
+  EXPECT_NEAR(t.sum(), 450.0, 1e-9);                                       // eq. 22 row 1
+  EXPECT_NEAR(ds / (2 * rw) * (-t[0] + t[1] - t[2] + t[3]), 600.0, 1e-9);  // eq. 22 row 2
 }
 
 TEST(MpcaSlipProblem, BoundsFollowFrictionCircleAndKeepRearTorquesInRange) {
@@ -98,13 +98,13 @@ TEST(MpcaSlipProblem, HamiltonianDerivativesMatchFiniteDifferences) {
 
 TEST(MpcaSlipProblem, KktStartMinimisesTheSingleStepCostInsideTheBox) {
   MpcaSlipParams params;
-  params.rho = 0.0;    // compare with the barrier-free eq. 41 cost
+  params.rho = 0.0;  // compare with the barrier-free eq. 41 cost
   MpcaSlipProblem p(params);
   p.set_data(cornering_data());
   const X x0(0.01, 0.01, 0.012, 0.012);
   const U u = p.kkt_initial_input(x0);
   ASSERT_TRUE(p.strictly_feasible(u));
-  for (int k = 0; k < 2; ++k) {   // interior optimum: stationary
+  for (int k = 0; k < 2; ++k) {  // interior optimum: stationary
     U up = u, um = u;
     up[k] += 1e-3;
     um[k] -= 1e-3;
@@ -112,7 +112,7 @@ TEST(MpcaSlipProblem, KktStartMinimisesTheSingleStepCostInsideTheBox) {
   }
   // A demand beyond the limits: the start sits xi inside the bound it hits.
   MpcaSlipData d = cornering_data();
-  d.torque_prev_nm = {540.0, 540.0, -540.0, -540.0};   // front-right optimum 846 N m > 540
+  d.torque_prev_nm = {540.0, 540.0, -540.0, -540.0};  // front-right optimum 846 N m > 540
   d.total_torque_nm = 700.0;
   p.set_data(d);
   const U clamped = p.kkt_initial_input(x0);
@@ -129,10 +129,10 @@ X plant_step(const MpcaSlipProblem& p, const X& x, const U& u, double dt) {
 
 CgmresSettings mpca_settings() {
   CgmresSettings s;
-  s.horizon_s = kNp * 0.01;   // Np divisions of dt = 10 ms (Table III)
+  s.horizon_s = kNp * 0.01;  // Np divisions of dt = 10 ms (Table III)
   s.sample_time_s = 0.01;
   s.zeta_1_s = 100.0;
-  s.kmax = 4;                 // Table I
+  s.kmax = 4;  // Table I
   return s;
 }
 
@@ -189,8 +189,8 @@ void run_closed_loop(const MpcaSlipProblem& problem, bool feed_back_torques, dou
       worst_du = std::max(worst_du, (reference.input() - solver.input()).cwiseAbs().maxCoeff());
     }
   }
-  std::printf("MPCA C/GMRES: worst ||F|| after update %.3g, worst |u - u_newton| = %.3g N m\n",
-              worst_residual_after, worst_du);
+  std::printf("MPCA C/GMRES: worst ||F|| after update %.3g, worst |u - u_newton| = %.3g N m\n", worst_residual_after,
+              worst_du);
   EXPECT_LT(worst_du, max_du_nm);
   if (max_residual >= 0.0) {
     EXPECT_LT(worst_residual_after, max_residual);
@@ -207,10 +207,9 @@ TEST(MpcaSlipCgmres, LowAdhesionWithActiveLimitsStaysStrictlyFeasible) {
   ASSERT_FALSE(p.bounds().widened);
   // The unconstrained single-step optimum is outside the box: the start is clamped xi inside it.
   const U u0 = p.kkt_initial_input(X(0.008, 0.006, 0.010, 0.009));
-  const bool at_a_bound = std::abs(u0[0] - p.bounds().ut_max_nm[0]) < 1e-6 ||
-                          std::abs(u0[0] - p.bounds().ut_min_nm[0]) < 1e-6 ||
-                          std::abs(u0[1] - p.bounds().ut_max_nm[1]) < 1e-6 ||
-                          std::abs(u0[1] - p.bounds().ut_min_nm[1]) < 1e-6;
+  const bool at_a_bound =
+      std::abs(u0[0] - p.bounds().ut_max_nm[0]) < 1e-6 || std::abs(u0[0] - p.bounds().ut_min_nm[0]) < 1e-6 ||
+      std::abs(u0[1] - p.bounds().ut_max_nm[1]) < 1e-6 || std::abs(u0[1] - p.bounds().ut_min_nm[1]) < 1e-6;
   EXPECT_TRUE(at_a_bound);
   run_closed_loop(p, true, 0.05, -1.0);
   // With rho = 0.001 the barrier optimum sits nanometres (in N m) from the bound, where F is extremely stiff:

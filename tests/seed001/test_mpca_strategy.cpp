@@ -16,7 +16,7 @@
 namespace ev4wd {
 namespace {
 
-constexpr double kFrictionMargin = 0.85;   // eta of eq. 24 (Table III)
+constexpr double kFrictionMargin = 0.85;  // eta of eq. 24 (Table III)
 constexpr double kTorqueTolNm = 1e-9;
 
 SimConfig config(const std::string& scenario, const std::string& strategy) {
@@ -123,7 +123,7 @@ TEST_P(MpcaOnLaneChange, CommandsStayInsideTheFrictionCircleAndTheSlipEstimateFo
   std::printf("%s: max |kappa| %.2e, max |kappa_est - kappa| %.2e, RLS updates %d, max stiffness error %.3f\n",
               GetParam(), max_slip, max_slip_error, stiffness_updates, stiffness_rel_error_max);
   if (stiffness_updates > 0) {
-    EXPECT_LT(stiffness_rel_error_max, 0.3);   // measured 0.23 on both roads
+    EXPECT_LT(stiffness_rel_error_max, 0.3);  // measured 0.23 on both roads
   }
   const auto diag = strategy.diagnostics();
   for (const auto& [k, v] : diag) {
@@ -131,11 +131,10 @@ TEST_P(MpcaOnLaneChange, CommandsStayInsideTheFrictionCircleAndTheSlipEstimateFo
       EXPECT_EQ(v, 0.0);
     }
   }
-  EXPECT_EQ(sim.ledger().solved_steps(), 800U);   // one C/GMRES update per 10 ms over 8 s
+  EXPECT_EQ(sim.ledger().solved_steps(), 800U);  // one C/GMRES update per 10 ms over 8 s
 }
 
-INSTANTIATE_TEST_SUITE_P(Seed001, MpcaOnLaneChange,
-                         ::testing::Values("lanechange-80-high-mu", "lanechange-80-low-mu"));
+INSTANTIATE_TEST_SUITE_P(Seed001, MpcaOnLaneChange, ::testing::Values("lanechange-80-high-mu", "lanechange-80-low-mu"));
 
 TEST(MpcaSlipStrategy, CgmresStaysCloseToTheIpoptReferenceStepByStep) {
   Simulation sim(config("lanechange-80-low-mu", "mpca-slip-shadow"));
@@ -147,7 +146,7 @@ TEST(MpcaSlipStrategy, CgmresStaysCloseToTheIpoptReferenceStepByStep) {
     if (k == "reference_failures") failures = v;
   }
   EXPECT_GE(gap_max, 0.0);
-  EXPECT_LT(gap_max, 0.05);   // N m, on torques of tens of N m
+  EXPECT_LT(gap_max, 0.05);  // N m, on torques of tens of N m
   EXPECT_EQ(failures, 0.0);
 }
 
@@ -219,7 +218,7 @@ TEST(MpcaSlipStrategy, StandstillAndLowSpeedFallBackCleanly) {
   EXPECT_TRUE(finite_output(o));
   EXPECT_NE(o.status & alloc_status::kLowSpeedFallback, 0U);
   EXPECT_FALSE(o.solved);
-  EXPECT_NEAR(o.fx_unallocated_n, 0.0, 1e-6);   // the static split still meets a feasible demand
+  EXPECT_NEAR(o.fx_unallocated_n, 0.0, 1e-6);  // the static split still meets a feasible demand
   in.vx_m_s = 1.0;
   for (auto& w : in.wheels) w.omega_rad_s = 1.0 / v.wheel_radius_m;
   in.step = 1;
@@ -268,16 +267,16 @@ TEST(MpcaSlipStrategy, AllocatesNothingOnTheHeapAfterSetup) {
     in.step = k;
     in.t_s = 1e-3 * static_cast<double>(k);
     in.mz_demand_nm = 600.0 * std::sin(in.t_s * 3.0);
-    in.mu = k > 1000 ? 0.3 : 0.85;   // includes re-initialisations
+    in.mu = k > 1000 ? 0.3 : 0.85;  // includes re-initialisations
     solved += s.allocate(in).solved ? 1 : 0;
   }
   EXPECT_EQ(::ev4wd::testing::allocation_count(), before);
-  EXPECT_EQ(solved, 199);   // samples at steps 10, 20, ..., 1990
+  EXPECT_EQ(solved, 199);  // samples at steps 10, 20, ..., 1990
 }
 
 TEST(MpcaSlipStrategy, RefusesUnknownOptionsAndBadWeights) {
   StrategyContext ctx{vehicle_b(), 1e-3, {}};
-  ctx.options["mpca.horizon"] = 6.0;   // Np is a compile-time constant of the solver
+  ctx.options["mpca.horizon"] = 6.0;  // Np is a compile-time constant of the solver
   EXPECT_THROW(MpcaSlipStrategy(ctx, MpcaSlipStrategy::Mode::kCgmres), std::invalid_argument);
   ctx.options = {{"mpca.r_scale", 0.0}};
   EXPECT_THROW(MpcaSlipStrategy(ctx, MpcaSlipStrategy::Mode::kCgmres), std::invalid_argument);

@@ -14,7 +14,9 @@
 namespace ev4wd::qp {
 namespace {
 
-long allocations() { return static_cast<long>(::ev4wd::testing::allocation_count()); }
+long allocations() {
+  return static_cast<long>(::ev4wd::testing::allocation_count());
+}
 
 TEST(QpNoAllocation, CountingHookSeesAllocations) {
   const long before = allocations();
@@ -43,10 +45,10 @@ TEST(QpNoAllocation, TypicalSolvesDoNotAllocate) {
   bad.h(0, 0) = -1.0;
 
   const long before = allocations();
-  const Error e1 = solver.solve(p);                                  // cold
+  const Error e1 = solver.solve(p);  // cold
   const Status s1 = solver.info().status;
   const Error e2 = solver.solve(p, solver.warm_start_from_last());  // warm, same problem
-  p.f = second.f;                                                    // next step: new data, same sizes
+  p.f = second.f;                                                   // next step: new data, same sizes
   p.h = second.h;
   p.a = second.a;
   const Error e3 = solver.solve(p, solver.warm_start_from_last());  // warm, new problem
@@ -56,7 +58,7 @@ TEST(QpNoAllocation, TypicalSolvesDoNotAllocate) {
   p.f = first.f;
   const Error e4 = solver.solve(p, WarmStart{&shifted_x, bounds, rows});  // caller-owned warm start
   const Error e5 = solver.solve(p, WarmStart{&shifted_x, {}, {}});        // primal-only warm start
-  const Error e6 = solver.solve(bad);                                      // an error path
+  const Error e6 = solver.solve(bad);                                     // an error path
   const long during = allocations() - before;
 
   EXPECT_EQ(during, 0);

@@ -23,8 +23,12 @@ void count() {
 }  // namespace
 
 namespace ev4wd::testing {
-std::size_t allocation_count() { return g_allocations.load(std::memory_order_relaxed); }
-std::size_t thread_allocation_count() { return t_allocations; }
+std::size_t allocation_count() {
+  return g_allocations.load(std::memory_order_relaxed);
+}
+std::size_t thread_allocation_count() {
+  return t_allocations;
+}
 }  // namespace ev4wd::testing
 
 extern "C" {
@@ -49,7 +53,9 @@ int posix_memalign(void** out, std::size_t align, std::size_t size) {
   *out = __libc_memalign(align, size);
   return *out == nullptr ? ENOMEM : 0;
 }
-void free(void* p) { __libc_free(p); }
+void free(void* p) {
+  __libc_free(p);
+}
 }
 
 void* operator new(std::size_t size) {
@@ -59,8 +65,18 @@ void* operator new(std::size_t size) {
   }
   throw std::bad_alloc();
 }
-void* operator new[](std::size_t size) { return operator new(size); }
-void operator delete(void* p) noexcept { __libc_free(p); }
-void operator delete[](void* p) noexcept { __libc_free(p); }
-void operator delete(void* p, std::size_t) noexcept { __libc_free(p); }
-void operator delete[](void* p, std::size_t) noexcept { __libc_free(p); }
+void* operator new[](std::size_t size) {
+  return operator new(size);
+}
+void operator delete(void* p) noexcept {
+  __libc_free(p);
+}
+void operator delete[](void* p) noexcept {
+  __libc_free(p);
+}
+void operator delete(void* p, std::size_t) noexcept {
+  __libc_free(p);
+}
+void operator delete[](void* p, std::size_t) noexcept {
+  __libc_free(p);
+}

@@ -2,21 +2,21 @@
 // energy lower bound of a maneuver (docs/optref.md). The vehicle is a preset or a parameter file (--vehicle); maps
 // and bounds record its params_fingerprint.
 #include <chrono>
-#include <cstdio>
 #include <cmath>
+#include <cstdio>
 #include <exception>
 #include <fstream>
 #include <iostream>
 #include <string>
 
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
-#include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include "optref/allocation_solver.hpp"
-#include "optref/optimal_map.hpp"
 #include "optref/bound.hpp"
+#include "optref/optimal_map.hpp"
 #include "optref/vehicle_setup.hpp"
 #include "params/params_io.hpp"
 #include "scenario/maneuver.hpp"
@@ -48,8 +48,9 @@ nlohmann::json solution_json(const Demand& d, const AllocationSolution& s) {
 void add_axis(CLI::App* app, const std::string& name, GridAxis& a, const std::string& unit) {
   app->add_option("--" + name + "-min", a.min, name + " grid minimum (" + unit + ")")->capture_default_str();
   app->add_option("--" + name + "-max", a.max, name + " grid maximum (" + unit + ")")->capture_default_str();
-  app->add_option("--" + name + "-count", a.count, name + " grid points")->capture_default_str()->check(
-      CLI::Range(1, 100000));
+  app->add_option("--" + name + "-count", a.count, name + " grid points")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100000));
 }
 
 struct BoundRun {
@@ -162,10 +163,11 @@ int run_bound(const BoundRun& b) {
   if (!f) {
     throw std::runtime_error(b.out + ": cannot write");
   }
-  spdlog::info("optref bound {}: {:.3f} kJ (+- {:.3f} kJ integration), {} samples of {} s, {} solved, {} infeasible, "
-               "{} failed, {:.1f} s; written {}",
-               b.maneuver.name, r.bound_j / 1e3, r.error_estimate_j / 1e3, r.samples, r.block_s, r.solved,
-               r.infeasible, r.failed, secs, b.out);
+  spdlog::info(
+      "optref bound {}: {:.3f} kJ (+- {:.3f} kJ integration), {} samples of {} s, {} solved, {} infeasible, "
+      "{} failed, {:.1f} s; written {}",
+      b.maneuver.name, r.bound_j / 1e3, r.error_estimate_j / 1e3, r.samples, r.block_s, r.solved, r.infeasible,
+      r.failed, secs, b.out);
   return r.failed > 0 ? 2 : 0;
 }
 
@@ -177,11 +179,14 @@ int main(int argc, char** argv) {
   double mu = 1.0;
   bool no_friction = false;
   std::string vehicle_name;
-  CLI::Option* mu_opt = app.add_option("--mu", mu, "road adhesion for the friction limit (bound: default the "
-                                                   "scenario's)")->capture_default_str();
+  CLI::Option* mu_opt = app.add_option("--mu", mu,
+                                       "road adhesion for the friction limit (bound: default the "
+                                       "scenario's)")
+                            ->capture_default_str();
   app.add_flag("--no-friction", no_friction, "drop the friction limit |T/R| <= mu Fz (static loads)");
-  app.add_option("--vehicle", vehicle_name, "vehicle preset (vehicle-a, vehicle-b) or parameter file (YAML); "
-                                            "default vehicle-a, for bound the scenario's own vehicle");
+  app.add_option("--vehicle", vehicle_name,
+                 "vehicle preset (vehicle-a, vehicle-b) or parameter file (YAML); "
+                 "default vehicle-a, for bound the scenario's own vehicle");
 
   Demand demand;
   CLI::App* point = app.add_subcommand("point", "solve one operating point, print the optimum as JSON");
@@ -210,19 +215,23 @@ int main(int argc, char** argv) {
   std::string trace_in;
   std::string bound_out;
   double sample_dt_s = 0.05;
-  CLI::App* bound = app.add_subcommand("bound", "energy lower bound of a maneuver: the pointwise optimum along "
-                                                "its demand, integrated (JSON)");
+  CLI::App* bound = app.add_subcommand("bound",
+                                       "energy lower bound of a maneuver: the pointwise optimum along "
+                                       "its demand, integrated (JSON)");
   bound->add_option("--scenario", scenario, "built-in maneuver name or drive-cycle CSV")->required();
   std::string demand_source = "run";
   std::string run_strategy = "even";
-  bound->add_option("--demand", demand_source,
-                    "run: the demand of a closed-loop run of this scenario (ev4wd-sim wiring, --strategy); "
-                    "reference: the motion layer's feedforward on the ideal vehicle on the reference motion")
-      ->capture_default_str()->check(CLI::IsMember({"run", "reference"}));
+  bound
+      ->add_option("--demand", demand_source,
+                   "run: the demand of a closed-loop run of this scenario (ev4wd-sim wiring, --strategy); "
+                   "reference: the motion layer's feedforward on the ideal vehicle on the reference motion")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"run", "reference"}));
   bound->add_option("--strategy", run_strategy, "strategy of the run (--demand run)")->capture_default_str();
   bound->add_option("--trace", trace_in, "take the demand from this ev4wd-sim trace.csv (a recorded run)");
   bound->add_option("--sample-dt", sample_dt_s, "integration block (s): one Ipopt solve per block")
-      ->capture_default_str()->check(CLI::PositiveNumber);
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   bound->add_option("--out", bound_out, "output JSON file")->required();
   std::string demand_out;
   bound->add_option("--demand-out", demand_out, "also write the demand trace used (CSV: t_s, speed, Fx, Mz)");

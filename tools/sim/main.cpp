@@ -1,8 +1,8 @@
 // ev4wd-sim: one scenario, one strategy, one process, 1 kHz control, as fast as the machine allows.
 // Writes DIR/trace.csv (and DIR/trace.mat with --mat) and DIR/summary.json.
-#include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 #include <unistd.h>
+#include <CLI/CLI.hpp>
 
 #include <chrono>
 #include <cstdio>
@@ -66,12 +66,15 @@ int main(int argc, char** argv) {
   std::string record_qps;
   app.add_option("--scenario", scenario, "built-in maneuver name or drive-cycle CSV file")->capture_default_str();
   app.add_option("--strategy", strategy, "allocation strategy")->capture_default_str();
-  app.add_option("--vehicle", vehicle, "vehicle parameter file (YAML) or preset (vehicle-a, vehicle-b); default: "
-                                       "the scenario's own vehicle");
-  app.add_option("--map", map_path, "optref map file for strategies that use one (map-opt); built for the same "
-                                  "vehicle parameters (ev4wd-optref map --vehicle ...)");
-  app.add_option("--d-axis", d_axis, "wheel FOC d-axis policy: zero (i_dt = 0) or loss-min (closed-form "
-                                    "loss-minimising i_dt), for every strategy's torque commands")
+  app.add_option("--vehicle", vehicle,
+                 "vehicle parameter file (YAML) or preset (vehicle-a, vehicle-b); default: "
+                 "the scenario's own vehicle");
+  app.add_option("--map", map_path,
+                 "optref map file for strategies that use one (map-opt); built for the same "
+                 "vehicle parameters (ev4wd-optref map --vehicle ...)");
+  app.add_option("--d-axis", d_axis,
+                 "wheel FOC d-axis policy: zero (i_dt = 0) or loss-min (closed-form "
+                 "loss-minimising i_dt), for every strategy's torque commands")
       ->capture_default_str()
       ->check(CLI::IsMember({"zero", "loss-min"}));
   app.add_option("--duration", duration_s, "simulate only the first S seconds of the maneuver (0: all of it)")
@@ -114,34 +117,19 @@ int main(int argc, char** argv) {
     cfg.strategy = strategy;
     cfg.record_qps_path = record_qps;
     for (const std::string& kv : options) {
-      const auto eq = kv.find('=');
-      if (eq == std::string::npos || eq == 0) {
-        throw std::invalid_argument("--option '" + kv + "': expected KEY=VALUE");
-      }
-      std::size_t used = 0;
-      const std::string value = kv.substr(eq + 1);
-      double v = 0.0;
-      try {
-        v = std::stod(value, &used);
-      } catch (const std::exception&) {
-        used = 0;
-      }
-      if (used == 0 || used != value.size()) {
-        throw std::invalid_argument("--option '" + kv + "': value is not a number");
-      }
-      cfg.strategy_options[kv.substr(0, eq)] = v;
+      ev4wd::add_strategy_option(cfg.strategy_options, kv);
     }
     cfg.map_path = map_path;
     cfg.wheel.foc.d_axis = d_axis == "loss-min" ? ev4wd::DAxisPolicy::kLossMinimising : ev4wd::DAxisPolicy::kZero;
     std::filesystem::create_directories(out_dir);
     ev4wd::Simulation sim(cfg);
     spdlog::info("scenario {} ({:.1f} s, {} steps), strategy {}, vehicle {} [{}], d-axis {}", cfg.maneuver.name,
-                 cfg.maneuver.duration_s, sim.steps_total(), strategy, cfg.vehicle_source, d_axis,
-                 ev4wd::params_fingerprint(cfg.vehicle));
+                 cfg.maneuver.duration_s, sim.steps_total(), strategy, cfg.vehicle_source,
+                 ev4wd::params_fingerprint(cfg.vehicle), d_axis);
     std::unique_ptr<ev4wd::TraceWriter> trace;
     if (!no_trace) {
-      trace = std::make_unique<ev4wd::TraceWriter>(out_dir + "/trace.csv", mat ? out_dir + "/trace.mat" : "",
-                                                   trace_every);
+      trace =
+          std::make_unique<ev4wd::TraceWriter>(out_dir + "/trace.csv", mat ? out_dir + "/trace.mat" : "", trace_every);
     }
     ProgressBar bar(sim.steps_total());
     const auto t0 = std::chrono::steady_clock::now();
