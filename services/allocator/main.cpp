@@ -392,21 +392,11 @@ int main(int argc, char** argv) {
     AllocatorShell alloc(o, shell, input_wait_us);
     spdlog::info("strategy {}, scenario {}, {} steps, mode {}, domain {}", o.strategy, o.scenario, alloc.steps(),
                  o.mode, o.domain_id);
-    ev4wd_RunControl start{};
-    if (!shell.wait_for_start([&] { return alloc.matched(); }, start)) {
+    const RunOutcome run = run_steps(shell, alloc, o);
+    if (run == RunOutcome::kNotStarted) {
       return dds::ShutdownSignal::requested() ? 0 : 1;
     }
-    shell.publish(ev4wd_SERVICE_RUNNING, 0);
-    bool complete = false;
-    if (lockstep(o)) {
-      alloc.start_lockstep();
-      complete =
-          shell.wait_until([&] { return alloc.done(); }, [&] { shell.publish(ev4wd_SERVICE_RUNNING, alloc.step()); });
-      alloc.stop_listening();
-    } else {
-      alloc.run_realtime(start);
-      complete = alloc.done();
-    }
+    const bool complete = run == RunOutcome::kComplete;
     if (!diagnostics_file.empty()) {
       alloc.write_diagnostics(diagnostics_file);
     }

@@ -149,21 +149,11 @@ int main(int argc, char** argv) {
     ServiceShell shell("motion", ev4wd_ROLE_MOTION, {0}, o);
     MotionShell motion(o, shell);
     spdlog::info("scenario {}, {} steps, mode {}, domain {}", o.scenario, motion.steps(), o.mode, o.domain_id);
-    ev4wd_RunControl start{};
-    if (!shell.wait_for_start([&] { return motion.matched(); }, start)) {
+    const RunOutcome run = run_steps(shell, motion, o);
+    if (run == RunOutcome::kNotStarted) {
       return dds::ShutdownSignal::requested() ? 0 : 1;
     }
-    shell.publish(ev4wd_SERVICE_RUNNING, 0);
-    bool complete = false;
-    if (lockstep(o)) {
-      motion.start_lockstep();
-      complete =
-          shell.wait_until([&] { return motion.done(); }, [&] { shell.publish(ev4wd_SERVICE_RUNNING, motion.step()); });
-      motion.stop_listening();
-    } else {
-      motion.run_realtime(start);
-      complete = motion.done();
-    }
+    const bool complete = run == RunOutcome::kComplete;
     shell.publish(complete ? ev4wd_SERVICE_DONE : ev4wd_SERVICE_RUNNING, motion.step());
     spdlog::info("{} after {} steps; {} inputs rejected", complete ? "done" : "stopped", motion.step(),
                  motion.rejected());

@@ -251,21 +251,11 @@ int main(int argc, char** argv) {
     ServiceShell shell("plant", ev4wd_ROLE_PLANT, {0}, o);
     PlantShell plant(o, shell);
     spdlog::info("scenario {}, {} steps, mode {}, domain {}", o.scenario, plant.steps(), o.mode, o.domain_id);
-    ev4wd_RunControl start{};
-    if (!shell.wait_for_start([&] { return plant.matched(); }, start)) {
+    const RunOutcome run = run_steps(shell, plant, o);
+    if (run == RunOutcome::kNotStarted) {
       return dds::ShutdownSignal::requested() ? 0 : 1;
     }
-    shell.publish(ev4wd_SERVICE_RUNNING, 0);
-    bool complete = false;
-    if (lockstep(o)) {
-      plant.start_lockstep();
-      complete =
-          shell.wait_until([&] { return plant.done(); }, [&] { shell.publish(ev4wd_SERVICE_RUNNING, plant.step()); });
-      plant.stop_listening();
-    } else {
-      plant.run_realtime(start);
-      complete = plant.done();
-    }
+    const bool complete = run == RunOutcome::kComplete;
     shell.publish(complete ? ev4wd_SERVICE_DONE : ev4wd_SERVICE_RUNNING, plant.step());
     spdlog::info("{} after {} steps; {} inputs rejected", complete ? "done" : "stopped", plant.step(),
                  plant.rejected());

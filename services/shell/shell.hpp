@@ -100,6 +100,31 @@ std::string wheel_identity(std::size_t wheel);
 /// Conversions: doubles pass unchanged.
 VehicleState to_model(const ev4wd_VehicleState& s);
 
+enum class RunOutcome { kNotStarted, kStopped, kComplete };
+
+/// The run protocol every stepping service shares: wait at the start barrier, announce RUNNING, then run the
+/// service's lockstep loop (listener-driven; heartbeat while waiting) or its real-time loop. `Service` provides
+/// matched(), start_lockstep(), done(), step(), stop_listening() and run_realtime(const ev4wd_RunControl&).
+template <typename Service>
+RunOutcome run_steps(ServiceShell& shell, Service& service, const ServiceOptions& o) {
+  ev4wd_RunControl start{};
+  if (!shell.wait_for_start([&] { return service.matched(); }, start)) {
+    return RunOutcome::kNotStarted;
+  }
+  shell.publish(ev4wd_SERVICE_RUNNING, 0);
+  bool complete = false;
+  if (lockstep(o)) {
+    service.start_lockstep();
+    complete =
+        shell.wait_until([&] { return service.done(); }, [&] { shell.publish(ev4wd_SERVICE_RUNNING, service.step()); });
+    service.stop_listening();
+  } else {
+    service.run_realtime(start);
+    complete = service.done();
+  }
+  return complete ? RunOutcome::kComplete : RunOutcome::kStopped;
+}
+
 /// Validation of received samples: every double finite, indices in range.
 bool valid(const ev4wd_VehicleState& s);
 bool valid(const ev4wd_MotionDemand& s);

@@ -448,21 +448,11 @@ int main(int argc, char** argv) {
     unit.set_accepted_modes(mask);
     spdlog::info("wheels {}, scenario {}, {} steps, mode {}, domain {}", wheel_list, o.scenario, unit.steps(), o.mode,
                  o.domain_id);
-    ev4wd_RunControl start{};
-    if (!shell.wait_for_start([&] { return unit.matched(); }, start)) {
+    const RunOutcome run = run_steps(shell, unit, o);
+    if (run == RunOutcome::kNotStarted) {
       return dds::ShutdownSignal::requested() ? 0 : 1;
     }
-    shell.publish(ev4wd_SERVICE_RUNNING, 0);
-    bool complete = false;
-    if (lockstep(o)) {
-      unit.start_lockstep();
-      complete =
-          shell.wait_until([&] { return unit.done(); }, [&] { shell.publish(ev4wd_SERVICE_RUNNING, unit.step()); });
-      unit.stop_listening();
-    } else {
-      unit.run_realtime(start);
-      complete = unit.done();
-    }
+    const bool complete = run == RunOutcome::kComplete;
     shell.publish(complete ? ev4wd_SERVICE_DONE : ev4wd_SERVICE_RUNNING, unit.step());
     spdlog::info("{} after {} steps", complete ? "done" : "stopped", unit.step());
     // Stay until SIGTERM (the launcher or systemd stops everyone): peers may still need our samples acked.
