@@ -1,5 +1,6 @@
 #include "sim/summary.hpp"
 
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <stdexcept>
@@ -28,7 +29,7 @@ nlohmann::json make_summary(const SummaryMeta& meta, const Ledger& ledger) {
   j["realtime_factor"] = meta.wall_s > 0.0 ? static_cast<double>(ledger.steps()) * meta.ts_s / meta.wall_s : 0.0;
   j["energy_kj"] = e.in_j / 1e3;
   j["energy_drawn_kj"] = e.in_positive_j / 1e3;
-  j["energy_regenerated_kj"] = -e.in_negative_j / 1e3;
+  j["energy_regenerated_kj"] = std::abs(e.in_negative_j) / 1e3;
   j["losses_kj"] = {{"copper", e.copper_j / 1e3},
                     {"iron", e.iron_j / 1e3},
                     {"series_resistor", e.series_j / 1e3},
