@@ -405,9 +405,7 @@ int main(int argc, char** argv) {
                   fault ? 1U : 0U);
     spdlog::info("{} after {} steps; {} inputs rejected", complete ? "done" : "stopped", alloc.step(),
                  alloc.rejected());
-    // Stay until SIGTERM (the launcher or systemd stops everyone): peers may still need our samples acked.
-    while (!dds::ShutdownSignal::wait_for(std::chrono::seconds(1))) {
-    }
+    stay_until_shutdown();
   } catch (const std::exception& e) {
     spdlog::error("{}", e.what());
     return 1;

@@ -259,9 +259,7 @@ int main(int argc, char** argv) {
     shell.publish(complete ? ev4wd_SERVICE_DONE : ev4wd_SERVICE_RUNNING, plant.step());
     spdlog::info("{} after {} steps; {} inputs rejected", complete ? "done" : "stopped", plant.step(),
                  plant.rejected());
-    // Stay until SIGTERM (the launcher or systemd stops everyone): peers may still need our samples acked.
-    while (!dds::ShutdownSignal::wait_for(std::chrono::seconds(1))) {
-    }
+    stay_until_shutdown();
   } catch (const std::exception& e) {
     spdlog::error("{}", e.what());
     return 1;

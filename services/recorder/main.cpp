@@ -391,9 +391,7 @@ int main(int argc, char** argv) {
     // but is not a recorder failure. In lockstep every step must be complete.
     const bool ok = complete || !lockstep(o);
     shell.publish(ok ? ev4wd_SERVICE_DONE : ev4wd_SERVICE_FAULT, rec.step(), ok ? 0U : 2U);
-    // Stay until SIGTERM (the launcher or systemd stops everyone): peers may still need our samples acked.
-    while (!dds::ShutdownSignal::wait_for(std::chrono::seconds(1))) {
-    }
+    stay_until_shutdown();
     return ok ? 0 : 3;
   } catch (const std::exception& e) {
     spdlog::error("{}", e.what());

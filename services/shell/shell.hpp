@@ -100,6 +100,13 @@ std::string wheel_identity(std::size_t wheel);
 /// Conversions: doubles pass unchanged.
 VehicleState to_model(const ev4wd_VehicleState& s);
 
+/// After its run a service stays until SIGINT / SIGTERM (the launcher or systemd stops everyone): peers may still
+/// need its samples acknowledged.
+inline void stay_until_shutdown() {
+  while (!dds::ShutdownSignal::wait_for(std::chrono::seconds(1))) {
+  }
+}
+
 enum class RunOutcome { kNotStarted, kStopped, kComplete };
 
 /// The run protocol every stepping service shares: wait at the start barrier, announce RUNNING, then run the

@@ -455,9 +455,7 @@ int main(int argc, char** argv) {
     const bool complete = run == RunOutcome::kComplete;
     shell.publish(complete ? ev4wd_SERVICE_DONE : ev4wd_SERVICE_RUNNING, unit.step());
     spdlog::info("{} after {} steps", complete ? "done" : "stopped", unit.step());
-    // Stay until SIGTERM (the launcher or systemd stops everyone): peers may still need our samples acked.
-    while (!dds::ShutdownSignal::wait_for(std::chrono::seconds(1))) {
-    }
+    stay_until_shutdown();
   } catch (const std::exception& e) {
     spdlog::error("{}", e.what());
     return 1;
