@@ -3,8 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <limits>
+#include <set>
 #include <sstream>
 #include <stdexcept>
+
+#include <yaml-cpp/yaml.h>
 
 #include "core/types.hpp"
 
@@ -75,14 +79,43 @@ double PiecewiseLinear::integral(double x0, double x1) const {
   return sum;
 }
 
-double LaneChangePath::y_m(double x_m) const {
-  if (x_m <= x_start_m) {
-    return 0.0;
+double LanePath::y_m(double x_m) const {
+  double y = 0.0;
+  for (const LaneTransition& tr : transitions) {
+    if (x_m <= tr.x_start_m) {
+      return y;
+    }
+    if (x_m < tr.x_start_m + tr.length_m) {
+      return y + 0.5 * (tr.to_offset_m - y) * (1.0 - std::cos(kPi * (x_m - tr.x_start_m) / tr.length_m));
+    }
+    y = tr.to_offset_m;
   }
-  if (x_m >= x_start_m + length_m) {
-    return offset_m;
+  return y;
+}
+
+LanePath LanePath::single(double x_start_m, double length_m, double offset_m) {
+  LanePath p;
+  p.transitions.push_back(LaneTransition{x_start_m, length_m, offset_m});
+  return p;
+}
+
+void LanePath::validate(const std::string& source) const {
+  double end = -std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < transitions.size(); ++i) {
+    const LaneTransition& tr = transitions[i];
+    const std::string where = source + ": path.transitions[" + std::to_string(i) + "]: ";
+    if (!std::isfinite(tr.x_start_m) || !std::isfinite(tr.length_m) || !std::isfinite(tr.to_offset_m)) {
+      throw std::invalid_argument(where + "values must be finite");
+    }
+    if (!(tr.length_m > 0.0)) {
+      throw std::invalid_argument(where + "length_m must be > 0 (got " + std::to_string(tr.length_m) + ")");
+    }
+    if (tr.x_start_m < end) {
+      throw std::invalid_argument(where + "starts at x_start_m " + std::to_string(tr.x_start_m) +
+                                  " before the previous transition ends at " + std::to_string(end));
+    }
+    end = tr.x_start_m + tr.length_m;
   }
-  return 0.5 * offset_m * (1.0 - std::cos(kPi * (x_m - x_start_m) / length_m));
 }
 
 Maneuver nedc_maneuver() {
@@ -116,11 +149,7 @@ Maneuver accel_lanechange_decel() {
   m.speed_m_s = PiecewiseLinear({0.0, 2.0, 8.0, 11.5, 17.5, 20.0},
                                 {40.0 / 3.6, 40.0 / 3.6, 50.0 / 3.6, 50.0 / 3.6, 40.0 / 3.6, 40.0 / 3.6});
   // The lane change starts where the vehicle is at 8 s on the reference profile, and lasts 3 s at 50 km/h.
-  LaneChangePath p;
-  p.x_start_m = m.speed_m_s.integral(0.0, 8.0);
-  p.length_m = 3.0 * 50.0 / 3.6;
-  p.offset_m = 3.5;
-  m.path = p;
+  m.path = LanePath::single(m.speed_m_s.integral(0.0, 8.0), 3.0 * 50.0 / 3.6, 3.5);
   m.preview_time_s = 0.8;
   return m;
 }
@@ -135,10 +164,31 @@ Maneuver lanechange_80(double mu, std::string name) {
   m.initial_speed_m_s = 80.0 / 3.6;
   m.mu = mu;
   m.speed_m_s = PiecewiseLinear({0.0}, {80.0 / 3.6});
-  LaneChangePath p;
-  p.x_start_m = 2.0 * 80.0 / 3.6;
-  p.length_m = 55.0;
-  p.offset_m = 3.5;
+  m.path = LanePath::single(2.0 * 80.0 / 3.6, 55.0, 3.5);
+  m.preview_time_s = 0.8;
+  m.upper_controller = UpperController::kLqrDyc;
+  return m;
+}
+
+Maneuver double_lane_change_80(double mu, std::string name) {
+  // ISO 3888-1 double lane change course (reference parameters.md): sections of 15 / 30 / 25 / 25 / 15 m, the
+  // third lane offset 3.5 m. The driver follows the centre line: straight through section 1, a half-cosine
+  // transition over section 2, straight through section 3, back over section 4, straight through section 5.
+  // Entered after 2 s at 80 km/h with the reference speed held, like seed 001's single lane change; 9 s in all.
+  // A harder test than lanechange-80 for the seed 001 comparison, not a seed's own maneuver.
+  const double v = 80.0 / 3.6;
+  const double x0 = 2.0 * v;
+  Maneuver m;
+  m.name = std::move(name);
+  m.description = "ISO 3888-1 double lane change course (3.5 m) at 80 km/h, mu " + std::to_string(mu).substr(0, 4);
+  m.default_vehicle = "vehicle-b";
+  m.duration_s = 9.0;
+  m.initial_speed_m_s = v;
+  m.mu = mu;
+  m.speed_m_s = PiecewiseLinear({0.0}, {v});
+  LanePath p;
+  p.transitions.push_back(LaneTransition{x0 + 15.0, 30.0, 3.5});
+  p.transitions.push_back(LaneTransition{x0 + 15.0 + 30.0 + 25.0, 25.0, 0.0});
   m.path = p;
   m.preview_time_s = 0.8;
   m.upper_controller = UpperController::kLqrDyc;
@@ -160,7 +210,8 @@ std::vector<std::string> split_csv_line(const std::string& line) {
 }  // namespace
 
 std::vector<std::string> builtin_maneuver_names() {
-  return {"nedc", "accel-lanechange-decel", "lanechange-80-high-mu", "lanechange-80-low-mu"};
+  return {"nedc",           "accel-lanechange-decel", "lanechange-80-high-mu", "lanechange-80-low-mu",
+          "dlc-80-high-mu", "dlc-80-low-mu"};
 }
 
 Maneuver parse_drive_cycle_csv(std::string_view text, std::string_view source) {
@@ -269,6 +320,185 @@ Maneuver parse_drive_cycle_csv(std::string_view text, std::string_view source) {
   return m;
 }
 
+namespace {
+
+/// Field-checked reading of a YAML maneuver file: every error names the file and the field.
+class YamlReader {
+ public:
+  explicit YamlReader(std::string source) : source_(std::move(source)) {}
+
+  [[noreturn]] void fail(const std::string& field, const std::string& what) const {
+    throw std::runtime_error(source_ + ": " + field + ": " + what);
+  }
+
+  void only(const YAML::Node& node, const std::string& path, const std::set<std::string>& allowed) const {
+    if (!node.IsMap()) {
+      fail(path, "expected a map");
+    }
+    for (const auto& kv : node) {
+      const std::string key = kv.first.as<std::string>();
+      if (!allowed.contains(key)) {
+        std::string list;
+        for (const auto& a : allowed) {
+          list += (list.empty() ? "" : ", ") + a;
+        }
+        fail(path.empty() ? key : path + "." + key, "unknown field (expected one of " + list + ")");
+      }
+    }
+  }
+
+  [[nodiscard]] double number(const YAML::Node& node, const std::string& field) const {
+    if (!node || !node.IsScalar()) {
+      fail(field, node ? "expected a number" : "missing");
+    }
+    double x = 0.0;
+    try {
+      x = node.as<double>();
+    } catch (const YAML::Exception&) {
+      fail(field, "not a number: '" + node.Scalar() + "'");
+    }
+    if (!std::isfinite(x)) {
+      fail(field, "not finite");
+    }
+    return x;
+  }
+
+  [[nodiscard]] std::string text(const YAML::Node& node, const std::string& field) const {
+    if (!node || !node.IsScalar()) {
+      fail(field, node ? "expected a string" : "missing");
+    }
+    return node.Scalar();
+  }
+
+  [[nodiscard]] std::vector<double> numbers(const YAML::Node& node, const std::string& field) const {
+    if (!node || !node.IsSequence() || node.size() == 0) {
+      fail(field, node ? "expected a non-empty list of numbers" : "missing");
+    }
+    std::vector<double> out;
+    for (std::size_t i = 0; i < node.size(); ++i) {
+      out.push_back(number(node[i], field + "[" + std::to_string(i) + "]"));
+    }
+    return out;
+  }
+
+  /// A profile over time: `time_s` (starting at 0, strictly increasing) and the value list `value_key`.
+  [[nodiscard]] PiecewiseLinear profile(const YAML::Node& node, const std::string& path, const std::string& value_key,
+                                        double scale, bool non_negative) const {
+    only(node, path, {"time_s", value_key});
+    const std::vector<double> t = numbers(node["time_s"], path + ".time_s");
+    std::vector<double> v = numbers(node[value_key], path + "." + value_key);
+    if (v.size() != t.size()) {
+      fail(path + "." + value_key,
+           std::to_string(v.size()) + " values for " + std::to_string(t.size()) + " time_s samples");
+    }
+    if (t.front() != 0.0) {
+      fail(path + ".time_s[0]", "the first sample must be at time_s = 0");
+    }
+    for (std::size_t i = 0; i < t.size(); ++i) {
+      if (i > 0 && !(t[i] > t[i - 1])) {
+        fail(path + ".time_s[" + std::to_string(i) + "]", "not strictly increasing");
+      }
+      if (non_negative && v[i] < 0.0) {
+        fail(path + "." + value_key + "[" + std::to_string(i) + "]", "must be >= 0");
+      }
+      v[i] *= scale;
+    }
+    return PiecewiseLinear(t, v);
+  }
+
+ private:
+  std::string source_;
+};
+
+}  // namespace
+
+Maneuver parse_maneuver_yaml(std::string_view text, std::string_view source) {
+  const std::string src(source);
+  YAML::Node root;
+  try {
+    root = YAML::Load(std::string(text));
+  } catch (const YAML::Exception& e) {
+    throw std::runtime_error(src + ": not valid YAML: " + e.what());
+  }
+  const YamlReader r(src);
+  if (!root.IsMap()) {
+    r.fail("(top)", "expected a map with name, duration_s, speed and optionally path or steering_wheel");
+  }
+  r.only(root, "",
+         {"name", "description", "vehicle", "duration_s", "mu", "initial_speed_kmh", "speed", "steering_wheel", "path",
+          "upper_controller"});
+  Maneuver m;
+  m.name = r.text(root["name"], "name");
+  m.description = root["description"] ? r.text(root["description"], "description") : "maneuver file " + src;
+  m.default_vehicle = root["vehicle"] ? r.text(root["vehicle"], "vehicle") : "vehicle-a";
+  if (m.default_vehicle != "vehicle-a" && m.default_vehicle != "vehicle-b") {
+    r.fail("vehicle", "unknown preset '" + m.default_vehicle + "' (known: vehicle-a, vehicle-b)");
+  }
+  m.duration_s = r.number(root["duration_s"], "duration_s");
+  if (!(m.duration_s > 0.0)) {
+    r.fail("duration_s", "must be > 0");
+  }
+  if (root["mu"]) {
+    m.mu = r.number(root["mu"], "mu");
+    if (!(m.mu > 0.0 && m.mu <= 2.0)) {
+      r.fail("mu", "must be in (0, 2]");
+    }
+  }
+  m.speed_m_s = r.profile(root["speed"], "speed", "speed_kmh", 1.0 / 3.6, true);
+  m.initial_speed_m_s = m.speed_m_s.value(0.0);
+  if (root["initial_speed_kmh"]) {
+    m.initial_speed_m_s = r.number(root["initial_speed_kmh"], "initial_speed_kmh") / 3.6;
+    if (m.initial_speed_m_s < 0.0) {
+      r.fail("initial_speed_kmh", "must be >= 0");
+    }
+  }
+  if (root["steering_wheel"] && root["path"]) {
+    r.fail("steering_wheel", "give either steering_wheel (open loop) or path (driver model), not both");
+  }
+  if (root["steering_wheel"]) {
+    m.steering_wheel_rad = r.profile(root["steering_wheel"], "steering_wheel", "rad", 1.0, false);
+  }
+  if (root["path"]) {
+    const YAML::Node path = root["path"];
+    r.only(path, "path", {"preview_time_s", "transitions"});
+    if (path["preview_time_s"]) {
+      m.preview_time_s = r.number(path["preview_time_s"], "path.preview_time_s");
+      if (!(m.preview_time_s > 0.0)) {
+        r.fail("path.preview_time_s", "must be > 0");
+      }
+    }
+    const YAML::Node trs = path["transitions"];
+    if (!trs || !trs.IsSequence() || trs.size() == 0) {
+      r.fail("path.transitions", trs ? "expected a non-empty list" : "missing");
+    }
+    LanePath lp;
+    for (std::size_t i = 0; i < trs.size(); ++i) {
+      const std::string f = "path.transitions[" + std::to_string(i) + "]";
+      r.only(trs[i], f, {"x_start_m", "length_m", "to_offset_m"});
+      lp.transitions.push_back(LaneTransition{r.number(trs[i]["x_start_m"], f + ".x_start_m"),
+                                              r.number(trs[i]["length_m"], f + ".length_m"),
+                                              r.number(trs[i]["to_offset_m"], f + ".to_offset_m")});
+    }
+    try {
+      lp.validate(src);
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(e.what());
+    }
+    m.path = lp;
+  }
+  if (root["upper_controller"]) {
+    const std::string u = r.text(root["upper_controller"], "upper_controller");
+    if (u == "p-yaw") {
+      m.upper_controller = UpperController::kPYaw;
+    } else if (u == "lqr-dyc") {
+      m.upper_controller = UpperController::kLqrDyc;
+    } else {
+      r.fail("upper_controller", "unknown '" + u + "' (known: p-yaw, lqr-dyc)");
+    }
+  }
+  return m;
+}
+
 Maneuver load_maneuver(std::string_view name_or_file) {
   const std::string n(name_or_file);
   if (n == "nedc") {
@@ -283,21 +513,29 @@ Maneuver load_maneuver(std::string_view name_or_file) {
   if (n == "lanechange-80-low-mu") {
     return lanechange_80(0.45, n);
   }
-  const bool looks_like_file = n.find('/') != std::string::npos || n.ends_with(".csv");
+  if (n == "dlc-80-high-mu") {
+    return double_lane_change_80(0.85, n);
+  }
+  if (n == "dlc-80-low-mu") {
+    return double_lane_change_80(0.45, n);
+  }
+  const bool is_yaml = n.ends_with(".yaml") || n.ends_with(".yml");
+  const bool looks_like_file = n.find('/') != std::string::npos || n.ends_with(".csv") || is_yaml;
   if (!looks_like_file) {
     std::string known;
     for (const auto& k : builtin_maneuver_names()) {
       known += (known.empty() ? "" : ", ") + k;
     }
-    throw std::runtime_error("unknown scenario '" + n + "' (built-ins: " + known + "; or a CSV drive-cycle file)");
+    throw std::runtime_error("unknown scenario '" + n + "' (built-ins: " + known +
+                             "; or a CSV drive-cycle file or a YAML maneuver file)");
   }
   std::ifstream f(n);
   if (!f) {
-    throw std::runtime_error(n + ": cannot open drive-cycle file");
+    throw std::runtime_error(n + (is_yaml ? ": cannot open maneuver file" : ": cannot open drive-cycle file"));
   }
   std::stringstream ss;
   ss << f.rdbuf();
-  return parse_drive_cycle_csv(ss.str(), n);
+  return is_yaml ? parse_maneuver_yaml(ss.str(), n) : parse_drive_cycle_csv(ss.str(), n);
 }
 
 }  // namespace ev4wd

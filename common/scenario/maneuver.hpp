@@ -1,5 +1,5 @@
 // Maneuvers as data: a speed profile in time, and either an open-loop steering profile in time or a path that the
-// driver follows. Built-ins (by name) and user drive cycles from CSV.
+// driver follows. Built-ins (by name), user drive cycles from CSV and full maneuver files in YAML.
 #pragma once
 
 #include <optional>
@@ -29,12 +29,24 @@ class PiecewiseLinear {
   std::vector<double> y_;
 };
 
-/// A single lane change: lateral offset y(X) rising as a half cosine from 0 to offset over [x_start, x_start + len].
-struct LaneChangePath {
+/// One lateral transition of a lane path: y moves from the level before it to `to_offset_m` along a half cosine
+/// over [x_start_m, x_start_m + length_m] (zero lateral slope at both ends).
+struct LaneTransition {
   double x_start_m = 0.0;
   double length_m = 40.0;
-  double offset_m = 3.5;
+  double to_offset_m = 3.5;
+};
+
+/// A lane path y(X) over the ground X axis: y = 0 before the first transition, straight between transitions, held
+/// after the last. One transition is a single lane change, two are a double lane change (ISO 3888-1 shape).
+struct LanePath {
+  std::vector<LaneTransition> transitions;  ///< in X order, not overlapping
   [[nodiscard]] double y_m(double x_m) const;
+  /// A single lane change of `offset_m` over [x_start_m, x_start_m + length_m].
+  static LanePath single(double x_start_m, double length_m, double offset_m);
+  /// Throws std::invalid_argument naming `source` and the transition when lengths are not positive, values not
+  /// finite, or transitions overlap or are out of order.
+  void validate(const std::string& source) const;
 };
 
 /// The upper-level yaw controller a maneuver is meant to be driven with (the motion layer's default for it).
@@ -52,7 +64,7 @@ struct Maneuver {
   double mu = 1.0;                     ///< road adhesion
   PiecewiseLinear speed_m_s;           ///< reference speed over time
   PiecewiseLinear steering_wheel_rad;  ///< open-loop steering over time (empty: none)
-  std::optional<LaneChangePath> path;  ///< path to follow (driver model with preview)
+  std::optional<LanePath> path;        ///< path to follow (driver model with preview)
   double preview_time_s = 0.8;         ///< driver preview (seed 001: 0.8 s)
   UpperController upper_controller = UpperController::kPYaw;
 };
@@ -60,14 +72,21 @@ struct Maneuver {
 /// Names of the built-in maneuvers.
 std::vector<std::string> builtin_maneuver_names();
 
-/// A built-in maneuver by name, or a CSV drive cycle by path (anything with a '/' or ending in .csv).
-/// Throws std::runtime_error naming the scenario, file, line or field on bad input.
+/// A built-in maneuver by name, or a file by path (anything with a '/' or ending in .csv, .yaml or .yml): a CSV
+/// drive cycle or a YAML maneuver file. Throws std::runtime_error naming the scenario, file, line or field on bad
+/// input.
 Maneuver load_maneuver(std::string_view name_or_file);
 
 /// Parse a drive-cycle CSV: header with time_s and one of speed_kmh / speed_m_s, optionally one of
 /// steering_wheel_rad / steering_wheel_deg. '#' lines are comments. Time must be strictly increasing, values
 /// finite, speeds >= 0. `source` names the file in error messages.
 Maneuver parse_drive_cycle_csv(std::string_view text, std::string_view source);
+
+/// Parse a YAML maneuver file (format in docs/maneuvers.md): name, description, vehicle, duration_s, mu,
+/// initial_speed_kmh, speed (time_s + speed_kmh lists), optional steering_wheel (time_s + rad lists) or path
+/// (preview_time_s + transitions), upper_controller (p-yaw or lqr-dyc). Unknown fields are errors. `source` names
+/// the file in error messages, with the field.
+Maneuver parse_maneuver_yaml(std::string_view text, std::string_view source);
 
 /// The NEDC urban cycle (ECE-15), 0-195 s breakpoints, as in reference nedc-ece15.csv.
 Maneuver nedc_maneuver();

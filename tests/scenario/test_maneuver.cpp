@@ -33,7 +33,145 @@ TEST(Maneuvers, EveryBuiltInLoadsWithItsDefaultVehicle) {
   EXPECT_DOUBLE_EQ(load_maneuver("lanechange-80-low-mu").mu, 0.45);
   const Maneuver seed000 = load_maneuver("accel-lanechange-decel");
   ASSERT_TRUE(seed000.path.has_value());
-  EXPECT_DOUBLE_EQ(seed000.path->y_m(seed000.path->x_start_m + seed000.path->length_m), 3.5);
+  ASSERT_EQ(seed000.path->transitions.size(), 1U);
+  const LaneTransition& tr = seed000.path->transitions.front();
+  EXPECT_DOUBLE_EQ(seed000.path->y_m(tr.x_start_m + tr.length_m), 3.5);
+}
+
+TEST(LanePath, HalfCosineTransitionsAreContinuousWithFlatEnds) {
+  LanePath p;
+  p.transitions = {LaneTransition{10.0, 30.0, 3.5}, LaneTransition{65.0, 25.0, 0.0}};
+  p.validate("test");
+  EXPECT_DOUBLE_EQ(p.y_m(-5.0), 0.0);
+  EXPECT_DOUBLE_EQ(p.y_m(10.0), 0.0);
+  EXPECT_NEAR(p.y_m(25.0), 1.75, 1e-12);  // half way through the first transition
+  EXPECT_DOUBLE_EQ(p.y_m(40.0), 3.5);
+  EXPECT_DOUBLE_EQ(p.y_m(50.0), 3.5);
+  EXPECT_NEAR(p.y_m(77.5), 1.75, 1e-12);
+  EXPECT_DOUBLE_EQ(p.y_m(90.0), 0.0);
+  EXPECT_DOUBLE_EQ(p.y_m(500.0), 0.0);
+  // Continuity and zero slope at the transition ends: finite differences either side.
+  for (const double x : {10.0, 40.0, 65.0, 90.0}) {
+    EXPECT_NEAR(p.y_m(x + 1e-6), p.y_m(x - 1e-6), 1e-9) << x;
+    EXPECT_NEAR((p.y_m(x + 1e-3) - p.y_m(x)) / 1e-3, 0.0, 1e-2) << x;
+  }
+}
+
+TEST(LanePath, OverlappingOrBadTransitionsAreRejectedByIndex) {
+  LanePath overlap;
+  overlap.transitions = {LaneTransition{10.0, 30.0, 3.5}, LaneTransition{30.0, 25.0, 0.0}};
+  try {
+    overlap.validate("course.yaml");
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("course.yaml: path.transitions[1]"), std::string::npos) << e.what();
+  }
+  LanePath zero;
+  zero.transitions = {LaneTransition{10.0, 0.0, 3.5}};
+  EXPECT_THROW(zero.validate("course.yaml"), std::invalid_argument);
+}
+
+TEST(Maneuvers, DoubleLaneChangeFollowsTheIso38881Sections) {
+  const Maneuver m = load_maneuver("dlc-80-high-mu");
+  EXPECT_DOUBLE_EQ(m.mu, 0.85);
+  EXPECT_DOUBLE_EQ(load_maneuver("dlc-80-low-mu").mu, 0.45);
+  EXPECT_EQ(m.upper_controller, UpperController::kLqrDyc);
+  ASSERT_TRUE(m.path.has_value());
+  const double x0 = 2.0 * 80.0 / 3.6;  // course entry after 2 s at 80 km/h
+  // Sections 1, 3 and 5 (15, 25, 15 m) are straight at 0, 3.5 and 0 m; sections 2 and 4 (30, 25 m) transition.
+  for (const double x : {x0, x0 + 7.5, x0 + 15.0}) {
+    EXPECT_DOUBLE_EQ(m.path->y_m(x), 0.0) << x;
+  }
+  for (const double x : {x0 + 45.0, x0 + 57.5, x0 + 70.0}) {
+    EXPECT_DOUBLE_EQ(m.path->y_m(x), 3.5) << x;
+  }
+  for (const double x : {x0 + 95.0, x0 + 110.0}) {
+    EXPECT_DOUBLE_EQ(m.path->y_m(x), 0.0) << x;
+  }
+  EXPECT_NEAR(m.path->y_m(x0 + 30.0), 1.75, 1e-12);
+  EXPECT_NEAR(m.path->y_m(x0 + 82.5), 1.75, 1e-12);
+  // The course is passed before the run ends.
+  EXPECT_GT(m.speed_m_s.integral(0.0, m.duration_s), x0 + 110.0);
+}
+
+TEST(ManeuverYaml, ShippedDoubleLaneChangeFileEqualsTheBuiltIn) {
+  const Maneuver b = load_maneuver("dlc-80-high-mu");
+  const Maneuver f = load_maneuver(std::string(EV4WD_SOURCE_DIR) + "/deploy/maneuvers/dlc-80-high-mu.yaml");
+  EXPECT_EQ(f.name, b.name);
+  EXPECT_EQ(f.description, b.description);
+  EXPECT_EQ(f.default_vehicle, b.default_vehicle);
+  EXPECT_DOUBLE_EQ(f.duration_s, b.duration_s);
+  EXPECT_DOUBLE_EQ(f.mu, b.mu);
+  EXPECT_NEAR(f.initial_speed_m_s, b.initial_speed_m_s, 1e-12);
+  EXPECT_EQ(f.upper_controller, b.upper_controller);
+  EXPECT_DOUBLE_EQ(f.preview_time_s, b.preview_time_s);
+  ASSERT_TRUE(f.path.has_value());
+  ASSERT_EQ(f.path->transitions.size(), b.path->transitions.size());
+  for (std::size_t i = 0; i < b.path->transitions.size(); ++i) {
+    EXPECT_NEAR(f.path->transitions[i].x_start_m, b.path->transitions[i].x_start_m, 1e-9) << i;
+    EXPECT_DOUBLE_EQ(f.path->transitions[i].length_m, b.path->transitions[i].length_m) << i;
+    EXPECT_DOUBLE_EQ(f.path->transitions[i].to_offset_m, b.path->transitions[i].to_offset_m) << i;
+  }
+  for (double t = 0.0; t <= b.duration_s; t += 0.5) {
+    EXPECT_NEAR(f.speed_m_s.value(t), b.speed_m_s.value(t), 1e-12) << t;
+  }
+}
+
+void expect_yaml_error(const std::string& yaml, const std::string& needle) {
+  try {
+    (void)parse_maneuver_yaml(yaml, "m.yaml");
+    FAIL() << "accepted: " << yaml;
+  } catch (const std::runtime_error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("m.yaml"), std::string::npos) << what;
+    EXPECT_NE(what.find(needle), std::string::npos) << what;
+  }
+}
+
+TEST(ManeuverYaml, BadFilesGetErrorsNamingFileAndField) {
+  const std::string ok_speed = "speed: {time_s: [0, 5], speed_kmh: [0, 50]}\n";
+  expect_yaml_error("name: x\nduration_s: 5\n" + ok_speed + "colour: red\n", "colour: unknown field");
+  expect_yaml_error("duration_s: 5\n" + ok_speed, "name: missing");
+  expect_yaml_error("name: x\nduration_s: -1\n" + ok_speed, "duration_s: must be > 0");
+  expect_yaml_error("name: x\nduration_s: five\n" + ok_speed, "duration_s: not a number");
+  expect_yaml_error("name: x\nduration_s: 5\nspeed: {time_s: [0, 5], speed_kmh: [0]}\n", "speed.speed_kmh: 1 values");
+  expect_yaml_error("name: x\nduration_s: 5\nspeed: {time_s: [1, 5], speed_kmh: [0, 1]}\n", "speed.time_s[0]");
+  expect_yaml_error("name: x\nduration_s: 5\nspeed: {time_s: [0, 0], speed_kmh: [0, 1]}\n",
+                    "speed.time_s[1]: not strictly increasing");
+  expect_yaml_error("name: x\nduration_s: 5\nspeed: {time_s: [0, 5], speed_kmh: [0, -1]}\n",
+                    "speed.speed_kmh[1]: must be >= 0");
+  expect_yaml_error("name: x\nduration_s: 5\n" + ok_speed + "mu: 0\n", "mu: must be in");
+  expect_yaml_error("name: x\nduration_s: 5\n" + ok_speed + "vehicle: truck\n", "vehicle: unknown preset");
+  expect_yaml_error("name: x\nduration_s: 5\n" + ok_speed + "upper_controller: pid\n", "upper_controller: unknown");
+  expect_yaml_error(
+      "name: x\nduration_s: 5\n" + ok_speed + "path: {transitions: [{x_start_m: 0, length_m: 0, to_offset_m: 1}]}\n",
+      "path.transitions[0]: length_m must be > 0");
+  expect_yaml_error("name: x\nduration_s: 5\n" + ok_speed + "path: {transitions: [{x_start_m: 0, length_m: 5}]}\n",
+                    "path.transitions[0].to_offset_m: missing");
+  expect_yaml_error("name: x\nduration_s: 5\n" + ok_speed +
+                        "path: {transitions: [{x_start_m: 0, length_m: 9, to_offset_m: 1}, "
+                        "{x_start_m: 5, length_m: 9, to_offset_m: 0}]}\n",
+                    "path.transitions[1]: starts at");
+  expect_yaml_error("name: x\nduration_s: 5\n" + ok_speed +
+                        "steering_wheel: {time_s: [0], rad: [0]}\n"
+                        "path: {transitions: [{x_start_m: 0, length_m: 9, to_offset_m: 1}]}\n",
+                    "not both");
+  expect_yaml_error("name: [x\n", "not valid YAML");
+}
+
+TEST(ManeuverYaml, MinimalFileTakesDefaultsAndOpenLoopSteering) {
+  const Maneuver m = parse_maneuver_yaml(
+      "name: ramp\nduration_s: 10\nspeed: {time_s: [0, 10], speed_kmh: [36, 72]}\n"
+      "steering_wheel: {time_s: [0, 10], rad: [0, 1]}\n",
+      "ramp.yaml");
+  EXPECT_EQ(m.name, "ramp");
+  EXPECT_EQ(m.default_vehicle, "vehicle-a");
+  EXPECT_DOUBLE_EQ(m.mu, 1.0);
+  EXPECT_DOUBLE_EQ(m.initial_speed_m_s, 10.0);
+  EXPECT_NEAR(m.speed_m_s.value(5.0), 15.0, 1e-12);
+  EXPECT_NEAR(m.steering_wheel_rad.value(5.0), 0.5, 1e-12);
+  EXPECT_FALSE(m.path.has_value());
+  EXPECT_EQ(m.upper_controller, UpperController::kPYaw);
 }
 
 TEST(Maneuvers, UnknownNameSaysWhatIsKnown) {
