@@ -117,15 +117,21 @@ TEST(ManeuverYaml, ShippedDoubleLaneChangeFileEqualsTheBuiltIn) {
   }
 }
 
-void expect_yaml_error(const std::string& yaml, const std::string& needle) {
+/// `parse` must refuse `text` with an error naming `source` and containing `needle`.
+template <typename Parse>
+void expect_refused(Parse parse, const std::string& text, const std::string& source, const std::string& needle) {
   try {
-    (void)parse_maneuver_yaml(yaml, "m.yaml");
-    FAIL() << "accepted: " << yaml;
+    (void)parse(text, source);
+    FAIL() << "accepted: " << text;
   } catch (const std::runtime_error& e) {
     const std::string what = e.what();
-    EXPECT_NE(what.find("m.yaml"), std::string::npos) << what;
+    EXPECT_NE(what.find(source), std::string::npos) << what;
     EXPECT_NE(what.find(needle), std::string::npos) << what;
   }
+}
+
+void expect_yaml_error(const std::string& yaml, const std::string& needle) {
+  expect_refused(parse_maneuver_yaml, yaml, "m.yaml", needle);
 }
 
 TEST(ManeuverYaml, BadFilesGetErrorsNamingFileAndField) {
@@ -184,14 +190,7 @@ TEST(Maneuvers, UnknownNameSaysWhatIsKnown) {
 }
 
 void expect_error(const std::string& csv, const std::string& needle) {
-  try {
-    (void)parse_drive_cycle_csv(csv, "cycle.csv");
-    FAIL() << "accepted: " << csv;
-  } catch (const std::runtime_error& e) {
-    const std::string what = e.what();
-    EXPECT_NE(what.find("cycle.csv"), std::string::npos) << what;
-    EXPECT_NE(what.find(needle), std::string::npos) << what;
-  }
+  expect_refused(parse_drive_cycle_csv, csv, "cycle.csv", needle);
 }
 
 TEST(DriveCycleCsv, BadFilesGetErrorsNamingFileLineAndField) {
