@@ -3,12 +3,18 @@
 //
 // The horizon [t, t + T] is split into N equal divisions dtau = T / N. With U = (u_0, ..., u_{N-1}) the
 // optimality residual F(U, x, t) (seed 001 eq. 34) is built by
-//   x_0 = x,                x_{i+1} = x_i + f(t_i, x_i, u_i) dtau                  (eq. 32, forward Euler)
-//   lambda_N = phi_x(x_N),  lambda_i = lambda_{i+1} + H_x(t_i, x_i, u_i, lambda_{i+1}) dtau   (eq. 33)
-//   F_i = H_u(t_i, x_i, u_i, lambda_{i+1})                                                    (eq. 34/36)
-// which is exactly (1/dtau) times the gradient of the Euler-discretised cost sum_i L(x_i, u_i) dtau + phi(x_N),
-// so F = 0 is the discrete problem's first-order optimality condition. (Seed 001's eq. 33 evaluates H_x at
-// tau + 1; we use Ohtsuka's form above, which is the exact discrete adjoint.)
+//   x_0 = x,                x_{i+1} = x_i + D f(t_i, x_i, u_i) dtau                 (eq. 32, forward Euler if D = I)
+//   lambda_N = phi_x(x_N),  lambda_i = lambda_{i+1} + H_x(t_i, x_i, u_i, D lambda_{i+1}) dtau   (eq. 33)
+//   F_i = H_u(t_i, x_i, u_i, D lambda_{i+1})                                                    (eq. 34/36)
+// which is exactly (1/dtau) times the gradient of the discretised cost sum_i L(x_i, u_i) dtau + phi(x_N) under
+// that state recursion, so F = 0 is the discrete problem's first-order optimality condition. (Seed 001's eq. 33
+// evaluates H_x at tau + 1; we use Ohtsuka's form above, which is the exact discrete adjoint.)
+// D = diag(d(dtau)) is the identity (forward Euler) unless the problem supplies `prediction_gain(dtau)`: a
+// per-state step gain held fixed over the horizon (independent of x and u), e.g. d = (1 - exp(-s dtau)) / (s dtau)
+// for an exponential Euler step of a state with a stiff relaxation rate s (a frozen-Jacobian exponential /
+// Rosenbrock-W step). Because D does not depend on x or u, the exact adjoint of x + D f dtau is the one above
+// with lambda replaced by D lambda inside H_x and H_u; this needs H = L + lambda' f, i.e. hx and hu affine in
+// lambda (true for every Hamiltonian). prediction_step() is the recursion's step, for cost evaluations elsewhere.
 //
 // Continuation (eq. 37-38): choose dU/dt so that dF/dt = -zeta F, i.e. solve
 //   F_U dU/dt = -zeta F - F_x xdot - F_t
@@ -21,6 +27,7 @@
 //   Eigen::Matrix<double,kNx,1> hx(double t, const X& x, const U& u, const X& lambda) const;  // dH/dx
 //   Eigen::Matrix<double,kNu,1> hu(double t, const X& x, const U& u, const X& lambda) const;  // dH/du
 //   Eigen::Matrix<double,kNx,1> phix(double t, const X& x) const;                       // terminal cost gradient
+// Optional: `Eigen::Matrix<double,kNx,1> prediction_gain(double dtau) const`: the diagonal D above.
 // Optional: `bool strictly_feasible(const U& u) const` (e.g. inside every log barrier's domain). When present,
 // each update's step U += dU/dt dt is halved until every stage is strictly feasible (a fraction-to-boundary
 // safeguard: the continuation is a linearisation and can overshoot a barrier in one discrete step).
@@ -62,6 +69,11 @@ enum class CgmresStatus {
 template <class Problem>
 concept HasStrictFeasibility = requires(const Problem& p, const Eigen::Matrix<double, Problem::kNu, 1>& u) {
   { p.strictly_feasible(u) } -> std::convertible_to<bool>;
+};
+
+template <class Problem>
+concept HasPredictionGain = requires(const Problem& p, double dtau) {
+  { p.prediction_gain(dtau) } -> std::convertible_to<Eigen::Matrix<double, Problem::kNx, 1>>;
 };
 
 struct CgmresInfo {
@@ -119,18 +131,34 @@ class Cgmres {
   /// Optimality residual F(U, x, t) of seed 001 eq. 34 (see the file comment). Public for tests and diagnostics.
   void optimality_residual(double t, const State& x, const Stacked& U, Stacked& F) const {
     const double dtau = horizon_at(t) / N;
+    const State d = prediction_gain(dtau);
     xs_[0] = x;
     for (int i = 0; i < N; ++i) {
       const double ti = t + i * dtau;
-      xs_[i + 1] = xs_[i] + problem_.f(ti, xs_[i], U.template segment<kNu>(i * kNu)) * dtau;
+      xs_[i + 1] = xs_[i] + d.cwiseProduct(problem_.f(ti, xs_[i], U.template segment<kNu>(i * kNu))) * dtau;
     }
     State lambda = problem_.phix(t + N * dtau, xs_[N]);
     for (int i = N - 1; i >= 0; --i) {
       const double ti = t + i * dtau;
       const Input ui = U.template segment<kNu>(i * kNu);
-      F.template segment<kNu>(i * kNu) = problem_.hu(ti, xs_[i], ui, lambda);
-      lambda = lambda + problem_.hx(ti, xs_[i], ui, lambda) * dtau;
+      const State d_lambda = d.cwiseProduct(lambda);  // the adjoint of x + D f dtau (file comment)
+      F.template segment<kNu>(i * kNu) = problem_.hu(ti, xs_[i], ui, d_lambda);
+      lambda = lambda + problem_.hx(ti, xs_[i], ui, d_lambda) * dtau;
     }
+  }
+
+  /// The step gain D of the state recursion (all ones = forward Euler when the problem has no prediction_gain).
+  [[nodiscard]] State prediction_gain(double dtau) const {
+    if constexpr (HasPredictionGain<Problem>) {
+      return problem_.prediction_gain(dtau);
+    } else {
+      return State::Ones();
+    }
+  }
+
+  /// One step of the residual's state recursion: x + D f(t, x, u) dtau (eq. 32 with the problem's step gain).
+  [[nodiscard]] State prediction_step(double t, const State& x, const Input& u, double dtau) const {
+    return x + prediction_gain(dtau).cwiseProduct(problem_.f(t, x, u)) * dtau;
   }
 
   /// Predicted states x_0 .. x_N of the last residual evaluation (diagnostics).

@@ -230,6 +230,46 @@ TEST(CgmresResidual, IsTheScaledGradientOfTheDiscretisedCost) {
   }
 }
 
+// The same problem with a per-state step gain D: the recursion is x + D f dtau and F must stay the exact (scaled)
+// gradient of the cost under that recursion (the adjoint uses D lambda inside H_x and H_u).
+struct VanDerPolWithGain : VanDerPolBarrier {
+  X prediction_gain(double dtau) const { return X(1.0 / (1.0 + 3.0 * dtau), 0.5 + 0.4 * std::exp(-dtau)); }
+};
+
+TEST(CgmresResidual, WithAPredictionGainIsTheScaledGradientOfThatDiscretisedCost) {
+  const VanDerPolWithGain p;
+  const Cgmres<VanDerPolWithGain, kVdpN> solver(p, vdp_settings());
+  const Eigen::Vector2d x0(0.7, -0.3);
+  const double dtau = 1.0 / kVdpN;
+  const Eigen::Vector2d d = p.prediction_gain(dtau);
+  auto cost = [&](const VdpStacked& u) {
+    Eigen::Vector2d x = x0;
+    double j = 0.0;
+    for (int i = 0; i < kVdpN; ++i) {
+      const VanDerPolBarrier::U ui(u[i]);
+      j += p.stage(x, ui) * dtau;
+      const Eigen::Vector2d next = solver.prediction_step(0.0, x, ui, dtau);
+      EXPECT_NEAR((next - x - d.cwiseProduct(p.f(0.0, x, ui)) * dtau).norm(), 0.0, 1e-15);
+      x = next;
+    }
+    return j + p.terminal(x);
+  };
+  VdpStacked U;
+  for (int i = 0; i < kVdpN; ++i) U[i] = 0.3 * std::sin(0.7 * i);
+  VdpStacked F;
+  solver.optimality_residual(0.0, x0, U, F);
+  for (int i = 0; i < kVdpN; ++i) {
+    VdpStacked up = U, um = U;
+    constexpr double kH = 1e-6;
+    up[i] += kH;
+    um[i] -= kH;
+    EXPECT_NEAR(F[i] * dtau, (cost(up) - cost(um)) / (2 * kH), 1e-7) << "stage " << i;
+  }
+  // Without a gain the step is forward Euler (eq. 32).
+  const VdpSolver euler(VanDerPolBarrier{}, vdp_settings());
+  EXPECT_EQ(euler.prediction_gain(dtau), Eigen::Vector2d::Ones());
+}
+
 TEST(CgmresNonlinear, VanDerPolTracksNewtonOptimumAndStaysStrictlyFeasible) {
   const VanDerPolBarrier p;
   VdpSolver solver(p, vdp_settings());
