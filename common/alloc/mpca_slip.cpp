@@ -136,7 +136,7 @@ double MpcaSlipStrategy::horizon_cost(double t, const X& x0, const MpcaCgmres::S
   for (int i = 0; i < kMpcaHorizonSteps; ++i) {
     const U ui = u.segment<2>(2 * i);
     j += pr.stage_cost(x, ui) * dtau;
-    x = x + pr.f(t + i * dtau, x, ui) * dtau;
+    x = solver_.prediction_step(t + i * dtau, x, ui, dtau);  // eq. 32 with the exponential slip step
   }
   return j;
 }
@@ -182,13 +182,14 @@ AllocationOutput MpcaSlipStrategy::allocate_checked(const AllocationInput& in) n
     all_alive = all_alive && in.wheels[w].alive;
     low_speed =
         low_speed || std::abs(in.wheels[w].omega_rad_s) < params_.min_wheel_speed_rad_s || estimate_.wheel[w].low_speed;
-    // Euler prediction of eq. 9 over dtau: the slip relaxation rate r_w C_x (1 + kappa) / (J w) grows as 1 / w;
-    // beyond rate dtau = max_euler_rate_dtau the predicted slips oscillate or diverge (components doc).
+    // Safety net only: the slip relaxation rate r_w C_x (1 + kappa) / (J w) of eq. 9 grows as 1 / w. The
+    // exponential prediction step (mpca_slip_problem.hpp) is stable for any rate; max_rate_dtau bounds how far
+    // beyond the step the slip dynamics may be (absurd stiffness estimates, w near the floor).
     const double rate = params_.problem.wheel_radius_m * estimate_.wheel[w].stiffness_n *
                         std::abs(1.0 + estimate_.wheel[w].slip) /
                         (params_.problem.wheel_inertia_kg_m2 * std::max(std::abs(in.wheels[w].omega_rad_s), 1e-3));
     const double dtau = params_.cgmres.horizon_s / kMpcaHorizonSteps;
-    low_speed = low_speed || !(rate * dtau <= params_.max_euler_rate_dtau);
+    low_speed = low_speed || !(rate * dtau <= params_.max_rate_dtau);
   }
   sample_.sampled = false;
 
@@ -235,6 +236,7 @@ AllocationOutput MpcaSlipStrategy::allocate_checked(const AllocationInput& in) n
       omega_prev_[w] = in.wheels[w].omega_rad_s;
       vx_centre_prev_[w] = e.vx_centre_m_s;
       x0[static_cast<int>(w)] = e.slip;
+      d.slip_linearisation[w] = e.slip;  // where the prediction's relaxation rate is linearised
     }
     d.mu = in.mu;
     d.total_torque_nm = total_torque_nm;

@@ -15,11 +15,12 @@
 // Hard cases: when the barrier's domain shrinks past the warm start (mu drops, loads move, limits cross) or
 // C/GMRES returns a non-finite / infeasible step, the horizon is re-initialised from the KKT point (clamped into
 // the interior) and kReinitialised is set; an empty box (demand beyond the limits) is not optimised: the KKT point
-// of the collapsed box is used (kSaturated). Below min_speed_m_s (slip ratios undefined) the strategy falls back to
-// the redistributed pseudo-inverse split (kLowSpeedFallback) and re-initialises when speed returns. Non-finite input
-// holds the last safe command (kInputRejected). No output is ever NaN. "Low speed" includes the speeds at which
-// the Euler prediction of eq. 9 with dtau = 10 ms is near instability (rate dtau > 1.8 with the rate
-// r_w C_x (1 + kappa) / (J w), i.e. below w ~ r_w C_x dtau / (1.8 J): ~34 rad/s for C_x = 50 kN, vehicle B).
+// of the collapsed box is used (kSaturated). Below min_speed_m_s = 2 m/s or a wheel below 5 rad/s (slip ratios
+// ill-defined near standstill) the strategy falls back to the redistributed pseudo-inverse split (kLowSpeedFallback)
+// and re-initialises when speed returns. Non-finite input holds the last safe command (kInputRejected). No output is
+// ever NaN. The horizon prediction of eq. 9 uses an exponential Euler step of the slip relaxation (stable at any
+// wheel speed; mpca_slip_problem.hpp), not the paper's forward Euler, which diverges below ~31 rad/s (vehicle B) or
+// ~75 rad/s (vehicle A) at C_x = 50 kN with dtau = 10 ms.
 //
 // Modes: kCgmres (the strategy), kIpopt (offline reference: the same problem solved to convergence by Ipopt at
 // every sample and applied), kCgmresShadow (C/GMRES applied, Ipopt solved alongside from the same data to
@@ -45,11 +46,14 @@ struct MpcaSlipStrategyParams {
   seed001::MpcaSlipParams problem;         ///< Table III (R, d_s, J taken from the vehicle)
   seed001::CgmresSettings cgmres;          ///< T = Np dt = 60 ms, dt = 10 ms, kmax = 4
   seed001::SlipEstimatorParams estimator;  ///< geometry taken from the vehicle
-  double min_speed_m_s = 3.0;              ///< below: low-speed fallback (slip ratios ill-defined, Euler unstable)
-  double min_wheel_speed_rad_s = 10.0;     ///< any wheel below: low-speed fallback
-  /// Low-speed fallback also when the Euler step of eq. 9 is near instability: r_w C_x (1 + kappa) dtau / (J w) above
-  /// this (2 is the stability limit of forward Euler on the linearised slip dynamics).
-  double max_euler_rate_dtau = 1.8;
+  /// Below: low-speed fallback. Eq. 6's slip ratio loses its meaning near standstill: the estimator holds its
+  /// denominator at 1 m/s (the plant at 0.5 m/s) and the LQR upper level is inactive below 2 m/s.
+  double min_speed_m_s = 2.0;
+  double min_wheel_speed_rad_s = 5.0;  ///< any wheel below (~1.5 m/s rim speed; the 1 / w_i of eq. 9): fallback
+  /// Safety net: fallback when r_w C_x (1 + kappa) dtau / (J w) exceeds this. The exponential prediction step is
+  /// stable for any rate (forward Euler needed < 2); above 5 rad/s even the estimator's largest stiffness (1e6 N)
+  /// stays below it, so it only catches non-finite or absurd estimates.
+  double max_rate_dtau = 1000.0;
 };
 
 /// Per-sample diagnostics of the last MPC sample (for tests and the results tool).

@@ -67,7 +67,7 @@ class MpcaTnlp final : public Ipopt::TNLP {
     for (int i = 0; i < kMpcaHorizonSteps; ++i) {
       const U ui = u.segment<2>(2 * i);
       j += p.stage_cost(xi, ui) * dtau_;
-      xi = xi + p.f(t_ + i * dtau_, xi, ui) * dtau_;
+      xi = s_.prediction_step(t_ + i * dtau_, xi, ui, dtau_);  // the same discrete prediction as C/GMRES
     }
     obj = j;
     return std::isfinite(j);

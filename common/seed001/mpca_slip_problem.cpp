@@ -23,7 +23,15 @@ void MpcaSlipProblem::set_data(const MpcaSlipData& data) {
     const double w = data.omega_rad_s[i];
     const double w_floored = std::abs(w) < p.min_wheel_speed_rad_s ? std::copysign(p.min_wheel_speed_rad_s, w) : w;
     inv_omega_[i] = 1.0 / w_floored;
+    // Linearised slip relaxation rate of eq. 9, -df_i/dkappa_i (eq. 31's df) at the measured slip and the previous
+    // torque, for the exponential prediction step; clamped at 0 (no stabilisation where eq. 9 is not contracting).
+    const double k = data.slip_linearisation[i];
+    const double df = (data.torque_prev_nm[i] - p.wheel_radius_m * data.slip_stiffness_n[i] * (2.0 * k + 1.0)) *
+                          inv_omega_[i] / p.wheel_inertia_kg_m2 -
+                      2.0 * data.ax_centre_m_s2[i] * inv_omega_[i] / p.wheel_radius_m * (k + 1.0);
+    relaxation_rate_1_s_[i] = std::isfinite(df) ? std::max(0.0, -df) : 0.0;
   }
+  gain_dtau_s_ = -1.0;  // the rates changed
   // Eqs. 25-27.
   const double half = 0.5 * data.total_torque_nm;
   const double yaw = p.wheel_radius_m * data.yaw_moment_nm / p.track_m;
@@ -63,6 +71,20 @@ MpcaSlipProblem::X MpcaSlipProblem::f(double, const X& x, const U& ut) const {
             data_.ax_centre_m_s2[w] * inv_omega_[w] / rw * k1 * k1;
   }
   return dx;
+}
+
+MpcaSlipProblem::X MpcaSlipProblem::prediction_gain(double dtau) const {
+  if (!params_.exponential_slip_step) return X::Ones();
+  if (dtau == gain_dtau_s_) return gain_;  // C/GMRES evaluates the residual ~7 times per update at one dtau
+  X d = X::Ones();
+  for (int i = 0; i < 4; ++i) {
+    // phi_1(-z) = (1 - exp(-z)) / z: the exact step of dkappa/dt = -s (kappa - kappa*) over dtau, as a gain on f.
+    const double z = relaxation_rate_1_s_[static_cast<std::size_t>(i)] * dtau;
+    if (z > 0.0) d[i] = -std::expm1(-z) / z;
+  }
+  gain_ = d;
+  gain_dtau_s_ = dtau;
+  return d;
 }
 
 MpcaSlipProblem::X MpcaSlipProblem::hx(double, const X& x, const U& ut, const X& lambda) const {

@@ -13,6 +13,17 @@
 //     the root taken as 0 when its argument is negative; (eq. 27) the box of u~ that keeps T_3, T_4 in theirs;
 //     (eq. 28) h_j = (u~_j - c_j)^2 - r_j^2 <= 0. No terminal cost (Section 3.4.2).
 //   Hamiltonian H = l + lambda' f (eq. 30): hx is eq. 31, hu is eq. 36 (with the barrier's gradient).
+//   Prediction (eq. 32): seed 001 steps eq. 9 by forward Euler over dtau = dt = 10 ms. Its linearised slip
+//   relaxation rate s_i = -df_i/dkappa_i ~ r_w C_xi (1 + 2 kappa_i) / (J w_i) grows as 1 / w_i (~85 1/s at
+//   80 km/h, ~800 1/s at 20 km/h with vehicle A), and forward Euler diverges once s_i dtau > 2. We use instead
+//   the exponential Euler step with the rate frozen per sample (prediction_gain, see cgmres.hpp):
+//     kappa_i <- kappa_i + dtau f_i(kappa, u~) (1 - exp(-s_i dtau)) / (s_i dtau),
+//   s_i = max(0, -df_i/dkappa_i) at the measured slip (slip_linearisation) and T_i(t0 - dt). It is exact for the
+//   linearised relaxation, keeps eq. 9's equilibria, is first-order consistent with eq. 9 for any s_i (gain -> 1
+//   as s_i dtau -> 0: forward Euler at high speed), and decays monotonically for every rate: s_i dtau -> inf
+//   gives the quasi-static slip in one step. With s_i frozen (independent of kappa and u~) the exact discrete
+//   adjoint is eqs. 31, 36 with lambda replaced by d lambda, which Cgmres does; hx and hu are unchanged.
+//   `exponential_slip_step = false` restores the paper's forward Euler (d = 1).
 //   Initialisation (eq. 41, Table II): the single-step problem min l(x(0), u~) (without the barrier) subject to
 //     u~_min + xi <= u~ <= u~_max - xi is a separable strictly convex QP (u~_1 only enters T_1 and T_3, u~_2 only
 //     T_2 and T_4), so Table II's two steps reduce to: the unconstrained minimiser, clamped per component.
@@ -39,6 +50,8 @@ struct MpcaSlipParams {
   double init_offset_nm = 1.0e-10;     ///< xi of eq. 41
   double min_box_width_nm = 1.0e-6;    ///< an empty / collapsed u~ box is widened to this (flagged)
   double min_wheel_speed_rad_s = 1.0;  ///< |w_i| floor in the 1/w_i of eq. 9
+  /// Exponential Euler prediction of eq. 9 (stable at any wheel speed); false: the paper's forward Euler.
+  bool exponential_slip_step = true;
 };
 
 /// What the problem needs at each sample (from the estimator, the motors and the upper level).
@@ -47,13 +60,14 @@ struct MpcaSlipData {
   PerWheel<double> vertical_load_n{3500.0, 3500.0, 3500.0, 3500.0};
   PerWheel<double> lateral_force_n{};  ///< F_yi for eq. 24
   double mu = 0.85;
-  PerWheel<double> omega_rad_s{};       ///< w_i
-  PerWheel<double> omega_dot_rad_s2{};  ///< dw_i/dt in l_1 (held over the horizon)
-  PerWheel<double> vx_centre_m_s{};     ///< v_xi (eq. 15)
-  PerWheel<double> ax_centre_m_s2{};    ///< a_xi
-  PerWheel<double> torque_prev_nm{};    ///< T_i(t0 - dt) of l_2
-  double total_torque_nm = 0.0;         ///< T_tot
-  double yaw_moment_nm = 0.0;           ///< dM
+  PerWheel<double> omega_rad_s{};         ///< w_i
+  PerWheel<double> omega_dot_rad_s2{};    ///< dw_i/dt in l_1 (held over the horizon)
+  PerWheel<double> vx_centre_m_s{};       ///< v_xi (eq. 15)
+  PerWheel<double> ax_centre_m_s2{};      ///< a_xi
+  PerWheel<double> torque_prev_nm{};      ///< T_i(t0 - dt) of l_2
+  double total_torque_nm = 0.0;           ///< T_tot
+  double yaw_moment_nm = 0.0;             ///< dM
+  PerWheel<double> slip_linearisation{};  ///< kappa_i at which the prediction's relaxation rate is taken (measured)
 };
 
 /// Bounds of eqs. 24 and 27.
@@ -92,6 +106,11 @@ class MpcaSlipProblem {
   [[nodiscard]] X hx(double t, const X& x, const U& ut, const X& lambda) const;
   [[nodiscard]] U hu(double t, const X& x, const U& ut, const X& lambda) const;
   [[nodiscard]] X phix(double, const X&) const { return X::Zero(); }
+  /// Step gain d of the horizon prediction x + d f dtau (eq. 32 with the exponential step; ones = forward Euler).
+  [[nodiscard]] X prediction_gain(double dtau) const;
+
+  /// s_i = max(0, -df_i/dkappa_i) of eq. 9 at (slip_linearisation, T_i(t0 - dt)), 1/s; frozen over the horizon.
+  [[nodiscard]] const PerWheel<double>& relaxation_rate_1_s() const { return relaxation_rate_1_s_; }
 
   /// Stage cost l of eq. 29 including the barrier (+inf outside).
   [[nodiscard]] double stage_cost(const X& x, const U& ut) const;
@@ -104,6 +123,9 @@ class MpcaSlipProblem {
   MpcaSlipData data_;
   MpcaSlipBounds bounds_;
   PerWheel<double> inv_omega_{};  ///< 1 / w_i with the floor
+  PerWheel<double> relaxation_rate_1_s_{};
+  mutable double gain_dtau_s_ = -1.0;  ///< dtau of the cached prediction gain (< 0: none; reset by set_data)
+  mutable X gain_ = X::Ones();
 };
 
 }  // namespace ev4wd::seed001

@@ -227,19 +227,129 @@ TEST(MpcaSlipStrategy, StandstillAndLowSpeedFallBackCleanly) {
   EXPECT_NE(o2.status & alloc_status::kLowSpeedFallback, 0U);
 }
 
-TEST(MpcaSlipStrategy, FallsBackWhereTheEulerSlipPredictionWouldDiverge) {
+TEST(MpcaSlipStrategy, RunsTheMpcWhereTheForwardEulerSlipPredictionWouldDiverge) {
   const VehicleParams v = vehicle_b();
   MpcaSlipStrategy s(StrategyContext{v, 1e-3}, MpcaSlipStrategy::Mode::kCgmres);
   AllocationInput in = cruise_input(v, 0.85, 0.0, 300.0, 100.0);
-  // 20 km/h: w = 18 rad/s, r_w C_x dtau / (J w) = 0.308 * 50e3 * 0.01 / (2.5 * 18) = 3.4 > 2.
+  // 20 km/h: w = 18 rad/s, r_w C_x dtau / (J w) = 0.308 * 50e3 * 0.01 / (2.5 * 18) = 3.4 > 2: forward Euler would
+  // diverge, the exponential step of eq. 9 does not.
   in.vx_m_s = 20.0 / 3.6;
   for (auto& w : in.wheels) w.omega_rad_s = in.vx_m_s / v.wheel_radius_m * 1.001;
+  int solved = 0;
   for (std::uint64_t k = 0; k < 50; ++k) {
     in.step = k;
+    in.t_s = 1e-3 * static_cast<double>(k);
     const AllocationOutput o = s.allocate(in);
     ASSERT_TRUE(finite_output(o));
-    EXPECT_NE(o.status & alloc_status::kLowSpeedFallback, 0U);
+    EXPECT_EQ(o.status & alloc_status::kLowSpeedFallback, 0U);
+    EXPECT_NEAR(o.fx_unallocated_n, 0.0, 1e-6);
+    EXPECT_NEAR(o.mz_unallocated_nm, 0.0, 1e-6);
+    solved += o.solved ? 1 : 0;
+    if (o.solved) {
+      EXPECT_EQ(s.last_sample().cgmres_status, seed001::CgmresStatus::kOk);
+    }
   }
+  EXPECT_EQ(solved, 5);
+  // Near standstill (1.5 m/s) the slip ratio is ill-defined: the static split.
+  in.vx_m_s = 1.5;
+  for (auto& w : in.wheels) w.omega_rad_s = in.vx_m_s / v.wheel_radius_m * 1.001;
+  in.step = 50;
+  EXPECT_NE(s.allocate(in).status & alloc_status::kLowSpeedFallback, 0U);
+}
+
+// Vehicle A (J = 1 kg m^2: the slip relaxation rate is 2.5 times vehicle B's) in town: 20 km/h, up to 30 km/h, a
+// lane change, down to 12 km/h. Wheel speeds 11-28 rad/s, where r_w C_x dtau / (J w) is 5-14.
+Maneuver town_lane_change() {
+  Maneuver m;
+  m.name = "town-lanechange";
+  m.default_vehicle = "vehicle-a";
+  m.duration_s = 10.0;
+  m.initial_speed_m_s = 20.0 / 3.6;
+  m.mu = 0.85;
+  m.speed_m_s =
+      PiecewiseLinear({0.0, 1.0, 4.0, 6.0, 9.0}, {20.0 / 3.6, 20.0 / 3.6, 30.0 / 3.6, 30.0 / 3.6, 12.0 / 3.6});
+  LaneChangePath p;
+  p.x_start_m = m.speed_m_s.integral(0.0, 3.0);
+  p.length_m = 30.0;
+  p.offset_m = 3.5;
+  m.path = p;
+  m.preview_time_s = 0.8;
+  m.upper_controller = UpperController::kLqrDyc;
+  return m;
+}
+
+SimConfig town_config(const std::string& strategy) {
+  SimConfig c;
+  c.maneuver = town_lane_change();
+  c.vehicle = vehicle_preset("vehicle-a");
+  c.vehicle_source = "vehicle-a";
+  c.strategy = strategy;
+  return c;
+}
+
+double diagnostic(const AllocationStrategy& s, const std::string& key) {
+  for (const auto& [k, v] : s.diagnostics()) {
+    if (k == key) return v;
+  }
+  return std::nan("");
+}
+
+TEST(MpcaSlipStrategy, RunsTheMpcAtTownSpeedsInsideTheFrictionCircle) {
+  Simulation sim(town_config("mpca-slip"));
+  const auto& strategy = dynamic_cast<const MpcaSlipStrategy&>(sim.strategy());
+  const double mu = sim.config().maneuver.mu;
+  const double rw = sim.config().vehicle.wheel_radius_m;
+  PerWheel<double> fy_prev{};
+  int violations = 0;
+  int non_finite = 0;
+  int fallback_steps = 0;
+  int not_ok = 0;
+  double min_omega = HUGE_VAL;
+  double max_omega = 0.0;
+  double max_y = 0.0;
+  sim.run([&](const StepRecord& r) {
+    for (std::size_t w = 0; w < kWheels; ++w) {
+      const double arg = kFrictionMargin * mu * mu * r.fz_n[w] * r.fz_n[w] - fy_prev[w] * fy_prev[w];
+      const double limit = std::min(540.0, rw * std::sqrt(std::max(arg, 0.0)));
+      if (std::abs(r.torque_planned_nm[w]) > limit + 1e-6) ++violations;
+      if (r.torque_planned_nm[w] > strategy.command_max_nm()[w] + kTorqueTolNm ||
+          r.torque_planned_nm[w] < strategy.command_min_nm()[w] - kTorqueTolNm) {
+        ++violations;
+      }
+      non_finite += std::isfinite(r.torque_planned_nm[w]) && std::isfinite(r.kappa[w]) ? 0 : 1;
+      fy_prev[w] = r.fy_n[w];
+      min_omega = std::min(min_omega, r.omega_rad_s[w]);
+      max_omega = std::max(max_omega, r.omega_rad_s[w]);
+    }
+    fallback_steps += (r.alloc_status & alloc_status::kLowSpeedFallback) != 0U ? 1 : 0;
+    if (strategy.last_sample().sampled && strategy.last_sample().cgmres_status != seed001::CgmresStatus::kOk) ++not_ok;
+    max_y = std::max(max_y, r.y_m);
+  });
+  std::printf("town lane change: w %.1f-%.1f rad/s, y_max %.2f m\n", min_omega, max_omega, max_y);
+  EXPECT_LT(min_omega, 12.0);
+  EXPECT_GT(max_omega, 25.0);
+  EXPECT_EQ(fallback_steps, 0);
+  EXPECT_EQ(diagnostic(strategy, "low_speed_steps"), 0.0);
+  EXPECT_EQ(diagnostic(strategy, "mpc_samples"), 1000.0);
+  EXPECT_EQ(diagnostic(strategy, "friction_circle_violations"), 0.0);
+  EXPECT_EQ(not_ok, 0);
+  EXPECT_EQ(violations, 0);
+  EXPECT_EQ(non_finite, 0);
+  EXPECT_NEAR(max_y, 3.5, 0.3);
+}
+
+TEST(MpcaSlipStrategy, CgmresStaysCloseToTheIpoptReferenceAtTownSpeeds) {
+  // Ipopt solves the same discrete problem (the exponential prediction step): C/GMRES's step gap stays small.
+  Simulation sim(town_config("mpca-slip-shadow"));
+  sim.run({});
+  std::printf("town lane change, shadow: gap max %.3g N m, mean %.3g N m\n", diagnostic(sim.strategy(), "gap_max_nm"),
+              diagnostic(sim.strategy(), "gap_mean_nm"));
+  EXPECT_EQ(diagnostic(sim.strategy(), "low_speed_steps"), 0.0);
+  EXPECT_EQ(diagnostic(sim.strategy(), "reference_failures"), 0.0);
+  // N m on torques of 20-100 N m (measured 0.09 max, 0.002 mean; 2e-4 max at 80 km/h, where the slip cost l_1
+  // weighs more against the torque-change cost l_2).
+  EXPECT_LT(diagnostic(sim.strategy(), "gap_max_nm"), 0.2);
+  EXPECT_LT(diagnostic(sim.strategy(), "gap_mean_nm"), 0.01);
 }
 
 TEST(MpcaSlipStrategy, NonFiniteInputHoldsTheLastSafeCommand) {
