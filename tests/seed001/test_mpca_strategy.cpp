@@ -268,11 +268,7 @@ Maneuver town_lane_change() {
   m.mu = 0.85;
   m.speed_m_s =
       PiecewiseLinear({0.0, 1.0, 4.0, 6.0, 9.0}, {20.0 / 3.6, 20.0 / 3.6, 30.0 / 3.6, 30.0 / 3.6, 12.0 / 3.6});
-  LaneChangePath p;
-  p.x_start_m = m.speed_m_s.integral(0.0, 3.0);
-  p.length_m = 30.0;
-  p.offset_m = 3.5;
-  m.path = p;
+  m.path = LanePath::single(m.speed_m_s.integral(0.0, 3.0), 30.0, 3.5);
   m.preview_time_s = 0.8;
   m.upper_controller = UpperController::kLqrDyc;
   return m;
