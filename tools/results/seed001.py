@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """Seed 001 results: runs ev4wd-sim on lanechange-80-high-mu and lanechange-80-low-mu with twuo, mpca-slip
 (C/GMRES), mpca-slip-ipopt (the converged reference), mpca-slip-shadow (C/GMRES with Ipopt alongside) and even,
-then writes docs/results-seed001.md (tables like seed 001 Tables IV-VIII) and docs/img/seed001-*.png (gnuplot,
-plots like Figs. 8-14).
+plus the double lane change (dlc-80-*) and a single-lane-change length sweep (YAML maneuver files), then writes
+docs/results-seed001.md (tables like seed 001 Tables IV-VIII) and docs/img/seed001-*.png (gnuplot, plots like
+Figs. 8-14).
 
     python3 tools/results/seed001.py [--build build] [--work out/seed001-runs]
 
@@ -509,7 +510,14 @@ def main():
             scenario, t["total"], m["total"], pct(t["total"], m["total"]), PAPER_ENERGY[tag]["red"][2],
             pct(t["longitudinal"], m["longitudinal"]), PAPER_ENERGY[tag]["red"][0],
             res[tag]["mpca-slip"]["solve_time_us"]["mean"]))
-    block += ["", "Details, figures and why the total misses the paper's reduction: docs/results-seed001.md."]
+    block += ["", "Beyond the bars, on the ISO 3888-1 double lane change at 80 km/h: %s; over a sweep of the single lane "
+              "change's length (30-100 m, both mu) the largest total reduction is %.2f %%." % (
+                  ", ".join("%s %.2f %%" % (sc, pct(harder[sc]["twuo"]["tire_slip_energy_j"]["total"],
+                                                    harder[sc]["mpca-slip"]["tire_slip_energy_j"]["total"]))
+                            for sc, _ in HARDER),
+                  max(pct(p["twuo"]["tire_slip_energy_j"]["total"], p["mpca-slip"]["tire_slip_energy_j"]["total"])
+                      for p in sweep)),
+              "", "Details, figures and why the total misses the paper's reduction: docs/results-seed001.md."]
     readme = os.path.join(ROOT, "README.md")
     with open(readme) as f:
         text = f.read()
