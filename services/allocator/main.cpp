@@ -10,6 +10,8 @@
 //           lost wheel is a fault injected as scenario data; a liveliness loss is reported as a run fault).
 // realtime: own 1 kHz timer; at each tick waits (bounded by --input-wait-us) for the wheel states of this tick,
 //           then allocates over the wheels that are alive (WriterMonitor) and fresh (Staleness).
+#include <array>
+#include <bit>
 #include <mutex>
 
 #include "alloc/strategy.hpp"
@@ -36,6 +38,82 @@ ev4wd_CommandMode to_idl(WheelMode m) {
   return ev4wd_MODE_SAFE;
 }
 
+/// Real time: per wheel, when its liveliness was lost (WriterMonitor: the process is gone or hung, ~one 50 ms
+/// lease after the fact) and when it was left out of the allocation (not alive, or no fresh WheelState for 5
+/// periods: usually a few ms after the fact); how many ticks allocated over 4, 3, ... wheels. Fixed size in the
+/// loop (a log line on a liveliness change only); JSON at the end.
+class WheelLossLog {
+ public:
+  void tick(std::uint64_t k, int64_t now, std::uint32_t live, std::uint32_t allocated) {
+    for (std::size_t w = 0; w < kWheels; ++w) {
+      const std::uint32_t bit = 1U << w;
+      Wheel& x = wheels_[w];
+      if ((prev_live_ & bit) != 0 && (live & bit) == 0) {
+        ++x.losses;
+        x.lost_step = k;
+        x.lost_ns = now;
+        spdlog::warn("wheel {} lost at step {} (WheelState writer's liveliness expired): allocating over {}",
+                     kWheelNames[w], k, wheel_list(allocated));
+      } else if ((prev_live_ & bit) == 0 && (live & bit) != 0) {
+        spdlog::warn("wheel {} alive again at step {}", kWheelNames[w], k);
+      }
+      if ((prev_allocated_ & bit) != 0 && (allocated & bit) == 0) {
+        ++x.exclusions;
+        x.excluded_since_step = k;
+        x.excluded_since_ns = now;
+      }
+      x.ticks_excluded += (allocated & bit) == 0 ? 1U : 0U;
+    }
+    ++ticks_by_count_[static_cast<std::size_t>(std::popcount(allocated & 0xFU))];
+    prev_live_ = live;
+    prev_allocated_ = allocated;
+    ++ticks_;
+  }
+
+  [[nodiscard]] nlohmann::json json() const {
+    nlohmann::json j;
+    j["ticks"] = ticks_;
+    for (std::size_t n = 0; n <= kWheels; ++n) {
+      j["ticks_by_wheels_allocated"][std::to_string(n)] = ticks_by_count_[n];
+    }
+    for (std::size_t w = 0; w < kWheels; ++w) {
+      const Wheel& x = wheels_[w];
+      const std::uint32_t bit = 1U << w;
+      nlohmann::json e = {{"liveliness_losses", x.losses},
+                          {"alive_at_end", (prev_live_ & bit) != 0},
+                          {"exclusions", x.exclusions},
+                          {"ticks_excluded", x.ticks_excluded},
+                          {"allocated_at_end", (prev_allocated_ & bit) != 0}};
+      if (x.losses > 0) {
+        e["lost_step"] = x.lost_step;
+        e["lost_stamp_ns"] = x.lost_ns;
+      }
+      if (x.exclusions > 0) {
+        e["excluded_since_step"] = x.excluded_since_step;
+        e["excluded_since_stamp_ns"] = x.excluded_since_ns;
+      }
+      j["wheels"][std::string(kWheelNames[w])] = e;
+    }
+    return j;
+  }
+
+ private:
+  struct Wheel {
+    std::uint64_t losses = 0;
+    std::uint64_t lost_step = 0;  // the last loss
+    int64_t lost_ns = 0;
+    std::uint64_t exclusions = 0;
+    std::uint64_t excluded_since_step = 0;  // the start of the last exclusion
+    int64_t excluded_since_ns = 0;
+    std::uint64_t ticks_excluded = 0;
+  };
+  PerWheel<Wheel> wheels_{};
+  std::array<std::uint64_t, kWheels + 1> ticks_by_count_{};
+  std::uint32_t prev_live_ = 0xFU;  // the run starts with every wheel alive (the start barrier)
+  std::uint32_t prev_allocated_ = 0xFU;
+  std::uint64_t ticks_ = 0;
+};
+
 class AllocatorShell {
  public:
   AllocatorShell(const ServiceOptions& o, ServiceShell& shell, double input_wait_us)
@@ -56,7 +134,8 @@ class AllocatorShell {
         md_reader_(shell.participant(), md_topic_),
         ws_reader_(shell.participant(), ws_topic_),
         listener_(&AllocatorShell::on_data, this),
-        monitor_(ws_reader_, &AllocatorShell::on_data, this) {
+        monitor_(ws_reader_, &AllocatorShell::on_data, this),
+        liveliness_(monitor_) {
     for (std::size_t w = 0; w < kWheels; ++w) {
       units_.emplace_back(cfg_.vehicle.drives[w], cfg_.wheel);
       cmd_topics_[w] = dds::Topic<ev4wd_WheelCommand>(shell.participant(),
@@ -80,10 +159,25 @@ class AllocatorShell {
     std::lock_guard lock(mutex_);
     return k_;
   }
-  [[nodiscard]] bool done() const { return step() >= steps_; }
+  /// Also, in lockstep, where the run waits here: a lost wheel is reported (a dead wheel sends nothing that would
+  /// wake the listener).
+  [[nodiscard]] bool done() {
+    std::lock_guard lock(mutex_);
+    if (started_ && lockstep(o_)) {
+      check_lockstep_wheels();
+    }
+    return k_ >= steps_;
+  }
   [[nodiscard]] std::uint64_t steps() const { return steps_; }
   [[nodiscard]] std::uint64_t rejected() const { return rejected_; }
   [[nodiscard]] std::uint64_t liveliness_faults() const { return liveliness_faults_; }
+
+  /// Real time: which wheels were lost or left out of the allocation, and when (JSON, at the end of the run; the
+  /// launcher merges it into summary.json).
+  void write_wheel_losses(const std::string& path) const {
+    std::lock_guard lock(mutex_);
+    write_json_file(path, losses_.json());
+  }
 
   /// The strategy's run statistics (ev4wd-sim's "strategy_diagnostics"), as JSON, at the end of the run.
   void write_diagnostics(const std::string& path) const {
@@ -147,9 +241,11 @@ class AllocatorShell {
         ws.wait(triggered, left);
       }
       k_ = k;
+      const int64_t now = now_ns();
+      const std::uint32_t live = wheels_alive();
+      const std::uint32_t alive = live & staleness_.fresh_mask_by_time(now, 5 * timer.period_ns());
+      losses_.tick(k, now, live, alive);
       if (have_vs_ && have_md_) {
-        const int64_t now = now_ns();
-        const std::uint32_t alive = wheels_alive() & staleness_.fresh_mask_by_time(now, 5 * timer.period_ns());
         compute(alive);
       }
       k_ = k + 1;
@@ -168,46 +264,30 @@ class AllocatorShell {
       return;
     }
     self->take_inputs(/*realtime=*/false);
+    self->check_lockstep_wheels();
     while (self->k_ < self->steps_ && self->have_vs_ && self->have_md_ && self->vs_.step == self->k_ &&
            self->md_.step == self->k_ && self->wheels_at(self->k_) == 0xFU) {
-      if (self->wheels_alive() != 0xFU && self->liveliness_faults_++ == 0) {
-        spdlog::error("lockstep: a wheel's liveliness was lost at step {}: run fault (not reallocated)", self->k_);
-        self->shell_.publish(ev4wd_SERVICE_FAULT, self->k_, 1);
-      }
       self->compute(0xFU);
       ++self->k_;
     }
   }
 
-  /// Bit w set if a WheelState writer naming wheel w is alive. A writer's identity is "wheel=fl" or, for a
-  /// process hosting several wheels with one writer, "wheel=fl,fr,rl,rr". Recomputed only when the monitor
-  /// reports a change (no allocation: the snapshot buffer is a member).
-  [[nodiscard]] std::uint32_t wheels_alive() const {
-    const std::uint64_t g = monitor_.generation();
-    if (g == alive_generation_) {
-      return alive_cache_;
+  // caller holds mutex_. Lockstep: every wheel must stay alive. Checked on every wake-up and while waiting (done()),
+  // not only once step k is complete: a wheel that died never completes its step.
+  void check_lockstep_wheels() {
+    const std::uint32_t live = wheels_alive();
+    if (live != 0xFU && liveliness_faults_++ == 0) {
+      spdlog::error(
+          "lockstep: wheel {} lost (its WheelState writer's liveliness expired: process killed or hung) while "
+          "at step {}: run FAULT. A lockstep run needs every wheel; only a real-time run reallocates over the "
+          "wheels left",
+          wheel_list(0xFU & ~live), k_);
+      shell_.publish(ev4wd_SERVICE_FAULT, k_, 1);
     }
-    const std::size_t n = monitor_.snapshot(snapshot_);
-    std::uint32_t mask = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-      const std::string_view id = snapshot_[i].identity_view();
-      if (!snapshot_[i].alive || id.substr(0, 6) != "wheel=") {
-        continue;
-      }
-      std::string_view rest = id.substr(6);
-      while (!rest.empty()) {
-        const std::size_t comma = rest.find(',');
-        const std::string_view name = rest.substr(0, comma);
-        for (std::size_t w = 0; w < kWheels; ++w) {
-          mask |= name == kWheelNames[w] ? (1U << w) : 0U;
-        }
-        rest = comma == std::string_view::npos ? std::string_view{} : rest.substr(comma + 1);
-      }
-    }
-    alive_cache_ = mask;
-    alive_generation_ = g;
-    return mask;
   }
+
+  /// Bit w set if a WheelState writer naming wheel w is alive (WriterMonitor).
+  [[nodiscard]] std::uint32_t wheels_alive() const { return liveliness_.mask(); }
 
   [[nodiscard]] std::uint32_t wheels_at(std::uint64_t k) const {
     std::uint32_t m = 0;
@@ -346,10 +426,9 @@ class AllocatorShell {
   dds::DataListener listener_;
   mutable std::mutex mutex_;
   bool started_ = false;
-  mutable std::array<dds::WriterInfo, dds::WriterMonitor::kMaxWriters> snapshot_{};
-  mutable std::uint64_t alive_generation_ = ~0ULL;
-  mutable std::uint32_t alive_cache_ = 0;
   dds::WriterMonitor monitor_;
+  WheelLiveliness liveliness_;
+  WheelLossLog losses_;
   dds::Staleness<kWheels> staleness_;
   std::uint64_t k_ = 0;
   ev4wd_VehicleState vs_{};
@@ -372,8 +451,11 @@ int main(int argc, char** argv) {
   double input_wait_us = 400.0;
   bool list = false;
   std::string diagnostics_file;
+  std::string wheel_losses_file;
   add_common_options(app, o);
   app.add_option("--diagnostics-file", diagnostics_file, "write the strategy's run statistics (JSON) at the end");
+  app.add_option("--wheel-losses-file", wheel_losses_file,
+                 "real time: write which wheels were lost or left out of the allocation, and when (JSON) at the end");
   app.add_option("--input-wait-us", input_wait_us,
                  "real time: how long after its tick the allocator waits for the wheel states of that tick")
       ->capture_default_str();
@@ -399,6 +481,9 @@ int main(int argc, char** argv) {
     const bool complete = run == RunOutcome::kComplete;
     if (!diagnostics_file.empty()) {
       alloc.write_diagnostics(diagnostics_file);
+    }
+    if (!wheel_losses_file.empty() && !lockstep(o)) {
+      alloc.write_wheel_losses(wheel_losses_file);
     }
     const bool fault = alloc.liveliness_faults() > 0;
     shell.publish(fault ? ev4wd_SERVICE_FAULT : (complete ? ev4wd_SERVICE_DONE : ev4wd_SERVICE_RUNNING), alloc.step(),

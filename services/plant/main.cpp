@@ -5,8 +5,10 @@
 //
 // lockstep: publish VehicleState(0) on RUN_START; once MotionDemand(k) and the four WheelState(k + 1) (the
 //           torques of step k) are in, step, publish PlantStep(k) and VehicleState(k + 1). Woken by listener.
-// realtime: on its own 1 kHz timer, step with the latest torques and steering.
+// realtime: on its own 1 kHz timer, step with the latest torques and steering; a wheel whose WheelState writer is
+//           not alive (process killed or hung: liveliness) gives zero torque.
 #include <mutex>
+#include <optional>
 
 #include "shell/realtime.hpp"
 #include "shell/shell.hpp"
@@ -38,12 +40,19 @@ class PlantShell {
                    "plant"),
         md_reader_(shell.participant(), md_topic_),
         ws_reader_(shell.participant(), ws_topic_),
-        listener_(&PlantShell::on_data, this) {}
+        listener_(&PlantShell::on_data, this) {
+    if (!lockstep(o)) {
+      // Real time only (lockstep wakes on ws_reader_ by listener, and a reader has one listener).
+      monitor_.emplace(ws_reader_);
+      liveliness_.emplace(*monitor_);
+    }
+  }
 
   [[nodiscard]] bool matched() const {
     const int readers_of_state = 2 + o_.wheel_processes + (o_.recorder ? 1 : 0);
     return vs_writer_.matched_readers() >= readers_of_state && ps_writer_.matched_readers() >= (o_.recorder ? 1 : 0) &&
-           md_reader_.matched_writers() >= 1 && ws_reader_.matched_writers() >= o_.wheel_writers;
+           md_reader_.matched_writers() >= 1 && ws_reader_.matched_writers() >= o_.wheel_writers &&
+           (!liveliness_ || liveliness_->mask() == 0xFU);
   }
 
   [[nodiscard]] bool done() const {
@@ -91,9 +100,11 @@ class PlantShell {
       }
       std::lock_guard lock(mutex_);
       take_inputs(/*realtime=*/true);
+      drop_lost_wheels(k);
       advance();
     }
-    spdlog::info("real time: {} steps, {} late ticks (> 1 period)", step(), misses);
+    spdlog::info("real time: {} steps, {} late ticks (> 1 period); {} wheel-steps at zero torque (wheel lost)", step(),
+                 misses, lost_wheel_steps_);
   }
 
  private:
@@ -132,6 +143,26 @@ class PlantShell {
         have_torque_ |= 1U << s.wheel;
       }
     }
+  }
+
+  // caller holds mutex_. Real time: a wheel whose WheelState writer lost its liveliness (process killed or hung,
+  // ~one 50 ms lease after the fact) gives no torque: its inverter is off, the wheel rolls free. Until then the
+  // plant holds the last torque it received (latest-sample semantics).
+  void drop_lost_wheels(std::uint64_t k) {
+    const std::uint32_t live = liveliness_->mask();
+    for (std::size_t w = 0; w < kWheels; ++w) {
+      const std::uint32_t bit = 1U << w;
+      if ((live_ & bit) != 0 && (live & bit) == 0) {
+        spdlog::warn("wheel {} lost at step {}: zero torque from now on (inverter off)", kWheelNames[w], k);
+      } else if ((live_ & bit) == 0 && (live & bit) != 0) {
+        spdlog::warn("wheel {} alive again at step {}", kWheelNames[w], k);
+      }
+      if ((live & bit) == 0) {
+        torque_nm_[w] = 0.0;
+        ++lost_wheel_steps_;
+      }
+    }
+    live_ = live;
   }
 
   // caller holds mutex_: one plant step, exactly as Simulation::step wires it
@@ -228,6 +259,10 @@ class PlantShell {
   dds::Reader<ev4wd_MotionDemand> md_reader_;
   dds::Reader<ev4wd_WheelState> ws_reader_;
   dds::DataListener listener_;
+  std::optional<dds::WriterMonitor> monitor_;
+  std::optional<WheelLiveliness> liveliness_;
+  std::uint32_t live_ = 0xFU;
+  std::uint64_t lost_wheel_steps_ = 0;
   mutable std::mutex mutex_;
   std::uint64_t k_ = 0;
   double steer_rad_ = 0.0;

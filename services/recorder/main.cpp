@@ -6,8 +6,9 @@
 // block and in a top-level "warning", and the recorder exits non-zero.
 //
 // Step k's record takes VehicleState(k), MotionDemand(k), AllocatorStatus(k), PlantStep(k) and the four
-// WheelState(k + 1) (which carry what the wheels did over step k). Records are added to the ledger in step
-// order, the per-wheel energies summed in wheel order, as Simulation::step does.
+// WheelState(k + 1) (which carry what the wheels did over step k); a wheel that was lost (its writer's liveliness
+// expired) is not waited for after its last sample: those steps are recorded without it and counted. Records are added
+// to the ledger in step order, the per-wheel energies summed in wheel order, as Simulation::step does.
 #include <array>
 #include <chrono>
 #include <filesystem>
@@ -63,7 +64,9 @@ class Recorder {
         ws_reader_(shell.participant(), ws_topic_, keep_all(dds::TopicKind::kWheelState, shell.clock())),
         as_reader_(shell.participant(), as_topic_, keep_all(dds::TopicKind::kAllocatorStatus, shell.clock())),
         ps_reader_(shell.participant(), ps_topic_, keep_all(dds::TopicKind::kPlantStep, shell.clock())),
-        listener_(&Recorder::on_data, this) {
+        listener_(&Recorder::on_data, this),
+        monitor_(ws_reader_, &Recorder::on_data, this),
+        liveliness_(monitor_) {
     std::filesystem::create_directories(out_dir_);
     if (trace) {
       trace_ = std::make_unique<TraceWriter>(out_dir_ + "/trace.csv", "", trace_every);
@@ -83,16 +86,31 @@ class Recorder {
   [[nodiscard]] std::uint64_t steps() const { return steps_; }
 
   void start() {
-    t0_ = std::chrono::steady_clock::now();
+    {
+      std::lock_guard lock(mutex_);
+      t0_ = std::chrono::steady_clock::now();
+      started_ = true;
+    }
     for (const dds::Entity* r : readers()) {
-      listener_.attach(*r);
+      listener_.attach(*r);  // WheelState: woken by the WriterMonitor's listener
     }
     on_data(0, this);
   }
 
   void stop_listening() {
+    std::lock_guard lock(mutex_);
+    started_ = false;
     for (const dds::Entity* r : readers()) {
       dds::DataListener::detach(*r);
+    }
+  }
+
+  /// Takes what arrived and emits the steps it completes; called periodically too, so that steps waiting only for
+  /// a wheel that was lost meanwhile are emitted even when nothing else arrives.
+  void poll() {
+    std::lock_guard lock(mutex_);
+    if (started_) {
+      drain();
     }
   }
 
@@ -125,7 +143,8 @@ class Recorder {
                      {"samples_received", received_},
                      {"samples_lost", lost_},
                      {"samples_out_of_order", out_of_order_},
-                     {"samples_rejected", rejected_}};
+                     {"samples_rejected", rejected_},
+                     {"wheel_steps_lost", wheel_steps_lost_json()}};
     if (!complete) {
       j["warning"] = fmt::format(
           "INCOMPLETE RECORD: {} samples lost, {} steps incomplete or missing; the numbers "
@@ -140,14 +159,39 @@ class Recorder {
   }
 
  private:
-  std::array<const dds::Entity*, 5> readers() const {
-    return {&vs_reader_, &md_reader_, &ws_reader_, &as_reader_, &ps_reader_};
-  }
+  std::array<const dds::Entity*, 4> readers() const { return {&vs_reader_, &md_reader_, &as_reader_, &ps_reader_}; }
 
   static void on_data(dds_entity_t /*reader*/, void* arg) {
     auto* self = static_cast<Recorder*>(arg);
     std::lock_guard lock(self->mutex_);
-    self->drain();
+    if (self->started_) {
+      self->drain();
+    }
+  }
+
+  // caller holds mutex_. The parts step k needs: every stream, except the WheelState of a wheel that is lost (its
+  // writer's liveliness expired) and sent nothing for step k + 1 (it never will: its samples were reliable and its
+  // lease is over). Those steps are complete for the wheels that were there; counted in wheel_steps_lost.
+  [[nodiscard]] std::uint32_t required(std::uint64_t k) const {
+    const std::uint32_t live = liveliness_.mask();
+    std::uint32_t need = kComplete;
+    for (std::size_t w = 0; w < kWheels; ++w) {
+      if (((live >> w) & 1U) == 0 && k >= expected_[kWs0 + w]) {
+        need &= ~(1U << (kWs0 + w));
+      }
+    }
+    return need;
+  }
+
+  // caller holds mutex_. Per wheel that was lost: how many steps were recorded without it, and the first one.
+  [[nodiscard]] nlohmann::json wheel_steps_lost_json() const {
+    nlohmann::json j = nlohmann::json::object();
+    for (std::size_t w = 0; w < kWheels; ++w) {
+      if (wheel_steps_lost_[w] > 0) {
+        j[std::string(kWheelNames[w])] = {{"steps", wheel_steps_lost_[w]}, {"first_step", first_step_lost_[w]}};
+      }
+    }
+    return j;
   }
 
   // caller holds mutex_. Returns the slot for step k (nullptr if k is already emitted).
@@ -289,7 +333,8 @@ class Recorder {
         s->have |= 1U << (kWs0 + w);
       }
     }
-    while (next_ < steps_ && slots_[next_ % kRing].k == next_ && slots_[next_ % kRing].have == kComplete) {
+    while (next_ < steps_ && slots_[next_ % kRing].k == next_ &&
+           (slots_[next_ % kRing].have & required(next_)) == required(next_)) {
       emit_next(false);
     }
   }
@@ -302,10 +347,19 @@ class Recorder {
       ++next_;
       return;
     }
-    if (s.have != kComplete) {
+    const std::uint32_t need = required(next_);
+    if ((s.have & need) != need) {
       ++incomplete_;
       log_.warn("step {} recorded incomplete (parts 0x{:x})", next_, s.have);
       static_cast<void>(forced);
+    }
+    for (std::size_t w = 0; w < kWheels; ++w) {
+      if ((s.have & (1U << (kWs0 + w))) == 0 && (need & (1U << (kWs0 + w))) == 0) {
+        if (wheel_steps_lost_[w]++ == 0) {
+          first_step_lost_[w] = next_;
+          spdlog::warn("wheel {} lost: steps from {} on are recorded without it", kWheelNames[w], next_);
+        }
+      }
     }
     StepRecord& r = s.r;
     for (std::size_t w = 0; w < kWheels; ++w) {  // wheel order, as Simulation::step sums them
@@ -342,7 +396,12 @@ class Recorder {
   dds::Reader<ev4wd_AllocatorStatus> as_reader_;
   dds::Reader<ev4wd_PlantStep> ps_reader_;
   dds::DataListener listener_;
+  dds::WriterMonitor monitor_;
+  WheelLiveliness liveliness_;
   mutable std::mutex mutex_;
+  bool started_ = false;
+  PerWheel<std::uint64_t> wheel_steps_lost_{};
+  PerWheel<std::uint64_t> first_step_lost_{};
   std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
   std::array<std::uint64_t, kStreams> expected_{};
   std::uint64_t next_ = 0;
@@ -384,7 +443,12 @@ int main(int argc, char** argv) {
     }
     shell.publish(ev4wd_SERVICE_RUNNING, 0);
     rec.start();
-    shell.wait_until([&] { return rec.done(); }, [&] { shell.publish(ev4wd_SERVICE_RUNNING, rec.step()); });
+    shell.wait_until(
+        [&] {
+          rec.poll();
+          return rec.done();
+        },
+        [&] { shell.heartbeat(rec.step()); });
     rec.stop_listening();
     const bool complete = rec.finish();
     // Real time has latest-sample semantics: a step that a service skipped is reported (loudly, in the summary)

@@ -20,6 +20,7 @@ ServiceShell::ServiceShell(std::string name, ev4wd_ServiceRole role, std::vector
 
 void ServiceShell::publish(ev4wd_ServiceState state, std::uint64_t last_step_done, std::uint32_t fault_code) {
   state_ = state;
+  fault_code_ = fault_code;
   last_step_ = last_step_done;
   for (const std::uint16_t index : indices_) {
     ev4wd_ServiceStatus s{};
@@ -36,6 +37,14 @@ void ServiceShell::publish(ev4wd_ServiceState state, std::uint64_t last_step_don
     }
   }
   status_writer_.flush();
+}
+
+void ServiceShell::heartbeat(std::uint64_t last_step_done) {
+  if (state_ == ev4wd_SERVICE_FAULT) {
+    publish(ev4wd_SERVICE_FAULT, last_step_done, fault_code_);
+  } else {
+    publish(ev4wd_SERVICE_RUNNING, last_step_done);
+  }
 }
 
 bool ServiceShell::poll_run_control(ev4wd_RunControl* out) {
@@ -117,6 +126,43 @@ std::string wheel_command_topic_name(std::size_t wheel) {
 
 std::string wheel_identity(std::size_t wheel) {
   return std::string("wheel=") + std::string(kWheelNames[wheel]);
+}
+
+std::uint32_t WheelLiveliness::mask() const {
+  const std::uint64_t g = monitor_.generation();
+  if (g == generation_) {
+    return mask_;
+  }
+  const std::size_t n = monitor_.snapshot(snapshot_);
+  std::uint32_t mask = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::string_view id = snapshot_[i].identity_view();
+    if (!snapshot_[i].alive || id.substr(0, 6) != "wheel=") {
+      continue;
+    }
+    std::string_view rest = id.substr(6);
+    while (!rest.empty()) {
+      const std::size_t comma = rest.find(',');
+      const std::string_view name = rest.substr(0, comma);
+      for (std::size_t w = 0; w < kWheels; ++w) {
+        mask |= name == kWheelNames[w] ? (1U << w) : 0U;
+      }
+      rest = comma == std::string_view::npos ? std::string_view{} : rest.substr(comma + 1);
+    }
+  }
+  mask_ = mask;
+  generation_ = g;
+  return mask;
+}
+
+std::string wheel_list(std::uint32_t mask) {
+  std::string s;
+  for (std::size_t w = 0; w < kWheels; ++w) {
+    if (((mask >> w) & 1U) != 0) {
+      s += (s.empty() ? "" : ",") + std::string(kWheelNames[w]);
+    }
+  }
+  return s.empty() ? "none" : s;
 }
 
 VehicleState to_model(const ev4wd_VehicleState& s) {

@@ -5,6 +5,8 @@
 
 #include <spdlog/spdlog.h>
 
+#include <array>
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <ctime>
@@ -34,6 +36,9 @@ class ServiceShell {
   [[nodiscard]] const std::string& name() const { return name_; }
 
   void publish(ev4wd_ServiceState state, std::uint64_t last_step_done, std::uint32_t fault_code = 0);
+  /// The periodic "still running" report: RUNNING at `last_step_done`, or the FAULT already published again (a
+  /// fault stays visible to the launcher; a heartbeat never turns it back into RUNNING).
+  void heartbeat(std::uint64_t last_step_done);
 
   /// Publishes STARTING, waits until `matched()` (every expected peer endpoint discovered), publishes READY, then
   /// waits for RUN_START. Returns false on a signal or after `timeout_s`.
@@ -59,7 +64,8 @@ class ServiceShell {
   dds::Writer<ev4wd_ServiceStatus> status_writer_;
   dds::Reader<ev4wd_RunControl> run_reader_;
   std::uint64_t run_id_ = 0;
-  ev4wd_ServiceState state_ = ev4wd_SERVICE_STARTING;
+  std::atomic<ev4wd_ServiceState> state_{ev4wd_SERVICE_STARTING};  // publish() may run on a listener thread
+  std::atomic<std::uint32_t> fault_code_{0};
   std::uint64_t last_step_ = 0;
   bool stop_ = false;
 };
@@ -97,6 +103,24 @@ inline constexpr int32_t kRecordedWriterDepth = 2000;
 std::string wheel_command_topic_name(std::size_t wheel);
 std::string wheel_identity(std::size_t wheel);
 
+/// Which wheels have an alive WheelState writer, from a WriterMonitor on a WheelState reader (bit w: wheel w). A
+/// writer's identity is "wheel=fl" or, for a process hosting several wheels with one writer, "wheel=fl,fr,rl,rr".
+/// Recomputed only when the monitor reports a change; no allocation. Not thread-safe: one caller at a time.
+class WheelLiveliness {
+ public:
+  explicit WheelLiveliness(const dds::WriterMonitor& monitor) : monitor_(monitor) {}
+  [[nodiscard]] std::uint32_t mask() const;
+
+ private:
+  const dds::WriterMonitor& monitor_;
+  mutable std::array<dds::WriterInfo, dds::WriterMonitor::kMaxWriters> snapshot_{};
+  mutable std::uint64_t generation_ = ~0ULL;
+  mutable std::uint32_t mask_ = 0;
+};
+
+/// "fl,rr" for the wheels whose bit is set in `mask` ("none" for none). Not for the control path (allocates).
+std::string wheel_list(std::uint32_t mask);
+
 /// Conversions: doubles pass unchanged.
 VehicleState to_model(const ev4wd_VehicleState& s);
 
@@ -122,8 +146,7 @@ RunOutcome run_steps(ServiceShell& shell, Service& service, const ServiceOptions
   bool complete = false;
   if (lockstep(o)) {
     service.start_lockstep();
-    complete =
-        shell.wait_until([&] { return service.done(); }, [&] { shell.publish(ev4wd_SERVICE_RUNNING, service.step()); });
+    complete = shell.wait_until([&] { return service.done(); }, [&] { shell.heartbeat(service.step()); });
     service.stop_listening();
   } else {
     service.run_realtime(start);
