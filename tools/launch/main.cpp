@@ -3,14 +3,17 @@
 // RUN_START, waits until the recorder is DONE, stops every process by PID (SIGTERM, then SIGKILL after a
 // timeout), reaps them and exits non-zero if any failed. The recorder writes OUT/summary.json, the same summary
 // as ev4wd-sim; the launcher adds its own block ("launcher", and "realtime" in real-time mode). Logs per process
-// in OUT/logs/.
+// in OUT/logs/. Fault injection: --kill-wheel W@T sends SIGKILL to wheel W's process at T s of the run
+// (summary.json "fault_injection", docs/services.md).
 #include <fcntl.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -35,8 +38,41 @@ struct Child {
   pid_t pid = -1;
   bool exited = false;
   int status = 0;
-  bool killed = false;  // needed SIGKILL
+  bool killed = false;    // needed SIGKILL
+  bool injected = false;  // killed on purpose (--kill-wheel): its death is the experiment, not a failure
 };
+
+/// --kill-wheel W@T: SIGKILL to wheel W's process at T seconds of the run.
+struct Kill {
+  std::size_t wheel = 0;
+  double at_s = 0.0;
+  std::size_t child = 0;  // index into the children
+  bool done = false;
+  int64_t killed_ns = 0;
+};
+
+Kill parse_kill(const std::string& text) {
+  const std::size_t at = text.find('@');
+  const std::string name = text.substr(0, at);
+  Kill k;
+  bool found = false;
+  for (std::size_t w = 0; w < kWheels; ++w) {
+    if (name == kWheelNames[w]) {
+      k.wheel = w;
+      found = true;
+    }
+  }
+  std::size_t used = 0;
+  try {
+    k.at_s = at == std::string::npos ? -1.0 : std::stod(text.substr(at + 1), &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (!found || at == std::string::npos || used == 0 || at + 1 + used != text.size() || !(k.at_s >= 0.0)) {
+    throw std::invalid_argument("--kill-wheel '" + text + "': expected WHEEL@SECONDS, e.g. rl@2.0 (fl, fr, rl, rr)");
+  }
+  return k;
+}
 
 bool spawn(Child& c, const std::string& log_path) {
   posix_spawn_file_actions_t fa;
@@ -59,17 +95,19 @@ bool spawn(Child& c, const std::string& log_path) {
   return true;
 }
 
-/// Reaps whoever exited; returns the name of a child that exited (first seen) or empty.
-std::string reap(std::vector<Child>& children) {
-  std::string gone;
-  for (Child& c : children) {
+/// Reaps whoever exited; returns the index of a child that exited unexpectedly (first seen; a child killed by
+/// --kill-wheel is expected to exit), or -1.
+int reap(std::vector<Child>& children) {
+  int gone = -1;
+  for (std::size_t i = 0; i < children.size(); ++i) {
+    Child& c = children[i];
     if (c.pid > 0 && !c.exited) {
       int st = 0;
       if (waitpid(c.pid, &st, WNOHANG) == c.pid) {
         c.exited = true;
         c.status = st;
-        if (gone.empty()) {
-          gone = c.name;
+        if (gone < 0 && !c.injected) {
+          gone = static_cast<int>(i);
         }
       }
     }
@@ -87,6 +125,9 @@ std::string describe(const Child& c) {
   }
   if (c.killed) {
     return "killed (SIGKILL after timeout)";
+  }
+  if (c.injected && WIFSIGNALED(c.status) && WTERMSIG(c.status) == SIGKILL) {
+    return "killed by fault injection (--kill-wheel)";
   }
   if (WIFEXITED(c.status)) {
     return "exit " + std::to_string(WEXITSTATUS(c.status));
@@ -125,6 +166,65 @@ void stop_all(std::vector<Child>& children, double grace_s) {
   }
 }
 
+/// summary.json "fault_injection" (docs/summary-json.md): per kill when it happened, when the allocator left the
+/// wheel out of the allocation and declared it lost (its own stamps, same CLOCK_MONOTONIC), how many steps ran with
+/// how many wheels.
+nlohmann::json fault_injection_json(const std::vector<Kill>& kills, const std::vector<Child>& children,
+                                    const nlohmann::json& losses, const nlohmann::json& summary, int64_t epoch_ns,
+                                    double ts_s, bool lock, bool others_ok, const std::string& lockstep_fault) {
+  auto t_of = [&](int64_t ns) { return static_cast<double>(ns - epoch_ns) * 1e-9; };
+  nlohmann::json out;
+  out["kills"] = nlohmann::json::array();
+  for (const Kill& k : kills) {
+    const std::string w(kWheelNames[k.wheel]);
+    const Child& c = children[k.child];
+    nlohmann::json e = {{"wheel", w}, {"process", c.name}, {"pid", c.pid}, {"at_s", k.at_s}, {"done", k.done}};
+    if (k.done) {
+      e["killed_at_s"] = t_of(k.killed_ns);  // lockstep: wall seconds after RUN_START (steps do not follow time)
+      if (!lock) {
+        e["killed_at_step"] = static_cast<std::uint64_t>(std::max(0.0, std::floor(t_of(k.killed_ns) / ts_s)));
+      }
+      e["exit"] = describe(c);
+    }
+    const nlohmann::json* a = nullptr;
+    if (losses.contains("wheels") && losses["wheels"].contains(w)) {
+      a = &losses["wheels"][w];
+    }
+    if (a != nullptr && k.done) {
+      e["declared_dead"] = a->contains("lost_step");
+      if (a->contains("lost_step")) {
+        const int64_t ns = (*a)["lost_stamp_ns"].get<int64_t>();
+        e["declared_dead_at_step"] = (*a)["lost_step"];
+        e["declared_dead_at_s"] = t_of(ns);
+        e["detection_latency_ms"] = static_cast<double>(ns - k.killed_ns) * 1e-6;
+      }
+      if (a->contains("excluded_since_step")) {
+        const int64_t ns = (*a)["excluded_since_stamp_ns"].get<int64_t>();
+        e["excluded_at_step"] = (*a)["excluded_since_step"];
+        e["excluded_at_s"] = t_of(ns);
+        e["exclusion_latency_ms"] = static_cast<double>(ns - k.killed_ns) * 1e-6;
+      }
+      e["alive_at_end"] = (*a)["alive_at_end"];
+      e["allocated_at_end"] = (*a)["allocated_at_end"];
+      e["steps_excluded"] = (*a)["ticks_excluded"];
+    }
+    if (summary.contains("recorder") && summary["recorder"].contains("wheel_steps_lost") &&
+        summary["recorder"]["wheel_steps_lost"].contains(w)) {
+      e["steps_recorded_without_it"] = summary["recorder"]["wheel_steps_lost"][w]["steps"];
+    }
+    out["kills"].push_back(e);
+  }
+  if (losses.contains("ticks_by_wheels_allocated")) {
+    out["steps_by_wheels_allocated"] = losses["ticks_by_wheels_allocated"];
+    out["steps_with_3_wheels"] = losses["ticks_by_wheels_allocated"]["3"];
+  }
+  out["others_exited_cleanly"] = others_ok;
+  if (!lockstep_fault.empty()) {
+    out["lockstep_fault"] = lockstep_fault;
+  }
+  return out;
+}
+
 std::string key(ev4wd_ServiceRole role, std::uint16_t index) {
   static const char* names[] = {"plant", "motion", "allocator", "wheel", "tool"};
   return std::string(names[role]) + "/" + std::to_string(index);
@@ -147,6 +247,7 @@ int main(int argc, char** argv) {
   bool no_trace = false;
   bool print = false;
   int trace_every = 10;
+  std::vector<std::string> kill_texts;
   app.add_option("--scenario", o.scenario, "built-in maneuver name or drive-cycle CSV")->capture_default_str();
   app.add_option("--strategy", o.strategy, "allocation strategy")->capture_default_str();
   app.add_option("--vehicle", o.vehicle, "vehicle preset or YAML file (default: the scenario's)");
@@ -180,6 +281,10 @@ int main(int argc, char** argv) {
   app.add_option("--d-axis", o.d_axis, "wheel FOC d-axis policy: zero or loss-min (as ev4wd-sim --d-axis)")
       ->check(CLI::IsMember({"zero", "loss-min"}))
       ->capture_default_str();
+  app.add_option("--kill-wheel", kill_texts,
+                 "fault injection: SIGKILL to wheel W's process at T s of the run (W@T, e.g. rl@2.0; repeatable; "
+                 "separate wheel processes only). Real time: the run goes on over the wheels left; lockstep: a run "
+                 "fault");
   CLI11_PARSE(app, argc, argv);
   setup_logging("ev4wd-up", o);
   dds::ShutdownSignal shutdown;
@@ -203,6 +308,25 @@ int main(int argc, char** argv) {
     return 2;
   }
   o.wheel_writers = one_writer ? 1 : 4;
+  std::vector<Kill> kills;
+  try {
+    for (const std::string& t : kill_texts) {
+      kills.push_back(parse_kill(t));
+      for (std::size_t i = 0; i + 1 < kills.size(); ++i) {
+        if (kills[i].wheel == kills.back().wheel) {
+          throw std::invalid_argument("--kill-wheel: wheel " + std::string(kWheelNames[kills.back().wheel]) +
+                                      " given twice");
+        }
+      }
+    }
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return 2;
+  }
+  if (!kills.empty() && hosted) {
+    spdlog::error("--kill-wheel needs one process per wheel (without --hosted-wheels)");
+    return 2;
+  }
   o.recorder = !no_recorder;
   const bool lock = lockstep(o);
 
@@ -216,12 +340,27 @@ int main(int argc, char** argv) {
     return 2;
   }
   const std::uint64_t steps = steps_total(cfg);
+  for (const Kill& k : kills) {
+    if (k.at_s >= static_cast<double>(steps) * cfg.ts_s) {
+      spdlog::error("--kill-wheel {}@{}: after the end of the run ({:.3f} s)", kWheelNames[k.wheel], k.at_s,
+                    static_cast<double>(steps) * cfg.ts_s);
+      return 2;
+    }
+  }
   if (timeout_s <= 0.0) {
     timeout_s = lock ? 900.0 : cfg.maneuver.duration_s + 60.0;
   }
   fs::create_directories(out_dir + "/logs");
   fs::remove(out_dir + "/summary.json");
   const std::string logs = fs::absolute(out_dir + "/logs").string();
+  // What the services write at their end and this launcher merges: never a previous run's (a killed wheel writes
+  // no statistics).
+  for (const auto& entry : fs::directory_iterator(logs)) {
+    const std::string n = entry.path().filename().string();
+    if (n.rfind("rt-wheel-", 0) == 0 || n.rfind("allocator-", 0) == 0) {
+      fs::remove(entry.path());
+    }
+  }
 
   // The processes.
   auto common = [&](const std::string& exe, const std::string& name) {
@@ -281,7 +420,9 @@ int main(int argc, char** argv) {
   }
   add("ev4wd-plant", "plant", lock ? std::vector<std::string>{} : std::vector<std::string>{"--phase-us", "500"});
   add("ev4wd-motion", "motion", lock ? std::vector<std::string>{} : std::vector<std::string>{"--phase-us", "600"});
-  add("ev4wd-allocator", "allocator", {"--diagnostics-file", logs + "/allocator-diagnostics.json"});
+  add("ev4wd-allocator", "allocator",
+      {"--diagnostics-file", logs + "/allocator-diagnostics.json", "--wheel-losses-file",
+       logs + "/allocator-wheels.json"});
   if (hosted) {
     add("ev4wd-wheel", "wheel-flfrrlrr", {"--wheel", "fl,fr,rl,rr", "--stats-file", logs + "/rt-wheel-flfrrlrr.json"});
     if (one_writer) {
@@ -291,6 +432,9 @@ int main(int argc, char** argv) {
     for (std::size_t w = 0; w < kWheels; ++w) {
       const std::string n(kWheelNames[w]);
       add("ev4wd-wheel", "wheel-" + n, {"--wheel", n, "--stats-file", logs + "/rt-wheel-" + n + ".json"});
+      for (Kill& k : kills) {
+        k.child = k.wheel == w ? children.size() - 1 : k.child;
+      }
     }
   }
 
@@ -298,6 +442,8 @@ int main(int argc, char** argv) {
   const auto t_launch = std::chrono::steady_clock::now();
   double run_wall_s = 0.0;
   bool recorder_done = false;
+  int64_t epoch_ns = 0;  // t = 0 of the run: the real-time timers' common epoch; lockstep: when RUN_START was sent
+  std::string lockstep_fault;
   try {
     dds::Participant participant(o.domain_id);
     const dds::Clock clock = lock ? dds::Clock::kLockstep : dds::Clock::kRealtime;
@@ -340,9 +486,11 @@ int main(int argc, char** argv) {
     const auto t_disc = std::chrono::steady_clock::now();
     while (!all_in(ev4wd_SERVICE_READY)) {
       poll_status();
-      const std::string gone = reap(children);
-      if (!gone.empty()) {
-        throw std::runtime_error(gone + " exited during start-up (see " + logs + "/" + gone + ".log)");
+      const int gone = reap(children);
+      if (gone >= 0) {
+        const Child& c = children[static_cast<std::size_t>(gone)];
+        throw std::runtime_error(c.name + " exited during start-up (" + describe(c) + "; see " + logs + "/" + c.name +
+                                 ".log)");
       }
       if (dds::ShutdownSignal::requested()) {
         throw std::runtime_error("interrupted");
@@ -372,6 +520,15 @@ int main(int argc, char** argv) {
     run_writer.write(start);
     run_writer.flush();
     const auto t_run = std::chrono::steady_clock::now();
+    epoch_ns = lock ? now_ns() : start.stamp_ns;
+    auto killed_key = [&](const std::string& k) {
+      for (const Kill& x : kills) {
+        if (x.done && k == "wheel/" + std::to_string(x.wheel)) {
+          return true;
+        }
+      }
+      return false;
+    };
     // 3. run until the recorder is done
     auto last_progress = t_run;
     bool stop_sent = false;
@@ -382,7 +539,7 @@ int main(int argc, char** argv) {
       // finish with what it has (it reports missing samples loudly).
       bool others_done = true;
       for (const auto& k : expected) {
-        if (k != "tool/0") {
+        if (k != "tool/0" && !killed_key(k)) {
           auto s = status.find(k);
           others_done = others_done && s != status.end() && s->second.state >= ev4wd_SERVICE_DONE;
         }
@@ -404,9 +561,43 @@ int main(int argc, char** argv) {
         recorder_done = it->second.state == ev4wd_SERVICE_DONE;
         break;
       }
-      const std::string gone = reap(children);
-      if (!gone.empty()) {
-        throw std::runtime_error(gone + " exited during the run (see " + logs + "/" + gone + ".log)");
+      // Fault injection: SIGKILL by PID, at t = at_s of the run.
+      for (Kill& k : kills) {
+        if (!k.done && now_ns() >= epoch_ns + static_cast<int64_t>(std::llround(k.at_s * 1e9))) {
+          Child& c = children[k.child];
+          c.injected = true;
+          kill(c.pid, SIGKILL);
+          k.killed_ns = now_ns();
+          k.done = true;
+          spdlog::warn("fault injection: SIGKILL to {} (pid {}) at t = {:.4f} s of the run", c.name, c.pid,
+                       static_cast<double>(k.killed_ns - epoch_ns) * 1e-9);
+          if (lock) {
+            // A lockstep run cannot go on without a wheel: give the allocator a moment to report the loss.
+            const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(2);
+            while (std::chrono::steady_clock::now() < until &&
+                   !(status.count("allocator/0") != 0 && status["allocator/0"].state == ev4wd_SERVICE_FAULT)) {
+              poll_status();
+              std::this_thread::sleep_for(std::chrono::milliseconds(5));
+            }
+            const bool seen = status.count("allocator/0") != 0 && status["allocator/0"].state == ev4wd_SERVICE_FAULT;
+            lockstep_fault = fmt::format(
+                "lockstep: {} was killed (--kill-wheel {}@{}): a lockstep run needs every wheel and cannot go on "
+                "(run FAULT{}). Reallocation over the wheels left is real time only (--mode realtime)",
+                c.name, kWheelNames[k.wheel], k.at_s,
+                seen ? fmt::format("; the allocator reported the loss at step {}", status["allocator/0"].last_step_done)
+                     : "");
+            throw std::runtime_error(lockstep_fault);
+          }
+        }
+      }
+      const int gone = reap(children);
+      if (gone >= 0) {
+        const Child& c = children[static_cast<std::size_t>(gone)];
+        throw std::runtime_error(
+            c.name + " exited during the run (" + describe(c) + "; see " + logs + "/" + c.name + ".log)" +
+            (lock && c.name.rfind("wheel-", 0) == 0
+                 ? ": a lockstep run needs every wheel (run FAULT; only real time reallocates over the wheels left)"
+                 : ""));
       }
       if (dds::ShutdownSignal::requested()) {
         throw std::runtime_error("interrupted");
@@ -439,11 +630,14 @@ int main(int argc, char** argv) {
   // 4. stop everyone by PID and reap
   stop_all(children, stop_grace_s);
   for (const Child& c : children) {
-    if (!child_ok(c)) {
+    if (c.injected && c.exited && !c.killed && WIFSIGNALED(c.status) && WTERMSIG(c.status) == SIGKILL) {
+      spdlog::info("{} (pid {}): {}", c.name, c.pid, describe(c));
+    } else if (!child_ok(c)) {
       spdlog::error("{} (pid {}): {}; log {}/{}.log", c.name, c.pid, describe(c), logs, c.name);
       rc = 1;
     }
   }
+  const bool any_killed = std::any_of(kills.begin(), kills.end(), [](const Kill& k) { return k.done; });
   if (!recorder_done) {
     rc = 1;
   }
@@ -461,9 +655,22 @@ int main(int argc, char** argv) {
         std::ifstream df(logs + "/allocator-diagnostics.json");
         df >> j["strategy_diagnostics"];
       }
-      j["launcher"] = {{"processes", children.size()}, {"hosted_wheels", hosted},  {"one_writer", one_writer},
-                       {"domain", o.domain_id},        {"run_wall_s", run_wall_s}, {"total_wall_s", total_wall_s},
-                       {"all_exited_cleanly", rc == 0}};
+      j["launcher"] = {{"processes", children.size()},
+                       {"hosted_wheels", hosted},
+                       {"one_writer", one_writer},
+                       {"domain", o.domain_id},
+                       {"run_wall_s", run_wall_s},
+                       {"total_wall_s", total_wall_s},
+                       {"all_exited_cleanly", rc == 0 && !any_killed}};
+      nlohmann::json losses;
+      if (fs::exists(logs + "/allocator-wheels.json")) {
+        std::ifstream lf(logs + "/allocator-wheels.json");
+        lf >> losses;
+      }
+      if (!kills.empty()) {
+        j["fault_injection"] =
+            fault_injection_json(kills, children, losses, j, epoch_ns, cfg.ts_s, lock, rc == 0, lockstep_fault);
+      }
       if (!lock) {
         nlohmann::json rt;
         for (const auto& entry : fs::directory_iterator(logs)) {
@@ -489,6 +696,9 @@ int main(int argc, char** argv) {
         rt["worst_wheel_latency_us"] = {{"p50", p50}, {"p99", p99}, {"max", mx}};
         rt["deadline_misses"] = misses;
         rt["deadline_miss_rate"] = n_steps > 0 ? static_cast<double>(misses) / static_cast<double>(n_steps) : 0.0;
+        if (!losses.is_null()) {
+          rt["allocator_wheels"] = losses;
+        }
         j["realtime"] = rt;
         spdlog::info(
             "real time: loop latency (worst wheel) p50 {:.1f} us, p99 {:.1f} us, max {:.1f} us; deadline "
@@ -515,6 +725,8 @@ int main(int argc, char** argv) {
     spdlog::error("no summary.json was written");
     rc = 1;
   }
-  spdlog::info("{}", rc == 0 ? "all processes exited cleanly" : "FAILED");
+  spdlog::info("{}", rc != 0      ? "FAILED"
+                     : any_killed ? "all processes exited cleanly but the wheels killed by fault injection"
+                                  : "all processes exited cleanly");
   return rc;
 }
