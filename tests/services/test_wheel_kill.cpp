@@ -1,0 +1,188 @@
+// Fault injection: one wheel process killed (SIGKILL by PID, `ev4wd-launch --kill-wheel rl@T`) in the middle of a
+// run. Real time: the run completes over the three wheels left; the allocator declares the wheel dead, commands it
+// zero torque and places the demand on the others; the vehicle keeps tracking. Lockstep: a run fault with a clear
+// message. Assertions are on behaviour and physics, never on timing (the machine is shared).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+#include <sstream>
+
+#include "process.hpp"
+
+namespace {
+
+using namespace ev4wd::testing;
+
+/// trace.csv as columns by name.
+std::map<std::string, std::vector<double>> read_trace(const std::string& path) {
+  std::ifstream f(path);
+  std::string line;
+  std::vector<std::string> names;
+  std::map<std::string, std::vector<double>> cols;
+  if (std::getline(f, line)) {
+    std::stringstream ss(line);
+    std::string n;
+    while (std::getline(ss, n, ',')) {
+      names.push_back(n);
+    }
+  }
+  while (std::getline(f, line)) {
+    std::stringstream ss(line);
+    std::string v;
+    for (std::size_t i = 0; i < names.size() && std::getline(ss, v, ','); ++i) {
+      cols[names[i]].push_back(std::strtod(v.c_str(), nullptr));  // "nan" parses as NaN: caught below
+    }
+  }
+  return cols;
+}
+
+std::vector<std::string> launch_args(const std::string& mode, const std::string& strategy, const std::string& out) {
+  return {bin("ev4wd-launch"),
+          "--bin-dir",
+          EV4WD_BIN_DIR,
+          "--mode",
+          mode,
+          "--scenario",
+          "accel-lanechange-decel",
+          "--strategy",
+          strategy,
+          "--duration",
+          "4",
+          "--out",
+          out,
+          "--domain",
+          std::to_string(private_domain()),
+          "--trace-every",
+          "1",
+          "--dds-config",
+          std::string(EV4WD_CYCLONEDDS_DIR) + (mode == "realtime" ? "/single-host.xml" : "/single-host-batch.xml")};
+}
+
+// The acceleration of accel-lanechange-decel starts at 2 s: the wheel dies at 1.5 s, in the cruise before it, and
+// the three left must give the whole acceleration.
+void realtime_kill(const std::string& strategy) {
+  const std::string dir = temp_dir("wheel-kill-" + strategy);
+  std::vector<std::string> args = launch_args("realtime", strategy, dir + "/up");
+  args.insert(args.end(), {"--kill-wheel", "rl@1.5"});
+  ProcessGroup up(args, dir + "/up.log");
+  ASSERT_EQ(up.wait(std::chrono::seconds(120)), 0) << "see " << dir;
+  const auto j = read_json(dir + "/up/summary.json");
+
+  // The launcher reports the kill, and every other process exited cleanly.
+  ASSERT_TRUE(j.contains("fault_injection")) << dir;
+  const auto& fi = j["fault_injection"];
+  ASSERT_EQ(fi["kills"].size(), 1U);
+  const auto& k = fi["kills"][0];
+  EXPECT_EQ(k["wheel"], "rl");
+  EXPECT_EQ(k["process"], "wheel-rl");
+  EXPECT_TRUE(k["done"].get<bool>());
+  EXPECT_EQ(k["exit"], "killed by fault injection (--kill-wheel)");
+  EXPECT_TRUE(fi["others_exited_cleanly"].get<bool>());
+  EXPECT_FALSE(j["launcher"]["all_exited_cleanly"].get<bool>()) << "one process was killed";
+  EXPECT_EQ(j["realtime"]["wheels"].size(), 3U) << "the killed wheel writes no statistics";
+  EXPECT_FALSE(j["realtime"]["wheels"].contains("rl"));
+
+  // The allocator declared it dead (liveliness) after the kill, left it out of the allocation for good, and ran
+  // the rest of the run on three wheels.
+  ASSERT_TRUE(k["declared_dead"].get<bool>()) << dir;
+  EXPECT_FALSE(k["alive_at_end"].get<bool>());
+  EXPECT_FALSE(k["allocated_at_end"].get<bool>());
+  EXPECT_GE(k["declared_dead_at_s"].get<double>(), k["killed_at_s"].get<double>());
+  EXPECT_GE(k["excluded_at_s"].get<double>(), k["killed_at_s"].get<double>());
+  EXPECT_GE(k["detection_latency_ms"].get<double>(), 0.0);
+  EXPECT_GT(fi["steps_with_3_wheels"].get<std::uint64_t>(), 0U);
+  EXPECT_GT(k["steps_recorded_without_it"].get<std::uint64_t>(), 0U);
+  EXPECT_EQ(j["recorder"]["steps_recorded"], j["recorder"]["steps_expected"]);
+
+  // Behaviour from the trace (every step).
+  const double ts = j["ts_s"].get<double>();
+  const auto excluded = k["excluded_at_step"].get<std::uint64_t>();
+  const auto dead = k["declared_dead_at_step"].get<std::uint64_t>();
+  const auto tr = read_trace(dir + "/up/trace.csv");
+  ASSERT_EQ(tr.at("t_s").size(), j["steps"].get<std::size_t>());
+  for (const auto& [name, col] : tr) {
+    for (std::size_t i = 0; i < col.size(); ++i) {
+      ASSERT_TRUE(std::isfinite(col[i])) << name << " row " << i;
+    }
+  }
+  double demand = 0.0;
+  double unallocated = 0.0;
+  double fx_max = 0.0;
+  double vx_err_max = 0.0;
+  double yaw_err_max = 0.0;
+  std::size_t after = 0;
+  for (std::size_t i = 0; i < tr.at("t_s").size(); ++i) {
+    const auto step = static_cast<std::uint64_t>(std::llround(tr.at("t_s")[i] / ts));
+    if (step >= excluded) {
+      // zero torque planned for (and commanded to) the dead wheel; nothing comes from it
+      EXPECT_EQ(tr.at("torque_planned_nm_rl")[i], 0.0) << "step " << step;
+      EXPECT_EQ(tr.at("torque_nm_rl")[i], 0.0) << "step " << step;
+    }
+    if (step > dead) {
+      ++after;
+      demand += std::abs(tr.at("fx_demand_n")[i]);
+      unallocated += std::abs(tr.at("fx_unallocated_n")[i]);
+      fx_max = std::max(fx_max, std::abs(tr.at("fx_demand_n")[i]));
+      vx_err_max = std::max(vx_err_max, std::abs(tr.at("vx_m_s")[i] - tr.at("vx_ref_m_s")[i]) * 3.6);
+      yaw_err_max = std::max(yaw_err_max, std::abs(tr.at("yaw_rate_rad_s")[i] - tr.at("yaw_rate_ref_rad_s")[i]));
+    }
+  }
+  ASSERT_GT(after, 1000U) << "the run goes on after the loss";
+  EXPECT_GT(fx_max, 300.0) << "the demand after the loss is not trivial (the acceleration)";
+  // The three alive wheels give the demand: what could not be placed is small against it (summed over the steps,
+  // so that a step in which the loaded machine delayed every wheel state does not decide the test).
+  EXPECT_LT(unallocated, 0.05 * demand) << "unallocated " << unallocated << " N of " << demand << " N (sums)";
+  // ... and the vehicle keeps tracking the speed and yaw-rate references.
+  EXPECT_LT(vx_err_max, 1.0) << "km/h";
+  EXPECT_LT(yaw_err_max, 0.02) << "rad/s";
+  // Physics of the dead wheel in the plant: its inverter is off, it rolls free, its tire drives nothing (a
+  // small braking force: rolling and its own spin-up). A plant holding the dead wheel's last torque would push.
+  // Checked over the last second, long after the loss. The others carry the acceleration.
+  for (std::size_t i = 0; i < tr.at("t_s").size(); ++i) {
+    if (tr.at("t_s")[i] >= 3.0) {
+      ASSERT_LE(tr.at("fx_n_rl")[i], 0.0) << "t " << tr.at("t_s")[i];
+      ASSERT_GT(tr.at("fx_n_fl")[i], 0.0) << "t " << tr.at("t_s")[i];
+    }
+  }
+  EXPECT_GT(tr.at("torque_nm_rr").back(), 0.0);
+  EXPECT_TRUE(std::isfinite(j["energy_kj"].get<double>()));
+}
+
+TEST(WheelKill, RealtimeStaticQpReallocatesOverTheThreeLeft) {
+  realtime_kill("static-qp");
+}
+
+TEST(WheelKill, RealtimeEvenReallocatesOverTheThreeLeft) {
+  realtime_kill("even");
+}
+
+TEST(WheelKill, LockstepKillIsARunFaultWithAClearMessage) {
+  const std::string dir = temp_dir("wheel-kill-lockstep");
+  std::vector<std::string> args = launch_args("lockstep", "static-qp", dir + "/up");
+  args.insert(args.end(), {"--kill-wheel", "rl@0.3"});
+  ProcessGroup up(args, dir + "/up.log");
+  ASSERT_EQ(up.wait(std::chrono::seconds(120)), 1) << "see " << dir;
+  std::stringstream log;
+  log << std::ifstream(dir + "/up.log").rdbuf();
+  EXPECT_NE(log.str().find("a lockstep run needs every wheel"), std::string::npos) << log.str();
+  const auto j = read_json(dir + "/up/summary.json");
+  ASSERT_TRUE(j.contains("fault_injection"));
+  EXPECT_NE(j["fault_injection"]["lockstep_fault"].get<std::string>().find("--mode realtime"), std::string::npos);
+  EXPECT_FALSE(j["launcher"]["all_exited_cleanly"].get<bool>());
+}
+
+TEST(WheelKill, BadRequestsAreRefusedBeforeAnythingStarts) {
+  const std::string dir = temp_dir("wheel-kill-refused");
+  for (const std::vector<std::string>& extra :
+       {std::vector<std::string>{"--kill-wheel", "xx@1"}, std::vector<std::string>{"--kill-wheel", "rl"},
+        std::vector<std::string>{"--kill-wheel", "rl@-1"}, std::vector<std::string>{"--kill-wheel", "rl@99"},
+        std::vector<std::string>{"--kill-wheel", "rl@1", "--hosted-wheels"}}) {
+    std::vector<std::string> args = launch_args("realtime", "static-qp", dir + "/up");
+    args.insert(args.end(), extra.begin(), extra.end());
+    ProcessGroup up(args, dir + "/up.log");
+    EXPECT_EQ(up.wait(std::chrono::seconds(30)), 2) << extra[1];
+  }
+}
+
+}  // namespace
