@@ -54,6 +54,7 @@ inline constexpr std::uint32_t kInaccurate = 1U << 3;     ///< solver stopped be
 inline constexpr std::uint32_t kNoWheels = 1U << 4;       ///< no wheel alive
 inline constexpr std::uint32_t kReinitialised = 1U << 5;  ///< warm start discarded (strategy-specific)
 inline constexpr std::uint32_t kLowSpeedFallback = 1U << 6;
+inline constexpr std::uint32_t kNoInputs = 1U << 7;  ///< distributed, real time: no vehicle state / demand yet, 0 N m
 }  // namespace alloc_status
 
 struct AllocationOutput {

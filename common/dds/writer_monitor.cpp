@@ -26,6 +26,13 @@ WriterMonitor::WriterMonitor(const Entity& reader, dds_on_data_available_fn on_d
     dds_lset_data_available_arg(l.listener, on_data_available, arg, true);
   }
   check(dds_set_listener(reader_, l.listener), "dds_set_listener (WriterMonitor)");
+  // Take (and so reset) the statuses that changed before the listener was set: a status left "changed" and never
+  // read can keep Cyclone from calling the listener on its next change (seen: a wheel's lease expiry never reported
+  // to a reader that had matched the wheel before its listener was installed).
+  dds_liveliness_changed_status_t lc{};
+  dds_subscription_matched_status_t sm{};
+  static_cast<void>(dds_get_liveliness_changed_status(reader_, &lc));
+  static_cast<void>(dds_get_subscription_matched_status(reader_, &sm));
   // Writers matched before the listener was set: seed the table from the current matches. Their liveliness
   // is unknown until the next change; a matched writer has been alive recently, so count it alive.
   std::array<dds_instance_handle_t, kMaxWriters> handles{};

@@ -28,6 +28,7 @@ struct StepRecord {
   double fx_unallocated_n = 0.0;
   double mz_unallocated_nm = 0.0;
   std::uint32_t alloc_status = 0;
+  std::uint32_t wheels_allocated = 0xFU;  ///< bit w: wheel w was allocated over (alive and fresh); single process: all
   double solve_time_us = 0.0;
   bool solved = false;  ///< a solver ran (only these steps enter the solve-time statistics)
   int iterations = 0;

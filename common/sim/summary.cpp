@@ -63,7 +63,8 @@ nlohmann::json make_summary(const SummaryMeta& meta, const Ledger& ledger) {
                                  {"fallback", ledger.status_count(alloc_status::kFallback)},
                                  {"inaccurate", ledger.status_count(alloc_status::kInaccurate)},
                                  {"reinitialised", ledger.status_count(alloc_status::kReinitialised)},
-                                 {"low_speed_fallback", ledger.status_count(alloc_status::kLowSpeedFallback)}};
+                                 {"low_speed_fallback", ledger.status_count(alloc_status::kLowSpeedFallback)},
+                                 {"no_inputs", ledger.status_count(alloc_status::kNoInputs)}};
   j["wheel_health_wheel_steps"] = {{"voltage_limited", ledger.wheel_health_count(wheel_health::kVoltageLimited)},
                                    {"over_current", ledger.wheel_health_count(wheel_health::kOverCurrent)},
                                    {"torque_limited", ledger.wheel_health_count(wheel_health::kTorqueLimited)},

@@ -25,7 +25,8 @@ const std::vector<std::string>& trace_columns() {
                                "mz_unallocated_nm",
                                "alloc_status",
                                "solve_time_us",
-                               "iterations"};
+                               "iterations",
+                               "wheels_allocated"};
     for (const char* q : {"torque_planned_nm", "torque_nm", "omega_rad_s", "i_d_a", "i_q_a", "u_d_v", "u_q_v", "p_in_w",
                           "fz_n", "fx_n", "fy_n", "kappa", "alpha_rad", "health"}) {
       for (const auto& w : kWheelNames) {
@@ -44,10 +45,10 @@ const std::vector<std::string>& trace_columns() {
 void trace_row(const StepRecord& r, std::vector<double>& row) {
   row.resize(trace_columns().size());
   std::size_t i = 0;
-  for (double v :
-       {r.t_s, r.x_m, r.y_m, r.yaw_rad, r.vx_m_s, r.vy_m_s, r.yaw_rate_rad_s, r.vx_ref_m_s, r.yaw_rate_ref_rad_s,
-        r.steer_rad, r.fx_demand_n, r.mz_demand_nm, r.fx_unallocated_n, r.mz_unallocated_nm,
-        static_cast<double>(r.alloc_status), r.solve_time_us, static_cast<double>(r.iterations)}) {
+  for (double v : {r.t_s, r.x_m, r.y_m, r.yaw_rad, r.vx_m_s, r.vy_m_s, r.yaw_rate_rad_s, r.vx_ref_m_s,
+                   r.yaw_rate_ref_rad_s, r.steer_rad, r.fx_demand_n, r.mz_demand_nm, r.fx_unallocated_n,
+                   r.mz_unallocated_nm, static_cast<double>(r.alloc_status), r.solve_time_us,
+                   static_cast<double>(r.iterations), static_cast<double>(r.wheels_allocated)}) {
     row[i++] = v;
   }
   for (const PerWheel<double>* q : {&r.torque_planned_nm, &r.torque_nm, &r.omega_rad_s, &r.i_d_a, &r.i_q_a, &r.u_d_v,

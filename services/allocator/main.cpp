@@ -40,8 +40,9 @@ ev4wd_CommandMode to_idl(WheelMode m) {
 
 /// Real time: per wheel, when its liveliness was lost (WriterMonitor: the process is gone or hung, ~one 50 ms
 /// lease after the fact) and when it was left out of the allocation (not alive, or no fresh WheelState for 5
-/// periods: usually a few ms after the fact); how many ticks allocated over 4, 3, ... wheels. Fixed size in the
-/// loop (a log line on a liveliness change only); JSON at the end.
+/// periods: usually a few ms after the fact; not when every live wheel is stale at once, which is a stall of this
+/// process or the machine: then the previous set is kept); how many ticks allocated over 4, 3, ... wheels. Fixed size
+/// in the loop (a log line on a liveliness change only); JSON at the end.
 class WheelLossLog {
  public:
   void tick(std::uint64_t k, int64_t now, std::uint32_t live, std::uint32_t allocated) {
@@ -70,9 +71,15 @@ class WheelLossLog {
     ++ticks_;
   }
 
+  /// A tick in which every live wheel was stale at once (a stall of this process or the machine): the previous
+  /// tick's wheel set was kept.
+  void stalled() { ++stall_ticks_; }
+  [[nodiscard]] std::uint64_t stall_ticks() const { return stall_ticks_; }
+
   [[nodiscard]] nlohmann::json json() const {
     nlohmann::json j;
     j["ticks"] = ticks_;
+    j["stall_ticks"] = stall_ticks_;
     for (std::size_t n = 0; n <= kWheels; ++n) {
       j["ticks_by_wheels_allocated"][std::to_string(n)] = ticks_by_count_[n];
     }
@@ -108,6 +115,7 @@ class WheelLossLog {
     std::uint64_t ticks_excluded = 0;
   };
   PerWheel<Wheel> wheels_{};
+  std::uint64_t stall_ticks_ = 0;
   std::array<std::uint64_t, kWheels + 1> ticks_by_count_{};
   std::uint32_t prev_live_ = 0xFU;  // the run starts with every wheel alive (the start barrier)
   std::uint32_t prev_allocated_ = 0xFU;
@@ -243,14 +251,26 @@ class AllocatorShell {
       k_ = k;
       const int64_t now = now_ns();
       const std::uint32_t live = wheels_alive();
-      const std::uint32_t alive = live & staleness_.fresh_mask_by_time(now, 5 * timer.period_ns());
+      std::uint32_t alive = live & staleness_.fresh_mask_by_time(now, 5 * timer.period_ns());
+      if (alive == 0 && live != 0) {
+        // Every live wheel stale at once: this process (or the whole machine) stalled, not four wheels. Keep the
+        // last set allocated over (its live members) rather than command zero torque everywhere; counted.
+        alive = live & last_alive_;
+        losses_.stalled();
+      }
+      last_alive_ = alive;
       losses_.tick(k, now, live, alive);
       if (have_vs_ && have_md_) {
         compute(alive);
+      } else {
+        publish_waiting(alive);
       }
       k_ = k + 1;
     }
-    spdlog::info("real time: {} ticks with wheel states incomplete after {:.0f} us", incomplete, input_wait_us_);
+    spdlog::info(
+        "real time: {} ticks with wheel states incomplete after {:.0f} us; {} ticks with every wheel stale "
+        "(stall: the previous wheel set kept)",
+        incomplete, input_wait_us_, losses_.stall_ticks());
   }
 
  private:
@@ -273,15 +293,28 @@ class AllocatorShell {
   }
 
   // caller holds mutex_. Lockstep: every wheel must stay alive. Checked on every wake-up and while waiting (done()),
-  // not only once step k is complete: a wheel that died never completes its step.
+  // not only once step k is complete: a wheel that died never completes its step. A loss must last
+  // kLockstepLossGrace_ns: on a loaded machine a live wheel's 50 ms lease can lapse and come back (seen with the
+  // test suite running in parallel); a killed wheel never comes back.
   void check_lockstep_wheels() {
     const std::uint32_t live = wheels_alive();
-    if (live != 0xFU && liveliness_faults_++ == 0) {
+    if (live == 0xFU) {
+      lost_since_ns_ = 0;
+      return;
+    }
+    const int64_t now = now_ns();
+    if (lost_since_ns_ == 0) {
+      lost_since_ns_ = now;
+      log_.warn("lockstep: wheel {} not alive at step {} (liveliness lapsed); a run FAULT if it lasts {} ms",
+                wheel_list(0xFU & ~live), k_, kLockstepLossGrace_ns / 1000000);
+      return;
+    }
+    if (now - lost_since_ns_ >= kLockstepLossGrace_ns && liveliness_faults_++ == 0) {
       spdlog::error(
-          "lockstep: wheel {} lost (its WheelState writer's liveliness expired: process killed or hung) while "
-          "at step {}: run FAULT. A lockstep run needs every wheel; only a real-time run reallocates over the "
-          "wheels left",
-          wheel_list(0xFU & ~live), k_);
+          "lockstep: wheel {} lost (its WheelState writer's liveliness expired and did not come back within {} ms: "
+          "process killed or hung) while at step {}: run FAULT. A lockstep run needs every wheel; only a real-time "
+          "run reallocates over the wheels left",
+          wheel_list(0xFU & ~live), kLockstepLossGrace_ns / 1000000, k_);
       shell_.publish(ev4wd_SERVICE_FAULT, k_, 1);
     }
   }
@@ -356,7 +389,23 @@ class AllocatorShell {
       f.limits = units_[w].circuit().torque_limits(vs_.omega_rad_s[w]);
       f.alive = ((alive >> w) & 1U) != 0;
     }
-    const AllocationOutput a = strategy_->allocate(in);
+    publish(strategy_->allocate(in), alive);
+  }
+
+  // caller holds mutex_. Real time, before the first VehicleState and MotionDemand: zero torque to every wheel and a
+  // status saying so (kNoInputs), so that every step has its AllocatorStatus and the recorder need not wait for it.
+  void publish_waiting(std::uint32_t alive) {
+    AllocationOutput a;
+    for (std::size_t w = 0; w < kWheels; ++w) {
+      a.commands[w].mode = WheelMode::kTorque;
+      a.commands[w].torque_nm = 0.0;
+    }
+    a.status = alloc_status::kNoInputs;
+    publish(a, alive);
+  }
+
+  // caller holds mutex_: the commands and the status of step k_
+  void publish(const AllocationOutput& a, std::uint32_t alive) {
     const int64_t stamp = now_ns();
     double latency_us = 0.0;
     std::uint32_t wheel_misses = 0;
@@ -420,6 +469,7 @@ class AllocatorShell {
   std::array<dds::Topic<ev4wd_WheelCommand>, kWheels> cmd_topics_;
   std::array<dds::Writer<ev4wd_WheelCommand>, kWheels> cmd_writers_;
   dds::Writer<ev4wd_AllocatorStatus> as_writer_;
+  std::uint32_t last_alive_ = 0;  ///< real time: the wheel set of the previous tick
   dds::Reader<ev4wd_VehicleState> vs_reader_;
   dds::Reader<ev4wd_MotionDemand> md_reader_;
   dds::Reader<ev4wd_WheelState> ws_reader_;
@@ -440,6 +490,8 @@ class AllocatorShell {
   std::uint64_t rejected_ = 0;
   std::uint64_t deadline_misses_ = 0;
   std::uint64_t liveliness_faults_ = 0;
+  static constexpr int64_t kLockstepLossGrace_ns = 500'000'000;  ///< 10 leases
+  int64_t lost_since_ns_ = 0;  ///< lockstep: when the current liveliness lapse began (0: every wheel alive)
   RateLimitedLog log_;
 };
 

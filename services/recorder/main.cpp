@@ -109,6 +109,11 @@ class Recorder {
   /// a wheel that was lost meanwhile are emitted even when nothing else arrives.
   void poll() {
     std::lock_guard lock(mutex_);
+    const std::uint32_t live = liveliness_.mask();
+    if (live != last_live_) {
+      spdlog::info("wheels with an alive WheelState writer: {} (was {})", wheel_list(live), wheel_list(last_live_));
+      last_live_ = live;
+    }
     if (started_) {
       drain();
     }
@@ -271,6 +276,7 @@ class Recorder {
         s->r.fx_unallocated_n = a.fx_unallocated_n;
         s->r.mz_unallocated_nm = a.mz_unallocated_nm;
         s->r.alloc_status = a.status;
+        s->r.wheels_allocated = a.wheels_alive_mask;
         s->r.solve_time_us = a.solve_time_us;
         s->r.iterations = static_cast<int>(a.iterations);
         s->r.solved = a.solved || a.solve_time_us > 0.0;  // as Simulation::step
@@ -398,6 +404,7 @@ class Recorder {
   dds::DataListener listener_;
   dds::WriterMonitor monitor_;
   WheelLiveliness liveliness_;
+  std::uint32_t last_live_ = 0;
   mutable std::mutex mutex_;
   bool started_ = false;
   PerWheel<std::uint64_t> wheel_steps_lost_{};

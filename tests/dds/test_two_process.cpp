@@ -91,6 +91,30 @@ TEST(DdsTwoProcess, OnlyTheKilledWheelIsLostTheOthersStayAlive) {
   EXPECT_GE(n, 2U);
 }
 
+TEST(DdsTwoProcess, MonitorInstalledAfterTheMatchStillSeesTheKill) {
+  // A service whose reader matched the wheel before its WriterMonitor was installed (it started after the wheels).
+  Participant participant{testing::private_domain()};
+  Topic<ev4wd_WheelState> topic{participant, Clock::kLockstep};
+  Reader<ev4wd_WheelState> reader{participant, topic};
+  ChildProcess pub = start_publisher(2);
+  ASSERT_TRUE(pub.started());
+  ASSERT_TRUE(eventually(
+      [&] {
+        ev4wd_WheelState s{};
+        return reader.take_one(s) == 1;
+      },
+      kDiscoveryBound))
+      << "no sample from the helper";
+  std::this_thread::sleep_for(100ms);  // liveliness and match statuses have changed, unread, before the monitor
+  const WriterMonitor monitor{reader};
+  ASSERT_TRUE(monitor.is_alive("wheel=rl")) << "seeded from the matches at installation";
+
+  pub.signal(SIGKILL);
+  ASSERT_TRUE(pub.wait_for(5s).has_value());
+  EXPECT_TRUE(eventually([&] { return !monitor.is_alive("wheel=rl"); }, kLossBound))
+      << "the lease expiry must reach a monitor installed after the match";
+}
+
 TEST(DdsTwoProcess, SigtermedWheelDeletesItsEntitiesAndLeaves) {
   Subscriber sub;
   ChildProcess pub = start_publisher(1);
