@@ -4,9 +4,14 @@
 // message. Assertions are on behaviour and physics, never on timing (the machine is shared).
 #include <gtest/gtest.h>
 
+#include <signal.h>
+
+#include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <map>
 #include <sstream>
+#include <thread>
 
 #include "alloc/strategy.hpp"
 #include "process.hpp"
@@ -165,6 +170,81 @@ TEST(WheelKill, RealtimeStaticQpReallocatesOverTheThreeLeft) {
 
 TEST(WheelKill, RealtimeEvenReallocatesOverTheThreeLeft) {
   realtime_kill("even");
+}
+
+/// The PID of the process in process group `pgid` started as `ev4wd-wheel ... --wheel NAME ...` (-1 if none).
+pid_t wheel_pid_in_group(pid_t pgid, const std::string& name) {
+  for (const auto& e : std::filesystem::directory_iterator("/proc")) {
+    const std::string d = e.path().filename().string();
+    if (d.find_first_not_of("0123456789") != std::string::npos) {
+      continue;
+    }
+    std::ifstream stat(e.path() / "stat");
+    std::string text;
+    std::getline(stat, text);  // one line
+    const auto close = text.rfind(')');
+    if (close == std::string::npos) {
+      continue;
+    }
+    std::istringstream rest(text.substr(close + 2));
+    std::string state;
+    long ppid = 0;
+    long pgrp = 0;
+    rest >> state >> ppid >> pgrp;
+    if (pgrp != pgid) {
+      continue;
+    }
+    std::ifstream cmd(e.path() / "cmdline");
+    std::vector<std::string> argv;
+    for (std::string a; std::getline(cmd, a, '\0');) {
+      argv.push_back(a);
+    }
+    for (std::size_t i = 0; i + 1 < argv.size(); ++i) {
+      if (argv[0].ends_with("ev4wd-wheel") && argv[i] == "--wheel" && argv[i + 1] == name) {
+        return static_cast<pid_t>(std::stol(d));
+      }
+    }
+  }
+  return -1;
+}
+
+// A wheel process that dies on its own (here: SIGKILL from outside the launcher, by PID) in a real-time run: the
+// run goes on over the three wheels left and is recorded; the launcher says so and exits 1 (a process failed).
+TEST(WheelKill, RealtimeSurvivesAWheelDyingOutsideFaultInjection) {
+  const std::string dir = temp_dir("wheel-dies");
+  ProcessGroup up(launch_args("realtime", "static-qp", dir + "/up"), dir + "/up.log");
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  bool running = false;
+  while (!running && std::chrono::steady_clock::now() < until) {
+    std::stringstream log;
+    log << std::ifstream(dir + "/up.log").rdbuf();
+    running = log.str().find("all services READY") != std::string::npos;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_TRUE(running) << "see " << dir;
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  const pid_t rr = wheel_pid_in_group(up.pid(), "rr");
+  ASSERT_GT(rr, 0) << "no wheel-rr process in the launcher's group";
+  ASSERT_EQ(kill(rr, SIGKILL), 0);
+  ASSERT_EQ(up.wait(std::chrono::seconds(120)), 1) << "see " << dir;
+  std::stringstream log;
+  log << std::ifstream(dir + "/up.log").rdbuf();
+  EXPECT_NE(log.str().find("the run goes on over the wheels left"), std::string::npos) << log.str();
+  const auto j = read_json(dir + "/up/summary.json");
+  ASSERT_EQ(j["launcher"]["wheel_exits"].size(), 1U);
+  EXPECT_EQ(j["launcher"]["wheel_exits"][0]["process"], "wheel-rr");
+  EXPECT_EQ(j["launcher"]["wheel_exits"][0]["pid"].get<int>(), rr);
+  EXPECT_FALSE(j["launcher"]["all_exited_cleanly"].get<bool>());
+  EXPECT_FALSE(j.contains("fault_injection")) << "not an injected fault";
+  EXPECT_EQ(j["recorder"]["steps_recorded"], j["recorder"]["steps_expected"]);
+  EXPECT_GT(j["recorder"]["wheel_steps_lost"]["rr"]["steps"].get<std::uint64_t>(), 0U);
+  const auto& a = j["realtime"]["allocator_wheels"]["wheels"]["rr"];
+  EXPECT_FALSE(a["alive_at_end"].get<bool>());
+  EXPECT_FALSE(a["allocated_at_end"].get<bool>());
+  const auto tr = read_trace(dir + "/up/trace.csv");
+  EXPECT_EQ(tr.at("torque_nm_rr").back(), 0.0);
+  EXPECT_GT(tr.at("torque_nm_rl").back(), 0.0) << "the others carry the acceleration";
+  EXPECT_TRUE(std::isfinite(j["energy_kj"].get<double>()));
 }
 
 TEST(WheelKill, LockstepKillIsARunFaultWithAClearMessage) {

@@ -38,8 +38,10 @@ struct Child {
   pid_t pid = -1;
   bool exited = false;
   int status = 0;
-  bool killed = false;    // needed SIGKILL
-  bool injected = false;  // killed on purpose (--kill-wheel): its death is the experiment, not a failure
+  bool killed = false;     // needed SIGKILL
+  bool injected = false;   // killed on purpose (--kill-wheel): its death is the experiment, not a failure
+  bool tolerated = false;  // a wheel that exited on its own in a real-time run: the run goes on without it
+  int64_t exited_ns = 0;   // when the launcher saw it exit during the run (tolerated exits)
 };
 
 /// --kill-wheel W@T: SIGKILL to wheel W's process at T seconds of the run.
@@ -106,8 +108,9 @@ int reap(std::vector<Child>& children) {
       if (waitpid(c.pid, &st, WNOHANG) == c.pid) {
         c.exited = true;
         c.status = st;
-        if (gone < 0 && !c.injected) {
+        if (!c.injected) {
           gone = static_cast<int>(i);
+          break;  // one at a time: the caller decides for each
         }
       }
     }
@@ -591,7 +594,15 @@ int main(int argc, char** argv) {
         }
       }
       const int gone = reap(children);
-      if (gone >= 0) {
+      if (gone >= 0 && !lock && !hosted && children[static_cast<std::size_t>(gone)].name.rfind("wheel-", 0) == 0) {
+        // Real time survives a wheel: the allocator reallocates over the wheels left, the plant and the recorder
+        // go on without it. Not an experiment: the launcher still exits 1, with the run recorded.
+        Child& c = children[static_cast<std::size_t>(gone)];
+        c.tolerated = true;
+        c.exited_ns = now_ns();
+        spdlog::error("{} exited during the run ({}; see {}/{}.log): the run goes on over the wheels left", c.name,
+                      describe(c), logs, c.name);
+      } else if (gone >= 0) {
         const Child& c = children[static_cast<std::size_t>(gone)];
         throw std::runtime_error(
             c.name + " exited during the run (" + describe(c) + "; see " + logs + "/" + c.name + ".log)" +
@@ -667,6 +678,18 @@ int main(int argc, char** argv) {
         std::ifstream lf(logs + "/allocator-wheels.json");
         lf >> losses;
       }
+      nlohmann::json exits = nlohmann::json::array();
+      for (const Child& c : children) {
+        if (c.tolerated) {
+          const double at_s = static_cast<double>(c.exited_ns - epoch_ns) * 1e-9;
+          exits.push_back({{"process", c.name},
+                           {"pid", c.pid},
+                           {"exit", describe(c)},
+                           {"seen_at_s", at_s},
+                           {"seen_at_step", static_cast<std::uint64_t>(std::max(0.0, std::floor(at_s / cfg.ts_s)))}});
+        }
+      }
+      j["launcher"]["wheel_exits"] = exits;
       if (!kills.empty()) {
         j["fault_injection"] =
             fault_injection_json(kills, children, losses, j, epoch_ns, cfg.ts_s, lock, rc == 0, lockstep_fault);
