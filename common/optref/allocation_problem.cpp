@@ -21,6 +21,8 @@ MotorSteadyState MotorSteadyState::at(const PmsmCircuit& circuit, double omega_m
   m.kr_nm_a2 = 1.5 * mp.pole_pairs * (mp.ld_h - mp.lq_h);
   m.i_max_a = mp.i_max_a;
   m.u_max_v = circuit.inverter().u_max_v();
+  m.omega_m_rad_s = omega_m_rad_s;
+  m.power_max_w = mp.power_max_w;
   return m;
 }
 
@@ -74,6 +76,18 @@ MotorSteadyState::Mat2 MotorSteadyState::voltage_ratio2_hessian() const {
   return 2.0 * a_u.transpose() * a_u / (u_max_v * u_max_v);
 }
 
+double MotorSteadyState::power_ratio(const Vec2& x) const {
+  return has_power_limit() ? omega_m_rad_s / power_max_w * torque_nm(x) : 0.0;
+}
+
+MotorSteadyState::Vec2 MotorSteadyState::power_ratio_gradient(const Vec2& x) const {
+  return has_power_limit() ? Vec2(omega_m_rad_s / power_max_w * torque_gradient(x)) : Vec2::Zero();
+}
+
+MotorSteadyState::Mat2 MotorSteadyState::power_ratio_hessian() const {
+  return has_power_limit() ? Mat2(omega_m_rad_s / power_max_w * torque_hessian()) : Mat2::Zero();
+}
+
 namespace {
 
 void require(bool ok, const std::string& what) {
@@ -99,7 +113,9 @@ AllocationProblem make_problem(const VehicleSetup& vehicle, const Demand& demand
     const DriveParams& d = vehicle.drives[j];
     require(d.motor.i_max_a > 0.0 && d.inverter.vdc_v > 0.0, "current limit and DC bus must be > 0");
     require(d.motor.pole_pairs > 0 && d.motor.psi_f_wb > 0.0, "pole pairs and flux linkage must be > 0");
+    require(d.motor.power_max_w >= 0.0, "power limit must be >= 0 (0 = none)");
     p.motors[j] = MotorSteadyState::at(PmsmCircuit(d.motor, d.inverter), p.omega_m_rad_s);
+    p.power_limit = p.power_limit || p.motors[j].has_power_limit();
     if (vehicle.friction_limit) {
       require(vehicle.mu > 0.0 && vehicle.fz_n[j] > 0.0, "friction limit needs mu > 0 and Fz > 0");
       p.friction_torque_nm[j] = vehicle.mu * vehicle.fz_n[j] * vehicle.wheel_radius_m;

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstddef>
 
 #include <Eigen/Core>
@@ -55,6 +56,8 @@ struct MotorSteadyState {
   double kr_nm_a2 = 0.0;  ///< 1.5 pn (Ld - Lq), reluctance torque coefficient
   double i_max_a = 0.0;
   double u_max_v = 0.0;
+  double omega_m_rad_s = 0.0;  ///< the mechanical speed the maps were read at
+  double power_max_w = 0.0;    ///< mechanical power limit (MotorParams::power_max_w), 0 = none
 
   [[nodiscard]] static MotorSteadyState at(const PmsmCircuit& circuit, double omega_m_rad_s);
 
@@ -79,6 +82,17 @@ struct MotorSteadyState {
   [[nodiscard]] double voltage_ratio2(const Vec2& x) const;
   [[nodiscard]] Vec2 voltage_ratio2_gradient(const Vec2& x) const;
   [[nodiscard]] Mat2 voltage_ratio2_hessian() const;
+
+  /// The limit |T w_m| <= P_max applies: P_max > 0 and w_m > 1e-9 (PmsmCircuit::torque_limits' rule).
+  [[nodiscard]] bool has_power_limit() const { return power_max_w > 0.0 && std::abs(omega_m_rad_s) > 1e-9; }
+  /// P_max / |w_m|, the power-limited torque (N m); only with has_power_limit().
+  [[nodiscard]] double power_limited_torque_nm() const { return power_max_w / std::abs(omega_m_rad_s); }
+  /// Normalised mechanical shaft power T w_m / P_max (the model's p_mech_w over the limit), in [-1, 1] when
+  /// satisfied; T is the magnetising-current torque above, so gradient (w_m / P_max) dT and Hessian
+  /// (w_m / P_max) kr [0 1; 1 0]. 0 without a limit.
+  [[nodiscard]] double power_ratio(const Vec2& x) const;
+  [[nodiscard]] Vec2 power_ratio_gradient(const Vec2& x) const;
+  [[nodiscard]] Mat2 power_ratio_hessian() const;
 };
 
 /// Everything the solver needs, built once per operating point.
@@ -90,6 +104,7 @@ struct AllocationProblem {
   std::array<MotorSteadyState, kWheels> motors{};
   bool friction_limit = false;
   std::array<double, kWheels> friction_torque_nm{};  ///< mu Fz_j R, when friction_limit
+  bool power_limit = false;                          ///< some motor has_power_limit(): the solver adds the power rows
 
   /// Demanded sum of wheel torques R Fx and of signed wheel torques 2 R Mz / d (the two equality constraints).
   [[nodiscard]] double total_torque_demand_nm() const { return wheel_radius_m * demand.fx_n; }

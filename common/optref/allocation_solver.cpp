@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
+#include <limits>
 #include <regex>
 #include <stdexcept>
 #include <utility>
@@ -66,6 +67,7 @@ constexpr Index kRowMz = 1;
 constexpr Index kRowCurrent = 2;    // + j
 constexpr Index kRowVoltage = 6;    // + j
 constexpr Index kRowFriction = 10;  // + j
+// The power rows follow: 14 + j with the friction rows, 10 + j without (AllocationTnlp::row_power).
 constexpr Index kN = static_cast<Index>(2 * kWheels);
 constexpr Index kW = static_cast<Index>(kWheels);
 
@@ -78,18 +80,20 @@ class AllocationTnlp final : public Ipopt::TNLP {
  public:
   AllocationTnlp(const AllocationProblem& problem, const Currents& start) : p_(problem), start_(start) {}
 
-  /// New data with the same structure (same friction flag), for IpoptApplication::ReOptimizeTNLP.
+  /// New data with the same structure (same friction and power flags), for IpoptApplication::ReOptimizeTNLP.
   void reset(const AllocationProblem& problem, const Currents& start) {
     p_ = problem;
     start_ = start;
     have_x_ = false;
   }
-  [[nodiscard]] bool friction_limit() const { return p_.friction_limit; }
+  [[nodiscard]] bool same_structure(const AllocationProblem& problem) const {
+    return p_.friction_limit == problem.friction_limit && p_.power_limit == problem.power_limit;
+  }
 
   bool get_nlp_info(Index& n, Index& m, Index& nnz_jac_g, Index& nnz_h_lag, IndexStyleEnum& index_style) override {
     n = kN;
     m = rows();
-    nnz_jac_g = 2 * kN + 2 * kN + (p_.friction_limit ? kN : 0);
+    nnz_jac_g = 2 * kN + 2 * kN + (p_.friction_limit ? kN : 0) + (p_.power_limit ? kN : 0);
     nnz_h_lag = 3 * kW;
     index_style = C_STYLE;
     return true;
@@ -110,6 +114,12 @@ class AllocationTnlp final : public Ipopt::TNLP {
       if (p_.friction_limit) {
         g_l[kRowFriction + j] = -p_.friction_torque_nm[static_cast<std::size_t>(j)];
         g_u[kRowFriction + j] = p_.friction_torque_nm[static_cast<std::size_t>(j)];
+      }
+      if (p_.power_limit) {
+        // A motor without a limit (or at standstill) keeps its row, free: the structure stays per problem.
+        const bool limited = p_.motors[static_cast<std::size_t>(j)].has_power_limit();
+        g_l[row_power(j)] = limited ? -1.0 : -kInf;
+        g_u[row_power(j)] = limited ? 1.0 : kInf;
       }
     }
     return m == rows();
@@ -176,6 +186,9 @@ class AllocationTnlp final : public Ipopt::TNLP {
       if (p_.friction_limit) {
         g[kRowFriction + jj] = t;
       }
+      if (p_.power_limit) {
+        g[row_power(jj)] = mo.power_ratio(xj);
+      }
     }
     return true;
   }
@@ -202,6 +215,14 @@ class AllocationTnlp final : public Ipopt::TNLP {
         for (Index j = 0; j < kW; ++j) {
           for (Index c = 2 * j; c < 2 * j + 2; ++c, ++k) {
             i_row[k] = kRowFriction + j;
+            j_col[k] = c;
+          }
+        }
+      }
+      if (p_.power_limit) {
+        for (Index j = 0; j < kW; ++j) {
+          for (Index c = 2 * j; c < 2 * j + 2; ++c, ++k) {
+            i_row[k] = row_power(j);
             j_col[k] = c;
           }
         }
@@ -234,6 +255,13 @@ class AllocationTnlp final : public Ipopt::TNLP {
         values[k++] = gt(1);
       }
     }
+    if (p_.power_limit) {
+      for (std::size_t j = 0; j < kWheels; ++j) {
+        const Eigen::Vector2d gp = p_.motors[j].power_ratio_gradient(motor_x(x, j));
+        values[k++] = gp(0);
+        values[k++] = gp(1);
+      }
+    }
     return k == nele_jac;
   }
 
@@ -258,9 +286,12 @@ class AllocationTnlp final : public Ipopt::TNLP {
       if (p_.friction_limit) {
         torque_weight += lambda[kRowFriction + jj];
       }
-      const Eigen::Matrix2d h = obj_factor * mo.power_hessian() + torque_weight * mo.torque_hessian() +
-                                lambda[kRowCurrent + jj] * mo.current_ratio2_hessian() +
-                                lambda[kRowVoltage + jj] * mo.voltage_ratio2_hessian();
+      Eigen::Matrix2d h = obj_factor * mo.power_hessian() + torque_weight * mo.torque_hessian() +
+                          lambda[kRowCurrent + jj] * mo.current_ratio2_hessian() +
+                          lambda[kRowVoltage + jj] * mo.voltage_ratio2_hessian();
+      if (p_.power_limit) {
+        h += lambda[row_power(jj)] * mo.power_ratio_hessian();
+      }
       values[3 * j] = h(0, 0);
       values[3 * j + 1] = h(1, 0);
       values[3 * j + 2] = h(1, 1);
@@ -282,7 +313,8 @@ class AllocationTnlp final : public Ipopt::TNLP {
   [[nodiscard]] const Currents& solution() const { return x_; }
 
  private:
-  [[nodiscard]] Index rows() const { return p_.friction_limit ? kRowFriction + kW : kRowFriction; }
+  [[nodiscard]] Index row_power(Index j) const { return (p_.friction_limit ? kRowFriction + kW : kRowFriction) + j; }
+  [[nodiscard]] Index rows() const { return row_power(0) + (p_.power_limit ? kW : 0); }
 
   AllocationProblem p_;
   Currents start_;
@@ -366,8 +398,8 @@ SolveStatus classify(Ipopt::ApplicationReturnStatus st) {
 struct AllocationSolver::Impl {
   SolverSettings settings;
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app;
-  /// The TNLP of the previous solve: reused with ReOptimizeTNLP while the structure (the friction rows) is the
-  /// same, which saves Ipopt's per-solve setup (most of the time of an 8-variable solve).
+  /// The TNLP of the previous solve: reused with ReOptimizeTNLP while the structure (the friction and power rows)
+  /// is the same, which saves Ipopt's per-solve setup (most of the time of an 8-variable solve).
   Ipopt::SmartPtr<AllocationTnlp> tnlp;
 };
 
@@ -403,34 +435,44 @@ AllocationSolution evaluate_allocation(const AllocationProblem& problem, const C
     sum_yaw += kYawSign[j] * s.torque_nm[j];
     s.max_current_ratio = std::max(s.max_current_ratio, std::sqrt(m.current_ratio2(xj)));
     s.max_voltage_ratio = std::max(s.max_voltage_ratio, std::sqrt(m.voltage_ratio2(xj)));
+    s.max_power_ratio = std::max(s.max_power_ratio, std::abs(m.power_ratio(xj)));
   }
   s.unallocated_fx_n = problem.demand.fx_n - sum_t / problem.wheel_radius_m;
   s.unallocated_mz_nm = problem.demand.mz_nm - problem.track_m / (2.0 * problem.wheel_radius_m) * sum_yaw;
   return s;
 }
 
-bool demand_exceeds_current_capacity(const AllocationProblem& problem) {
+bool demand_exceeds_torque_capacity(const AllocationProblem& problem) {
+  constexpr double kUnbounded = std::numeric_limits<double>::infinity();
   std::array<double, kWheels> lo{};
   std::array<double, kWheels> hi{};
+  // What the relative margin below is taken of: the finite ends of each pair's range.
+  const auto finite_abs = [](double v) { return std::isfinite(v) ? std::abs(v) : 0.0; };
   for (std::size_t j = 0; j < kWheels; ++j) {
     const MotorSteadyState& m = problem.motors[j];
-    if (m.kr_nm_a2 != 0.0) {
-      return false;
+    lo[j] = -kUnbounded;
+    hi[j] = kUnbounded;
+    if (m.kr_nm_a2 == 0.0) {
+      // x = A_i^-1 (i - b_i) over |i| <= i_max: i_qt ranges over c +- r with c = -e2' A_i^-1 b_i,
+      // r = i_max |A_i^-T e2|.
+      const Eigen::Matrix2d inv = m.a_i.inverse();
+      const double c = -(inv.row(1).dot(m.b_i));
+      const double r = m.i_max_a * inv.row(1).norm();
+      lo[j] = m.kt_nm_a * (c - r);
+      hi[j] = m.kt_nm_a * (c + r);
     }
-    // x = A_i^-1 (i - b_i) over |i| <= i_max: i_qt ranges over c +- r with c = -e2' A_i^-1 b_i, r = i_max |A_i^-T e2|.
-    const Eigen::Matrix2d inv = m.a_i.inverse();
-    const double c = -(inv.row(1).dot(m.b_i));
-    const double r = m.i_max_a * inv.row(1).norm();
-    lo[j] = m.kt_nm_a * (c - r);
-    hi[j] = m.kt_nm_a * (c + r);
     if (problem.friction_limit) {
       lo[j] = std::max(lo[j], -problem.friction_torque_nm[j]);
       hi[j] = std::min(hi[j], problem.friction_torque_nm[j]);
     }
+    if (m.has_power_limit()) {
+      lo[j] = std::max(lo[j], -m.power_limited_torque_nm());
+      hi[j] = std::min(hi[j], m.power_limited_torque_nm());
+    }
   }
   // Relative margin so that demands exactly at the capacity are left to Ipopt.
-  const auto outside = [](double v, double a, double b) {
-    const double margin = 1e-6 * (std::abs(a) + std::abs(b));
+  const auto outside = [&finite_abs](double v, double a, double b) {
+    const double margin = 1e-6 * (finite_abs(a) + finite_abs(b));
     return v < a - margin || v > b + margin;
   };
   const double left = 0.5 * (problem.total_torque_demand_nm() - problem.yaw_torque_demand_nm());
@@ -440,12 +482,12 @@ bool demand_exceeds_current_capacity(const AllocationProblem& problem) {
 
 AllocationSolution AllocationSolver::solve(const AllocationProblem& problem, const std::optional<Currents>& start) {
   const Currents x0 = start.value_or(equal_split_currents(problem));
-  if (demand_exceeds_current_capacity(problem)) {
+  if (demand_exceeds_torque_capacity(problem)) {
     return evaluate_allocation(problem, equal_split_currents(problem), SolveStatus::infeasible, kIpoptNotRun, 0);
   }
   Ipopt::SmartPtr<AllocationTnlp>& tnlp = impl_->tnlp;
   Ipopt::ApplicationReturnStatus st;
-  if (Ipopt::IsValid(tnlp) && tnlp->friction_limit() == problem.friction_limit) {
+  if (Ipopt::IsValid(tnlp) && tnlp->same_structure(problem)) {
     tnlp->reset(problem, x0);
     st = impl_->app->ReOptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(tnlp)));
   } else {

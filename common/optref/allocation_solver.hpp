@@ -8,6 +8,8 @@
 //        |i_j|^2 / i_max^2 <= 1                  (rows 2..5)
 //        |u_j|^2 / u_max^2 <= 1, u_max = Vdc/sqrt3 (rows 6..9)
 //        -mu Fz_j R <= T_j <= mu Fz_j R           (rows 10..13, only with the friction limit)
+//        -1 <= T_j w_m / P_max,j <= 1             (next 4 rows, only if some motor has power_max_w > 0 and w_m > 0;
+//                                                  a motor without a limit keeps a free row)
 #pragma once
 
 #include <array>
@@ -24,7 +26,7 @@ namespace ev4wd::optref {
 enum class SolveStatus : int {
   optimal = 0,          ///< Ipopt Solve_Succeeded
   acceptable = 1,       ///< Ipopt Solved_To_Acceptable_Level
-  infeasible = 2,       ///< Ipopt Infeasible_Problem_Detected, or certified by demand_exceeds_current_capacity()
+  infeasible = 2,       ///< Ipopt Infeasible_Problem_Detected, or certified by demand_exceeds_torque_capacity()
   iteration_limit = 3,  ///< Ipopt Maximum_Iterations_Exceeded / CPU time
   failed = 4,           ///< anything else (restoration failed, step computation error, ...); ipopt_status says which
 };
@@ -40,12 +42,12 @@ enum class SolveStatus : int {
 /// ipopt_status of a solution Ipopt was not run for (demand certified infeasible beforehand).
 inline constexpr int kIpoptNotRun = -1000;
 
-/// A certificate of infeasibility that needs no solver: with the current limit alone (voltage ignored, a
-/// relaxation), wheel j can give at most the torque range of its current disk (exact for Ld = Lq, where
-/// T = kt i_qt; returns false, i.e. no certificate, when Ld != Lq), clipped by the friction limit. The left
+/// A certificate of infeasibility that needs no solver: with the voltage limit ignored (a relaxation), wheel j can
+/// give at most the torque range of its current disk (exact for Ld = Lq, where T = kt i_qt; left out, i.e.
+/// unbounded, when Ld != Lq), clipped by the friction limit and by the power-limited torque P_max / w_m. The left
 /// (FL, RL) and right (FR, RR) pairs must deliver (R Fx -+ 2 R Mz / d) / 2; if either is out of its pair's range,
 /// no allocation exists.
-[[nodiscard]] bool demand_exceeds_current_capacity(const AllocationProblem& problem);
+[[nodiscard]] bool demand_exceeds_torque_capacity(const AllocationProblem& problem);
 
 /// Ipopt options used (documented in docs/optref.md). Validated when the solver is constructed.
 struct SolverSettings {
@@ -71,6 +73,7 @@ struct AllocationSolution {
   double unallocated_mz_nm = 0.0;  ///< Mz demand minus eq. 7 at x
   double max_current_ratio = 0.0;  ///< max_j |i_j| / i_max
   double max_voltage_ratio = 0.0;  ///< max_j |u_j| / u_max
+  double max_power_ratio = 0.0;    ///< max_j |T_j w_m| / P_max,j over the power-limited motors (0 if none)
 };
 
 /// Result of Ipopt's derivative checker (derivative_test = second-order) at a given point.

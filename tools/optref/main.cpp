@@ -42,6 +42,7 @@ nlohmann::json solution_json(const Demand& d, const AllocationSolution& s) {
   j["unallocated_mz_nm"] = s.unallocated_mz_nm;
   j["max_current_ratio"] = s.max_current_ratio;
   j["max_voltage_ratio"] = s.max_voltage_ratio;
+  j["max_power_ratio"] = s.max_power_ratio;
   return j;
 }
 
