@@ -59,6 +59,38 @@ TEST(Simulation, LowMuLaneChangeStaysStable) {
   EXPECT_LT(std::abs(sim.vehicle_state().yaw_rad), 0.05);
 }
 
+TEST(Simulation, DoubleLaneChangeIsDrivenThroughTheCourseWithinFriction) {
+  for (const std::string name : {"dlc-80-high-mu", "dlc-80-low-mu"}) {
+    SimConfig c = config(name, "even");
+    const double mu = c.maneuver.mu;
+    const double x0 = 2.0 * 80.0 / 3.6;  // course entry
+    Simulation sim(c);
+    double y3_min = 1e9;
+    double y3_max = -1e9;
+    double y5_max = -1e9;
+    double ay_max = 0.0;
+    sim.run([&](const StepRecord& r) {
+      if (r.x_m >= x0 + 45.0 && r.x_m <= x0 + 70.0) {  // section 3: the offset lane
+        y3_min = std::min(y3_min, r.y_m);
+        y3_max = std::max(y3_max, r.y_m);
+      }
+      if (r.x_m >= x0 + 95.0 && r.x_m <= x0 + 110.0) {  // section 5: back in the first lane
+        y5_max = std::max(y5_max, r.y_m);
+      }
+      ay_max = std::max(ay_max, std::abs(r.vx_m_s * r.yaw_rate_rad_s));
+    });
+    EXPECT_GT(y3_min, 2.9) << name;
+    EXPECT_LT(y3_max, 3.7) << name;
+    EXPECT_LT(y5_max, 0.9) << name;
+    EXPECT_LT(std::abs(sim.vehicle_state().y_m), 0.1) << name;
+    EXPECT_LT(std::abs(sim.vehicle_state().yaw_rad), 0.02) << name;
+    // The steady-state lateral acceleration vx r can not exceed what the road gives (mu g).
+    EXPECT_LT(ay_max, mu * 9.80665) << name;
+    EXPECT_GT(ay_max, 3.0) << name << ": a harder maneuver than the single lane change";
+    EXPECT_LT(sim.ledger().energy().balance_rel_error(), 0.005) << name;
+  }
+}
+
 TEST(Summary, CarriesEveryContractKey) {
   Simulation sim(config("lanechange-80-high-mu", "even"));
   sim.run({});
