@@ -218,7 +218,32 @@ def main():
             out = os.path.join(args.work, scenario, s)
             harder[scenario][s] = run(sim, scenario, s, out)
             if s in TRACED:
-                harder[scenario][s]["trace_stats"] = trace_stats(read_trace(os.path.join(out, "trace.csv")))
+                rows = read_trace(os.path.join(out, "trace.csv"))
+                harder[scenario][s]["trace_stats"] = trace_stats(rows)
+                write_dat(os.path.join(args.work, scenario, s + "-path.dat"), rows,
+                          [lambda r: r["x_m"], lambda r: r["y_m"]])
+    dlc_png = "seed001-dlc-path.png"
+    centre = os.path.join(args.work, "dlc-centre.dat")
+    with open(centre, "w") as f:
+        x0 = 2.0 * 80.0 / 3.6
+        for i in range(0, 2001):  # the built-in's centre line: half-cosine transitions over sections 2 and 4
+            x = 0.1 * i
+            if x0 + 15.0 < x < x0 + 45.0:
+                y = 1.75 * (1.0 - math.cos(math.pi * (x - x0 - 15.0) / 30.0))
+            elif x0 + 45.0 <= x <= x0 + 70.0:
+                y = 3.5
+            elif x0 + 70.0 < x < x0 + 95.0:
+                y = 3.5 - 1.75 * (1.0 - math.cos(math.pi * (x - x0 - 70.0) / 25.0))
+            else:
+                y = 0.0
+            f.write("%g %g\n" % (x, y))
+    gnuplot('set terminal pngcairo size 1000,500 font ",10"\nset grid\nset key top right inside\n'
+            'set xlabel "X (m)"\nset ylabel "Y (m)"\nset xrange [30:200]\nset yrange [-0.5:4.5]\n'
+            f'set output "{os.path.join(img, dlc_png)}"\n'
+            'set title "ISO 3888-1 double lane change at 80 km/h: path driven (driver model, 0.8 s preview)"\n'
+            f'plot "{centre}" u 1:2 w l dt 2 lc "black" t "course centre line (dlc-80-*)", ' + ", ".join(
+                f'"{os.path.join(args.work, sc, s + "-path.dat")}" u 1:2 w l t "{sc} {s}"'
+                for sc, _ in HARDER for s in ("twuo", "mpca-slip")) + "\n")
     sweep = []
     sweep_dir = os.path.join(args.work, "sweep")
     os.makedirs(sweep_dir, exist_ok=True)
@@ -435,6 +460,12 @@ def main():
                 100.0 * e["longitudinal"] / e["total"], h[s]["tire_workload_usage"]["mean"],
                 h[s]["tire_workload_usage"]["max"], h[s]["allocator_status_steps"]["low_speed_fallback"],
                 "n/a" if viol is None else "%d" % viol))
+    L("")
+    L("![dlc-path](img/%s)" % dlc_png)
+    L("")
+    L("The pure-pursuit driver aims 0.8 s (17.8 m at 80 km/h) ahead and so rounds the course off: it starts the "
+      "transitions early and does not hold the offset lane; a driver through the ISO gates would steer harder than "
+      "this. The gates are not checked (docs/maneuvers.md).")
     L("")
     L("Peak yaw-moment demand of the LQR upper level and peak lateral acceleration (vx r), `twuo` runs: " + "; ".join(
         "%s %.0f N m, %.2f m/s^2" % ((sc,) + harder[sc]["twuo"]["trace_stats"]) for sc, _ in HARDER) + ".")
