@@ -2,3 +2,13 @@
 add_test(NAME ev4wd_effmap_writes_physical_maps
          COMMAND ${CMAKE_COMMAND} -DEFFMAP=$<TARGET_FILE:ev4wd-effmap> -DOUT=${CMAKE_CURRENT_BINARY_DIR}/effmap
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/effmap_test.cmake)
+
+# ev4wd-spy: its decoding and counting, and the tool beside real runs started by the launcher (process helpers of
+# tests/services).
+ev4wd_add_gtest(test_spy test_spy.cpp)
+target_link_libraries(test_spy PRIVATE ev4wd_spy nlohmann_json::nlohmann_json)
+target_include_directories(test_spy PRIVATE ${PROJECT_SOURCE_DIR}/tests/services)
+add_dependencies(test_spy ev4wd-spy ev4wd-launch ev4wd-plant ev4wd-motion ev4wd-allocator ev4wd-wheel ev4wd-recorder)
+target_compile_definitions(test_spy PRIVATE
+  EV4WD_BIN_DIR="$<TARGET_FILE_DIR:ev4wd-launch>"
+  EV4WD_CYCLONEDDS_DIR="${PROJECT_SOURCE_DIR}/deploy/cyclonedds")

@@ -1,0 +1,801 @@
+#include "spy.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "alloc/strategy.hpp"
+#include "control/wheel_unit.hpp"
+
+namespace ev4wd::spy {
+
+namespace {
+
+struct BitName {
+  std::uint32_t bit;
+  const char* name;
+};
+
+// The names of summary.json (allocator_status_steps, wheel_health_wheel_steps), in bit order.
+constexpr std::array<BitName, 8> kAllocBits{{{alloc_status::kInputRejected, "input_rejected"},
+                                             {alloc_status::kSaturated, "saturated"},
+                                             {alloc_status::kFallback, "fallback"},
+                                             {alloc_status::kInaccurate, "inaccurate"},
+                                             {alloc_status::kNoWheels, "no_wheels"},
+                                             {alloc_status::kReinitialised, "reinitialised"},
+                                             {alloc_status::kLowSpeedFallback, "low_speed_fallback"},
+                                             {alloc_status::kNoInputs, "no_inputs"}}};
+constexpr std::array<BitName, 6> kHealthBits{{{wheel_health::kVoltageLimited, "voltage_limited"},
+                                              {wheel_health::kOverCurrent, "over_current"},
+                                              {wheel_health::kSafeState, "safe_state"},
+                                              {wheel_health::kCommandRejected, "command_rejected"},
+                                              {wheel_health::kTorqueLimited, "torque_limited"},
+                                              {wheel_health::kCommandStale, "command_stale"}}};
+
+template <std::size_t N>
+std::vector<std::string> decode(std::uint32_t mask, const std::array<BitName, N>& table) {
+  std::vector<std::string> out;
+  for (std::uint32_t b = 0; b < 32; ++b) {
+    const std::uint32_t bit = 1U << b;
+    if ((mask & bit) == 0) {
+      continue;
+    }
+    const auto it = std::find_if(table.begin(), table.end(), [&](const BitName& n) { return n.bit == bit; });
+    out.push_back(it != table.end() ? std::string(it->name) : fmt::format("bit {}", b));
+  }
+  return out;
+}
+
+/// Takes every sample waiting in `reader` and hands each valid one (with its info) to `on_sample`.
+template <typename T, typename F>
+void drain(dds::Reader<T>& reader, std::uint64_t& errors, F&& on_sample) noexcept {
+  if (!reader.valid()) {
+    return;
+  }
+  static constexpr std::size_t kBatch = 64;
+  std::array<T, kBatch> samples;
+  std::array<dds_sample_info_t, kBatch> infos;
+  // Bounded: a writer faster than the spy can take must not keep it in here forever.
+  for (int round = 0; round < 1000; ++round) {
+    const dds_return_t n = reader.take(samples, infos);
+    if (n < 0) {
+      ++errors;
+      return;
+    }
+    for (dds_return_t i = 0; i < n; ++i) {
+      if (infos[static_cast<std::size_t>(i)].valid_data) {
+        on_sample(samples[static_cast<std::size_t>(i)], infos[static_cast<std::size_t>(i)]);
+      }
+    }
+    if (static_cast<std::size_t>(n) < kBatch) {
+      return;
+    }
+  }
+}
+
+double age_ms(int64_t now_ns, int64_t then_ns) {
+  return static_cast<double>(now_ns - then_ns) * 1e-6;
+}
+
+std::string wheel_mask_names(std::uint32_t mask) {
+  return svc::wheel_list(mask);
+}
+
+}  // namespace
+
+std::vector<std::string> Groups::names() const {
+  std::vector<std::string> out;
+  for (std::size_t g = 0; g < kGroups; ++g) {
+    if (on[g]) {
+      out.emplace_back(kGroupNames[g]);
+    }
+  }
+  return out;
+}
+
+Groups parse_groups(const std::vector<std::string>& entries) {
+  Groups g;
+  if (entries.empty()) {
+    return g;
+  }
+  g.on.fill(false);
+  for (const std::string& e : entries) {
+    if (e == "all") {
+      g.on.fill(true);
+      continue;
+    }
+    const auto it = std::find(kGroupNames.begin(), kGroupNames.end(), e);
+    if (it == kGroupNames.end()) {
+      std::string valid = "all";
+      for (const auto n : kGroupNames) {
+        valid += ", " + std::string(n);
+      }
+      throw std::invalid_argument("--topics: unknown topic group '" + e + "' (valid: " + valid + ")");
+    }
+    g.on[static_cast<std::size_t>(it - kGroupNames.begin())] = true;
+  }
+  return g;
+}
+
+std::vector<std::string> alloc_status_names(std::uint32_t status) {
+  return decode(status, kAllocBits);
+}
+
+std::vector<std::string> wheel_health_names(std::uint32_t health) {
+  return decode(health, kHealthBits);
+}
+
+std::string join_names(const std::vector<std::string>& names, std::string_view none) {
+  if (names.empty()) {
+    return std::string(none);
+  }
+  std::string s;
+  for (const auto& n : names) {
+    s += (s.empty() ? "" : "|") + n;
+  }
+  return s;
+}
+
+std::string role_name(ev4wd_ServiceRole role) {
+  switch (role) {
+    case ev4wd_ROLE_PLANT:
+      return "plant";
+    case ev4wd_ROLE_MOTION:
+      return "motion";
+    case ev4wd_ROLE_ALLOCATOR:
+      return "allocator";
+    case ev4wd_ROLE_WHEEL:
+      return "wheel";
+    case ev4wd_ROLE_TOOL:
+      return "tool";
+  }
+  return fmt::format("role {}", static_cast<int>(role));
+}
+
+std::string state_name(ev4wd_ServiceState state) {
+  switch (state) {
+    case ev4wd_SERVICE_STARTING:
+      return "STARTING";
+    case ev4wd_SERVICE_READY:
+      return "READY";
+    case ev4wd_SERVICE_RUNNING:
+      return "RUNNING";
+    case ev4wd_SERVICE_DONE:
+      return "DONE";
+    case ev4wd_SERVICE_FAULT:
+      return "FAULT";
+  }
+  return fmt::format("state {}", static_cast<int>(state));
+}
+
+std::string command_name(ev4wd_RunCommand command) {
+  switch (command) {
+    case ev4wd_RUN_PREPARE:
+      return "RUN_PREPARE";
+    case ev4wd_RUN_START:
+      return "RUN_START";
+    case ev4wd_RUN_STOP:
+      return "RUN_STOP";
+  }
+  return fmt::format("command {}", static_cast<int>(command));
+}
+
+std::string clock_name(ev4wd_ClockMode clock) {
+  switch (clock) {
+    case ev4wd_CLOCK_LOCKSTEP:
+      return "lockstep";
+    case ev4wd_CLOCK_REALTIME:
+      return "realtime";
+  }
+  return fmt::format("clock {}", static_cast<int>(clock));
+}
+
+std::string mode_name(ev4wd_CommandMode mode) {
+  switch (mode) {
+    case ev4wd_MODE_TORQUE:
+      return "torque";
+    case ev4wd_MODE_VOLTAGE:
+      return "voltage";
+    case ev4wd_MODE_SAFE:
+      return "safe";
+  }
+  return fmt::format("mode {}", static_cast<int>(mode));
+}
+
+std::string liveliness_name(const dds::WriterInfo& writer) {
+  return writer.alive ? "alive" : writer.matched ? "lost" : "gone";
+}
+
+WheelLiveness wheel_liveness(std::span<const dds::WriterInfo> writers) {
+  WheelLiveness out;
+  for (const dds::WriterInfo& info : writers) {
+    const std::string_view id = info.identity_view();
+    if (id.substr(0, 6) != "wheel=") {
+      continue;
+    }
+    std::string_view rest = id.substr(6);
+    while (!rest.empty()) {
+      const std::size_t comma = rest.find(',');
+      const std::string_view name = rest.substr(0, comma);
+      for (std::size_t w = 0; w < kWheels; ++w) {
+        if (name == kWheelNames[w]) {
+          out.known |= 1U << w;
+          out.alive |= info.alive ? 1U << w : 0U;
+          out.lost |= !info.alive && info.matched ? 1U << w : 0U;
+        }
+      }
+      rest = comma == std::string_view::npos ? std::string_view{} : rest.substr(comma + 1);
+    }
+  }
+  out.lost &= ~out.alive;  // a restarted wheel: its new writer is alive, the old one's lease expired
+  return out;
+}
+
+dds::QosSpec observer_spec(dds::TopicKind kind) {
+  dds::QosSpec s = dds::qos_spec(kind, dds::Clock::kLockstep);
+  s.deadline_ns = DDS_INFINITY;
+  s.liveliness_lease_ns = DDS_INFINITY;
+  if (kind == dds::TopicKind::kRunControl || kind == dds::TopicKind::kServiceStatus) {
+    s.reliable = true;
+    s.transient_local = true;
+    s.history_depth = kObserverControlDepth;
+  } else {
+    s.reliable = false;
+    s.transient_local = false;
+    s.history_depth = kObserverDepth;
+  }
+  return s;
+}
+
+StreamCounts& StreamCounts::operator+=(const StreamCounts& o) {
+  samples += o.samples;
+  gaps += o.gaps;
+  lost += o.lost;
+  backwards += o.backwards;
+  invalid += o.invalid;
+  return *this;
+}
+
+void StepStream::valid(std::uint64_t step, int64_t now_ns) noexcept {
+  StreamCounts d{};
+  d.samples = 1;
+  if (seen_) {
+    if (step > last_step_ + 1) {
+      d.gaps = 1;
+      d.lost = step - last_step_ - 1;
+    } else if (step <= last_step_) {
+      d.backwards = 1;
+    }
+  }
+  seen_ = true;
+  last_step_ = step;
+  last_rx_ns_ = now_ns;
+  interval_ += d;
+  total_ += d;
+}
+
+void StepStream::invalid(int64_t now_ns) noexcept {
+  ++interval_.invalid;
+  ++total_.invalid;
+  last_rx_ns_ = now_ns;
+}
+
+StreamCounts StepStream::take_interval() noexcept {
+  const StreamCounts c = interval_;
+  interval_ = StreamCounts{};
+  return c;
+}
+
+Spy::Spy(const dds::Participant& participant, const Groups& groups) : groups_(groups) {
+  using dds::TopicKind;
+  auto spec = [](TopicKind k) { return observer_spec(k); };
+  if (groups_.has(Group::kStatus)) {
+    status_topic_ = dds::Topic<ev4wd_ServiceStatus>(participant, spec(TopicKind::kServiceStatus));
+    status_reader_ = dds::Reader<ev4wd_ServiceStatus>(participant, status_topic_);
+    status_monitor_.emplace(status_reader_);
+  }
+  if (groups_.has(Group::kRun)) {
+    run_topic_ = dds::Topic<ev4wd_RunControl>(participant, spec(TopicKind::kRunControl));
+    run_reader_ = dds::Reader<ev4wd_RunControl>(participant, run_topic_);
+  }
+  if (groups_.has(Group::kWheelState)) {
+    ws_topic_ = dds::Topic<ev4wd_WheelState>(participant, spec(TopicKind::kWheelState));
+    ws_reader_ = dds::Reader<ev4wd_WheelState>(participant, ws_topic_);
+    ws_monitor_.emplace(ws_reader_);
+  }
+  if (groups_.has(Group::kWheelCommand)) {
+    for (std::size_t w = 0; w < kWheels; ++w) {
+      cmd_topics_[w] = dds::Topic<ev4wd_WheelCommand>(participant, spec(TopicKind::kWheelCommand),
+                                                      svc::wheel_command_topic_name(w).c_str());
+      cmd_readers_[w] = dds::Reader<ev4wd_WheelCommand>(participant, cmd_topics_[w]);
+    }
+  }
+  if (groups_.has(Group::kVehicle)) {
+    vs_topic_ = dds::Topic<ev4wd_VehicleState>(participant, spec(TopicKind::kVehicleState));
+    vs_reader_ = dds::Reader<ev4wd_VehicleState>(participant, vs_topic_);
+  }
+  if (groups_.has(Group::kDemand)) {
+    md_topic_ = dds::Topic<ev4wd_MotionDemand>(participant, spec(TopicKind::kMotionDemand));
+    md_reader_ = dds::Reader<ev4wd_MotionDemand>(participant, md_topic_);
+  }
+  if (groups_.has(Group::kAllocator)) {
+    as_topic_ = dds::Topic<ev4wd_AllocatorStatus>(participant, spec(TopicKind::kAllocatorStatus));
+    as_reader_ = dds::Reader<ev4wd_AllocatorStatus>(participant, as_topic_);
+  }
+  if (groups_.has(Group::kPlantStep)) {
+    ps_topic_ = dds::Topic<ev4wd_PlantStep>(participant, spec(TopicKind::kPlantStep));
+    ps_reader_ = dds::Reader<ev4wd_PlantStep>(participant, ps_topic_);
+  }
+}
+
+void Spy::poll(int64_t now_ns) noexcept {
+  drain(status_reader_, take_errors_, [&](const ev4wd_ServiceStatus& s, const dds_sample_info_t& info) {
+    // Keyed by (role, index); the map's strings allocate, but only for a new instance (a handful per run).
+    try {
+      ServiceSeen& seen = services_[role_name(s.role) + "/" + std::to_string(s.index)];
+      seen.last = s;
+      seen.publication = info.publication_handle;
+      ++seen.updates;
+      ++status_counts_.samples;
+      ++status_total_.samples;
+    } catch (const std::exception&) {
+      ++take_errors_;
+    }
+  });
+  drain(run_reader_, take_errors_, [&](const ev4wd_RunControl& r, const dds_sample_info_t&) {
+    if (!std::isfinite(r.dt_s)) {
+      ++run_counts_.invalid;
+      ++run_total_.invalid;
+      return;
+    }
+    ++run_counts_.samples;
+    ++run_total_.samples;
+    run_last_ = r;
+    if (run_seen_.size() < 64) {
+      run_seen_.push_back(r);
+    }
+  });
+  drain(ws_reader_, take_errors_, [&](const ev4wd_WheelState& s, const dds_sample_info_t&) {
+    if (s.wheel >= kWheels) {
+      ++ws_invalid_unknown_;
+      return;
+    }
+    if (!svc::valid(s)) {
+      ws_streams_[s.wheel].invalid(now_ns);
+      return;
+    }
+    ws_streams_[s.wheel].valid(s.step, now_ns);
+    ws_last_[s.wheel] = s;
+  });
+  for (std::size_t w = 0; w < kWheels; ++w) {
+    drain(cmd_readers_[w], take_errors_, [&](const ev4wd_WheelCommand& c, const dds_sample_info_t&) {
+      if (!svc::valid(c) || c.wheel != w) {
+        cmd_streams_[w].invalid(now_ns);
+        return;
+      }
+      cmd_streams_[w].valid(c.step, now_ns);
+      cmd_last_[w] = c;
+    });
+  }
+  drain(vs_reader_, take_errors_, [&](const ev4wd_VehicleState& s, const dds_sample_info_t&) {
+    if (!svc::valid(s)) {
+      vs_stream_.invalid(now_ns);
+      return;
+    }
+    vs_stream_.valid(s.step, now_ns);
+    vs_last_ = s;
+  });
+  drain(md_reader_, take_errors_, [&](const ev4wd_MotionDemand& s, const dds_sample_info_t&) {
+    if (!svc::valid(s)) {
+      md_stream_.invalid(now_ns);
+      return;
+    }
+    md_stream_.valid(s.step, now_ns);
+    md_last_ = s;
+  });
+  drain(as_reader_, take_errors_, [&](const ev4wd_AllocatorStatus& s, const dds_sample_info_t&) {
+    if (!svc::valid(s)) {
+      as_stream_.invalid(now_ns);
+      return;
+    }
+    as_stream_.valid(s.step, now_ns);
+    as_last_ = s;
+    as_status_seen_ |= s.status;
+    as_solve_max_us_ = std::max(as_solve_max_us_, s.solve_time_us);
+  });
+  drain(ps_reader_, take_errors_, [&](const ev4wd_PlantStep& s, const dds_sample_info_t&) {
+    if (!svc::valid(s)) {
+      ps_stream_.invalid(now_ns);
+      return;
+    }
+    ps_stream_.valid(s.step, now_ns);
+  });
+}
+
+nlohmann::json Spy::services_json() {
+  std::array<dds::WriterInfo, dds::WriterMonitor::kMaxWriters> writers{};
+  const std::size_t n = status_monitor_ ? status_monitor_->snapshot(writers) : 0;
+  nlohmann::json out = nlohmann::json::object();
+  for (auto& [key, seen] : services_) {
+    const ev4wd_ServiceStatus& s = seen.last;
+    nlohmann::json j = {{"role", role_name(s.role)},    {"index", s.index},
+                        {"state", state_name(s.state)}, {"last_step_done", s.last_step_done},
+                        {"fault_code", s.fault_code},   {"run_id", s.run_id},
+                        {"updates", seen.updates}};
+    if (s.role == ev4wd_ROLE_WHEEL && s.index < kWheels) {
+      j["wheel"] = std::string(kWheelNames[s.index]);
+    }
+    // The writer of the last sample: its identity (USER_DATA, the process's name) and whether it is alive
+    // (its ServiceStatus writer's 100 ms liveliness lease).
+    bool alive = false;
+    std::string writer = "unknown";
+    std::string process;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (writers[i].publication_handle == seen.publication) {
+        alive = writers[i].alive;
+        writer = liveliness_name(writers[i]);
+        process = std::string(writers[i].identity_view());
+      }
+    }
+    j["writer_alive"] = alive;
+    j["writer"] = writer;
+    j["process"] = process;
+    out[key] = j;
+    seen.updates = 0;
+  }
+  return out;
+}
+
+nlohmann::json Spy::wheels_json(int64_t now_ns) {
+  nlohmann::json out = nlohmann::json::object();
+  std::array<dds::WriterInfo, dds::WriterMonitor::kMaxWriters> writers{};
+  const std::size_t n = ws_monitor_ ? ws_monitor_->snapshot(writers) : 0;
+  const WheelLiveness live = wheel_liveness(std::span<const dds::WriterInfo>(writers.data(), n));
+  ever_alive_ |= live.alive;
+  for (std::size_t w = 0; w < kWheels; ++w) {
+    const std::uint32_t bit = 1U << w;
+    nlohmann::json j;
+    if (groups_.has(Group::kWheelState)) {
+      j["alive"] = (live.alive & bit) != 0;
+      // Not alive although it was: "lost" while its writer is still matched (killed, or hung), "gone" once it
+      // left (deleted its writer, or the participant lease expired); "none": never seen.
+      j["lost"] = (live.alive & bit) == 0 && (ever_alive_ & bit) != 0;
+      j["liveliness"] = (live.alive & bit) != 0                               ? "alive"
+                        : (live.lost & bit) != 0                              ? "lost"
+                        : (live.known & bit) != 0 || (ever_alive_ & bit) != 0 ? "gone"
+                                                                              : "none";
+      StepStream& st = ws_streams_[w];
+      const StreamCounts c = st.take_interval();
+      j["samples"] = c.samples;
+      j["gaps"] = c.gaps;
+      j["steps_lost"] = c.lost;
+      j["invalid"] = c.invalid;
+      if (const auto& s = ws_last_[w]) {
+        j["step"] = s->step;
+        j["age_ms"] = age_ms(now_ns, st.last_rx_ns());
+        j["torque_nm"] = s->torque_nm;
+        j["omega_m_rad_s"] = s->omega_m_rad_s;
+        j["i_d_a"] = s->i_d_a;
+        j["i_q_a"] = s->i_q_a;
+        j["i_dt_a"] = s->i_dt_a;
+        j["i_qt_a"] = s->i_qt_a;
+        j["p_in_w"] = s->p_in_w;
+        j["torque_max_nm"] = s->torque_max_nm;
+        j["torque_min_nm"] = s->torque_min_nm;
+        j["health"] = s->health;
+        j["health_names"] = wheel_health_names(s->health);
+        j["rejected_commands"] = s->rejected_commands;
+        j["rejected_samples"] = s->rejected_samples;
+        j["loop_latency_us"] = s->loop_latency_us;
+        j["deadline_misses"] = s->deadline_misses;
+      }
+    }
+    if (groups_.has(Group::kWheelCommand)) {
+      nlohmann::json c;
+      const StreamCounts cc = cmd_streams_[w].take_interval();
+      c["samples"] = cc.samples;
+      c["gaps"] = cc.gaps;
+      c["steps_lost"] = cc.lost;
+      c["invalid"] = cc.invalid;
+      c["writers"] = cmd_readers_[w].matched_writers();
+      if (const auto& s = cmd_last_[w]) {
+        c["step"] = s->step;
+        c["age_ms"] = age_ms(now_ns, cmd_streams_[w].last_rx_ns());
+        c["mode"] = mode_name(s->mode);
+        c["torque_nm"] = s->torque_nm;
+        c["u_d_v"] = s->u_d_v;
+        c["u_q_v"] = s->u_q_v;
+      }
+      j["command"] = c;
+    }
+    out[std::string(kWheelNames[w])] = j;
+  }
+  return out;
+}
+
+nlohmann::json Spy::topic_json(const StreamCounts& interval, const StreamCounts& total, dds_return_t writers,
+                               double interval_s) {
+  return {{"writers", writers},
+          {"samples", interval.samples},
+          {"rate_hz", interval_s > 0.0 ? static_cast<double>(interval.samples) / interval_s : 0.0},
+          {"gaps", interval.gaps},
+          {"steps_lost", interval.lost},
+          {"backwards", interval.backwards},
+          {"invalid", interval.invalid},
+          {"total_samples", total.samples},
+          {"total_steps_lost", total.lost},
+          {"total_invalid", total.invalid}};
+}
+
+nlohmann::json Spy::report(int64_t now_ns, double t_s, double interval_s, bool final) {
+  ++report_;
+  nlohmann::json j;
+  j["spy"] = {{"report", report_},         {"t_s", t_s},
+              {"interval_s", interval_s},  {"final", final},
+              {"topics", groups_.names()}, {"take_errors", take_errors_}};
+  nlohmann::json topics = nlohmann::json::object();
+
+  // Topic totals first (the per-stream interval counters are consumed by the blocks below).
+  auto sum = [](const std::array<StepStream, kWheels>& streams, bool total) {
+    StreamCounts c{};
+    for (const auto& s : streams) {
+      c += total ? s.total() : s.interval();
+    }
+    return c;
+  };
+  if (groups_.has(Group::kStatus)) {
+    topics["ServiceStatus"] = topic_json(status_counts_, status_total_, status_reader_.matched_writers(), interval_s);
+    j["services"] = services_json();
+    status_counts_ = StreamCounts{};
+  }
+  if (groups_.has(Group::kRun)) {
+    topics["RunControl"] = topic_json(run_counts_, run_total_, run_reader_.matched_writers(), interval_s);
+    auto run_json = [](const ev4wd_RunControl& r) {
+      return nlohmann::json{{"command", command_name(r.command)}, {"clock", clock_name(r.clock)}, {"run_id", r.run_id},
+                            {"first_step", r.first_step},         {"last_step", r.last_step},     {"dt_s", r.dt_s}};
+    };
+    nlohmann::json seen = nlohmann::json::array();
+    for (const auto& r : run_seen_) {
+      seen.push_back(run_json(r));
+    }
+    j["run_control"] = {{"seen", seen}, {"last", run_last_ ? run_json(*run_last_) : nlohmann::json()}};
+    run_seen_.clear();
+    run_counts_ = StreamCounts{};
+  }
+  if (groups_.has(Group::kWheelState)) {
+    StreamCounts i = sum(ws_streams_, false);
+    StreamCounts t = sum(ws_streams_, true);
+    i.invalid += ws_invalid_unknown_;
+    t.invalid += ws_invalid_unknown_;
+    ws_invalid_unknown_ = 0;
+    topics["WheelState"] = topic_json(i, t, ws_reader_.matched_writers(), interval_s);
+  }
+  if (groups_.has(Group::kWheelCommand)) {
+    dds_return_t writers = 0;
+    for (const auto& r : cmd_readers_) {
+      writers += std::max<dds_return_t>(0, r.matched_writers());
+    }
+    topics["WheelCommand"] = topic_json(sum(cmd_streams_, false), sum(cmd_streams_, true), writers, interval_s);
+  }
+  if (groups_.has(Group::kWheelState) || groups_.has(Group::kWheelCommand)) {
+    j["wheels"] = wheels_json(now_ns);
+    if (groups_.has(Group::kWheelState)) {
+      std::uint32_t mask = 0;
+      for (std::size_t w = 0; w < kWheels; ++w) {
+        mask |= j["wheels"][std::string(kWheelNames[w])]["alive"].get<bool>() ? 1U << w : 0U;
+      }
+      j["wheels_alive_mask"] = mask;
+      j["wheels_alive"] = wheel_mask_names(mask);
+    }
+  }
+  if (groups_.has(Group::kAllocator)) {
+    topics["AllocatorStatus"] =
+        topic_json(as_stream_.interval(), as_stream_.total(), as_reader_.matched_writers(), interval_s);
+    const bool fresh = as_stream_.take_interval().samples > 0;  // the interval's OR and maximum mean something
+    if (as_last_) {
+      const ev4wd_AllocatorStatus& s = *as_last_;
+      j["allocator"] = {
+          {"step", s.step},
+          {"age_ms", age_ms(now_ns, as_stream_.last_rx_ns())},
+          {"status", s.status},
+          {"status_names", alloc_status_names(s.status)},
+          {"status_seen", fresh ? nlohmann::json(as_status_seen_) : nlohmann::json()},
+          {"status_seen_names", fresh ? nlohmann::json(alloc_status_names(as_status_seen_)) : nlohmann::json()},
+          {"wheels_alive_mask", s.wheels_alive_mask},
+          {"wheels_alive", wheel_mask_names(s.wheels_alive_mask)},
+          {"solve_time_us", s.solve_time_us},
+          {"solve_time_us_max", fresh ? nlohmann::json(as_solve_max_us_) : nlohmann::json()},
+          {"solved", s.solved},
+          {"iterations", s.iterations},
+          {"fx_unallocated_n", s.fx_unallocated_n},
+          {"mz_unallocated_nm", s.mz_unallocated_nm},
+          {"rejected_inputs", s.rejected_inputs},
+          {"deadline_misses", s.deadline_misses},
+          {"loop_latency_us", s.loop_latency_us},
+          {"torque_planned_nm", std::vector<double>(std::begin(s.torque_planned_nm), std::end(s.torque_planned_nm))}};
+    } else {
+      j["allocator"] = nullptr;
+    }
+    as_status_seen_ = 0;
+    as_solve_max_us_ = 0.0;
+  }
+  if (groups_.has(Group::kVehicle)) {
+    topics["VehicleState"] =
+        topic_json(vs_stream_.interval(), vs_stream_.total(), vs_reader_.matched_writers(), interval_s);
+    vs_stream_.take_interval();
+    if (vs_last_) {
+      const ev4wd_VehicleState& s = *vs_last_;
+      j["vehicle"] = {{"step", s.step},       {"age_ms", age_ms(now_ns, vs_stream_.last_rx_ns())},
+                      {"t_s", s.t_s},         {"vx_m_s", s.vx_m_s},
+                      {"vy_m_s", s.vy_m_s},   {"yaw_rate_rad_s", s.yaw_rate_rad_s},
+                      {"x_m", s.x_m},         {"y_m", s.y_m},
+                      {"yaw_rad", s.yaw_rad}, {"ax_m_s2", s.ax_m_s2},
+                      {"ay_m_s2", s.ay_m_s2}, {"steer_rad", s.steer_rad}};
+    } else {
+      j["vehicle"] = nullptr;
+    }
+  }
+  if (groups_.has(Group::kDemand)) {
+    topics["MotionDemand"] =
+        topic_json(md_stream_.interval(), md_stream_.total(), md_reader_.matched_writers(), interval_s);
+    md_stream_.take_interval();
+    if (md_last_) {
+      const ev4wd_MotionDemand& s = *md_last_;
+      j["demand"] = {{"step", s.step},
+                     {"age_ms", age_ms(now_ns, md_stream_.last_rx_ns())},
+                     {"fx_total_n", s.fx_total_n},
+                     {"mz_nm", s.mz_nm},
+                     {"vx_ref_m_s", s.vx_ref_m_s},
+                     {"yaw_rate_ref_rad_s", s.yaw_rate_ref_rad_s},
+                     {"steer_rad", s.steer_rad},
+                     {"finished", s.finished}};
+    } else {
+      j["demand"] = nullptr;
+    }
+  }
+  if (groups_.has(Group::kPlantStep)) {
+    topics["PlantStep"] =
+        topic_json(ps_stream_.interval(), ps_stream_.total(), ps_reader_.matched_writers(), interval_s);
+    ps_stream_.take_interval();
+  }
+  j["topics"] = topics;
+  return j;
+}
+
+namespace {
+
+double num(const nlohmann::json& j, const char* key) {
+  if (!j.is_object() || !j.contains(key) || !j[key].is_number()) {
+    return std::numeric_limits<double>::quiet_NaN();
+  }
+  return j[key].get<double>();
+}
+
+std::string str(const nlohmann::json& j, const char* key, const char* fallback = "-") {
+  if (!j.is_object() || !j.contains(key)) {
+    return fallback;
+  }
+  const auto& v = j[key];
+  if (v.is_string()) {
+    return v.get<std::string>();
+  }
+  if (v.is_boolean()) {
+    return v.get<bool>() ? "yes" : "no";
+  }
+  if (v.is_number_unsigned()) {
+    return std::to_string(v.get<std::uint64_t>());
+  }
+  if (v.is_number_integer()) {
+    return std::to_string(v.get<std::int64_t>());
+  }
+  if (v.is_number()) {
+    return fmt::format("{:.4g}", v.get<double>());
+  }
+  return fallback;
+}
+
+/// A number with `digits` decimals, "-" when absent (or null: NaN in JSON).
+std::string fixed(const nlohmann::json& j, const char* key, int digits) {
+  const double v = num(j, key);
+  return std::isfinite(v) ? fmt::format("{:.{}f}", v, digits) : "-";
+}
+
+std::string names(const nlohmann::json& j, const char* key, const char* none) {
+  if (!j.is_object() || !j.contains(key) || !j[key].is_array()) {
+    return "-";
+  }
+  return join_names(j[key].get<std::vector<std::string>>(), none);
+}
+
+}  // namespace
+
+std::string render_text(const nlohmann::json& r) {
+  std::string o;
+  const auto& spy = r["spy"];
+  o += fmt::format("== ev4wd-spy  report {}  t {:.2f} s  interval {:.2f} s{} ==\n", str(spy, "report"), num(spy, "t_s"),
+                   num(spy, "interval_s"), spy.value("final", false) ? "  (final)" : "");
+  if (r.contains("run_control")) {
+    const auto& rc = r["run_control"];
+    const auto& last = rc["last"];
+    if (last.is_object()) {
+      o += fmt::format("run       {} {}  run {}  steps {}..{}  dt {} s", str(last, "command"), str(last, "clock"),
+                       str(last, "run_id"), str(last, "first_step"), str(last, "last_step"), str(last, "dt_s"));
+    } else {
+      o += "run       (no RunControl seen)";
+    }
+    std::string seen;
+    for (const auto& c : rc["seen"]) {
+      seen += (seen.empty() ? "" : ", ") + str(c, "command");
+    }
+    o += seen.empty() ? "\n" : "  seen: " + seen + "\n";
+  }
+  if (r.contains("services")) {
+    o += fmt::format("{:<12} {:<16} {:<9} {:>10} {:>6} {:>7}\n", "service", "process", "state", "last_step", "fault",
+                     "writer");
+    for (const auto& [k, s] : r["services"].items()) {
+      o += fmt::format("{:<12} {:<16} {:<9} {:>10} {:>6} {:>7}\n", k, str(s, "process"), str(s, "state"),
+                       str(s, "last_step_done"), str(s, "fault_code"), str(s, "writer"));
+    }
+  }
+  if (r.contains("wheels")) {
+    o += fmt::format("{:<5} {:<6} {:>8} {:>9} {:>9} {:>8} {:>8} {:>8} {:>7} {:>9} {:>8} {:>6} {:>5}  {}\n", "wheel",
+                     "alive", "step", "torque_nm", "omega_r/s", "i_d_a", "i_q_a", "cmd_step", "mode", "cmd_nm",
+                     "lat_us", "misses", "lost", "health");
+    for (const auto& [w, s] : r["wheels"].items()) {
+      const nlohmann::json c = s.contains("command") ? s["command"] : nlohmann::json::object();
+      o += fmt::format("{:<5} {:<6} {:>8} {:>9} {:>9} {:>8} {:>8} {:>8} {:>7} {:>9} {:>8} {:>6} {:>5}  {}\n", w,
+                       str(s, "liveliness"), str(s, "step"), fixed(s, "torque_nm", 2), fixed(s, "omega_m_rad_s", 2),
+                       fixed(s, "i_d_a", 2), fixed(s, "i_q_a", 2), str(c, "step"), str(c, "mode"),
+                       fixed(c, "torque_nm", 2), fixed(s, "loop_latency_us", 1), str(s, "deadline_misses"),
+                       str(s, "steps_lost"), names(s, "health_names", "ok"));
+    }
+  }
+  if (r.contains("allocator")) {
+    const auto& a = r["allocator"];
+    if (a.is_object()) {
+      o += fmt::format(
+          "allocator step {}  status {} (interval: {})  wheels alive {}  solve {} us (interval max {})  iterations {}"
+          "  unallocated fx {} N  mz {} N m\n",
+          str(a, "step"), names(a, "status_names", "ok"), names(a, "status_seen_names", "ok"), str(a, "wheels_alive"),
+          fixed(a, "solve_time_us", 1), fixed(a, "solve_time_us_max", 1), str(a, "iterations"),
+          fixed(a, "fx_unallocated_n", 2), fixed(a, "mz_unallocated_nm", 2));
+    } else {
+      o += "allocator (no AllocatorStatus seen)\n";
+    }
+  }
+  if (r.contains("vehicle")) {
+    const auto& v = r["vehicle"];
+    if (v.is_object()) {
+      o += fmt::format(
+          "vehicle   step {}  t {:.3f} s  vx {:.3f} m/s  vy {:.3f} m/s  yaw rate {:.4f} rad/s  x {:.2f} m  y {:.2f} m"
+          "  yaw {:.4f} rad\n",
+          str(v, "step"), num(v, "t_s"), num(v, "vx_m_s"), num(v, "vy_m_s"), num(v, "yaw_rate_rad_s"), num(v, "x_m"),
+          num(v, "y_m"), num(v, "yaw_rad"));
+    } else {
+      o += "vehicle   (no VehicleState seen)\n";
+    }
+  }
+  if (r.contains("demand")) {
+    const auto& d = r["demand"];
+    if (d.is_object()) {
+      o += fmt::format(
+          "demand    step {}  fx {:.1f} N  mz {:.1f} N m  vx ref {:.3f} m/s  yaw rate ref {:.4f} rad/s  finished {}\n",
+          str(d, "step"), num(d, "fx_total_n"), num(d, "mz_nm"), num(d, "vx_ref_m_s"), num(d, "yaw_rate_ref_rad_s"),
+          str(d, "finished"));
+    } else {
+      o += "demand    (no MotionDemand seen)\n";
+    }
+  }
+  o += fmt::format("{:<16} {:>7} {:>8} {:>10} {:>6} {:>8} {:>8}\n", "topic", "writers", "samples", "rate_hz", "gaps",
+                   "lost", "invalid");
+  for (const auto& [k, t] : r["topics"].items()) {
+    o += fmt::format("{:<16} {:>7} {:>8} {:>10.1f} {:>6} {:>8} {:>8}\n", k, str(t, "writers"), str(t, "samples"),
+                     num(t, "rate_hz"), str(t, "gaps"), str(t, "steps_lost"), str(t, "invalid"));
+  }
+  return o;
+}
+
+}  // namespace ev4wd::spy
