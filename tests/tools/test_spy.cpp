@@ -281,12 +281,18 @@ TEST(SpyRun, LockstepRunIsReportedAndNotDisturbed) {
   ASSERT_GE(reports.size(), 2U) << lines;
   const nlohmann::json& last = reports.back();
   EXPECT_TRUE(last["spy"]["final"].get<bool>());
+  EXPECT_EQ(last["spy"]["subscriptions"], 1U) << "per-step readers from RUN_START";
+  EXPECT_FALSE(last["spy"]["subscribed"].get<bool>()) << "... to RUN_STOP";
+  EXPECT_EQ(last["spy"]["subscribe_errors"], 0U);
   bool four_alive = false;
   bool allocator_seen = false;
   bool start_seen = false;
   std::uint64_t previous_step = 0;
   std::set<std::uint64_t> steps;
   for (const auto& r : reports) {
+    if (r["run_control"]["last"].is_null()) {
+      EXPECT_FALSE(r["spy"]["subscribed"].get<bool>()) << "no per-step reader before RUN_START (start barriers)";
+    }
     four_alive = four_alive || (r["wheels_alive_mask"] == 15U && r["wheels"]["fl"]["alive"].get<bool>() &&
                                 r["wheels"]["fr"]["alive"].get<bool>() && r["wheels"]["rl"]["alive"].get<bool>() &&
                                 r["wheels"]["rr"]["alive"].get<bool>());

@@ -36,6 +36,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> topics;
   std::string output = "-";
   std::string log_level = "warn";
+  std::string subscribe = "run";
   app.add_option("--domain", domain, "DDS domain id of the system")->check(CLI::Range(0, 230))->capture_default_str();
   app.add_option("--dds-config", dds_config,
                  "Cyclone XML, as the services use (default: $CYCLONEDDS_URI, else deploy/cyclonedds/single-host.xml)")
@@ -51,6 +52,11 @@ int main(int argc, char** argv) {
                  "subscribe only to these (comma-separated): all, status, run, wheel-state, wheel-command, vehicle, "
                  "demand, allocator, plant-step (default: all but plant-step)")
       ->delimiter(',');
+  app.add_option("--subscribe", subscribe,
+                 "run: read the per-step topics only while a run is started (RUN_START .. RUN_STOP), so the spy is "
+                 "never counted in the services' start barriers; always: from the start (a system without RunControl)")
+      ->check(CLI::IsMember({"run", "always"}))
+      ->capture_default_str();
   app.add_option("--output", output, "write the reports to this file instead of stdout ('-')")->capture_default_str();
   app.add_option("--log-level", log_level, "diagnostics on stderr: trace, debug, info, warn, error")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}))
@@ -91,7 +97,7 @@ int main(int argc, char** argv) {
   std::uint64_t report_errors = 0;
   try {
     dds::Participant participant(static_cast<dds_domainid_t>(domain));
-    spy::Spy spy(participant, groups);
+    spy::Spy spy(participant, groups, subscribe == "run" ? spy::Subscribe::kRun : spy::Subscribe::kAlways);
     spdlog::info("watching domain {} ({}), topics {}", domain, std::getenv("CYCLONEDDS_URI"),
                  spy::join_names(groups.names(), "none"));
     const auto t0 = std::chrono::steady_clock::now();

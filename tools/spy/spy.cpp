@@ -76,6 +76,12 @@ void drain(dds::Reader<T>& reader, std::uint64_t& errors, F&& on_sample) noexcep
   }
 }
 
+/// Writers matched by `reader`; 0 when it does not exist (not subscribed) or on an error.
+template <typename T>
+dds_return_t writers_of(const dds::Reader<T>& reader) noexcept {
+  return reader.valid() ? std::max<dds_return_t>(0, reader.matched_writers()) : 0;
+}
+
 double age_ms(int64_t now_ns, int64_t then_ns) {
   return static_cast<double>(now_ns - then_ns) * 1e-6;
 }
@@ -289,9 +295,13 @@ StreamCounts StepStream::take_interval() noexcept {
   return c;
 }
 
-Spy::Spy(const dds::Participant& participant, const Groups& groups) : groups_(groups) {
+Spy::Spy(const dds::Participant& participant, const Groups& groups, Subscribe subscribe)
+    : participant_(participant),
+      groups_(groups),
+      follow_runs_(subscribe == Subscribe::kRun && groups.has(Group::kRun)) {
   using dds::TopicKind;
   auto spec = [](TopicKind k) { return observer_spec(k); };
+  run_seen_.reserve(kRunSeenMax);  // poll() never allocates for it
   if (groups_.has(Group::kStatus)) {
     status_topic_ = dds::Topic<ev4wd_ServiceStatus>(participant, spec(TopicKind::kServiceStatus));
     status_reader_ = dds::Reader<ev4wd_ServiceStatus>(participant, status_topic_);
@@ -303,35 +313,70 @@ Spy::Spy(const dds::Participant& participant, const Groups& groups) : groups_(gr
   }
   if (groups_.has(Group::kWheelState)) {
     ws_topic_ = dds::Topic<ev4wd_WheelState>(participant, spec(TopicKind::kWheelState));
-    ws_reader_ = dds::Reader<ev4wd_WheelState>(participant, ws_topic_);
-    ws_monitor_.emplace(ws_reader_);
   }
   if (groups_.has(Group::kWheelCommand)) {
     for (std::size_t w = 0; w < kWheels; ++w) {
       cmd_topics_[w] = dds::Topic<ev4wd_WheelCommand>(participant, spec(TopicKind::kWheelCommand),
                                                       svc::wheel_command_topic_name(w).c_str());
-      cmd_readers_[w] = dds::Reader<ev4wd_WheelCommand>(participant, cmd_topics_[w]);
     }
   }
   if (groups_.has(Group::kVehicle)) {
     vs_topic_ = dds::Topic<ev4wd_VehicleState>(participant, spec(TopicKind::kVehicleState));
-    vs_reader_ = dds::Reader<ev4wd_VehicleState>(participant, vs_topic_);
   }
   if (groups_.has(Group::kDemand)) {
     md_topic_ = dds::Topic<ev4wd_MotionDemand>(participant, spec(TopicKind::kMotionDemand));
-    md_reader_ = dds::Reader<ev4wd_MotionDemand>(participant, md_topic_);
   }
   if (groups_.has(Group::kAllocator)) {
     as_topic_ = dds::Topic<ev4wd_AllocatorStatus>(participant, spec(TopicKind::kAllocatorStatus));
-    as_reader_ = dds::Reader<ev4wd_AllocatorStatus>(participant, as_topic_);
   }
   if (groups_.has(Group::kPlantStep)) {
     ps_topic_ = dds::Topic<ev4wd_PlantStep>(participant, spec(TopicKind::kPlantStep));
-    ps_reader_ = dds::Reader<ev4wd_PlantStep>(participant, ps_topic_);
+  }
+  if (!follow_runs_) {
+    subscribe_per_step();
   }
 }
 
+void Spy::subscribe_per_step() {
+  if (ws_topic_) {
+    ws_reader_ = dds::Reader<ev4wd_WheelState>(participant_, ws_topic_);
+    ws_monitor_.emplace(ws_reader_);
+  }
+  for (std::size_t w = 0; w < kWheels; ++w) {
+    if (cmd_topics_[w]) {
+      cmd_readers_[w] = dds::Reader<ev4wd_WheelCommand>(participant_, cmd_topics_[w]);
+    }
+  }
+  if (vs_topic_) {
+    vs_reader_ = dds::Reader<ev4wd_VehicleState>(participant_, vs_topic_);
+  }
+  if (md_topic_) {
+    md_reader_ = dds::Reader<ev4wd_MotionDemand>(participant_, md_topic_);
+  }
+  if (as_topic_) {
+    as_reader_ = dds::Reader<ev4wd_AllocatorStatus>(participant_, as_topic_);
+  }
+  if (ps_topic_) {
+    ps_reader_ = dds::Reader<ev4wd_PlantStep>(participant_, ps_topic_);
+  }
+  subscribed_ = true;
+}
+
+void Spy::unsubscribe_per_step() noexcept {
+  ws_monitor_.reset();  // before its reader
+  ws_reader_ = dds::Reader<ev4wd_WheelState>();
+  for (auto& r : cmd_readers_) {
+    r = dds::Reader<ev4wd_WheelCommand>();
+  }
+  vs_reader_ = dds::Reader<ev4wd_VehicleState>();
+  md_reader_ = dds::Reader<ev4wd_MotionDemand>();
+  as_reader_ = dds::Reader<ev4wd_AllocatorStatus>();
+  ps_reader_ = dds::Reader<ev4wd_PlantStep>();
+  subscribed_ = false;
+}
+
 void Spy::poll(int64_t now_ns) noexcept {
+  bool want_subscribed = subscribed_;
   drain(status_reader_, take_errors_, [&](const ev4wd_ServiceStatus& s, const dds_sample_info_t& info) {
     // Keyed by (role, index); the map's strings allocate, but only for a new instance (a handful per run).
     try {
@@ -354,7 +399,12 @@ void Spy::poll(int64_t now_ns) noexcept {
     ++run_counts_.samples;
     ++run_total_.samples;
     run_last_ = r;
-    if (run_seen_.size() < 64) {
+    if (r.command == ev4wd_RUN_START) {
+      want_subscribed = true;
+    } else if (r.command == ev4wd_RUN_STOP) {
+      want_subscribed = false;
+    }
+    if (run_seen_.size() < kRunSeenMax) {
       run_seen_.push_back(r);
     }
   });
@@ -413,6 +463,25 @@ void Spy::poll(int64_t now_ns) noexcept {
     }
     ps_stream_.valid(s.step, now_ns);
   });
+  if (!follow_runs_) {
+    return;
+  }
+  // Following runs: per-step readers from RUN_START to RUN_STOP (or until the launcher is gone without one), so
+  // that they never exist while the services count matched readers at their start barrier.
+  if (want_subscribed && subscribed_ && run_reader_.matched_writers() == 0) {
+    want_subscribed = false;
+  }
+  if (want_subscribed && !subscribed_) {
+    try {
+      subscribe_per_step();
+      ++subscriptions_;
+    } catch (const std::exception&) {
+      ++subscribe_errors_;
+      unsubscribe_per_step();
+    }
+  } else if (!want_subscribed && subscribed_) {
+    unsubscribe_per_step();
+  }
 }
 
 nlohmann::json Spy::services_json() {
@@ -500,7 +569,7 @@ nlohmann::json Spy::wheels_json(int64_t now_ns) {
       c["gaps"] = cc.gaps;
       c["steps_lost"] = cc.lost;
       c["invalid"] = cc.invalid;
-      c["writers"] = cmd_readers_[w].matched_writers();
+      c["writers"] = writers_of(cmd_readers_[w]);
       if (const auto& s = cmd_last_[w]) {
         c["step"] = s->step;
         c["age_ms"] = age_ms(now_ns, cmd_streams_[w].last_rx_ns());
@@ -533,9 +602,16 @@ nlohmann::json Spy::topic_json(const StreamCounts& interval, const StreamCounts&
 nlohmann::json Spy::report(int64_t now_ns, double t_s, double interval_s, bool final) {
   ++report_;
   nlohmann::json j;
-  j["spy"] = {{"report", report_},         {"t_s", t_s},
-              {"interval_s", interval_s},  {"final", final},
-              {"topics", groups_.names()}, {"take_errors", take_errors_}};
+  j["spy"] = {{"report", report_},
+              {"t_s", t_s},
+              {"interval_s", interval_s},
+              {"final", final},
+              {"topics", groups_.names()},
+              {"take_errors", take_errors_},
+              {"subscribe", follow_runs_ ? "run" : "always"},
+              {"subscribed", subscribed_},
+              {"subscriptions", subscriptions_},
+              {"subscribe_errors", subscribe_errors_}};
   nlohmann::json topics = nlohmann::json::object();
 
   // Topic totals first (the per-stream interval counters are consumed by the blocks below).
@@ -547,12 +623,12 @@ nlohmann::json Spy::report(int64_t now_ns, double t_s, double interval_s, bool f
     return c;
   };
   if (groups_.has(Group::kStatus)) {
-    topics["ServiceStatus"] = topic_json(status_counts_, status_total_, status_reader_.matched_writers(), interval_s);
+    topics["ServiceStatus"] = topic_json(status_counts_, status_total_, writers_of(status_reader_), interval_s);
     j["services"] = services_json();
     status_counts_ = StreamCounts{};
   }
   if (groups_.has(Group::kRun)) {
-    topics["RunControl"] = topic_json(run_counts_, run_total_, run_reader_.matched_writers(), interval_s);
+    topics["RunControl"] = topic_json(run_counts_, run_total_, writers_of(run_reader_), interval_s);
     auto run_json = [](const ev4wd_RunControl& r) {
       return nlohmann::json{{"command", command_name(r.command)}, {"clock", clock_name(r.clock)}, {"run_id", r.run_id},
                             {"first_step", r.first_step},         {"last_step", r.last_step},     {"dt_s", r.dt_s}};
@@ -571,12 +647,12 @@ nlohmann::json Spy::report(int64_t now_ns, double t_s, double interval_s, bool f
     i.invalid += ws_invalid_unknown_;
     t.invalid += ws_invalid_unknown_;
     ws_invalid_unknown_ = 0;
-    topics["WheelState"] = topic_json(i, t, ws_reader_.matched_writers(), interval_s);
+    topics["WheelState"] = topic_json(i, t, writers_of(ws_reader_), interval_s);
   }
   if (groups_.has(Group::kWheelCommand)) {
     dds_return_t writers = 0;
     for (const auto& r : cmd_readers_) {
-      writers += std::max<dds_return_t>(0, r.matched_writers());
+      writers += writers_of(r);
     }
     topics["WheelCommand"] = topic_json(sum(cmd_streams_, false), sum(cmd_streams_, true), writers, interval_s);
   }
@@ -593,7 +669,7 @@ nlohmann::json Spy::report(int64_t now_ns, double t_s, double interval_s, bool f
   }
   if (groups_.has(Group::kAllocator)) {
     topics["AllocatorStatus"] =
-        topic_json(as_stream_.interval(), as_stream_.total(), as_reader_.matched_writers(), interval_s);
+        topic_json(as_stream_.interval(), as_stream_.total(), writers_of(as_reader_), interval_s);
     const bool fresh = as_stream_.take_interval().samples > 0;  // the interval's OR and maximum mean something
     if (as_last_) {
       const ev4wd_AllocatorStatus& s = *as_last_;
@@ -623,8 +699,7 @@ nlohmann::json Spy::report(int64_t now_ns, double t_s, double interval_s, bool f
     as_solve_max_us_ = 0.0;
   }
   if (groups_.has(Group::kVehicle)) {
-    topics["VehicleState"] =
-        topic_json(vs_stream_.interval(), vs_stream_.total(), vs_reader_.matched_writers(), interval_s);
+    topics["VehicleState"] = topic_json(vs_stream_.interval(), vs_stream_.total(), writers_of(vs_reader_), interval_s);
     vs_stream_.take_interval();
     if (vs_last_) {
       const ev4wd_VehicleState& s = *vs_last_;
@@ -639,8 +714,7 @@ nlohmann::json Spy::report(int64_t now_ns, double t_s, double interval_s, bool f
     }
   }
   if (groups_.has(Group::kDemand)) {
-    topics["MotionDemand"] =
-        topic_json(md_stream_.interval(), md_stream_.total(), md_reader_.matched_writers(), interval_s);
+    topics["MotionDemand"] = topic_json(md_stream_.interval(), md_stream_.total(), writers_of(md_reader_), interval_s);
     md_stream_.take_interval();
     if (md_last_) {
       const ev4wd_MotionDemand& s = *md_last_;
@@ -657,8 +731,7 @@ nlohmann::json Spy::report(int64_t now_ns, double t_s, double interval_s, bool f
     }
   }
   if (groups_.has(Group::kPlantStep)) {
-    topics["PlantStep"] =
-        topic_json(ps_stream_.interval(), ps_stream_.total(), ps_reader_.matched_writers(), interval_s);
+    topics["PlantStep"] = topic_json(ps_stream_.interval(), ps_stream_.total(), writers_of(ps_reader_), interval_s);
     ps_stream_.take_interval();
   }
   j["topics"] = topics;

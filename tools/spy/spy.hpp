@@ -106,10 +106,19 @@ class StepStream {
   StreamCounts total_{};
 };
 
+/// When the spy has readers on the per-step topics (`--subscribe`):
+/// - kRun (default): only while a run is started, from RUN_START to RUN_STOP (or until the launcher is gone). The
+///   services' start barriers count matched readers ("at least N"): a spy reader present during discovery could
+///   stand in for a peer not yet matched, and a service could go READY before, e.g., the recorder is matched.
+///   The spy joins after the barrier and leaves before the next one. ServiceStatus and RunControl are always read.
+/// - kAlways: from the start (a system run without RunControl, or when the first steps matter more).
+enum class Subscribe { kRun, kAlways };
+
 class Spy {
  public:
-  /// Creates the readers of `groups` on `participant` (throws dds::DdsError on a setup failure).
-  Spy(const dds::Participant& participant, const Groups& groups);
+  /// Creates the readers of `groups` on `participant` (throws dds::DdsError on a setup failure). `participant`
+  /// must outlive the spy. Without the run group, kRun cannot follow runs: it subscribes at once.
+  Spy(const dds::Participant& participant, const Groups& groups, Subscribe subscribe = Subscribe::kRun);
 
   /// Takes every sample waiting in every reader. Never throws; a bad sample is counted and dropped.
   void poll(int64_t now_ns) noexcept;
@@ -125,12 +134,19 @@ class Spy {
     std::uint64_t updates = 0;  // this interval
   };
 
+  void subscribe_per_step();
+  void unsubscribe_per_step() noexcept;
   nlohmann::json services_json();
   nlohmann::json wheels_json(int64_t now_ns);
   static nlohmann::json topic_json(const StreamCounts& interval, const StreamCounts& total, dds_return_t writers,
                                    double interval_s);
 
+  const dds::Participant& participant_;
   Groups groups_;
+  bool follow_runs_;
+  bool subscribed_ = false;
+  std::uint64_t subscriptions_ = 0;
+  std::uint64_t subscribe_errors_ = 0;
   dds::Topic<ev4wd_ServiceStatus> status_topic_;
   dds::Topic<ev4wd_RunControl> run_topic_;
   dds::Topic<ev4wd_WheelState> ws_topic_;
@@ -155,7 +171,8 @@ class Spy {
   // Last valid samples and their streams.
   std::map<std::string, ServiceSeen> services_;
   StreamCounts status_counts_{}, status_total_{};
-  std::vector<ev4wd_RunControl> run_seen_;  // this interval
+  static constexpr std::size_t kRunSeenMax = 64;
+  std::vector<ev4wd_RunControl> run_seen_;  // this interval (at most kRunSeenMax)
   std::optional<ev4wd_RunControl> run_last_;
   StreamCounts run_counts_{}, run_total_{};
   std::array<std::optional<ev4wd_WheelState>, kWheels> ws_last_{};
