@@ -128,6 +128,23 @@ std::string wheel_identity(std::size_t wheel) {
   return std::string("wheel=") + std::string(kWheelNames[wheel]);
 }
 
+std::uint32_t wheels_in_identity(std::string_view identity) {
+  if (identity.substr(0, 6) != "wheel=") {
+    return 0;
+  }
+  std::uint32_t mask = 0;
+  std::string_view rest = identity.substr(6);
+  while (!rest.empty()) {
+    const std::size_t comma = rest.find(',');
+    const std::string_view name = rest.substr(0, comma);
+    for (std::size_t w = 0; w < kWheels; ++w) {
+      mask |= name == kWheelNames[w] ? (1U << w) : 0U;
+    }
+    rest = comma == std::string_view::npos ? std::string_view{} : rest.substr(comma + 1);
+  }
+  return mask;
+}
+
 std::uint32_t WheelLiveliness::mask() const {
   const std::uint64_t g = monitor_.generation();
   if (g == generation_) {
@@ -136,18 +153,8 @@ std::uint32_t WheelLiveliness::mask() const {
   const std::size_t n = monitor_.snapshot(snapshot_);
   std::uint32_t mask = 0;
   for (std::size_t i = 0; i < n; ++i) {
-    const std::string_view id = snapshot_[i].identity_view();
-    if (!snapshot_[i].alive || id.substr(0, 6) != "wheel=") {
-      continue;
-    }
-    std::string_view rest = id.substr(6);
-    while (!rest.empty()) {
-      const std::size_t comma = rest.find(',');
-      const std::string_view name = rest.substr(0, comma);
-      for (std::size_t w = 0; w < kWheels; ++w) {
-        mask |= name == kWheelNames[w] ? (1U << w) : 0U;
-      }
-      rest = comma == std::string_view::npos ? std::string_view{} : rest.substr(comma + 1);
+    if (snapshot_[i].alive) {
+      mask |= wheels_in_identity(snapshot_[i].identity_view());
     }
   }
   mask_ = mask;

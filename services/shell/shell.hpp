@@ -102,6 +102,9 @@ inline constexpr int32_t kRecordedWriterDepth = 2000;
 /// Per-wheel command topics ("send each wheel only its own command", docs/dds.md).
 std::string wheel_command_topic_name(std::size_t wheel);
 std::string wheel_identity(std::size_t wheel);
+/// The wheels a writer identity names (bit w: wheel w): "wheel=fl" -> 0b0001, "wheel=fl,fr,rl,rr" -> 0b1111; 0 for
+/// any other identity. No allocation.
+std::uint32_t wheels_in_identity(std::string_view identity);
 
 /// Which wheels have an alive WheelState writer, from a WriterMonitor on a WheelState reader (bit w: wheel w). A
 /// writer's identity is "wheel=fl" or, for a process hosting several wheels with one writer, "wheel=fl,fr,rl,rr".

@@ -95,6 +95,30 @@ class ProcessGroup {
   bool reaped_ = false;
 };
 
+/// `ev4wd-launch` on this test's private domain with one of deploy/cyclonedds/*.xml (`config`, a file name):
+/// mode, scenario, strategy, duration (s) and output folder given; tests append what else they need.
+inline std::vector<std::string> launcher_args(const std::string& mode, const std::string& scenario,
+                                              const std::string& strategy, const std::string& duration,
+                                              const std::string& out, const std::string& config) {
+  return {bin("ev4wd-launch"),
+          "--bin-dir",
+          EV4WD_BIN_DIR,
+          "--mode",
+          mode,
+          "--scenario",
+          scenario,
+          "--strategy",
+          strategy,
+          "--duration",
+          duration,
+          "--out",
+          out,
+          "--domain",
+          std::to_string(private_domain()),
+          "--dds-config",
+          std::string(EV4WD_CYCLONEDDS_DIR) + "/" + config};
+}
+
 inline nlohmann::json read_json(const std::string& path) {
   std::ifstream f(path);
   nlohmann::json j;

@@ -65,26 +65,9 @@ void run_and_compare(const std::string& strategy, double duration_s, bool hosted
                      dir + "/sim.log");
     ASSERT_EQ(sim.wait(std::chrono::seconds(120)), 0);
   }
-  std::vector<std::string> args{bin("ev4wd-launch"),
-                                "--bin-dir",
-                                EV4WD_BIN_DIR,
-                                "--mode",
-                                "lockstep",
-                                "--scenario",
-                                scenario,
-                                "--strategy",
-                                strategy,
-                                "--duration",
-                                d,
-                                "--out",
-                                dir + "/up",
-                                "--domain",
-                                std::to_string(private_domain()),
-                                "--no-trace",
-                                "--timeout",
-                                "150",
-                                "--dds-config",
-                                std::string(EV4WD_CYCLONEDDS_DIR) + "/single-host-batch.xml"};
+  std::vector<std::string> args =
+      launcher_args("lockstep", scenario, strategy, d, dir + "/up", "single-host-batch.xml");
+  args.insert(args.end(), {"--no-trace", "--timeout", "150"});
   if (hosted) {
     args.emplace_back("--hosted-wheels");
   }

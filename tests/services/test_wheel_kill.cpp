@@ -44,25 +44,10 @@ std::map<std::string, std::vector<double>> read_trace(const std::string& path) {
 }
 
 std::vector<std::string> launch_args(const std::string& mode, const std::string& strategy, const std::string& out) {
-  return {bin("ev4wd-launch"),
-          "--bin-dir",
-          EV4WD_BIN_DIR,
-          "--mode",
-          mode,
-          "--scenario",
-          "accel-lanechange-decel",
-          "--strategy",
-          strategy,
-          "--duration",
-          "4",
-          "--out",
-          out,
-          "--domain",
-          std::to_string(private_domain()),
-          "--trace-every",
-          "1",
-          "--dds-config",
-          std::string(EV4WD_CYCLONEDDS_DIR) + (mode == "realtime" ? "/single-host.xml" : "/single-host-batch.xml")};
+  std::vector<std::string> a = launcher_args(mode, "accel-lanechange-decel", strategy, "4", out,
+                                             mode == "realtime" ? "single-host.xml" : "single-host-batch.xml");
+  a.insert(a.end(), {"--trace-every", "1"});
+  return a;
 }
 
 // The acceleration of accel-lanechange-decel starts at 2 s: the wheel dies at 1.5 s, in the cruise before it, and

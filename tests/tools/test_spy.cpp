@@ -228,26 +228,9 @@ void wait_for_first_report(const std::string& path) {
 
 std::vector<std::string> launch_args(const std::string& mode, const std::string& out, const std::string& config,
                                      const std::string& duration) {
-  return {bin("ev4wd-launch"),
-          "--bin-dir",
-          EV4WD_BIN_DIR,
-          "--mode",
-          mode,
-          "--scenario",
-          "accel-lanechange-decel",
-          "--strategy",
-          "static-qp",
-          "--duration",
-          duration,
-          "--out",
-          out,
-          "--domain",
-          std::to_string(private_domain()),
-          "--no-trace",
-          "--timeout",
-          "150",
-          "--dds-config",
-          std::string(EV4WD_CYCLONEDDS_DIR) + "/" + config};
+  std::vector<std::string> a = launcher_args(mode, "accel-lanechange-decel", "static-qp", duration, out, config);
+  a.insert(a.end(), {"--no-trace", "--timeout", "150"});
+  return a;
 }
 
 const std::vector<std::string> kServices{"plant/0", "motion/0", "allocator/0", "wheel/0",

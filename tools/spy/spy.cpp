@@ -218,23 +218,10 @@ std::string liveliness_name(const dds::WriterInfo& writer) {
 WheelLiveness wheel_liveness(std::span<const dds::WriterInfo> writers) {
   WheelLiveness out;
   for (const dds::WriterInfo& info : writers) {
-    const std::string_view id = info.identity_view();
-    if (id.substr(0, 6) != "wheel=") {
-      continue;
-    }
-    std::string_view rest = id.substr(6);
-    while (!rest.empty()) {
-      const std::size_t comma = rest.find(',');
-      const std::string_view name = rest.substr(0, comma);
-      for (std::size_t w = 0; w < kWheels; ++w) {
-        if (name == kWheelNames[w]) {
-          out.known |= 1U << w;
-          out.alive |= info.alive ? 1U << w : 0U;
-          out.lost |= !info.alive && info.matched ? 1U << w : 0U;
-        }
-      }
-      rest = comma == std::string_view::npos ? std::string_view{} : rest.substr(comma + 1);
-    }
+    const std::uint32_t named = svc::wheels_in_identity(info.identity_view());
+    out.known |= named;
+    out.alive |= info.alive ? named : 0U;
+    out.lost |= !info.alive && info.matched ? named : 0U;
   }
   out.lost &= ~out.alive;  // a restarted wheel: its new writer is alive, the old one's lease expired
   return out;
