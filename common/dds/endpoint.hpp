@@ -1,8 +1,10 @@
-// Typed topic, writer and reader over the generated fixed-size types. write/take never allocate.
+// Typed topic, writer and reader over the generated fixed-size types. write/take never allocate
+// (matched_peer_readers, for start-up barriers, does).
 #pragma once
 
 #include <dds/dds.h>
 
+#include <algorithm>
 #include <array>
 #include <cstddef>
 #include <string_view>
@@ -52,11 +54,38 @@ class Writer : public Entity {
   /// samples to the same reader share one packet (and one wake-up of the receiver). Harmless otherwise.
   void flush() noexcept { dds_write_flush(handle()); }
 
-  /// Number of readers currently matched (for startup barriers); negative return code on error.
+  /// Number of readers currently matched; negative return code on error. No allocation.
   [[nodiscard]] dds_return_t matched_readers() const noexcept {
     dds_publication_matched_status_t st{};
     const dds_return_t rc = dds_get_publication_matched_status(handle(), &st);
     return rc < 0 ? rc : static_cast<dds_return_t>(st.current_count);
+  }
+
+  /// Number of reliable readers currently matched, for the services' start barriers: every service reads our
+  /// topics reliably, while observers (ev4wd-spy) read the per-step topics best-effort, so an observer present at
+  /// start-up cannot stand in for a peer that has not matched yet. Negative return code on error. Allocates (the
+  /// matched readers' QoS): not for the control path.
+  [[nodiscard]] dds_return_t matched_peer_readers() const noexcept {
+    std::array<dds_instance_handle_t, 64> handles{};
+    const dds_return_t n = dds_get_matched_subscriptions(handle(), handles.data(), handles.size());
+    if (n < 0) {
+      return n;
+    }
+    dds_return_t reliable = 0;
+    for (dds_return_t i = 0; i < std::min<dds_return_t>(n, static_cast<dds_return_t>(handles.size())); ++i) {
+      dds_builtintopic_endpoint_t* ep = dds_get_matched_subscription_data(handle(), handles[static_cast<size_t>(i)]);
+      if (ep == nullptr) {
+        continue;  // unmatched meanwhile
+      }
+      dds_reliability_kind_t kind = DDS_RELIABILITY_BEST_EFFORT;
+      dds_duration_t max_blocking = 0;
+      if (ep->qos != nullptr && dds_qget_reliability(ep->qos, &kind, &max_blocking) &&
+          kind == DDS_RELIABILITY_RELIABLE) {
+        ++reliable;
+      }
+      dds_builtintopic_free_endpoint(ep);
+    }
+    return reliable;
   }
 
  private:

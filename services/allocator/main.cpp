@@ -155,11 +155,11 @@ class AllocatorShell {
 
   [[nodiscard]] bool matched() const {
     for (const auto& wr : cmd_writers_) {
-      if (wr.matched_readers() < 1) {
+      if (wr.matched_peer_readers() < 1) {
         return false;
       }
     }
-    return as_writer_.matched_readers() >= (o_.recorder ? 1 : 0) && vs_reader_.matched_writers() >= 1 &&
+    return as_writer_.matched_peer_readers() >= (o_.recorder ? 1 : 0) && vs_reader_.matched_writers() >= 1 &&
            md_reader_.matched_writers() >= 1 && ws_reader_.matched_writers() >= o_.wheel_writers &&
            wheels_alive() == 0xFU;
   }

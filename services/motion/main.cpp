@@ -28,7 +28,7 @@ class MotionShell {
         listener_(&MotionShell::on_data, this) {}
 
   [[nodiscard]] bool matched() const {
-    return md_writer_.matched_readers() >= 2 + (o_.recorder ? 1 : 0) && vs_reader_.matched_writers() >= 1;
+    return md_writer_.matched_peer_readers() >= 2 + (o_.recorder ? 1 : 0) && vs_reader_.matched_writers() >= 1;
   }
   [[nodiscard]] std::uint64_t step() const {
     std::lock_guard lock(mutex_);

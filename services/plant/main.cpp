@@ -50,9 +50,9 @@ class PlantShell {
 
   [[nodiscard]] bool matched() const {
     const int readers_of_state = 2 + o_.wheel_processes + (o_.recorder ? 1 : 0);
-    return vs_writer_.matched_readers() >= readers_of_state && ps_writer_.matched_readers() >= (o_.recorder ? 1 : 0) &&
-           md_reader_.matched_writers() >= 1 && ws_reader_.matched_writers() >= o_.wheel_writers &&
-           (!liveliness_ || liveliness_->mask() == 0xFU);
+    return vs_writer_.matched_peer_readers() >= readers_of_state &&
+           ps_writer_.matched_peer_readers() >= (o_.recorder ? 1 : 0) && md_reader_.matched_writers() >= 1 &&
+           ws_reader_.matched_writers() >= o_.wheel_writers && (!liveliness_ || liveliness_->mask() == 0xFU);
   }
 
   [[nodiscard]] bool done() const {

@@ -132,7 +132,7 @@ class WheelShell {
       return false;
     }
     for (const auto& h : wheels_) {
-      if (h->cmd_reader.matched_writers() < 1 || h->state_writer->matched_readers() < 2 + (o_.recorder ? 1 : 0)) {
+      if (h->cmd_reader.matched_writers() < 1 || h->state_writer->matched_peer_readers() < 2 + (o_.recorder ? 1 : 0)) {
         return false;
       }
     }

@@ -1,7 +1,9 @@
 // Every topic type goes through a writer and a reader in one process, field for field.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cstring>
+#include <thread>
 
 #include "dds/all.hpp"
 #include "test_domain.hpp"
@@ -219,6 +221,27 @@ TEST(DdsErrors, SetupFailureThrowsWithTheReturnCodeName) {
     EXPECT_LT(e.code(), 0);
     EXPECT_NE(std::string(e.what()).find("dds_create_participant"), std::string::npos);
   }
+}
+
+TEST(DdsMatching, StartBarriersCountReliablePeersNotBestEffortObservers) {
+  Participant participant(testing::private_domain());
+  Topic<ev4wd_VehicleState> topic(participant, Clock::kLockstep);
+  Writer<ev4wd_VehicleState> writer(participant, topic);
+  QosSpec observer = topic.spec();
+  observer.reliable = false;  // as ev4wd-spy reads the per-step topics
+  Reader<ev4wd_VehicleState> spy(participant, topic, observer);
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (writer.matched_readers() < 1 && std::chrono::steady_clock::now() < until) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  ASSERT_EQ(writer.matched_readers(), 1);
+  EXPECT_EQ(writer.matched_peer_readers(), 0) << "a best-effort observer is not a peer";
+  Reader<ev4wd_VehicleState> peer(participant, topic);  // reliable, as every service reads
+  while (writer.matched_readers() < 2 && std::chrono::steady_clock::now() < until + std::chrono::seconds(5)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  ASSERT_EQ(writer.matched_readers(), 2);
+  EXPECT_EQ(writer.matched_peer_readers(), 1);
 }
 
 }  // namespace
