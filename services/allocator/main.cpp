@@ -519,33 +519,18 @@ int main(int argc, char** argv) {
     }
     return 0;
   }
-  setup_logging("allocator", o);
-  dds::ShutdownSignal shutdown;
-  try {
+  return serve("allocator", o, [&] {
     ServiceShell shell("allocator", ev4wd_ROLE_ALLOCATOR, {0}, o);
     AllocatorShell alloc(o, shell, input_wait_us);
     spdlog::info("strategy {}, scenario {}, {} steps, mode {}, domain {}", o.strategy, o.scenario, alloc.steps(),
                  o.mode, o.domain_id);
     const RunOutcome run = run_steps(shell, alloc, o);
-    if (run == RunOutcome::kNotStarted) {
-      return dds::ShutdownSignal::requested() ? 0 : 1;
-    }
-    const bool complete = run == RunOutcome::kComplete;
-    if (!diagnostics_file.empty()) {
+    if (run != RunOutcome::kNotStarted && !diagnostics_file.empty()) {
       alloc.write_diagnostics(diagnostics_file);
     }
-    if (!wheel_losses_file.empty() && !lockstep(o)) {
+    if (run != RunOutcome::kNotStarted && !wheel_losses_file.empty() && !lockstep(o)) {
       alloc.write_wheel_losses(wheel_losses_file);
     }
-    const bool fault = alloc.liveliness_faults() > 0;
-    shell.publish(fault ? ev4wd_SERVICE_FAULT : (complete ? ev4wd_SERVICE_DONE : ev4wd_SERVICE_RUNNING), alloc.step(),
-                  fault ? 1U : 0U);
-    spdlog::info("{} after {} steps; {} inputs rejected", complete ? "done" : "stopped", alloc.step(),
-                 alloc.rejected());
-    stay_until_shutdown();
-  } catch (const std::exception& e) {
-    spdlog::error("{}", e.what());
-    return 1;
-  }
-  return 0;
+    return finish_run(shell, run, alloc.step(), alloc.rejected(), alloc.liveliness_faults() > 0);
+  });
 }

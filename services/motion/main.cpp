@@ -143,24 +143,11 @@ int main(int argc, char** argv) {
   ServiceOptions o;
   add_common_options(app, o);
   CLI11_PARSE(app, argc, argv);
-  setup_logging("motion", o);
-  dds::ShutdownSignal shutdown;
-  try {
+  return serve("motion", o, [&] {
     ServiceShell shell("motion", ev4wd_ROLE_MOTION, {0}, o);
     MotionShell motion(o, shell);
     spdlog::info("scenario {}, {} steps, mode {}, domain {}", o.scenario, motion.steps(), o.mode, o.domain_id);
     const RunOutcome run = run_steps(shell, motion, o);
-    if (run == RunOutcome::kNotStarted) {
-      return dds::ShutdownSignal::requested() ? 0 : 1;
-    }
-    const bool complete = run == RunOutcome::kComplete;
-    shell.publish(complete ? ev4wd_SERVICE_DONE : ev4wd_SERVICE_RUNNING, motion.step());
-    spdlog::info("{} after {} steps; {} inputs rejected", complete ? "done" : "stopped", motion.step(),
-                 motion.rejected());
-    stay_until_shutdown();
-  } catch (const std::exception& e) {
-    spdlog::error("{}", e.what());
-    return 1;
-  }
-  return 0;
+    return finish_run(shell, run, motion.step(), motion.rejected());
+  });
 }

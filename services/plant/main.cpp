@@ -280,24 +280,11 @@ int main(int argc, char** argv) {
   ServiceOptions o;
   add_common_options(app, o);
   CLI11_PARSE(app, argc, argv);
-  setup_logging("plant", o);
-  dds::ShutdownSignal shutdown;
-  try {
+  return serve("plant", o, [&] {
     ServiceShell shell("plant", ev4wd_ROLE_PLANT, {0}, o);
     PlantShell plant(o, shell);
     spdlog::info("scenario {}, {} steps, mode {}, domain {}", o.scenario, plant.steps(), o.mode, o.domain_id);
     const RunOutcome run = run_steps(shell, plant, o);
-    if (run == RunOutcome::kNotStarted) {
-      return dds::ShutdownSignal::requested() ? 0 : 1;
-    }
-    const bool complete = run == RunOutcome::kComplete;
-    shell.publish(complete ? ev4wd_SERVICE_DONE : ev4wd_SERVICE_RUNNING, plant.step());
-    spdlog::info("{} after {} steps; {} inputs rejected", complete ? "done" : "stopped", plant.step(),
-                 plant.rejected());
-    stay_until_shutdown();
-  } catch (const std::exception& e) {
-    spdlog::error("{}", e.what());
-    return 1;
-  }
-  return 0;
+    return finish_run(shell, run, plant.step(), plant.rejected());
+  });
 }

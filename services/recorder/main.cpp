@@ -437,9 +437,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("--no-trace", no_trace, "write no trace, only summary.json");
   CLI11_PARSE(app, argc, argv);
-  setup_logging("recorder", o);
-  dds::ShutdownSignal shutdown;
-  try {
+  return serve("recorder", o, [&] {
     ServiceShell shell("recorder", ev4wd_ROLE_TOOL, {0}, o);
     Recorder rec(o, shell, out_dir, !no_trace, trace_every);
     spdlog::info("scenario {}, {} steps, mode {}, domain {}, out {}", o.scenario, rec.steps(), o.mode, o.domain_id,
@@ -464,8 +462,5 @@ int main(int argc, char** argv) {
     shell.publish(ok ? ev4wd_SERVICE_DONE : ev4wd_SERVICE_FAULT, rec.step(), ok ? 0U : 2U);
     stay_until_shutdown();
     return ok ? 0 : 3;
-  } catch (const std::exception& e) {
-    spdlog::error("{}", e.what());
-    return 1;
-  }
+  });
 }

@@ -124,6 +124,18 @@ std::string wheel_command_topic_name(std::size_t wheel) {
   return std::string("ev4wd_WheelCommand_") + std::string(kWheelNames[wheel]);
 }
 
+int finish_run(ServiceShell& shell, RunOutcome run, std::uint64_t step, std::uint64_t rejected_inputs, bool fault) {
+  if (run == RunOutcome::kNotStarted) {
+    return dds::ShutdownSignal::requested() ? 0 : 1;
+  }
+  const bool complete = run == RunOutcome::kComplete;
+  shell.publish(fault ? ev4wd_SERVICE_FAULT : (complete ? ev4wd_SERVICE_DONE : ev4wd_SERVICE_RUNNING), step,
+                fault ? 1U : 0U);
+  spdlog::info("{} after {} steps; {} inputs rejected", complete ? "done" : "stopped", step, rejected_inputs);
+  stay_until_shutdown();
+  return 0;
+}
+
 std::string wheel_identity(std::size_t wheel) {
   return std::string("wheel=") + std::string(kWheelNames[wheel]);
 }

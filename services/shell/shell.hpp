@@ -158,6 +158,27 @@ RunOutcome run_steps(ServiceShell& shell, Service& service, const ServiceOptions
   return complete ? RunOutcome::kComplete : RunOutcome::kStopped;
 }
 
+/// The end of a stepping service's run: one that never started exits at once (0 if it was asked to stop, 1 if
+/// the start barrier failed); otherwise it publishes FAULT (`fault`), DONE (complete) or RUNNING (stopped early)
+/// with its last step, logs how far it got, and stays until SIGINT / SIGTERM. Returns the exit code.
+int finish_run(ServiceShell& shell, RunOutcome run, std::uint64_t step, std::uint64_t rejected_inputs,
+               bool fault = false);
+
+/// A service's main after option parsing: logging to `name`, the shutdown signal, and `body` (which sets the
+/// service up and runs it, returning the exit code); anything the setup throws is logged as one error line and
+/// gives exit code 1.
+template <typename Body>
+int serve(const std::string& name, const ServiceOptions& o, Body body) {
+  setup_logging(name, o);
+  dds::ShutdownSignal shutdown;
+  try {
+    return body();
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return 1;
+  }
+}
+
 /// Validation of received samples: every double finite, indices in range.
 bool valid(const ev4wd_VehicleState& s);
 bool valid(const ev4wd_MotionDemand& s);

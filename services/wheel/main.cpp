@@ -148,6 +148,15 @@ class WheelShell {
   }
   [[nodiscard]] bool done() const { return step() >= steps_; }
   [[nodiscard]] std::uint64_t steps() const { return steps_; }
+  /// Samples dropped as invalid (commands and vehicle states, all hosted wheels); read after the run.
+  [[nodiscard]] std::uint64_t rejected() const {
+    std::lock_guard lock(mutex_);
+    std::uint64_t n = rejected_vs_;
+    for (const auto& h : wheels_) {
+      n += h->rejected;
+    }
+    return n;
+  }
 
   void start_lockstep() {
     {
@@ -434,9 +443,7 @@ int main(int argc, char** argv) {
     name += std::string(kWheelNames[w]);
     indices.push_back(static_cast<std::uint16_t>(w));
   }
-  setup_logging(name, o);
-  dds::ShutdownSignal shutdown;
-  try {
+  return serve(name, o, [&] {
     ServiceShell shell(name, ev4wd_ROLE_WHEEL, indices, o);
     WheelShell unit(o, shell, wheels, timeout_periods, one_writer);
     unit.set_stats_file(stats_file);
@@ -449,16 +456,6 @@ int main(int argc, char** argv) {
     spdlog::info("wheels {}, scenario {}, {} steps, mode {}, domain {}", wheel_list, o.scenario, unit.steps(), o.mode,
                  o.domain_id);
     const RunOutcome run = run_steps(shell, unit, o);
-    if (run == RunOutcome::kNotStarted) {
-      return dds::ShutdownSignal::requested() ? 0 : 1;
-    }
-    const bool complete = run == RunOutcome::kComplete;
-    shell.publish(complete ? ev4wd_SERVICE_DONE : ev4wd_SERVICE_RUNNING, unit.step());
-    spdlog::info("{} after {} steps", complete ? "done" : "stopped", unit.step());
-    stay_until_shutdown();
-  } catch (const std::exception& e) {
-    spdlog::error("{}", e.what());
-    return 1;
-  }
-  return 0;
+    return finish_run(shell, run, unit.step(), unit.rejected());
+  });
 }
