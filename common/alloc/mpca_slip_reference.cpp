@@ -3,20 +3,7 @@
 #include <cmath>
 
 #include "seed001/barrier.hpp"
-
-// Ipopt's headers are third-party code: keep our warning set away from them.
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wconversion"
-#pragma GCC diagnostic ignored "-Wold-style-cast"
-#pragma GCC diagnostic ignored "-Wshadow"
-#pragma GCC diagnostic ignored "-Wunused-parameter"
-#pragma GCC diagnostic ignored "-Wnon-virtual-dtor"
-#pragma GCC diagnostic ignored "-Woverloaded-virtual"
-#pragma GCC diagnostic ignored "-Wdouble-promotion"
-#include <IpIpoptApplication.hpp>
-#include <IpSolveStatistics.hpp>
-#include <IpTNLP.hpp>
-#pragma GCC diagnostic pop
+#include "solver/ipopt_headers.hpp"
 
 namespace ev4wd {
 namespace {
