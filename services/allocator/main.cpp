@@ -71,6 +71,17 @@ class WheelLossLog {
     ++ticks_;
   }
 
+  /// Wheel w was taken back into the allocation at step k (after a loss or an exclusion: a restarted wheel).
+  void readmitted(std::size_t w, std::uint64_t k, int64_t now) {
+    Wheel& x = wheels_[w];
+    ++x.readmissions;
+    if (x.n_events < x.events.size()) {
+      x.events[x.n_events++] = Event{x.excluded_since_step, x.excluded_since_ns, k, now};
+    }
+    spdlog::warn("wheel {} taken back into the allocation at step {} (excluded since step {}): ramping its share",
+                 kWheelNames[w], k, x.excluded_since_step);
+  }
+
   /// A tick in which every live wheel was stale at once (a stall of this process or the machine): the previous
   /// tick's wheel set was kept.
   void stalled() { ++stall_ticks_; }
@@ -99,13 +110,31 @@ class WheelLossLog {
         e["excluded_since_step"] = x.excluded_since_step;
         e["excluded_since_stamp_ns"] = x.excluded_since_ns;
       }
+      e["readmissions"] = x.readmissions;
+      e["rejoins"] = nlohmann::json::array();
+      for (std::size_t i = 0; i < x.n_events; ++i) {
+        const Event& v = x.events[i];
+        e["rejoins"].push_back({{"excluded_step", v.excluded_step},
+                                {"excluded_stamp_ns", v.excluded_ns},
+                                {"readmitted_step", v.readmitted_step},
+                                {"readmitted_stamp_ns", v.readmitted_ns}});
+      }
       j["wheels"][std::string(kWheelNames[w])] = e;
     }
     return j;
   }
 
  private:
+  struct Event {
+    std::uint64_t excluded_step = 0;
+    int64_t excluded_ns = 0;
+    std::uint64_t readmitted_step = 0;
+    int64_t readmitted_ns = 0;
+  };
   struct Wheel {
+    std::uint64_t readmissions = 0;
+    std::array<Event, 64> events{};  // the first 64 rejoins (fixed size: recorded in the loop)
+    std::size_t n_events = 0;
     std::uint64_t losses = 0;
     std::uint64_t lost_step = 0;  // the last loss
     int64_t lost_ns = 0;
@@ -160,8 +189,44 @@ class AllocatorShell {
       }
     }
     return as_writer_.matched_peer_readers() >= (o_.recorder ? 1 : 0) && vs_reader_.matched_writers() >= 1 &&
-           md_reader_.matched_writers() >= 1 && ws_reader_.matched_writers() >= o_.wheel_writers &&
-           wheels_alive() == 0xFU;
+           md_reader_.matched_writers() >= 1 && ws_reader_.matched_writers() >= o_.wheel_writers;
+  }
+  /// Discovery: what is not matched yet (start-up log). The start barrier counts matched endpoints only: a
+  /// liveliness lease that lapses on a loaded machine must not hold the start (it did: 50 ms leases flap there).
+  [[nodiscard]] std::string pending() const {
+    std::string s;
+    for (std::size_t w = 0; w < kWheels; ++w) {
+      if (cmd_writers_[w].matched_peer_readers() < 1) {
+        s += fmt::format(" {} reader (wheel {});", wheel_command_topic_name(w), kWheelNames[w]);
+      }
+    }
+    if (as_writer_.matched_peer_readers() < (o_.recorder ? 1 : 0)) {
+      s += " AllocatorStatus reader (recorder);";
+    }
+    if (vs_reader_.matched_writers() < 1) {
+      s += " VehicleState writer (plant);";
+    }
+    if (md_reader_.matched_writers() < 1) {
+      s += " MotionDemand writer (motion);";
+    }
+    if (ws_reader_.matched_writers() < o_.wheel_writers) {
+      s += fmt::format(" WheelState writers: {} of {};", ws_reader_.matched_writers(), o_.wheel_writers);
+    }
+    return s.empty() ? "nothing" : s;
+  }
+  /// Lockstep: the inputs of step k not yet in (ServiceStatus.waiting_for).
+  [[nodiscard]] std::uint32_t waiting() const {
+    std::lock_guard lock(mutex_);
+    if (k_ >= steps_) {
+      return 0;
+    }
+    std::uint32_t m = have_vs_ && vs_.step == k_ ? 0U : waiting::kVehicleState;
+    m |= have_md_ && md_.step == k_ ? 0U : waiting::kMotionDemand;
+    const std::uint32_t wheels = wheels_at(k_);
+    for (std::size_t w = 0; w < kWheels; ++w) {
+      m |= ((wheels >> w) & 1U) != 0 ? 0U : (waiting::kWheelState0 << w);
+    }
+    return m;
   }
   [[nodiscard]] std::uint64_t step() const {
     std::lock_guard lock(mutex_);
@@ -178,7 +243,7 @@ class AllocatorShell {
   }
   [[nodiscard]] std::uint64_t steps() const { return steps_; }
   [[nodiscard]] std::uint64_t rejected() const { return rejected_; }
-  [[nodiscard]] std::uint64_t liveliness_faults() const { return liveliness_faults_; }
+  [[nodiscard]] std::uint64_t liveliness_lapses() const { return liveliness_lapses_; }
 
   /// Real time: which wheels were lost or left out of the allocation, and when (JSON, at the end of the run; the
   /// launcher merges it into summary.json).
@@ -223,16 +288,22 @@ class AllocatorShell {
                               static_cast<int64_t>(o_.phase_us * 1e3));
     std::array<dds_attach_t, 1> triggered{};
     std::uint64_t incomplete = 0;
-    for (std::uint64_t k = 0; k < steps_; ++k) {
+    const std::uint64_t k0 = std::min(timer.next_tick(now_ns()), steps_);
+    if (k0 > 0) {
+      shell_.set_joined_at_step(k0);
+      spdlog::warn("joined the real-time run in progress at step {}", k0);
+    }
+    for (std::uint64_t k = k0; k < steps_; ++k) {
       timer.sleep_until_tick(k);
       if ((k & 127U) == 0 && shell_.stop_requested()) {
         break;
       }
       const int64_t wait_end = timer.due_ns(k) + static_cast<int64_t>(input_wait_us_ * 1e3);
       std::lock_guard lock(mutex_);
+      std::uint32_t have = 0;
       for (;;) {
         take_inputs(/*realtime=*/true);
-        std::uint32_t have = 0;
+        have = 0;
         for (std::size_t w = 0; w < kWheels; ++w) {
           have |= ws_[w].step >= k + 1 ? (1U << w) : 0U;  // published by the wheel at its tick k
         }
@@ -259,6 +330,7 @@ class AllocatorShell {
         losses_.stalled();
       }
       last_alive_ = alive;
+      alive = admit(k, now, alive, have, live);
       losses_.tick(k, now, live, alive);
       if (have_vs_ && have_md_) {
         compute(alive);
@@ -274,6 +346,42 @@ class AllocatorShell {
   }
 
  private:
+  // caller holds mutex_. Real time: which of the usable wheels (`usable`: alive and fresh) the allocation may use.
+  // A wheel that dropped out is taken back only after kRejoinStates consecutive ticks with a fresh state of this
+  // tick and no unhealthy bit (a restarted process starts in safe state, with the run's step: services/wheel),
+  // and then with its torque limits ramped over kRejoinRampTicks, so that its share grows smoothly.
+  // A live wheel that was only late for a few ticks (stale states on a loaded machine) is taken back at once: the
+  // rejoin rule applies to a wheel whose liveliness was lost (its process died or hung) or that reports having gone
+  // safe by itself (kCommandStale: a restarted process, or one that lost the allocator's commands).
+  std::uint32_t admit(std::uint64_t k, int64_t now, std::uint32_t usable, std::uint32_t have, std::uint32_t live) {
+    for (std::size_t w = 0; w < kWheels; ++w) {
+      const std::uint32_t bit = 1U << w;
+      if ((live & bit) == 0 || ((have & bit) != 0 && (ws_[w].health & wheel_health::kCommandStale) != 0)) {
+        rejoining_ |= bit;
+      }
+      if ((usable & bit) == 0) {
+        admitted_ &= ~bit;
+        good_states_[w] = 0;
+      } else if ((admitted_ & bit) == 0 && (rejoining_ & bit) == 0) {
+        admitted_ |= bit;  // back from a short staleness: no ramp
+      } else if ((admitted_ & bit) == 0) {
+        const bool good = (have & bit) != 0 && (ws_[w].health & kUnhealthy) == 0;
+        good_states_[w] = good ? good_states_[w] + 1 : 0;
+        if (good_states_[w] >= kRejoinStates) {
+          admitted_ |= bit;
+          rejoining_ &= ~bit;
+          ramping_[w] = true;
+          ramp_start_[w] = k;
+          losses_.readmitted(w, k, now);
+        }
+      }
+      ramping_[w] = ramping_[w] && (admitted_ & bit) != 0 && k - ramp_start_[w] + 1 < kRejoinRampTicks;
+      ramp_[w] = !ramping_[w] ? 1.0
+                              : static_cast<double>(k - ramp_start_[w] + 1) / static_cast<double>(kRejoinRampTicks);
+    }
+    return usable & admitted_;
+  }
+
   static void on_data(dds_entity_t /*reader*/, void* arg) {
     auto* self = static_cast<AllocatorShell*>(arg);
     if (!lockstep(self->o_)) {
@@ -292,31 +400,18 @@ class AllocatorShell {
     }
   }
 
-  // caller holds mutex_. Lockstep: every wheel must stay alive. Checked on every wake-up and while waiting (done()),
-  // not only once step k is complete: a wheel that died never completes its step. A loss must last
-  // kLockstepLossGrace_ns: on a loaded machine a live wheel's 50 ms lease can lapse and come back (seen with the
-  // test suite running in parallel); a killed wheel never comes back.
+  // caller holds mutex_. Lockstep: a liveliness lapse of a wheel is counted and logged, never a fault. Lockstep
+  // time is logical: on a loaded machine a live wheel's 50 ms lease lapses and comes back (gaps of 343 ms were
+  // seen), and a slow machine must make the run slower, not wrong. Whether a wheel process is gone is known to the
+  // launcher by its PID, and a hung one stops the run's progress (the launcher's progress watchdog).
   void check_lockstep_wheels() {
     const std::uint32_t live = wheels_alive();
-    if (live == 0xFU) {
-      lost_since_ns_ = 0;
-      return;
+    if (live != 0xFU && last_live_ == 0xFU) {
+      ++liveliness_lapses_;
+      log_.warn("lockstep: liveliness of wheel {} lapsed at step {} (counted; lockstep waits for its states)",
+                wheel_list(0xFU & ~live), k_);
     }
-    const int64_t now = now_ns();
-    if (lost_since_ns_ == 0) {
-      lost_since_ns_ = now;
-      log_.warn("lockstep: wheel {} not alive at step {} (liveliness lapsed); a run FAULT if it lasts {} ms",
-                wheel_list(0xFU & ~live), k_, kLockstepLossGrace_ns / 1000000);
-      return;
-    }
-    if (now - lost_since_ns_ >= kLockstepLossGrace_ns && liveliness_faults_++ == 0) {
-      spdlog::error(
-          "lockstep: wheel {} lost (its WheelState writer's liveliness expired and did not come back within {} ms: "
-          "process killed or hung) while at step {}: run FAULT. A lockstep run needs every wheel; only a real-time "
-          "run reallocates over the wheels left",
-          wheel_list(0xFU & ~live), kLockstepLossGrace_ns / 1000000, k_);
-      shell_.publish(ev4wd_SERVICE_FAULT, k_, 1);
-    }
+    last_live_ = live;
   }
 
   /// Bit w set if a WheelState writer naming wheel w is alive (WriterMonitor).
@@ -387,6 +482,8 @@ class AllocatorShell {
       f.omega_rad_s = vs_.omega_rad_s[w];
       f.torque_nm = ws_[w].torque_nm;
       f.limits = units_[w].circuit().torque_limits(vs_.omega_rad_s[w]);
+      f.limits.max_nm *= ramp_[w];  // 1 except while a rejoined wheel's share ramps up (real time)
+      f.limits.min_nm *= ramp_[w];
       f.alive = ((alive >> w) & 1U) != 0;
     }
     publish(strategy_->allocate(in), alive);
@@ -489,9 +586,20 @@ class AllocatorShell {
   PerWheel<bool> have_ws_{};
   std::uint64_t rejected_ = 0;
   std::uint64_t deadline_misses_ = 0;
-  std::uint64_t liveliness_faults_ = 0;
-  static constexpr int64_t kLockstepLossGrace_ns = 500'000'000;  ///< 10 leases
-  int64_t lost_since_ns_ = 0;  ///< lockstep: when the current liveliness lapse began (0: every wheel alive)
+  std::uint64_t liveliness_lapses_ = 0;  ///< lockstep: liveliness lapses of live wheels (counted, not faults)
+  std::uint32_t last_live_ = 0xFU;
+  /// Real time, taking a wheel back (a restarted wheel process): after kRejoinStates consecutive fresh, healthy
+  /// states, its torque limits given to the strategy ramp from 0 to full over kRejoinRampTicks.
+  static constexpr int kRejoinStates = 20;
+  static constexpr std::uint64_t kRejoinRampTicks = 100;
+  static constexpr std::uint32_t kUnhealthy =
+      wheel_health::kCommandStale | wheel_health::kCommandRejected | wheel_health::kOverCurrent;
+  std::uint32_t admitted_ = 0xFU;  ///< wheels the allocation may use (every wheel at the start barrier)
+  std::uint32_t rejoining_ = 0;    ///< wheels that must pass the rejoin rule before they are used again
+  PerWheel<int> good_states_{};
+  PerWheel<std::uint64_t> ramp_start_{};
+  PerWheel<bool> ramping_{};
+  PerWheel<double> ramp_{1.0, 1.0, 1.0, 1.0};
   RateLimitedLog log_;
 };
 
@@ -531,6 +639,9 @@ int main(int argc, char** argv) {
     if (run != RunOutcome::kNotStarted && !wheel_losses_file.empty() && !lockstep(o)) {
       alloc.write_wheel_losses(wheel_losses_file);
     }
-    return finish_run(shell, run, alloc.step(), alloc.rejected(), alloc.liveliness_faults() > 0);
+    if (alloc.liveliness_lapses() > 0) {
+      spdlog::warn("lockstep: {} liveliness lapses of live wheels (counted, not faults)", alloc.liveliness_lapses());
+    }
+    return finish_run(shell, run, alloc.step(), alloc.rejected());
   });
 }

@@ -49,7 +49,13 @@ class MotionShell {
     const PeriodicTimer timer(start.stamp_ns, static_cast<int64_t>(std::llround(cfg_.ts_s * 1e9)),
                               static_cast<int64_t>(o_.phase_us * 1e3));
     std::uint64_t misses = 0;
-    for (std::uint64_t k = 0; k < steps_; ++k) {
+    const std::uint64_t k0 = std::min(timer.next_tick(now_ns()), steps_);
+    if (k0 > 0) {
+      // A restarted motion process joins at the run's current step (its reference model starts anew from there).
+      shell_.set_joined_at_step(k0);
+      spdlog::warn("joined the real-time run in progress at step {}", k0);
+    }
+    for (std::uint64_t k = k0; k < steps_; ++k) {
       if (timer.sleep_until_tick(k) > timer.period_ns()) {
         ++misses;
       }

@@ -52,7 +52,7 @@ class PlantShell {
     const int readers_of_state = 2 + o_.wheel_processes + (o_.recorder ? 1 : 0);
     return vs_writer_.matched_peer_readers() >= readers_of_state &&
            ps_writer_.matched_peer_readers() >= (o_.recorder ? 1 : 0) && md_reader_.matched_writers() >= 1 &&
-           ws_reader_.matched_writers() >= o_.wheel_writers && (!liveliness_ || liveliness_->mask() == 0xFU);
+           ws_reader_.matched_writers() >= o_.wheel_writers;  // matched endpoints only: leases flap under load
   }
 
   [[nodiscard]] bool done() const {
@@ -65,6 +65,7 @@ class PlantShell {
   }
   [[nodiscard]] std::uint64_t steps() const { return steps_; }
   [[nodiscard]] std::uint64_t rejected() const { return rejected_; }
+  [[nodiscard]] bool fault() const { return fault_; }
 
   void start_lockstep() {
     {
@@ -85,6 +86,13 @@ class PlantShell {
     apply_realtime(o_);
     const PeriodicTimer timer(start.stamp_ns, static_cast<int64_t>(std::llround(cfg_.ts_s * 1e9)),
                               static_cast<int64_t>(o_.phase_us * 1e3));
+    if (timer.next_tick(now_ns()) > 0) {
+      // The plant is the vehicle: a plant process that starts in a run in progress has lost the vehicle's state.
+      spdlog::error("real time: the plant cannot join a run in progress (step {}): the vehicle's state is lost",
+                    timer.next_tick(now_ns()));
+      fault_ = true;
+      return;
+    }
     {
       std::lock_guard lock(mutex_);
       publish_state();
@@ -260,6 +268,7 @@ class PlantShell {
   dds::Reader<ev4wd_WheelState> ws_reader_;
   dds::DataListener listener_;
   std::optional<dds::WriterMonitor> monitor_;
+  bool fault_ = false;  ///< real time: started in a run in progress
   std::optional<WheelLiveliness> liveliness_;
   std::uint32_t live_ = 0xFU;
   std::uint64_t lost_wheel_steps_ = 0;
@@ -285,6 +294,6 @@ int main(int argc, char** argv) {
     PlantShell plant(o, shell);
     spdlog::info("scenario {}, {} steps, mode {}, domain {}", o.scenario, plant.steps(), o.mode, o.domain_id);
     const RunOutcome run = run_steps(shell, plant, o);
-    return finish_run(shell, run, plant.step(), plant.rejected());
+    return finish_run(shell, run, plant.step(), plant.rejected(), plant.fault());
   });
 }

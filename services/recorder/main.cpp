@@ -448,19 +448,20 @@ int main(int argc, char** argv) {
     }
     shell.publish(ev4wd_SERVICE_RUNNING, 0);
     rec.start();
-    shell.wait_until(
-        [&] {
-          rec.poll();
-          return rec.done();
-        },
-        [&] { shell.heartbeat(rec.step()); });
+    {
+      Heartbeat beat(shell, [&] { return rec.step(); }, [] { return 0U; });
+      shell.wait_until([&] {
+        rec.poll();
+        return rec.done();
+      });
+    }
     rec.stop_listening();
     const bool complete = rec.finish();
     // Real time has latest-sample semantics: a step that a service skipped is reported (loudly, in the summary)
     // but is not a recorder failure. In lockstep every step must be complete.
     const bool ok = complete || !lockstep(o);
     shell.publish(ok ? ev4wd_SERVICE_DONE : ev4wd_SERVICE_FAULT, rec.step(), ok ? 0U : 2U);
-    stay_until_shutdown();
+    shell.stay_until_released();
     return ok ? 0 : 3;
   });
 }

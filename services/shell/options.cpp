@@ -16,6 +16,9 @@ namespace ev4wd::svc {
 void add_common_options(CLI::App& app, ServiceOptions& o) {
   app.set_config("--config", "", "read options from this file (TOML / INI: key = value)");
   app.add_option("--domain", o.domain_id, "DDS domain id")->capture_default_str();
+  app.add_option("--run-id", o.run_id,
+                 "the run this process belongs to (the launcher's; 0: the first RUN_START seen); RunControl of other "
+                 "runs is ignored");
   app.add_option("--mode", o.mode, "clock: lockstep or realtime")
       ->check(CLI::IsMember({"lockstep", "realtime"}))
       ->capture_default_str();

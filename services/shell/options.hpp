@@ -13,6 +13,7 @@ namespace ev4wd::svc {
 
 struct ServiceOptions {
   int domain_id = 0;
+  std::uint64_t run_id = 0;  ///< the launcher's run id (0: take the first RUN_START's); other runs' samples are ignored
   std::string mode = "lockstep";  ///< lockstep | realtime
   std::string scenario = "nedc";
   std::string strategy = "even";  ///< the allocator's; the recorder writes it into summary.json

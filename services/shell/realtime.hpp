@@ -25,6 +25,12 @@ class PeriodicTimer {
     return epoch_ns_ + static_cast<int64_t>(k) * period_ns_ + phase_ns_;
   }
   [[nodiscard]] int64_t period_ns() const { return period_ns_; }
+  /// The first tick not yet due at `t_ns` (0 up to the first tick): where a process that starts while the run is
+  /// going on (a restart) joins it, instead of racing through the ticks it missed.
+  [[nodiscard]] std::uint64_t next_tick(int64_t t_ns) const {
+    const int64_t since = t_ns - epoch_ns_ - phase_ns_;
+    return since <= 0 ? 0U : static_cast<std::uint64_t>(since / period_ns_) + 1U;
+  }
 
  private:
   int64_t epoch_ns_;

@@ -1,5 +1,7 @@
 #include "shell/shell.hpp"
 
+#include <unistd.h>
+
 #include <array>
 #include <cmath>
 #include <thread>
@@ -16,9 +18,20 @@ ServiceShell::ServiceShell(std::string name, ev4wd_ServiceRole role, std::vector
       status_topic_(participant_, clock_),
       run_topic_(participant_, clock_),
       status_writer_(participant_, status_topic_, name_),
-      run_reader_(participant_, run_topic_) {}
+      run_reader_(participant_, run_topic_),
+      run_id_(o.run_id) {}
+
+namespace {
+void write_status(dds::Writer<ev4wd_ServiceStatus>& writer, const ev4wd_ServiceStatus& s) {
+  const dds_return_t rc = writer.write(s);
+  if (rc < 0) {
+    spdlog::warn("ServiceStatus write failed: {}", dds::retcode_name(rc));
+  }
+}
+}  // namespace
 
 void ServiceShell::publish(ev4wd_ServiceState state, std::uint64_t last_step_done, std::uint32_t fault_code) {
+  std::lock_guard lock(publish_mutex_);
   state_ = state;
   fault_code_ = fault_code;
   last_step_ = last_step_done;
@@ -31,26 +44,102 @@ void ServiceShell::publish(ev4wd_ServiceState state, std::uint64_t last_step_don
     s.state = state;
     s.last_step_done = last_step_done;
     s.fault_code = fault_code;
-    const dds_return_t rc = status_writer_.write(s);
-    if (rc < 0) {
-      spdlog::warn("ServiceStatus write failed: {}", dds::retcode_name(rc));
-    }
+    s.joined_at_step = joined_at_step_;
+    s.pid = static_cast<std::int32_t>(getpid());
+    write_status(status_writer_, s);
   }
   status_writer_.flush();
 }
 
-void ServiceShell::heartbeat(std::uint64_t last_step_done) {
-  if (state_ == ev4wd_SERVICE_FAULT) {
-    publish(ev4wd_SERVICE_FAULT, last_step_done, fault_code_);
-  } else {
-    publish(ev4wd_SERVICE_RUNNING, last_step_done);
+void ServiceShell::heartbeat(std::uint64_t last_step_done, std::uint32_t waiting_for) {
+  std::lock_guard lock(publish_mutex_);
+  last_step_ = std::max<std::uint64_t>(last_step_, last_step_done);
+  for (const std::uint16_t index : indices_) {
+    ev4wd_ServiceStatus s{};
+    s.role = role_;
+    s.index = index;
+    s.run_id = run_id_;
+    s.stamp_ns = now_ns();
+    s.state = state_;  // a heartbeat repeats the state: FAULT and DONE stay
+    s.last_step_done = last_step_;
+    s.fault_code = fault_code_;
+    s.waiting_for = waiting_for;
+    s.joined_at_step = joined_at_step_;
+    s.pid = static_cast<std::int32_t>(getpid());
+    write_status(status_writer_, s);
+  }
+  status_writer_.flush();
+}
+
+void ServiceShell::stay_until_released() {
+  int64_t unmatched_since = 0;
+  while (!dds::ShutdownSignal::wait_for(std::chrono::milliseconds(100))) {
+    const bool launcher = run_reader_.matched_writers() > 0;
+    run_writer_seen_ = run_writer_seen_ || launcher;
+    if (!run_writer_seen_ || launcher) {
+      unmatched_since = 0;
+      continue;
+    }
+    if (unmatched_since == 0) {
+      unmatched_since = now_ns();
+    } else if (now_ns() - unmatched_since > 1'000'000'000) {
+      spdlog::info("the launcher is gone: exiting");
+      return;
+    }
   }
 }
+
+Heartbeat::Heartbeat(ServiceShell& shell, std::function<std::uint64_t()> step,
+                     std::function<std::uint32_t()> waiting_for, std::chrono::milliseconds period) {
+  thread_ = std::thread([this, &shell, step = std::move(step), waiting_for = std::move(waiting_for), period] {
+    std::unique_lock lock(mutex_);
+    while (!cv_.wait_for(lock, period, [this] { return stop_; })) {
+      lock.unlock();
+      shell.heartbeat(step(), waiting_for());
+      lock.lock();
+    }
+  });
+}
+
+void Heartbeat::stop() {
+  {
+    std::lock_guard lock(mutex_);
+    stop_ = true;
+  }
+  cv_.notify_all();
+  if (thread_.joinable()) {
+    thread_.join();
+  }
+}
+
+namespace waiting {
+std::string describe(std::uint32_t mask) {
+  static constexpr std::array<const char*, 5> kNames{"VehicleState", "MotionDemand", "AllocatorStatus", "PlantStep",
+                                                     "WheelCommand"};
+  std::string s;
+  for (std::size_t b = 0; b < kNames.size(); ++b) {
+    if (((mask >> b) & 1U) != 0) {
+      s += (s.empty() ? "" : ", ") + std::string(kNames[b]);
+    }
+  }
+  for (std::size_t w = 0; w < kWheels; ++w) {
+    if ((mask & (kWheelState0 << w)) != 0) {
+      s += (s.empty() ? "" : ", ") + std::string("WheelState ") + std::string(kWheelNames[w]);
+    }
+  }
+  return s.empty() ? "nothing" : s;
+}
+}  // namespace waiting
 
 bool ServiceShell::poll_run_control(ev4wd_RunControl* out) {
   ev4wd_RunControl rc{};
   bool got = false;
   while (run_reader_.take_one(rc) == 1) {
+    if (run_id_ != 0 && rc.run_id != run_id_) {
+      ++foreign_run_control_;
+      log_.warn("RunControl of another run ({:016x}; this run is {:016x}) ignored", rc.run_id, run_id_);
+      continue;
+    }
     if (rc.command == ev4wd_RUN_STOP) {
       stop_ = true;
     }
@@ -67,12 +156,14 @@ bool ServiceShell::stop_requested() {
   return stop_ || dds::ShutdownSignal::requested();
 }
 
-bool ServiceShell::wait_for_start(const std::function<bool()>& matched, ev4wd_RunControl& start, double timeout_s) {
+bool ServiceShell::wait_for_start(const std::function<bool()>& matched, ev4wd_RunControl& start, double timeout_s,
+                                  const std::function<std::string()>& pending) {
   publish(ev4wd_SERVICE_STARTING, 0);
   const auto t0 = std::chrono::steady_clock::now();
   const auto deadline = t0 + std::chrono::duration<double>(timeout_s);
   bool ready = false;
   int64_t last_beat = now_ns();
+  int64_t last_pending_log = now_ns();
   while (std::chrono::steady_clock::now() < deadline) {
     if (dds::ShutdownSignal::requested()) {
       return false;
@@ -91,9 +182,15 @@ bool ServiceShell::wait_for_start(const std::function<bool()>& matched, ev4wd_Ru
       last_beat = now_ns();
       publish(state_, 0);  // the launcher sees we are alive
     }
+    if (!ready && pending && now_ns() - last_pending_log > 5'000'000'000) {
+      last_pending_log = now_ns();
+      spdlog::warn("discovery not complete after {:.0f} s: waiting for {}",
+                   std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), pending());
+    }
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
-  spdlog::error("no {} after {:.0f} s", ready ? "RUN_START" : "complete discovery", timeout_s);
+  spdlog::error("no {} after {:.0f} s{}", ready ? "RUN_START" : "complete discovery", timeout_s,
+                !ready && pending ? "; waiting for " + pending() : std::string());
   return false;
 }
 
@@ -132,7 +229,7 @@ int finish_run(ServiceShell& shell, RunOutcome run, std::uint64_t step, std::uin
   shell.publish(fault ? ev4wd_SERVICE_FAULT : (complete ? ev4wd_SERVICE_DONE : ev4wd_SERVICE_RUNNING), step,
                 fault ? 1U : 0U);
   spdlog::info("{} after {} steps; {} inputs rejected", complete ? "done" : "stopped", step, rejected_inputs);
-  stay_until_shutdown();
+  shell.stay_until_released();
   return 0;
 }
 

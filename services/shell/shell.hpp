@@ -10,8 +10,11 @@
 #include <chrono>
 #include <cstdint>
 #include <ctime>
+#include <condition_variable>
 #include <functional>
+#include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "dds/all.hpp"
@@ -25,50 +28,6 @@ namespace ev4wd::svc {
   clock_gettime(CLOCK_MONOTONIC, &ts);
   return static_cast<int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
 }
-
-class ServiceShell {
- public:
-  /// `indices`: the ServiceStatus instances this process answers for (a process hosting wheels fl and rr: {0, 3}).
-  ServiceShell(std::string name, ev4wd_ServiceRole role, std::vector<std::uint16_t> indices, const ServiceOptions& o);
-
-  [[nodiscard]] dds::Participant& participant() { return participant_; }
-  [[nodiscard]] dds::Clock clock() const { return clock_; }
-  [[nodiscard]] const std::string& name() const { return name_; }
-
-  void publish(ev4wd_ServiceState state, std::uint64_t last_step_done, std::uint32_t fault_code = 0);
-  /// The periodic "still running" report: RUNNING at `last_step_done`, or the FAULT already published again (a
-  /// fault stays visible to the launcher; a heartbeat never turns it back into RUNNING).
-  void heartbeat(std::uint64_t last_step_done);
-
-  /// Publishes STARTING, waits until `matched()` (every expected peer endpoint discovered), publishes READY, then
-  /// waits for RUN_START. Returns false on a signal or after `timeout_s`.
-  bool wait_for_start(const std::function<bool()>& matched, ev4wd_RunControl& start, double timeout_s = 120.0);
-
-  /// Sleeps in slices until `done()` holds, a signal arrives or the launcher sends RUN_STOP; every second calls
-  /// `heartbeat()` (may be empty). Returns true if `done()` held.
-  bool wait_until(const std::function<bool()>& done, const std::function<void()>& heartbeat = {});
-
-  /// True after a signal or RUN_STOP.
-  [[nodiscard]] bool stop_requested();
-
- private:
-  bool poll_run_control(ev4wd_RunControl* out);
-
-  std::string name_;
-  ev4wd_ServiceRole role_;
-  std::vector<std::uint16_t> indices_;
-  dds::Clock clock_;
-  dds::Participant participant_;
-  dds::Topic<ev4wd_ServiceStatus> status_topic_;
-  dds::Topic<ev4wd_RunControl> run_topic_;
-  dds::Writer<ev4wd_ServiceStatus> status_writer_;
-  dds::Reader<ev4wd_RunControl> run_reader_;
-  std::uint64_t run_id_ = 0;
-  std::atomic<ev4wd_ServiceState> state_{ev4wd_SERVICE_STARTING};  // publish() may run on a listener thread
-  std::atomic<std::uint32_t> fault_code_{0};
-  std::uint64_t last_step_ = 0;
-  bool stop_ = false;
-};
 
 /// Logs at most once per second, counting what it suppressed (bad inputs must not flood the log).
 class RateLimitedLog {
@@ -91,6 +50,99 @@ class RateLimitedLog {
  private:
   int64_t last_ns_ = -2'000'000'000;
   std::uint64_t suppressed_ = 0;
+};
+
+class ServiceShell {
+ public:
+  /// `indices`: the ServiceStatus instances this process answers for (a process hosting wheels fl and rr: {0, 3}).
+  ServiceShell(std::string name, ev4wd_ServiceRole role, std::vector<std::uint16_t> indices, const ServiceOptions& o);
+
+  [[nodiscard]] dds::Participant& participant() { return participant_; }
+  [[nodiscard]] dds::Clock clock() const { return clock_; }
+  [[nodiscard]] const std::string& name() const { return name_; }
+
+  void publish(ev4wd_ServiceState state, std::uint64_t last_step_done, std::uint32_t fault_code = 0);
+  /// The periodic "still running" report: the state already published (RUNNING, FAULT or DONE: a heartbeat never
+  /// turns a fault or the end back into RUNNING) with `last_step_done` and what the service waits for.
+  void heartbeat(std::uint64_t last_step_done, std::uint32_t waiting_for = 0);
+  /// This process joined a run in progress at step k (a restarted service): said in every ServiceStatus.
+  void set_joined_at_step(std::uint64_t k) { joined_at_step_ = k; }
+
+  /// Publishes STARTING, waits until `matched()` (every expected peer endpoint discovered), publishes READY, then
+  /// waits for RUN_START. While discovery is incomplete, logs every 5 s what `pending()` (if given) says is
+  /// missing. Returns false on a signal or after `timeout_s`.
+  bool wait_for_start(const std::function<bool()>& matched, ev4wd_RunControl& start, double timeout_s = 120.0,
+                      const std::function<std::string()>& pending = {});
+
+  /// After the run: returns on SIGINT / SIGTERM, or once the launcher that started the run is gone (its RunControl
+  /// writer unmatched for 1 s): a process started outside the launcher (a restart by hand or by systemd) never
+  /// outlives the run. Peers may still need this process's samples acknowledged until then.
+  void stay_until_released();
+
+  /// Sleeps in slices until `done()` holds, a signal arrives or the launcher sends RUN_STOP; every second calls
+  /// `heartbeat()` (may be empty). Returns true if `done()` held.
+  bool wait_until(const std::function<bool()>& done, const std::function<void()>& heartbeat = {});
+
+  /// True after a signal or RUN_STOP.
+  [[nodiscard]] bool stop_requested();
+
+ private:
+  bool poll_run_control(ev4wd_RunControl* out);
+
+  std::string name_;
+  ev4wd_ServiceRole role_;
+  std::vector<std::uint16_t> indices_;
+  dds::Clock clock_;
+  dds::Participant participant_;
+  dds::Topic<ev4wd_ServiceStatus> status_topic_;
+  dds::Topic<ev4wd_RunControl> run_topic_;
+  dds::Writer<ev4wd_ServiceStatus> status_writer_;
+  dds::Reader<ev4wd_RunControl> run_reader_;
+  std::uint64_t run_id_ = 0;
+  std::mutex publish_mutex_;  // publish() runs on the main thread, the heartbeat thread and listener threads
+  std::atomic<ev4wd_ServiceState> state_{ev4wd_SERVICE_STARTING};
+  std::atomic<std::uint32_t> fault_code_{0};
+  std::atomic<std::uint64_t> last_step_{0};
+  std::atomic<std::uint64_t> joined_at_step_{0};
+  bool stop_ = false;
+  bool run_writer_seen_ = false;
+  std::uint64_t foreign_run_control_ = 0;
+  RateLimitedLog log_;
+};
+
+/// What a service still waits for before it can act on its next lockstep step (ServiceStatus.waiting_for): one bit
+/// per input stream; the launcher's progress watchdog names them when a lockstep run stops making progress.
+namespace waiting {
+inline constexpr std::uint32_t kVehicleState = 1U << 0;
+inline constexpr std::uint32_t kMotionDemand = 1U << 1;
+inline constexpr std::uint32_t kAllocatorStatus = 1U << 2;
+inline constexpr std::uint32_t kPlantStep = 1U << 3;
+inline constexpr std::uint32_t kWheelCommand = 1U << 4;  ///< own wheels' commands (wheel service)
+inline constexpr std::uint32_t kWheelState0 = 1U << 8;   ///< WheelState of wheel w: kWheelState0 << w
+/// "VehicleState, WheelState rl" (allocates; not for the loop).
+std::string describe(std::uint32_t mask);
+}  // namespace waiting
+
+/// Publishes ServiceStatus every `period` from its own thread while a run goes on: the launcher sees a killed or
+/// hung (SIGSTOP, deadlocked loop) service within a few periods, and how far it got. The callbacks may take the
+/// service's mutex (a loop stuck holding it stops the heartbeat too, which is the point).
+class Heartbeat {
+ public:
+  Heartbeat(ServiceShell& shell, std::function<std::uint64_t()> step, std::function<std::uint32_t()> waiting_for,
+            std::chrono::milliseconds period = std::chrono::milliseconds(50));
+  ~Heartbeat() { stop(); }
+  Heartbeat(const Heartbeat&) = delete;
+  Heartbeat& operator=(const Heartbeat&) = delete;
+  Heartbeat(Heartbeat&&) = delete;
+  Heartbeat& operator=(Heartbeat&&) = delete;
+  /// Joins the thread; no heartbeat after it returns (call before publishing the final state).
+  void stop();
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  bool stop_ = false;
+  std::thread thread_;
 };
 
 /// Writer QoS for per-step topics that the recorder must receive without loss: the table's row with a deep
@@ -139,21 +191,38 @@ enum class RunOutcome { kNotStarted, kStopped, kComplete };
 /// The run protocol every stepping service shares: wait at the start barrier, announce RUNNING, then run the
 /// service's lockstep loop (listener-driven; heartbeat while waiting) or its real-time loop. `Service` provides
 /// matched(), start_lockstep(), done(), step(), stop_listening() and run_realtime(const ev4wd_RunControl&).
+/// A service may also provide `waiting()` (the ServiceStatus.waiting_for bits of its next lockstep step) and
+/// `pending()` (what discovery still lacks, for the start-up log).
 template <typename Service>
 RunOutcome run_steps(ServiceShell& shell, Service& service, const ServiceOptions& o) {
   ev4wd_RunControl start{};
-  if (!shell.wait_for_start([&] { return service.matched(); }, start)) {
+  std::function<std::string()> pending;
+  if constexpr (requires { service.pending(); }) {
+    pending = [&] { return service.pending(); };
+  }
+  if (!shell.wait_for_start([&] { return service.matched(); }, start, 120.0, pending)) {
     return RunOutcome::kNotStarted;
   }
   shell.publish(ev4wd_SERVICE_RUNNING, 0);
   bool complete = false;
-  if (lockstep(o)) {
-    service.start_lockstep();
-    complete = shell.wait_until([&] { return service.done(); }, [&] { shell.heartbeat(service.step()); });
-    service.stop_listening();
-  } else {
-    service.run_realtime(start);
-    complete = service.done();
+  {
+    Heartbeat beat(
+        shell, [&] { return service.step(); },
+        [&]() -> std::uint32_t {
+          if constexpr (requires { service.waiting(); }) {
+            return lockstep(o) ? service.waiting() : 0U;
+          } else {
+            return 0U;
+          }
+        });
+    if (lockstep(o)) {
+      service.start_lockstep();
+      complete = shell.wait_until([&] { return service.done(); });
+      service.stop_listening();
+    } else {
+      service.run_realtime(start);
+      complete = service.done();
+    }
   }
   return complete ? RunOutcome::kComplete : RunOutcome::kStopped;
 }

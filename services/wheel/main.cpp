@@ -12,6 +12,7 @@
 #include <array>
 #include <mutex>
 #include <sstream>
+#include <thread>
 
 #include "shell/realtime.hpp"
 #include "shell/shell.hpp"
@@ -140,6 +141,39 @@ class WheelShell {
   }
   [[nodiscard]] std::uint64_t step() const {
     std::lock_guard lock(mutex_);
+    return step_locked();
+  }
+  /// Lockstep: what the next step still waits for (ServiceStatus.waiting_for).
+  [[nodiscard]] std::uint32_t waiting() const {
+    std::lock_guard lock(mutex_);
+    const std::uint64_t k = step_locked();
+    std::uint32_t m = 0;
+    for (const auto& h : wheels_) {
+      m |= h->k == k && !h->have_cmd ? waiting::kWheelCommand : 0U;
+    }
+    m |= have_omega_ && omega_step_ >= k ? 0U : waiting::kVehicleState;
+    return k >= steps_ ? 0U : m;
+  }
+  /// Discovery: what is not matched yet (start-up log).
+  [[nodiscard]] std::string pending() const {
+    std::string s;
+    if (vs_reader_.matched_writers() < 1) {
+      s += " VehicleState writer (plant);";
+    }
+    for (const auto& h : wheels_) {
+      if (h->cmd_reader.matched_writers() < 1) {
+        s += fmt::format(" {} writer (allocator);", wheel_command_topic_name(h->w));
+      }
+      const int need = 2 + (o_.recorder ? 1 : 0);
+      if (h->state_writer->matched_peer_readers() < need) {
+        s += fmt::format(" WheelState {} readers: {} of {} (allocator, plant{});", kWheelNames[h->w],
+                         h->state_writer->matched_peer_readers(), need, o_.recorder ? ", recorder" : "");
+      }
+    }
+    return s.empty() ? "nothing" : s;
+  }
+  // caller holds mutex_
+  [[nodiscard]] std::uint64_t step_locked() const {
     std::uint64_t k = steps_;
     for (const auto& h : wheels_) {
       k = std::min(k, h->k);
@@ -188,8 +222,12 @@ class WheelShell {
     }
     const PeriodicTimer timer(start.stamp_ns, static_cast<int64_t>(std::llround(cfg_.ts_s * 1e9)),
                               static_cast<int64_t>(o_.phase_us * 1e3));
+    const std::uint64_t k0 = std::min(timer.next_tick(now_ns()), steps_);
+    if (k0 > 0) {
+      rejoin(k0);
+    }
     std::uint64_t late_ticks = 0;
-    for (std::uint64_t k = 0; k < steps_; ++k) {
+    for (std::uint64_t k = k0; k < steps_; ++k) {
       if (timer.sleep_until_tick(k) > timer.period_ns()) {
         ++late_ticks;
       }
@@ -200,7 +238,7 @@ class WheelShell {
       take_vehicle_state(/*realtime=*/true);
       const int64_t now = now_ns();
       for (auto& h : wheels_) {
-        if (k > 0 && (!h->have_cmd || h->cmd.state_stamp_ns != h->last_state_stamp_ns)) {
+        if (k > k0 && (!h->have_cmd || h->cmd.state_stamp_ns != h->last_state_stamp_ns)) {
           ++h->deadline_misses;  // no command computed from our last state arrived within the period
         }
         const bool fresh = h->have_cmd && now - h->cmd_arrival_ns <= timeout_periods_ * timer.period_ns();
@@ -235,10 +273,44 @@ class WheelShell {
   }
 
   void set_stats_file(std::string f) { stats_file_ = std::move(f); }
+  [[nodiscard]] bool joined_late() const {
+    std::lock_guard lock(mutex_);
+    return joined_late_;
+  }
   /// Bit per ev4wd_CommandMode this wheel accepts; a command in another mode is dropped and counted.
   void set_accepted_modes(std::uint32_t mask) { accepted_modes_ = mask; }
 
  private:
+  // Real time: this process started while the run was going on (a restart, by hand or by systemd): it joins at
+  // the run's current step k0 instead of integrating from step 0. An inverter that has just started has its bridge
+  // off: zero currents, safe state until the allocator's commands arrive; the wheel speed is the latest
+  // VehicleState's (waited for up to 100 ms). WheelState(k0) announces it; the allocator takes it back only after
+  // several fresh, healthy states and ramps its share (services/allocator).
+  void rejoin(std::uint64_t k0) {
+    shell_.set_joined_at_step(k0);
+    const int64_t until = now_ns() + 100'000'000;
+    std::lock_guard lock(mutex_);
+    take_vehicle_state(/*realtime=*/true);
+    while (!have_omega_ && now_ns() < until) {
+      mutex_.unlock();
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      mutex_.lock();
+      take_vehicle_state(/*realtime=*/true);
+    }
+    for (auto& h : wheels_) {
+      h->state = WheelUnitState{};
+      h->omega_last_rad_s = have_omega_ ? omega_[h->w] : 0.0;
+      h->have_cmd = false;
+      h->k = k0;
+      publish(*h, WheelStepOutput{}, k0, wheel_health::kCommandStale);
+      h->state_writer->flush();
+    }
+    spdlog::warn("joined the real-time run in progress at step {} ({}; wheel speed {} rad/s)", k0,
+                 have_omega_ ? "speed from VehicleState" : "no VehicleState within 100 ms: speed 0",
+                 have_omega_ ? omega_[wheels_.front()->w] : 0.0);
+    shell_.publish(ev4wd_SERVICE_RUNNING, k0);
+  }
+
   void detach_commands() {
     for (auto& h : wheels_) {
       dds::DataListener::detach(h->cmd_reader);
@@ -334,7 +406,17 @@ class WheelShell {
       }
       omega_step_ = v.step;
       have_omega_ = true;
-      static_cast<void>(realtime);
+      if (!realtime && v.step > step_locked() && !joined_late_) {
+        // A lockstep run reproduces ev4wd-sim from step 0 with every wheel: a wheel process that appears in a run
+        // in progress (a restart) cannot take part. Said once, as a FAULT the launcher reports.
+        joined_late_ = true;
+        spdlog::error(
+            "lockstep: this wheel process joined a run in progress (VehicleState at step {}, this wheel at step "
+            "{}): a lockstep run needs every wheel from step 0 (run FAULT; only real time takes a restarted wheel "
+            "back)",
+            v.step, step_locked());
+        shell_.publish(ev4wd_SERVICE_FAULT, step_locked(), 3);
+      }
     }
   }
 
@@ -403,6 +485,7 @@ class WheelShell {
   std::uint32_t rejected_vs_ = 0;
   std::string stats_file_;
   std::uint32_t accepted_modes_ = 0x7U;
+  bool joined_late_ = false;  ///< lockstep: this process appeared in a run in progress (a FAULT)
   RateLimitedLog log_;
 };
 
@@ -456,6 +539,6 @@ int main(int argc, char** argv) {
     spdlog::info("wheels {}, scenario {}, {} steps, mode {}, domain {}", wheel_list, o.scenario, unit.steps(), o.mode,
                  o.domain_id);
     const RunOutcome run = run_steps(shell, unit, o);
-    return finish_run(shell, run, unit.step(), unit.rejected());
+    return finish_run(shell, run, unit.step(), unit.rejected(), unit.joined_late());
   });
 }

@@ -11,6 +11,8 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -19,8 +21,10 @@
 
 namespace ev4wd::testing {
 
+/// A domain id of this test process's own (the launcher refuses a domain another system is live on; Cyclone's
+/// domain ids are 0..232; the launcher's default domains are 100..199).
 inline int private_domain() {
-  return 100 + static_cast<int>(getpid() % 100);
+  return 1 + static_cast<int>(getpid() % 99);
 }
 
 inline std::string bin(const std::string& exe) {
@@ -132,6 +136,96 @@ inline std::string temp_dir(const std::string& name) {
   std::filesystem::remove_all(d);
   std::filesystem::create_directories(d);
   return d;
+}
+
+/// trace.csv as columns by name.
+inline std::map<std::string, std::vector<double>> read_trace(const std::string& path) {
+  std::ifstream f(path);
+  std::string line;
+  std::vector<std::string> names;
+  std::map<std::string, std::vector<double>> cols;
+  if (std::getline(f, line)) {
+    std::stringstream ss(line);
+    std::string n;
+    while (std::getline(ss, n, ',')) {
+      names.push_back(n);
+    }
+  }
+  while (std::getline(f, line)) {
+    std::stringstream ss(line);
+    std::string v;
+    for (std::size_t i = 0; i < names.size() && std::getline(ss, v, ','); ++i) {
+      cols[names[i]].push_back(std::strtod(v.c_str(), nullptr));  // "nan" parses as NaN: tests catch it
+    }
+  }
+  return cols;
+}
+
+/// The PID of the process in process group `pgid` whose argv[0] ends with `exe` and, if `wheel` is given, which
+/// was started with `--wheel WHEEL` (-1 if none).
+inline pid_t pid_in_group(pid_t pgid, const std::string& exe, const std::string& wheel = {}) {
+  for (const auto& e : std::filesystem::directory_iterator("/proc")) {
+    const std::string d = e.path().filename().string();
+    if (d.find_first_not_of("0123456789") != std::string::npos) {
+      continue;
+    }
+    std::ifstream stat(e.path() / "stat");
+    std::string text;
+    std::getline(stat, text);  // one line
+    const auto close = text.rfind(')');
+    if (close == std::string::npos) {
+      continue;
+    }
+    std::istringstream rest(text.substr(close + 2));
+    std::string state;
+    long ppid = 0;
+    long pgrp = 0;
+    rest >> state >> ppid >> pgrp;
+    if (pgrp != pgid || state == "Z") {
+      continue;
+    }
+    std::ifstream cmd(e.path() / "cmdline");
+    std::vector<std::string> argv;
+    for (std::string a; std::getline(cmd, a, '\0');) {
+      argv.push_back(a);
+    }
+    if (argv.empty() || !argv[0].ends_with(exe)) {
+      continue;
+    }
+    if (wheel.empty()) {
+      return static_cast<pid_t>(std::stol(d));
+    }
+    for (std::size_t i = 0; i + 1 < argv.size(); ++i) {
+      if (argv[i] == "--wheel" && argv[i + 1] == wheel) {
+        return static_cast<pid_t>(std::stol(d));
+      }
+    }
+  }
+  return -1;
+}
+
+inline pid_t wheel_pid_in_group(pid_t pgid, const std::string& name) {
+  return pid_in_group(pgid, "ev4wd-wheel", name);
+}
+
+/// Waits until `log` contains `text` (true) or `bound` passed (false).
+inline bool wait_for_log(const std::string& log, const std::string& text, std::chrono::seconds bound) {
+  const auto until = std::chrono::steady_clock::now() + bound;
+  while (std::chrono::steady_clock::now() < until) {
+    std::stringstream s;
+    s << std::ifstream(log).rdbuf();
+    if (s.str().find(text) != std::string::npos) {
+      return true;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return false;
+}
+
+inline std::string file_text(const std::string& path) {
+  std::stringstream s;
+  s << std::ifstream(path).rdbuf();
+  return s.str();
 }
 
 }  // namespace ev4wd::testing

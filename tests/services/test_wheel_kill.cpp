@@ -20,29 +20,6 @@ namespace {
 
 using namespace ev4wd::testing;
 
-/// trace.csv as columns by name.
-std::map<std::string, std::vector<double>> read_trace(const std::string& path) {
-  std::ifstream f(path);
-  std::string line;
-  std::vector<std::string> names;
-  std::map<std::string, std::vector<double>> cols;
-  if (std::getline(f, line)) {
-    std::stringstream ss(line);
-    std::string n;
-    while (std::getline(ss, n, ',')) {
-      names.push_back(n);
-    }
-  }
-  while (std::getline(f, line)) {
-    std::stringstream ss(line);
-    std::string v;
-    for (std::size_t i = 0; i < names.size() && std::getline(ss, v, ','); ++i) {
-      cols[names[i]].push_back(std::strtod(v.c_str(), nullptr));  // "nan" parses as NaN: caught below
-    }
-  }
-  return cols;
-}
-
 std::vector<std::string> launch_args(const std::string& mode, const std::string& strategy, const std::string& out) {
   std::vector<std::string> a = launcher_args(mode, "accel-lanechange-decel", strategy, "4", out,
                                              mode == "realtime" ? "single-host.xml" : "single-host-batch.xml");
@@ -155,42 +132,6 @@ TEST(WheelKill, RealtimeStaticQpReallocatesOverTheThreeLeft) {
 
 TEST(WheelKill, RealtimeEvenReallocatesOverTheThreeLeft) {
   realtime_kill("even");
-}
-
-/// The PID of the process in process group `pgid` started as `ev4wd-wheel ... --wheel NAME ...` (-1 if none).
-pid_t wheel_pid_in_group(pid_t pgid, const std::string& name) {
-  for (const auto& e : std::filesystem::directory_iterator("/proc")) {
-    const std::string d = e.path().filename().string();
-    if (d.find_first_not_of("0123456789") != std::string::npos) {
-      continue;
-    }
-    std::ifstream stat(e.path() / "stat");
-    std::string text;
-    std::getline(stat, text);  // one line
-    const auto close = text.rfind(')');
-    if (close == std::string::npos) {
-      continue;
-    }
-    std::istringstream rest(text.substr(close + 2));
-    std::string state;
-    long ppid = 0;
-    long pgrp = 0;
-    rest >> state >> ppid >> pgrp;
-    if (pgrp != pgid) {
-      continue;
-    }
-    std::ifstream cmd(e.path() / "cmdline");
-    std::vector<std::string> argv;
-    for (std::string a; std::getline(cmd, a, '\0');) {
-      argv.push_back(a);
-    }
-    for (std::size_t i = 0; i + 1 < argv.size(); ++i) {
-      if (argv[0].ends_with("ev4wd-wheel") && argv[i] == "--wheel" && argv[i + 1] == name) {
-        return static_cast<pid_t>(std::stol(d));
-      }
-    }
-  }
-  return -1;
 }
 
 // A wheel process that dies on its own (here: SIGKILL from outside the launcher, by PID) in a real-time run: the

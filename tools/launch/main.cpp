@@ -19,6 +19,8 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <random>
+#include <set>
 #include <thread>
 
 #include "shell/shell.hpp"
@@ -142,6 +144,7 @@ void stop_all(std::vector<Child>& children, double grace_s) {
   for (Child& c : children) {
     if (c.pid > 0 && !c.exited) {
       kill(c.pid, SIGTERM);
+      kill(c.pid, SIGCONT);  // a stopped (hung) process handles SIGTERM only once it runs again
     }
   }
   const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(grace_s);
@@ -228,6 +231,92 @@ nlohmann::json fault_injection_json(const std::vector<Kill>& kills, const std::v
   return out;
 }
 
+/// The scheduler state of a process from /proc (R running, S sleeping, T stopped, t traced, Z zombie...), '?' if
+/// unknown.
+char process_state(pid_t pid) {
+  std::ifstream f("/proc/" + std::to_string(pid) + "/stat");
+  std::string line;
+  std::getline(f, line);
+  const std::size_t paren = line.rfind(')');
+  return paren == std::string::npos || paren + 2 >= line.size() ? '?' : line[paren + 2];
+}
+
+/// Another ev4wd system on the domain: writers of ev4wd_ServiceStatus (its services) or of ev4wd_RunControl from a
+/// launcher that started before this one (USER_DATA "launcher t=NS", CLOCK_MONOTONIC), in other participants, as
+/// discovered within `wait`. A passive monitor (the spy, a foreign subscriber) has readers only and does not count.
+struct DomainUse {
+  int service_writers = 0;
+  int launchers = 0;
+  [[nodiscard]] bool busy() const { return service_writers > 0 || launchers > 0; }
+};
+
+DomainUse probe_domain(const dds::Participant& participant, int64_t my_start_ns, std::chrono::milliseconds wait) {
+  DomainUse use;
+  dds_guid_t self{};
+  if (dds_get_guid(participant.handle(), &self) < 0) {
+    return use;
+  }
+  const dds::Entity reader(
+      dds::check(dds_create_reader(participant.handle(), DDS_BUILTIN_TOPIC_DCPSPUBLICATION, nullptr, nullptr),
+                 "dds_create_reader(DCPSPublication)"));
+  std::set<std::string> seen;
+  const auto end = std::chrono::steady_clock::now() + wait;
+  while (std::chrono::steady_clock::now() < end && !use.busy()) {
+    constexpr std::size_t kMax = 32;
+    std::array<void*, kMax> samples{};
+    std::array<dds_sample_info_t, kMax> infos{};
+    const dds_return_t n = dds_take(reader.handle(), samples.data(), infos.data(), kMax, kMax);
+    for (dds_return_t i = 0; i < n; ++i) {
+      const auto* e = static_cast<const dds_builtintopic_endpoint_t*>(samples[static_cast<std::size_t>(i)]);
+      if (!infos[static_cast<std::size_t>(i)].valid_data ||
+          std::memcmp(&e->participant_key, &self, sizeof self) == 0 || e->topic_name == nullptr) {
+        continue;
+      }
+      const std::string topic = e->topic_name;
+      const std::string id(reinterpret_cast<const char*>(e->key.v), sizeof e->key.v);
+      if (!seen.insert(id).second) {
+        continue;
+      }
+      if (topic == dds::TopicTraits<ev4wd_ServiceStatus>::kName) {
+        ++use.service_writers;
+      } else if (topic == dds::TopicTraits<ev4wd_RunControl>::kName) {
+        void* ud = nullptr;
+        std::size_t sz = 0;
+        long long t = 0;
+        if (e->qos != nullptr && dds_qget_userdata(e->qos, &ud, &sz) && ud != nullptr) {
+          const std::string text(static_cast<const char*>(ud), sz);
+          dds_free(ud);
+          const std::size_t at = text.find("t=");
+          t = at == std::string::npos ? 0 : std::atoll(text.c_str() + at + 2);
+        }
+        use.launchers += t < my_start_ns ? 1 : 0;  // of two launchers started at once, the later one yields
+      }
+    }
+    if (n > 0) {
+      dds_return_loan(reader.handle(), samples.data(), n);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return use;
+}
+
+constexpr int kMaxDomainId = 232;
+
+/// The launcher's own DDS entities on the domain of the run.
+struct Control {
+  dds::Participant participant;
+  dds::Topic<ev4wd_ServiceStatus> status_topic;
+  dds::Topic<ev4wd_RunControl> run_topic;
+  dds::Reader<ev4wd_ServiceStatus> status_reader;
+  dds::Writer<ev4wd_RunControl> run_writer;
+  Control(int domain, dds::Clock clock, int64_t start_ns)
+      : participant(domain),
+        status_topic(participant, clock),
+        run_topic(participant, clock),
+        status_reader(participant, status_topic),
+        run_writer(participant, run_topic, fmt::format("launcher pid={} t={}", getpid(), start_ns)) {}
+};
+
 std::string key(ev4wd_ServiceRole role, std::uint16_t index) {
   static const char* names[] = {"plant", "motion", "allocator", "wheel", "tool"};
   return std::string(names[role]) + "/" + std::to_string(index);
@@ -251,6 +340,8 @@ int main(int argc, char** argv) {
   bool print = false;
   int trace_every = 10;
   std::vector<std::string> kill_texts;
+  double hang_timeout_s = 0.2;
+  double progress_timeout_s = 10.0;
   app.add_option("--scenario", o.scenario, "built-in maneuver name or drive-cycle CSV")->capture_default_str();
   app.add_option("--strategy", o.strategy, "allocation strategy")->capture_default_str();
   app.add_option("--vehicle", o.vehicle, "vehicle preset or YAML file (default: the scenario's)");
@@ -288,11 +379,28 @@ int main(int argc, char** argv) {
                  "fault injection: SIGKILL to wheel W's process at T s of the run (W@T, e.g. rl@2.0; repeatable; "
                  "separate wheel processes only). Real time: the run goes on over the wheels left; lockstep: a run "
                  "fault");
+  app.add_option("--hang-timeout", hang_timeout_s,
+                 "real time: a service whose ServiceStatus heartbeat (every 50 ms) is silent this long while its process "
+                 "is stopped, or 5x this long in any state, is hung: the run ends with that reason (wheels: the "
+                 "allocator reallocates, the run goes on)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--progress-timeout", progress_timeout_s,
+                 "lockstep: no step completed by any service for this long is a run FAULT naming what each service "
+                 "waits for")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   setup_logging("ev4wd-up", o);
   dds::ShutdownSignal shutdown;
 
-  if (o.domain_id < 0) {
+  const bool domain_given = o.domain_id >= 0;
+  if (domain_given && o.domain_id > kMaxDomainId) {
+    spdlog::error("--domain {}: out of range (0..{}: Cyclone DDS maps the domain id to UDP ports)", o.domain_id,
+                  kMaxDomainId);
+    return 2;
+  }
+  if (!domain_given) {
     o.domain_id = 100 + static_cast<int>(getpid() % 100);
   }
   if (bin_dir.empty()) {
@@ -365,6 +473,40 @@ int main(int argc, char** argv) {
     }
   }
 
+  // The domain: refuse one where another system is live (or, by default, take the next free one), and a run id
+  // that every service of this run carries (ServiceStatus, RunControl): samples of another run are ignored.
+  const std::uint64_t run_id = [] {
+    std::random_device rd;
+    const std::uint64_t id = (static_cast<std::uint64_t>(rd()) << 32) ^ rd() ^ static_cast<std::uint64_t>(now_ns());
+    return id == 0 ? 1U : id;
+  }();
+  const int64_t launch_ns = now_ns();
+  std::unique_ptr<Control> control;
+  try {
+    const dds::Clock clock = lock ? dds::Clock::kLockstep : dds::Clock::kRealtime;
+    for (int attempt = 0;; ++attempt) {
+      control = std::make_unique<Control>(o.domain_id, clock, launch_ns);
+      const DomainUse use = probe_domain(control->participant, launch_ns, std::chrono::milliseconds(1000));
+      if (!use.busy()) {
+        break;
+      }
+      const std::string what = fmt::format(
+          "domain {} is in use by another ev4wd system ({} ServiceStatus writers, {} launchers started earlier): two "
+          "systems on one domain would cross-talk",
+          o.domain_id, use.service_writers, use.launchers);
+      if (domain_given || attempt >= 9) {
+        spdlog::error("{}; refusing to start{}", what, domain_given ? " (choose another --domain)" : "");
+        return 2;
+      }
+      control.reset();
+      o.domain_id = 100 + (o.domain_id - 100 + 1) % 100;
+      spdlog::warn("{}; trying domain {}", what, o.domain_id);
+    }
+  } catch (const std::exception& e) {
+    spdlog::error("domain {}: {}", o.domain_id, e.what());
+    return 1;
+  }
+
   // The processes.
   auto common = [&](const std::string& exe, const std::string& name) {
     std::vector<std::string> a{bin_dir + "/" + exe,
@@ -382,6 +524,8 @@ int main(int argc, char** argv) {
                                std::to_string(o.wheel_writers),
                                "--recorder",
                                o.recorder ? "true" : "false",
+                               "--run-id",
+                               std::to_string(run_id),
                                "--log-file",
                                logs + "/" + name + ".log",
                                "--log-level",
@@ -443,32 +587,72 @@ int main(int argc, char** argv) {
 
   int rc = 0;
   const auto t_launch = std::chrono::steady_clock::now();
+  std::chrono::steady_clock::time_point t_run{};
+  bool run_started = false;
   double run_wall_s = 0.0;
   bool recorder_done = false;
+  bool recorder_finished = false;  // DONE or FAULT: its summary.json is written
   int64_t epoch_ns = 0;  // t = 0 of the run: the real-time timers' common epoch; lockstep: when RUN_START was sent
   std::string lockstep_fault;
+  std::string run_fault;  // why the launcher ended the run early (a service died or hung, no progress)
+  nlohmann::json rejoins = nlohmann::json::array();
+  nlohmann::json hangs = nlohmann::json::array();
+  std::uint64_t foreign_status = 0;
+  ev4wd_RunControl start{};
+  start.run_id = run_id;
   try {
-    dds::Participant participant(o.domain_id);
-    const dds::Clock clock = lock ? dds::Clock::kLockstep : dds::Clock::kRealtime;
-    dds::Topic<ev4wd_ServiceStatus> status_topic(participant, clock);
-    dds::Topic<ev4wd_RunControl> run_topic(participant, clock);
-    dds::Reader<ev4wd_ServiceStatus> status_reader(participant, status_topic);
-    dds::Writer<ev4wd_RunControl> run_writer(participant, run_topic, "launcher");
-
     for (Child& c : children) {
       if (!spawn(c, logs + "/" + c.name + ".console")) {
         throw std::runtime_error("spawn failed");
       }
       spdlog::debug("started {} (pid {})", c.name, c.pid);
     }
-    spdlog::info("{} processes started on domain {} ({}), {} steps of {} with {}, mode {}", children.size(),
-                 o.domain_id, std::getenv("CYCLONEDDS_URI"), steps, cfg.maneuver.name, o.strategy, o.mode);
+    spdlog::info("{} processes started on domain {} ({}), run id {:016x}, {} steps of {} with {}, mode {}",
+                 children.size(), o.domain_id, std::getenv("CYCLONEDDS_URI"), run_id, steps, cfg.maneuver.name,
+                 o.strategy, o.mode);
 
-    std::map<std::string, ev4wd_ServiceStatus> status;
+    struct Seen {
+      ev4wd_ServiceStatus s{};
+      int64_t rx_ns = 0;      // when this launcher took it
+      bool hung = false;      // real time wheels: a hang episode already reported
+    };
+    std::map<std::string, Seen> status;
+    auto child_of = [&](const std::string& k) -> Child* {
+      const std::string name = k == "plant/0"       ? "plant"
+                               : k == "motion/0"    ? "motion"
+                               : k == "allocator/0" ? "allocator"
+                               : k == "tool/0"      ? "recorder"
+                               : hosted             ? "wheel-flfrrlrr"
+                                                    : "wheel-" + std::string(kWheelNames[std::stoul(k.substr(6))]);
+      for (Child& c : children) {
+        if (c.name == name) {
+          return &c;
+        }
+      }
+      return nullptr;
+    };
     auto poll_status = [&] {
       ev4wd_ServiceStatus s{};
-      while (status_reader.take_one(s) == 1) {
-        status[key(s.role, s.index)] = s;
+      while (control->status_reader.take_one(s) == 1) {
+        if (s.run_id != run_id || s.role > ev4wd_ROLE_TOOL) {
+          ++foreign_status;  // another run's service on this domain (run isolation): ignored, counted
+          continue;
+        }
+        const std::string k = key(s.role, s.index);
+        Seen& seen = status[k];
+        if (seen.s.pid != 0 && s.pid != 0 && s.pid != seen.s.pid) {
+          // A new process for this service (a restart by hand or by systemd, with the original's command line).
+          const double at_s = run_started ? static_cast<double>(now_ns() - epoch_ns) * 1e-9 : 0.0;
+          spdlog::warn("{}: a new process (pid {}, was {}) joined{}", k, s.pid, seen.s.pid,
+                       s.joined_at_step > 0 ? fmt::format(" at step {}", s.joined_at_step) : std::string());
+          rejoins.push_back({{"service", k},
+                             {"pid", s.pid},
+                             {"previous_pid", seen.s.pid},
+                             {"joined_at_step", s.joined_at_step},
+                             {"seen_at_s", at_s}});
+        }
+        seen.s = s;
+        seen.rx_ns = now_ns();
       }
     };
     std::vector<std::string> expected{"plant/0", "motion/0", "allocator/0", "wheel/0",
@@ -479,11 +663,22 @@ int main(int argc, char** argv) {
     auto all_in = [&](ev4wd_ServiceState st) {
       for (const auto& k : expected) {
         auto it = status.find(k);
-        if (it == status.end() || it->second.state < st) {
+        if (it == status.end() || it->second.s.state < st) {
           return false;
         }
       }
       return true;
+    };
+    auto log_tail = [&](const std::string& name) {
+      std::ifstream f(logs + "/" + name + ".log");
+      std::string line;
+      std::string last;
+      while (std::getline(f, line)) {
+        if (line.find("waiting for") != std::string::npos || line.find("[error]") != std::string::npos) {
+          last = line;
+        }
+      }
+      return last;
     };
     // 1. discovery barrier
     const auto t_disc = std::chrono::steady_clock::now();
@@ -501,8 +696,11 @@ int main(int argc, char** argv) {
       if (std::chrono::steady_clock::now() - t_disc > std::chrono::seconds(60)) {
         std::string missing;
         for (const auto& k : expected) {
-          if (status.find(k) == status.end() || status[k].state < ev4wd_SERVICE_READY) {
-            missing += " " + k;
+          if (status.find(k) == status.end() || status[k].s.state < ev4wd_SERVICE_READY) {
+            const Child* c = child_of(k);
+            const std::string tail = c == nullptr ? "" : log_tail(c->name);
+            missing += "\n  " + k + (c == nullptr ? "" : " (" + c->name + ", pid " + std::to_string(c->pid) + ")") +
+                       (tail.empty() ? ": no ServiceStatus READY" : ": " + tail);
           }
         }
         throw std::runtime_error("discovery not complete after 60 s; not ready:" + missing);
@@ -512,18 +710,20 @@ int main(int argc, char** argv) {
     spdlog::info("all services READY after {:.2f} s",
                  std::chrono::duration<double>(std::chrono::steady_clock::now() - t_disc).count());
     // 2. start
-    ev4wd_RunControl start{};
-    start.run_id = static_cast<std::uint64_t>(now_ns());
     start.stamp_ns = now_ns() + (lock ? 0 : 200'000'000);  // real time: the common epoch of every timer
     start.command = ev4wd_RUN_START;
     start.clock = lock ? ev4wd_CLOCK_LOCKSTEP : ev4wd_CLOCK_REALTIME;
     start.first_step = 0;
     start.last_step = steps - 1;
     start.dt_s = cfg.ts_s;
-    run_writer.write(start);
-    run_writer.flush();
-    const auto t_run = std::chrono::steady_clock::now();
+    control->run_writer.write(start);
+    control->run_writer.flush();
+    t_run = std::chrono::steady_clock::now();
+    run_started = true;
     epoch_ns = lock ? now_ns() : start.stamp_ns;
+    for (auto& [k, seen] : status) {
+      seen.rx_ns = std::max(seen.rx_ns, epoch_ns);  // silence is counted from the start of the run
+    }
     auto killed_key = [&](const std::string& k) {
       for (const Kill& x : kills) {
         if (x.done && k == "wheel/" + std::to_string(x.wheel)) {
@@ -532,19 +732,26 @@ int main(int argc, char** argv) {
       }
       return false;
     };
+    auto exited_key = [&](const std::string& k) {
+      const Child* c = child_of(k);
+      return c != nullptr && c->exited && status[k].s.pid == c->pid;  // gone, and no new process took over
+    };
     // 3. run until the recorder is done
-    auto last_progress = t_run;
+    auto last_log = t_run;
+    std::uint64_t progress = 0;
+    int64_t progress_ns = now_ns();
     bool stop_sent = false;
     std::chrono::steady_clock::time_point others_done_at{};
     for (;;) {
       poll_status();
+      const int64_t now_n = now_ns();
       // Every service but the recorder done: give the recorder a moment for the last samples, then tell it to
       // finish with what it has (it reports missing samples loudly).
       bool others_done = true;
       for (const auto& k : expected) {
-        if (k != "tool/0" && !killed_key(k)) {
+        if (k != "tool/0" && !killed_key(k) && !exited_key(k)) {
           auto s = status.find(k);
-          others_done = others_done && s != status.end() && s->second.state >= ev4wd_SERVICE_DONE;
+          others_done = others_done && s != status.end() && s->second.s.state >= ev4wd_SERVICE_DONE;
         }
       }
       if (others_done && others_done_at == std::chrono::steady_clock::time_point{}) {
@@ -555,14 +762,89 @@ int main(int argc, char** argv) {
         ev4wd_RunControl stop = start;
         stop.command = ev4wd_RUN_STOP;
         stop.stamp_ns = now_ns();
-        run_writer.write(stop);
-        run_writer.flush();
+        control->run_writer.write(stop);
+        control->run_writer.flush();
         stop_sent = true;
       }
       const auto it = status.find(no_recorder ? "plant/0" : "tool/0");
-      if (it != status.end() && (it->second.state == ev4wd_SERVICE_DONE || it->second.state == ev4wd_SERVICE_FAULT)) {
-        recorder_done = it->second.state == ev4wd_SERVICE_DONE;
+      if (it != status.end() &&
+          (it->second.s.state == ev4wd_SERVICE_DONE || it->second.s.state == ev4wd_SERVICE_FAULT)) {
+        recorder_done = it->second.s.state == ev4wd_SERVICE_DONE;
+        recorder_finished = true;
         break;
+      }
+      // Liveness of every service: its heartbeat (ServiceStatus every 50 ms while it runs) must keep coming.
+      for (const auto& k : expected) {
+        Seen& seen = status[k];
+        const Child* c = child_of(k);
+        if (killed_key(k) || exited_key(k) || seen.s.state >= ev4wd_SERVICE_DONE) {
+          continue;
+        }
+        const int64_t silent_ns = now_n - seen.rx_ns;
+        const pid_t pid = seen.s.pid != 0 ? static_cast<pid_t>(seen.s.pid) : (c != nullptr ? c->pid : -1);
+        // Lockstep: silence alone is judged after twice the progress watchdog's time, so that the watchdog, which
+        // names what every service waits for, speaks first.
+        const int64_t bound_ns = static_cast<int64_t>((lock ? 2.0 * progress_timeout_s : hang_timeout_s) * 1e9);
+        if (silent_ns <= bound_ns) {
+          seen.hung = false;
+          continue;
+        }
+        const char st = pid > 0 ? process_state(pid) : '?';
+        const bool stopped = st == 'T' || st == 't';
+        if (!lock && !stopped && silent_ns <= 5 * bound_ns) {
+          continue;  // running or sleeping but late: a loaded machine; 5x the bound before it counts as hung
+        }
+        const std::string what = fmt::format("{} (pid {}) hung: no ServiceStatus for {:.0f} ms (process state {}{})",
+                                             c != nullptr ? c->name : k, pid, static_cast<double>(silent_ns) * 1e-6,
+                                             st, stopped ? ": stopped" : "");
+        if (!lock && k.rfind("wheel/", 0) == 0) {
+          if (!seen.hung) {
+            seen.hung = true;  // real time survives a wheel: the allocator leaves it out; reported once per episode
+            spdlog::error("{}: the run goes on over the wheels left", what);
+            hangs.push_back({{"service", k},
+                             {"pid", pid},
+                             {"silent_ms", static_cast<double>(silent_ns) * 1e-6},
+                             {"seen_at_s", static_cast<double>(now_n - epoch_ns) * 1e-9}});
+          }
+          continue;
+        }
+        hangs.push_back({{"service", k},
+                         {"pid", pid},
+                         {"silent_ms", static_cast<double>(silent_ns) * 1e-6},
+                         {"seen_at_s", static_cast<double>(now_n - epoch_ns) * 1e-9}});
+        run_fault = what;
+        throw std::runtime_error(what);
+      }
+      // Lockstep progress watchdog: some service must complete a step within --progress-timeout.
+      if (lock) {
+        std::uint64_t p = 0;
+        for (const auto& [k, seen] : status) {
+          p += seen.s.last_step_done;
+        }
+        if (p != progress) {
+          progress = p;
+          progress_ns = now_n;
+        } else if (now_n - progress_ns > static_cast<int64_t>(progress_timeout_s * 1e9)) {
+          std::string where;
+          for (const auto& k : expected) {
+            const Seen& seen = status[k];
+            const double silent_s = static_cast<double>(now_n - seen.rx_ns) * 1e-9;
+            const pid_t pid = static_cast<pid_t>(seen.s.pid);
+            const std::string quiet =
+                silent_s > 1.0 ? fmt::format(" (no ServiceStatus for {:.1f} s, pid {} state {})", silent_s, pid,
+                                             pid > 0 ? process_state(pid) : '?')
+                               : std::string();
+            where += fmt::format("; {}{} at step {}{}", k, quiet, seen.s.last_step_done,
+                                 seen.s.state >= ev4wd_SERVICE_DONE
+                                     ? " (done)"
+                                     : (seen.s.waiting_for != 0
+                                            ? ", waiting for " + waiting::describe(seen.s.waiting_for)
+                                            : std::string()));
+          }
+          run_fault = fmt::format("lockstep: no step completed for {:.1f} s (progress watchdog){}",
+                                  static_cast<double>(now_n - progress_ns) * 1e-9, where);
+          throw std::runtime_error(run_fault);
+        }
       }
       // Fault injection: SIGKILL by PID, at t = at_s of the run.
       for (Kill& k : kills) {
@@ -575,20 +857,14 @@ int main(int argc, char** argv) {
           spdlog::warn("fault injection: SIGKILL to {} (pid {}) at t = {:.4f} s of the run", c.name, c.pid,
                        static_cast<double>(k.killed_ns - epoch_ns) * 1e-9);
           if (lock) {
-            // A lockstep run cannot go on without a wheel: give the allocator a moment to report the loss.
-            const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(2);
-            while (std::chrono::steady_clock::now() < until &&
-                   !(status.count("allocator/0") != 0 && status["allocator/0"].state == ev4wd_SERVICE_FAULT)) {
-              poll_status();
-              std::this_thread::sleep_for(std::chrono::milliseconds(5));
-            }
-            const bool seen = status.count("allocator/0") != 0 && status["allocator/0"].state == ev4wd_SERVICE_FAULT;
+            // A lockstep run cannot go on without a wheel (the launcher knows by PID; no liveliness involved).
+            const std::uint64_t at = status.count("allocator/0") != 0 ? status["allocator/0"].s.last_step_done : 0;
             lockstep_fault = fmt::format(
-                "lockstep: {} was killed (--kill-wheel {}@{}): a lockstep run needs every wheel and cannot go on "
-                "(run FAULT{}). Reallocation over the wheels left is real time only (--mode realtime)",
-                c.name, kWheelNames[k.wheel], k.at_s,
-                seen ? fmt::format("; the allocator reported the loss at step {}", status["allocator/0"].last_step_done)
-                     : "");
+                "lockstep: {} was killed (--kill-wheel {}@{}) with the allocator at step {}: a lockstep run needs "
+                "every wheel and cannot go on (run FAULT). Reallocation over the wheels left is real time only "
+                "(--mode realtime)",
+                c.name, kWheelNames[k.wheel], k.at_s, at);
+            run_fault = lockstep_fault;
             throw std::runtime_error(lockstep_fault);
           }
         }
@@ -604,39 +880,67 @@ int main(int argc, char** argv) {
                       describe(c), logs, c.name);
       } else if (gone >= 0) {
         const Child& c = children[static_cast<std::size_t>(gone)];
-        throw std::runtime_error(
+        run_fault =
             c.name + " exited during the run (" + describe(c) + "; see " + logs + "/" + c.name + ".log)" +
             (lock && c.name.rfind("wheel-", 0) == 0
                  ? ": a lockstep run needs every wheel (run FAULT; only real time reallocates over the wheels left)"
-                 : ""));
+                 : "");
+        throw std::runtime_error(run_fault);
       }
       if (dds::ShutdownSignal::requested()) {
-        throw std::runtime_error("interrupted");
+        run_fault = "interrupted";
+        throw std::runtime_error(run_fault);
       }
       const auto now = std::chrono::steady_clock::now();
       if (now - t_run > std::chrono::duration<double>(timeout_s)) {
-        throw std::runtime_error(fmt::format("run not finished after {:.0f} s", timeout_s));
+        run_fault = fmt::format("run not finished after {:.0f} s (--timeout)", timeout_s);
+        throw std::runtime_error(run_fault);
       }
-      if (now - last_progress > std::chrono::seconds(10)) {
-        last_progress = now;
-        spdlog::info("recorder at step {} of {}", it == status.end() ? 0 : it->second.last_step_done, steps);
+      if (now - last_log > std::chrono::seconds(10)) {
+        last_log = now;
+        spdlog::info("recorder at step {} of {}", it == status.end() ? 0 : it->second.s.last_step_done, steps);
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(2));
     }
-    run_wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_run).count();
-    for (const auto& [k, s] : status) {
-      if (s.state == ev4wd_SERVICE_FAULT) {
-        spdlog::error("{} reported FAULT (code {}) at step {}", k, s.fault_code, s.last_step_done);
+    for (const auto& [k, seen] : status) {
+      if (seen.s.state == ev4wd_SERVICE_FAULT) {
+        spdlog::error("{} reported FAULT (code {}) at step {}", k, seen.s.fault_code, seen.s.last_step_done);
         rc = 1;
       }
     }
-    start.command = ev4wd_RUN_STOP;
-    start.stamp_ns = now_ns();
-    run_writer.write(start);
-    run_writer.flush();
   } catch (const std::exception& e) {
     spdlog::error("{}", e.what());
     rc = 1;
+  }
+  if (run_started) {
+    run_wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_run).count();
+  }
+  // RUN_STOP to everyone; a recorder still recording writes its summary of what it has (bounded wait).
+  if (control) {
+    try {
+      start.command = ev4wd_RUN_STOP;
+      start.stamp_ns = now_ns();
+      control->run_writer.write(start);
+      control->run_writer.flush();
+      const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(3);
+      while (run_started && !recorder_finished && !no_recorder && std::chrono::steady_clock::now() < until) {
+        ev4wd_ServiceStatus s{};
+        while (control->status_reader.take_one(s) == 1) {
+          if (s.run_id == run_id && s.role == ev4wd_ROLE_TOOL &&
+              (s.state == ev4wd_SERVICE_DONE || s.state == ev4wd_SERVICE_FAULT)) {
+            recorder_finished = true;
+          }
+        }
+        const Child* rec = children.empty() ? nullptr : &children.front();
+        if (rec != nullptr && rec->name == "recorder" && rec->exited) {
+          break;
+        }
+        reap(children);
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      }
+    } catch (const std::exception& e) {
+      spdlog::error("RUN_STOP: {}", e.what());
+    }
   }
   // 4. stop everyone by PID and reap
   stop_all(children, stop_grace_s);
@@ -654,6 +958,28 @@ int main(int argc, char** argv) {
   }
   const double total_wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_launch).count();
   const std::string summary_path = out_dir + "/summary.json";
+  if (!fs::exists(summary_path) && !no_recorder) {
+    // The recorder died (or never finished): a summary of what the launcher knows, so that the record never
+    // claims more than it holds (docs/summary-json.md, "no record").
+    const Child* rec = nullptr;
+    for (const Child& c : children) {
+      rec = c.name == "recorder" ? &c : rec;
+    }
+    nlohmann::json j;
+    j["scenario"] = cfg.maneuver.name;
+    j["strategy"] = o.strategy;
+    j["mode"] = lock ? "distributed-lockstep" : "distributed-realtime";
+    j["steps"] = nullptr;
+    j["energy_kj"] = nullptr;
+    j["recorder"] = {{"complete", false},
+                     {"steps_expected", steps},
+                     {"exit", rec == nullptr ? std::string("not started") : describe(*rec)}};
+    j["warning"] = fmt::format("NO RECORD: the recorder wrote no summary ({}); every figure is missing",
+                               rec == nullptr ? std::string("not started") : describe(*rec));
+    spdlog::error("{}: writing the launcher's summary", j["warning"].get<std::string>());
+    write_json_file(summary_path, j);
+    rc = 1;
+  }
   if (fs::exists(summary_path)) {
     try {
       nlohmann::json j;
@@ -672,7 +998,12 @@ int main(int argc, char** argv) {
                        {"domain", o.domain_id},
                        {"run_wall_s", run_wall_s},
                        {"total_wall_s", total_wall_s},
-                       {"all_exited_cleanly", rc == 0 && !any_killed}};
+                       {"all_exited_cleanly", rc == 0 && !any_killed},
+                       {"run_id", fmt::format("{:016x}", run_id)},
+                       {"run_fault", run_fault.empty() ? nlohmann::json(nullptr) : nlohmann::json(run_fault)},
+                       {"rejoins", rejoins},
+                       {"hangs", hangs},
+                       {"foreign_status_samples", foreign_status}};
       nlohmann::json losses;
       if (fs::exists(logs + "/allocator-wheels.json")) {
         std::ifstream lf(logs + "/allocator-wheels.json");
@@ -729,11 +1060,13 @@ int main(int argc, char** argv) {
             p50, p99, mx, misses, 100.0 * j["realtime"]["deadline_miss_rate"].get<double>());
       }
       write_json_file(summary_path, j);
-      spdlog::info(
-          "energy {:.6f} kJ, tracking sse vx {:.9g}, yaw rate {:.9g}; run {:.2f} s wall ({} steps), total "
-          "{:.2f} s",
-          j["energy_kj"].get<double>(), j["tracking_sse"]["vx"].get<double>(),
-          j["tracking_sse"]["yaw_rate"].get<double>(), run_wall_s, j["steps"].get<std::uint64_t>(), total_wall_s);
+      if (j["energy_kj"].is_number() && j.contains("tracking_sse")) {
+        spdlog::info(
+            "energy {:.6f} kJ, tracking sse vx {:.9g}, yaw rate {:.9g}; run {:.2f} s wall ({} steps), total "
+            "{:.2f} s",
+            j["energy_kj"].get<double>(), j["tracking_sse"]["vx"].get<double>(),
+            j["tracking_sse"]["yaw_rate"].get<double>(), run_wall_s, j["steps"].get<std::uint64_t>(), total_wall_s);
+      }
       spdlog::info("wrote {}", summary_path);
       if (print) {
         std::cout << j.dump(2) << '\n';
