@@ -330,7 +330,7 @@ class AllocatorShell {
         losses_.stalled();
       }
       last_alive_ = alive;
-      alive = admit(k, now, alive, have, live);
+      alive = admit(k, now, alive, live);
       losses_.tick(k, now, live, alive);
       if (have_vs_ && have_md_) {
         compute(alive);
@@ -347,16 +347,16 @@ class AllocatorShell {
 
  private:
   // caller holds mutex_. Real time: which of the usable wheels (`usable`: alive and fresh) the allocation may use.
-  // A wheel that dropped out is taken back only after kRejoinStates consecutive ticks with a fresh state of this
-  // tick and no unhealthy bit (a restarted process starts in safe state, with the run's step: services/wheel),
+  // A wheel that dropped out is taken back only after kRejoinStates consecutive fresh states without an unhealthy
+  // bit (a restarted process starts in safe state, with the run's step: services/wheel),
   // and then with its torque limits ramped over kRejoinRampTicks, so that its share grows smoothly.
   // A live wheel that was only late for a few ticks (stale states on a loaded machine) is taken back at once: the
-  // rejoin rule applies to a wheel whose liveliness was lost (its process died or hung) or that reports having gone
-  // safe by itself (kCommandStale: a restarted process, or one that lost the allocator's commands).
-  std::uint32_t admit(std::uint64_t k, int64_t now, std::uint32_t usable, std::uint32_t have, std::uint32_t live) {
+  // rejoin rule applies to a wheel whose liveliness was lost (its process died, hung or was restarted: a new
+  // process needs far longer than the 50 ms lease to start and be discovered).
+  std::uint32_t admit(std::uint64_t k, int64_t now, std::uint32_t usable, std::uint32_t live) {
     for (std::size_t w = 0; w < kWheels; ++w) {
       const std::uint32_t bit = 1U << w;
-      if ((live & bit) == 0 || ((have & bit) != 0 && (ws_[w].health & wheel_health::kCommandStale) != 0)) {
+      if ((live & bit) == 0) {
         rejoining_ |= bit;
       }
       if ((usable & bit) == 0) {
@@ -365,8 +365,12 @@ class AllocatorShell {
       } else if ((admitted_ & bit) == 0 && (rejoining_ & bit) == 0) {
         admitted_ |= bit;  // back from a short staleness: no ramp
       } else if ((admitted_ & bit) == 0) {
-        const bool good = (have & bit) != 0 && (ws_[w].health & kUnhealthy) == 0;
-        good_states_[w] = good ? good_states_[w] + 1 : 0;
+        // N distinct states, each healthy, while the wheel stays usable (fresh within 5 periods); on a loaded
+        // machine a tick may pass without a new state: it neither counts nor resets
+        if (ws_[w].step != counted_step_[w]) {
+          counted_step_[w] = ws_[w].step;
+          good_states_[w] = (ws_[w].health & kUnhealthy) == 0 ? good_states_[w] + 1 : 0;
+        }
         if (good_states_[w] >= kRejoinStates) {
           admitted_ |= bit;
           rejoining_ &= ~bit;
@@ -597,6 +601,7 @@ class AllocatorShell {
   std::uint32_t admitted_ = 0xFU;  ///< wheels the allocation may use (every wheel at the start barrier)
   std::uint32_t rejoining_ = 0;    ///< wheels that must pass the rejoin rule before they are used again
   PerWheel<int> good_states_{};
+  PerWheel<std::uint64_t> counted_step_{};
   PerWheel<std::uint64_t> ramp_start_{};
   PerWheel<bool> ramping_{};
   PerWheel<double> ramp_{1.0, 1.0, 1.0, 1.0};

@@ -132,7 +132,7 @@ TEST(Lifecycle, RealtimeWheelRestartedTenTimesRejoinsWithinOneSecond) {
   for (std::size_t i = 0; i < 10; ++i) {
     const double ms =
         static_cast<double>(rl["rejoins"][i]["readmitted_stamp_ns"].get<int64_t>() - restarted_ns[i]) * 1e-6;
-    latencies += fmt::format("{:.0f} ", ms);
+    latencies += std::to_string(static_cast<int>(std::lround(ms))) + " ";
     EXPECT_GT(ms, 0.0) << "cycle " << i;
     EXPECT_LT(ms, 1000.0) << "cycle " << i << ": taken back " << ms << " ms after the restart";
   }
@@ -250,7 +250,7 @@ TEST(Lifecycle, LockstepOnABusyMachineEqualsTheSimulator) {
     });
   }
   ProcessGroup up(
-      launcher_args("lockstep", "accel-lanechange-decel", "static-qp", "1", dir + "/up", "single-host-batch.xml"),
+      launcher_args("lockstep", "accel-lanechange-decel", "static-qp", "2", dir + "/up", "single-host-batch.xml"),
       dir + "/up.log");
   const int rc = up.wait(std::chrono::seconds(300));
   stop = true;
@@ -259,7 +259,7 @@ TEST(Lifecycle, LockstepOnABusyMachineEqualsTheSimulator) {
   }
   ASSERT_EQ(rc, 0) << file_text(dir + "/up.log");
   ProcessGroup sim({bin("ev4wd-sim"), "--scenario", "accel-lanechange-decel", "--strategy", "static-qp",
-                    "--duration", "1", "--out", dir + "/sim"},
+                    "--duration", "2", "--out", dir + "/sim"},
                    dir + "/sim.log");
   ASSERT_EQ(sim.wait(std::chrono::seconds(120)), 0);
   const auto ju = read_json(dir + "/up/summary.json");
