@@ -7,8 +7,8 @@
 namespace ev4wd {
 
 double EnergyTotals::balance_residual_j() const {
-  return in_j - ((kinetic_end_j - kinetic_start_j) + magnetic_change_j + copper_j + series_j + iron_j + slip_long_j +
-                 slip_lat_j + drag_j + rolling_j);
+  return in_j - (kinetic_change_j() + magnetic_change_j + copper_j + series_j + iron_j + slip_long_j + slip_lat_j +
+                 drag_j + rolling_j);
 }
 
 double EnergyTotals::balance_rel_error() const {
@@ -19,6 +19,11 @@ double EnergyTotals::balance_rel_error() const {
 
 Ledger::Ledger(std::size_t expected_steps) {
   solve_times_us_.reserve(expected_steps);
+}
+
+void Ledger::resume_after_gap(double kinetic_before_j) {
+  const double last_end_j = steps_ == 0 ? energy_.kinetic_start_j : energy_.kinetic_end_j;
+  energy_.kinetic_skipped_j += kinetic_before_j - last_end_j;
 }
 
 void Ledger::add(const StepRecord& r) {

@@ -25,6 +25,11 @@ struct EnergyTotals {
   double rolling_j = 0.0;
   double kinetic_start_j = 0.0;
   double kinetic_end_j = 0.0;
+  /// Kinetic change over steps left out of the ledger (Ledger::resume_after_gap); zero when every step is in it.
+  double kinetic_skipped_j = 0.0;
+
+  /// Kinetic change over the steps in the ledger: end - start - skipped (exactly end - start without gaps).
+  [[nodiscard]] double kinetic_change_j() const { return (kinetic_end_j - kinetic_start_j) - kinetic_skipped_j; }
 
   /// in - (kinetic change + magnetic change + every loss + drag + rolling): zero for a closed balance.
   [[nodiscard]] double balance_residual_j() const;
@@ -70,6 +75,10 @@ class Ledger {
   explicit Ledger(std::size_t expected_steps);
   void set_kinetic_start(double e_j) { energy_.kinetic_start_j = e_j; }
   void add(const StepRecord& r);
+  /// The next record added does not follow the last one (steps between were left out): the vehicle had
+  /// `kinetic_before_j` at the start of that next step. The kinetic change of the steps left out is kept apart
+  /// (EnergyTotals::kinetic_skipped_j), so that the balance covers the steps in the ledger only.
+  void resume_after_gap(double kinetic_before_j);
 
   [[nodiscard]] const EnergyTotals& energy() const { return energy_; }
   [[nodiscard]] const TrackingTotals& tracking() const { return tracking_; }

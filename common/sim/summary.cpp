@@ -1,9 +1,14 @@
 #include "sim/summary.hpp"
 
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
+#include <cstring>
 #include <stdexcept>
+#include <string>
 
 #include "alloc/strategy.hpp"
 #include "control/wheel_unit.hpp"
@@ -36,8 +41,7 @@ nlohmann::json make_summary(const SummaryMeta& meta, const Ledger& ledger) {
                     {"tire_slip_long", e.slip_long_j / 1e3},
                     {"tire_slip_lat", e.slip_lat_j / 1e3}};
   j["resistance_kj"] = {{"drag", e.drag_j / 1e3}, {"rolling", e.rolling_j / 1e3}};
-  j["stored_change_kj"] = {{"kinetic", (e.kinetic_end_j - e.kinetic_start_j) / 1e3},
-                           {"magnetic", e.magnetic_change_j / 1e3}};
+  j["stored_change_kj"] = {{"kinetic", e.kinetic_change_j() / 1e3}, {"magnetic", e.magnetic_change_j / 1e3}};
   j["motor_mech_kj"] = e.motor_mech_j / 1e3;
   j["energy_balance_residual_kj"] = e.balance_residual_j() / 1e3;
   j["energy_balance_rel_error"] = e.balance_rel_error();
@@ -74,19 +78,40 @@ nlohmann::json make_summary(const SummaryMeta& meta, const Ledger& ledger) {
 }
 
 void write_json_file(const std::string& path, const nlohmann::json& j) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp);
-    if (!f) {
-      throw std::runtime_error(path + ": cannot write");
+  // Same folder (rename is atomic only within one file system), a name of this process's own (two processes may
+  // write the same summary: the recorder and the launcher), synced before the rename so that the new name never
+  // points at a file whose data is not on disk yet.
+  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
+  const std::string text = j.dump(2) + '\n';
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) {
+    throw std::runtime_error(path + ": cannot write " + tmp + ": " + std::strerror(errno));
+  }
+  std::size_t done = 0;
+  while (done < text.size()) {
+    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+    if (n < 0 && errno == EINTR) {
+      continue;
     }
-    f << j.dump(2) << '\n';
-    if (!f) {
-      throw std::runtime_error(path + ": write failed");
+    if (n <= 0) {
+      const int err = errno;
+      ::close(fd);
+      ::unlink(tmp.c_str());
+      throw std::runtime_error(path + ": write failed: " + std::strerror(err));
     }
+    done += static_cast<std::size_t>(n);
+  }
+  const bool synced = ::fsync(fd) == 0;
+  const int sync_err = errno;
+  if (::close(fd) != 0 || !synced) {
+    const int err = synced ? errno : sync_err;
+    ::unlink(tmp.c_str());
+    throw std::runtime_error(path + ": write failed: " + std::strerror(err));
   }
   if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    throw std::runtime_error(path + ": cannot rename from " + tmp);
+    const int err = errno;
+    ::unlink(tmp.c_str());
+    throw std::runtime_error(path + ": cannot rename from " + tmp + ": " + std::strerror(err));
   }
 }
 

@@ -1,8 +1,13 @@
 #include "sim/trace.hpp"
 
+#include <fcntl.h>
 #include <fmt/format.h>
 #include <matio.h>
+#include <unistd.h>
 
+#include <cerrno>
+#include <cstring>
+#include <iterator>
 #include <stdexcept>
 
 namespace ev4wd {
@@ -68,16 +73,17 @@ void trace_row(const StepRecord& r, std::vector<double>& row) {
 
 TraceWriter::TraceWriter(const std::string& csv_path, const std::string& mat_path, int every)
     : csv_path_(csv_path), mat_path_(mat_path), every_(every < 1 ? 1 : every) {
-  csv_ = std::fopen(csv_path.c_str(), "w");
-  if (csv_ == nullptr) {
-    throw std::runtime_error(csv_path + ": cannot open trace for writing");
+  const long page = ::sysconf(_SC_PAGESIZE);
+  page_ = page > 0 ? static_cast<std::size_t>(page) : 4096;
+  csv_fd_ = ::open(csv_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (csv_fd_ < 0) {
+    throw std::runtime_error(csv_path + ": cannot open trace for writing: " + std::strerror(errno));
   }
-  std::string header;
+  buffer_.reserve(kFlushBytes + 2 * page_);
   for (const auto& c : trace_columns()) {
-    header += (header.empty() ? "" : ",") + c;
+    buffer_ += (buffer_.empty() ? "" : ",") + c;
   }
-  header += '\n';
-  std::fputs(header.c_str(), csv_);
+  buffer_ += '\n';
   if (!mat_path_.empty()) {
     columns_.resize(trace_columns().size());
   }
@@ -85,8 +91,12 @@ TraceWriter::TraceWriter(const std::string& csv_path, const std::string& mat_pat
 }
 
 TraceWriter::~TraceWriter() {
-  if (csv_ != nullptr) {
-    std::fclose(csv_);
+  if (csv_fd_ >= 0) {
+    try {
+      write_bytes(buffer_.size());
+    } catch (const std::exception&) {  // a destructor does not throw; close() reports write errors
+    }
+    ::close(csv_fd_);
   }
 }
 
@@ -96,23 +106,108 @@ void TraceWriter::add(const StepRecord& r) {
   }
   trace_row(r, row_);
   line_.clear();
+  auto out = std::back_inserter(line_);
   for (std::size_t i = 0; i < row_.size(); ++i) {
-    fmt::format_to(std::back_inserter(line_), "{}{:.9g}", i == 0 ? "" : ",", row_[i]);
+    fmt::format_to(out, "{}{:.9g}", i == 0 ? "" : ",", row_[i]);
   }
   line_ += '\n';
-  std::fputs(line_.c_str(), csv_);
+  const std::uint64_t offset = written_ + buffer_.size();
+  const std::size_t in_page = static_cast<std::size_t>(offset % page_);
+  if (in_page != 0 && in_page + line_.size() > page_ && line_.size() <= page_) {
+    pad_last_row(page_ - in_page);  // this row then starts on the page boundary
+  }
+  last_row_offset_ = written_ + buffer_.size();
+  buffer_ += line_;
   for (std::size_t i = 0; i < columns_.size(); ++i) {
     columns_[i].push_back(row_[i]);
+  }
+  if (buffer_.size() >= kFlushBytes) {
+    flush();
+  }
+}
+
+void TraceWriter::pad_last_row(std::size_t bytes) {
+  if (last_row_offset_ == ~0ULL || last_row_offset_ < written_) {
+    return;  // no data row before this one (the header), or already written: cannot happen with rows < a page
+  }
+  const std::size_t start = static_cast<std::size_t>(last_row_offset_ - written_);
+  // The fields of the last row (without its '\n'), each finite number able to take trailing zeros.
+  std::vector<std::string> fields;
+  std::string field;
+  for (std::size_t i = start; i + 1 < buffer_.size(); ++i) {
+    if (buffer_[i] == ',') {
+      fields.push_back(field);
+      field.clear();
+    } else {
+      field += buffer_[i];
+    }
+  }
+  fields.push_back(field);
+  const auto paddable = [](const std::string& f) {
+    return !f.empty() && f.find_first_of("ni") == std::string::npos;  // not nan, inf
+  };
+  std::size_t left = bytes;
+  bool any = true;
+  while (left > 0 && any) {
+    any = false;
+    for (std::string& f : fields) {
+      if (left == 0) {
+        break;
+      }
+      if (!paddable(f)) {
+        continue;
+      }
+      any = true;
+      const std::size_t e = f.find('e');
+      const std::size_t end = e == std::string::npos ? f.size() : e;
+      const bool has_point = f.find('.') < end;
+      f.insert(end, 1, has_point ? '0' : '.');
+      --left;
+    }
+  }
+  buffer_.resize(start);
+  for (std::size_t i = 0; i < fields.size(); ++i) {
+    buffer_ += (i == 0 ? "" : ",") + fields[i];
+  }
+  buffer_ += '\n';
+}
+
+void TraceWriter::write_bytes(std::size_t n) {
+  std::size_t done = 0;
+  while (done < n) {
+    const ssize_t w = ::write(csv_fd_, buffer_.data() + done, n - done);
+    if (w < 0 && errno == EINTR) {
+      continue;
+    }
+    if (w <= 0) {
+      throw std::runtime_error(csv_path_ + ": write failed: " + std::strerror(errno));
+    }
+    done += static_cast<std::size_t>(w);
+  }
+  buffer_.erase(0, n);
+  written_ += n;
+}
+
+void TraceWriter::flush() {
+  if (csv_fd_ >= 0) {
+    write_bytes(buffer_.size() - static_cast<std::size_t>((written_ + buffer_.size()) % page_));
   }
 }
 
 void TraceWriter::close() {
-  if (csv_ != nullptr) {
-    const bool ok = std::fflush(csv_) == 0;
-    std::fclose(csv_);
-    csv_ = nullptr;
-    if (!ok) {
-      throw std::runtime_error(csv_path_ + ": write failed");
+  if (csv_fd_ >= 0) {
+    std::string error;
+    try {
+      write_bytes(buffer_.size());  // the last partial page: less than a page from a page boundary, one piece
+    } catch (const std::exception& e) {
+      error = e.what();
+    }
+    if (::close(csv_fd_) != 0 && error.empty()) {
+      error = csv_path_ + ": close failed: " + std::strerror(errno);
+    }
+    csv_fd_ = -1;
+    if (!error.empty()) {
+      throw std::runtime_error(error);
     }
   }
   if (mat_path_.empty()) {

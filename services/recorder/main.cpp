@@ -1,14 +1,12 @@
 // ev4wd-recorder: subscribes to every per-step topic, rebuilds the simulator's StepRecords from the samples and
 // writes the same trace and summary.json as ev4wd-sim (common/sim: Ledger, make_summary, TraceWriter).
 //
-// No sample lost: reliable readers with KEEP_ALL history; the writers keep a deep history (shell.hpp). Every
-// stream (topic x wheel) is checked for step gaps; a summary built on missing samples says so in its "recorder"
-// block and in a top-level "warning", and the recorder exits non-zero.
-//
-// Step k's record takes VehicleState(k), MotionDemand(k), AllocatorStatus(k), PlantStep(k) and the four
-// WheelState(k + 1) (which carry what the wheels did over step k); a wheel that was lost (its writer's liveliness
-// expired) is not waited for after its last sample: those steps are recorded without it and counted. Records are added
-// to the ledger in step order, the per-wheel energies summed in wheel order, as Simulation::step does.
+// No sample lost: reliable readers with KEEP_ALL history; the writers keep a deep history (shell.hpp). The step
+// assembly (which parts step k needs, gaps, a lost or rejoining wheel, late samples, complete steps, the energy
+// balance) is RecordAssembler's (common/sim/record_assembler.hpp); this file converts DDS samples for it, with the
+// mask of wheels whose WheelState writer is alive and each WheelState's writer, and writes what it assembled. A
+// summary built on missing samples says so in its "recorder" block and in a top-level "warning"; in lockstep the
+// recorder then exits non-zero.
 #include <array>
 #include <chrono>
 #include <filesystem>
@@ -17,6 +15,7 @@
 
 #include "params/presets.hpp"
 #include "shell/shell.hpp"
+#include "sim/record_assembler.hpp"
 #include "sim/summary.hpp"
 #include "sim/trace.hpp"
 
@@ -24,16 +23,6 @@ namespace {
 
 using namespace ev4wd;
 using namespace ev4wd::svc;
-
-enum Stream : std::size_t { kVs = 0, kMd, kAs, kPs, kWs0, kStreams = kWs0 + kWheels };
-constexpr std::uint32_t kComplete = (1U << kStreams) - 1U;
-
-struct Slot {
-  std::uint64_t k = ~0ULL;
-  std::uint32_t have = 0;
-  StepRecord r;
-  PerWheel<std::array<double, 6>> e{};  // e_in, e_copper, e_series, e_iron, e_mech, e_magnetic_change
-};
 
 dds::QosSpec keep_all(dds::TopicKind kind, dds::Clock clock) {
   dds::QosSpec s = dds::qos_spec(kind, clock);
@@ -43,17 +32,21 @@ dds::QosSpec keep_all(dds::TopicKind kind, dds::Clock clock) {
   return s;
 }
 
+RecordAssemblerConfig assembler_config(const SimConfig& cfg) {
+  RecordAssemblerConfig c;
+  c.steps = steps_total(cfg);
+  c.ts_s = cfg.ts_s;
+  c.mu = cfg.maneuver.mu;
+  return c;
+}
+
 class Recorder {
  public:
-  static constexpr std::size_t kRing = 16384;
-
   Recorder(const ServiceOptions& o, ServiceShell& shell, std::string out_dir, bool trace, int trace_every)
       : o_(o),
         cfg_(make_sim_config(o)),
-        steps_(steps_total(cfg_)),
         out_dir_(std::move(out_dir)),
-        ledger_(static_cast<std::size_t>(steps_) + 1),
-        slots_(kRing),
+        assembler_(assembler_config(cfg_), [this](const StepRecord& r, bool complete) { on_record(r, complete); }),
         vs_topic_(shell.participant(), shell.clock()),
         md_topic_(shell.participant(), shell.clock()),
         ws_topic_(shell.participant(), shell.clock()),
@@ -80,10 +73,13 @@ class Recorder {
   }
   [[nodiscard]] std::uint64_t step() const {
     std::lock_guard lock(mutex_);
-    return next_;
+    return assembler_.next_step();
   }
-  [[nodiscard]] bool done() const { return step() >= steps_; }
-  [[nodiscard]] std::uint64_t steps() const { return steps_; }
+  [[nodiscard]] bool done() const {
+    std::lock_guard lock(mutex_);
+    return assembler_.done();
+  }
+  [[nodiscard]] std::uint64_t steps() const { return steps_total(cfg_); }
 
   void start() {
     {
@@ -109,11 +105,6 @@ class Recorder {
   /// a wheel that was lost meanwhile are emitted even when nothing else arrives.
   void poll() {
     std::lock_guard lock(mutex_);
-    const std::uint32_t live = liveliness_.mask();
-    if (live != last_live_) {
-      spdlog::info("wheels with an alive WheelState writer: {} (was {})", wheel_list(live), wheel_list(last_live_));
-      last_live_ = live;
-    }
     if (started_) {
       drain();
     }
@@ -123,15 +114,10 @@ class Recorder {
   bool finish() {
     std::lock_guard lock(mutex_);
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
-    // Anything still pending is incomplete: flush it in order so the summary covers what arrived.
-    while (next_ < steps_ && next_ < max_seen_ + 1) {
-      emit_next(/*forced=*/true);
-    }
+    assembler_.finish();  // what is still pending, complete or not, so that the summary covers what arrived
     if (trace_) {
       trace_->close();
     }
-    const std::uint64_t missing_steps = steps_ - ledger_.steps() + incomplete_;
-    const bool complete = lost_ == 0 && incomplete_ == 0 && ledger_.steps() == steps_;
     SummaryMeta meta;
     meta.scenario = cfg_.maneuver.name;
     meta.strategy = o_.strategy;
@@ -140,27 +126,21 @@ class Recorder {
     meta.ts_s = cfg_.ts_s;
     meta.wall_s = wall;
     meta.mode = lockstep(o_) ? "distributed-lockstep" : "distributed-realtime";
-    nlohmann::json j = make_summary(meta, ledger_);
-    j["recorder"] = {{"complete", complete},
-                     {"steps_expected", steps_},
-                     {"steps_recorded", ledger_.steps()},
-                     {"steps_incomplete", incomplete_},
-                     {"samples_received", received_},
-                     {"samples_lost", lost_},
-                     {"samples_out_of_order", out_of_order_},
-                     {"samples_rejected", rejected_},
-                     {"wheel_steps_lost", wheel_steps_lost_json()}};
-    if (!complete) {
-      j["warning"] = fmt::format(
-          "INCOMPLETE RECORD: {} samples lost, {} steps incomplete or missing; the numbers "
-          "above are built on missing samples",
-          lost_, missing_steps);
+    const nlohmann::json j = assembler_.summary(meta);
+    if (j.contains("warning")) {
       spdlog::error("{}", j["warning"].get<std::string>());
     }
+    for (std::size_t w = 0; w < kWheels; ++w) {
+      for (const auto& [first, last] : assembler_.wheel_absence(w)) {
+        spdlog::warn("wheel {}: steps {}..{} recorded without it (its writer was lost)", kWheelNames[w], first, last);
+      }
+    }
     write_json_file(out_dir_ + "/summary.json", j);
-    spdlog::info("wrote {}/summary.json: {} steps, energy {:.6f} kJ, {} samples received, {} lost", out_dir_,
-                 ledger_.steps(), j["energy_kj"].get<double>(), received_, lost_);
-    return complete;
+    spdlog::info(
+        "wrote {}/summary.json: {} steps ({} complete), energy {:.6f} kJ, {} samples received, {} lost, {} late",
+        out_dir_, assembler_.steps_recorded(), assembler_.steps_complete(), j["energy_kj"].get<double>(),
+        assembler_.samples_received(), assembler_.samples_lost(), assembler_.samples_late());
+    return assembler_.complete();
   }
 
  private:
@@ -174,223 +154,129 @@ class Recorder {
     }
   }
 
-  // caller holds mutex_. The parts step k needs: every stream, except the WheelState of a wheel that is lost (its
-  // writer's liveliness expired) and sent nothing for step k + 1 (it never will: its samples were reliable and its
-  // lease is over). Those steps are complete for the wheels that were there; counted in wheel_steps_lost.
-  [[nodiscard]] std::uint32_t required(std::uint64_t k) const {
-    const std::uint32_t live = liveliness_.mask();
-    std::uint32_t need = kComplete;
-    for (std::size_t w = 0; w < kWheels; ++w) {
-      if (((live >> w) & 1U) == 0 && k >= expected_[kWs0 + w]) {
-        need &= ~(1U << (kWs0 + w));
-      }
+  // caller holds mutex_ (called from inside the assembler). Only complete records go into the trace: a row with a
+  // missing part would show zeros for it (its step is absent from the trace; t_s says which).
+  void on_record(const StepRecord& r, bool complete) {
+    if (!complete) {
+      log_.warn("step {} recorded incomplete (counted; in no figure and not in the trace)", r.step);
     }
-    return need;
-  }
-
-  // caller holds mutex_. Per wheel that was lost: how many steps were recorded without it, and the first one.
-  [[nodiscard]] nlohmann::json wheel_steps_lost_json() const {
-    nlohmann::json j = nlohmann::json::object();
-    for (std::size_t w = 0; w < kWheels; ++w) {
-      if (wheel_steps_lost_[w] > 0) {
-        j[std::string(kWheelNames[w])] = {{"steps", wheel_steps_lost_[w]}, {"first_step", first_step_lost_[w]}};
-      }
-    }
-    return j;
-  }
-
-  // caller holds mutex_. Returns the slot for step k (nullptr if k is already emitted).
-  Slot* slot_for(std::size_t stream, std::uint64_t k) {
-    // gap detection per stream
-    if (k > expected_[stream]) {
-      lost_ += k - expected_[stream];
-      log_.warn("stream {}: steps {}..{} never arrived", stream, expected_[stream], k - 1);
-    } else if (k < expected_[stream]) {
-      ++out_of_order_;
-    }
-    expected_[stream] = std::max(expected_[stream], k + 1);
-    if (k < next_ || k >= steps_) {
-      return nullptr;
-    }
-    while (k >= next_ + kRing) {
-      emit_next(/*forced=*/true);  // overflow policy: the oldest pending step is recorded incomplete
-    }
-    max_seen_ = std::max(max_seen_, k);
-    Slot& s = slots_[k % kRing];
-    if (s.k != k) {
-      s = Slot{};
-      s.k = k;
-      s.r.step = k;
-      s.r.t_s = static_cast<double>(k) * cfg_.ts_s;
-      s.r.mu = cfg_.maneuver.mu;
-    }
-    return &s;
-  }
-
-  void drain() {
-    ev4wd_VehicleState v{};
-    while (vs_reader_.take_one(v) == 1) {
-      ++received_;
-      if (!valid(v)) {
-        ++rejected_;
-        continue;
-      }
-      if (Slot* s = slot_for(kVs, v.step)) {
-        StepRecord& r = s->r;
-        r.x_m = v.x_m;
-        r.y_m = v.y_m;
-        r.yaw_rad = v.yaw_rad;
-        r.vx_m_s = v.vx_m_s;
-        r.vy_m_s = v.vy_m_s;
-        r.yaw_rate_rad_s = v.yaw_rate_rad_s;
-        for (std::size_t w = 0; w < kWheels; ++w) {
-          r.omega_rad_s[w] = v.omega_rad_s[w];
-        }
-        s->have |= 1U << kVs;
-      }
-    }
-    ev4wd_MotionDemand d{};
-    while (md_reader_.take_one(d) == 1) {
-      ++received_;
-      if (!valid(d)) {
-        ++rejected_;
-        continue;
-      }
-      if (Slot* s = slot_for(kMd, d.step)) {
-        s->r.vx_ref_m_s = d.vx_ref_m_s;
-        s->r.yaw_rate_ref_rad_s = d.yaw_rate_ref_rad_s;
-        s->r.steer_rad = d.steer_rad;
-        s->r.fx_demand_n = d.fx_total_n;
-        s->r.mz_demand_nm = d.mz_nm;
-        s->have |= 1U << kMd;
-      }
-    }
-    ev4wd_AllocatorStatus a{};
-    while (as_reader_.take_one(a) == 1) {
-      ++received_;
-      if (!valid(a)) {
-        ++rejected_;
-        continue;
-      }
-      if (Slot* s = slot_for(kAs, a.step)) {
-        s->r.fx_unallocated_n = a.fx_unallocated_n;
-        s->r.mz_unallocated_nm = a.mz_unallocated_nm;
-        s->r.alloc_status = a.status;
-        s->r.wheels_allocated = a.wheels_alive_mask;
-        s->r.solve_time_us = a.solve_time_us;
-        s->r.iterations = static_cast<int>(a.iterations);
-        s->r.solved = a.solved || a.solve_time_us > 0.0;  // as Simulation::step
-        for (std::size_t w = 0; w < kWheels; ++w) {
-          s->r.torque_planned_nm[w] = a.torque_planned_nm[w];
-        }
-        s->have |= 1U << kAs;
-      }
-    }
-    ev4wd_PlantStep p{};
-    while (ps_reader_.take_one(p) == 1) {
-      ++received_;
-      if (!valid(p)) {
-        ++rejected_;
-        continue;
-      }
-      if (!kinetic_start_set_) {
-        ledger_.set_kinetic_start(p.kinetic_start_j);
-        kinetic_start_set_ = true;
-      }
-      if (Slot* s = slot_for(kPs, p.step)) {
-        StepRecord& r = s->r;
-        for (std::size_t w = 0; w < kWheels; ++w) {
-          r.fz_n[w] = p.fz_n[w];
-          r.fx_n[w] = p.fx_n[w];
-          r.fy_n[w] = p.fy_n[w];
-          r.kappa[w] = p.slip_ratio[w];
-          r.alpha_rad[w] = p.slip_angle_rad[w];
-        }
-        r.e_drive_j = p.e_drive_j;
-        r.e_slip_long_j = p.e_slip_long_j;
-        r.e_slip_lat_j = p.e_slip_lat_j;
-        r.e_drag_j = p.e_drag_j;
-        r.e_rolling_j = p.e_rolling_j;
-        r.kinetic_after_j = p.kinetic_after_j;
-        s->have |= 1U << kPs;
-      }
-    }
-    ev4wd_WheelState ws{};
-    while (ws_reader_.take_one(ws) == 1) {
-      ++received_;
-      if (!valid(ws)) {
-        ++rejected_;
-        continue;
-      }
-      if (ws.step == 0) {
-        continue;  // the initial state: no step behind it
-      }
-      const std::size_t w = ws.wheel;
-      if (Slot* s = slot_for(kWs0 + w, ws.step - 1)) {
-        StepRecord& r = s->r;
-        r.torque_nm[w] = ws.torque_nm;
-        r.i_d_a[w] = ws.i_d_a;
-        r.i_q_a[w] = ws.i_q_a;
-        r.u_d_v[w] = ws.u_d_v;
-        r.u_q_v[w] = ws.u_q_v;
-        r.p_in_w[w] = ws.e_in_j / cfg_.ts_s;
-        r.wheel_health[w] = ws.health;
-        s->e[w] = {ws.e_in_j, ws.e_copper_j, ws.e_series_j, ws.e_iron_j, ws.e_mech_j, ws.e_magnetic_change_j};
-        s->have |= 1U << (kWs0 + w);
-      }
-    }
-    while (next_ < steps_ && slots_[next_ % kRing].k == next_ &&
-           (slots_[next_ % kRing].have & required(next_)) == required(next_)) {
-      emit_next(false);
+    if (trace_ && complete) {
+      trace_->add(r);
     }
   }
 
   // caller holds mutex_
-  void emit_next(bool forced) {
-    Slot& s = slots_[next_ % kRing];
-    if (s.k != next_) {
-      ++incomplete_;  // nothing at all arrived for this step
-      ++next_;
-      return;
+  void drain() {
+    const std::uint32_t live = liveliness_.mask();
+    if (live != last_live_) {
+      spdlog::info("wheels with an alive WheelState writer: {} (was {})", wheel_list(live), wheel_list(last_live_));
+      last_live_ = live;
     }
-    const std::uint32_t need = required(next_);
-    if ((s.have & need) != need) {
-      ++incomplete_;
-      log_.warn("step {} recorded incomplete (parts 0x{:x})", next_, s.have);
-      static_cast<void>(forced);
-    }
-    for (std::size_t w = 0; w < kWheels; ++w) {
-      if ((s.have & (1U << (kWs0 + w))) == 0 && (need & (1U << (kWs0 + w))) == 0) {
-        if (wheel_steps_lost_[w]++ == 0) {
-          first_step_lost_[w] = next_;
-          spdlog::warn("wheel {} lost: steps from {} on are recorded without it", kWheelNames[w], next_);
-        }
+    assembler_.set_live_mask(live);
+    ev4wd_VehicleState v{};
+    while (vs_reader_.take_one(v) == 1) {
+      if (!valid(v)) {
+        assembler_.reject();
+        continue;
       }
+      VehicleSample x;
+      x.step = v.step;
+      x.x_m = v.x_m;
+      x.y_m = v.y_m;
+      x.yaw_rad = v.yaw_rad;
+      x.vx_m_s = v.vx_m_s;
+      x.vy_m_s = v.vy_m_s;
+      x.yaw_rate_rad_s = v.yaw_rate_rad_s;
+      for (std::size_t w = 0; w < kWheels; ++w) {
+        x.omega_rad_s[w] = v.omega_rad_s[w];
+      }
+      assembler_.add(x);
     }
-    StepRecord& r = s.r;
-    for (std::size_t w = 0; w < kWheels; ++w) {  // wheel order, as Simulation::step sums them
-      r.e_in_j += s.e[w][0];
-      r.e_copper_j += s.e[w][1];
-      r.e_series_j += s.e[w][2];
-      r.e_iron_j += s.e[w][3];
-      r.e_motor_mech_j += s.e[w][4];
-      r.e_magnetic_change_j += s.e[w][5];
+    ev4wd_MotionDemand d{};
+    while (md_reader_.take_one(d) == 1) {
+      if (!valid(d)) {
+        assembler_.reject();
+        continue;
+      }
+      assembler_.add(DemandSample{d.step, d.vx_ref_m_s, d.yaw_rate_ref_rad_s, d.steer_rad, d.fx_total_n, d.mz_nm});
     }
-    ledger_.add(r);
-    if (trace_) {
-      trace_->add(r);
+    ev4wd_AllocatorStatus a{};
+    while (as_reader_.take_one(a) == 1) {
+      if (!valid(a)) {
+        assembler_.reject();
+        continue;
+      }
+      AllocatorSample x;
+      x.step = a.step;
+      x.fx_unallocated_n = a.fx_unallocated_n;
+      x.mz_unallocated_nm = a.mz_unallocated_nm;
+      x.status = a.status;
+      x.wheels_alive_mask = a.wheels_alive_mask;
+      x.solve_time_us = a.solve_time_us;
+      x.iterations = static_cast<int>(a.iterations);
+      x.solved = a.solved || a.solve_time_us > 0.0;  // as Simulation::step
+      for (std::size_t w = 0; w < kWheels; ++w) {
+        x.torque_planned_nm[w] = a.torque_planned_nm[w];
+      }
+      assembler_.add(x);
     }
-    s.k = ~0ULL;
-    ++next_;
+    ev4wd_PlantStep p{};
+    while (ps_reader_.take_one(p) == 1) {
+      if (!valid(p)) {
+        assembler_.reject();
+        continue;
+      }
+      PlantSample x;
+      x.step = p.step;
+      for (std::size_t w = 0; w < kWheels; ++w) {
+        x.fz_n[w] = p.fz_n[w];
+        x.fx_n[w] = p.fx_n[w];
+        x.fy_n[w] = p.fy_n[w];
+        x.slip_ratio[w] = p.slip_ratio[w];
+        x.slip_angle_rad[w] = p.slip_angle_rad[w];
+      }
+      x.e_drive_j = p.e_drive_j;
+      x.e_slip_long_j = p.e_slip_long_j;
+      x.e_slip_lat_j = p.e_slip_lat_j;
+      x.e_drag_j = p.e_drag_j;
+      x.e_rolling_j = p.e_rolling_j;
+      x.kinetic_after_j = p.kinetic_after_j;
+      x.kinetic_start_j = p.kinetic_start_j;
+      assembler_.add(x);
+    }
+    ev4wd_WheelState ws{};
+    dds_sample_info_t info{};
+    while (ws_reader_.take_one(ws, &info) == 1) {
+      if (!valid(ws)) {
+        assembler_.reject();
+        continue;
+      }
+      WheelSample x;
+      x.step = ws.step;
+      x.wheel = ws.wheel;
+      x.writer = info.publication_handle;  // a restarted wheel process has a new writer
+      x.torque_nm = ws.torque_nm;
+      x.i_d_a = ws.i_d_a;
+      x.i_q_a = ws.i_q_a;
+      x.u_d_v = ws.u_d_v;
+      x.u_q_v = ws.u_q_v;
+      x.health = ws.health;
+      x.e_in_j = ws.e_in_j;
+      x.e_copper_j = ws.e_copper_j;
+      x.e_series_j = ws.e_series_j;
+      x.e_iron_j = ws.e_iron_j;
+      x.e_mech_j = ws.e_mech_j;
+      x.e_magnetic_change_j = ws.e_magnetic_change_j;
+      assembler_.add(x);
+    }
+    assembler_.emit_ready();
   }
 
   const ServiceOptions& o_;
   SimConfig cfg_;
-  std::uint64_t steps_;
   std::string out_dir_;
-  Ledger ledger_;
   std::unique_ptr<TraceWriter> trace_;
-  std::vector<Slot> slots_;
+  RecordAssembler assembler_;
   dds::Topic<ev4wd_VehicleState> vs_topic_;
   dds::Topic<ev4wd_MotionDemand> md_topic_;
   dds::Topic<ev4wd_WheelState> ws_topic_;
@@ -407,18 +293,7 @@ class Recorder {
   std::uint32_t last_live_ = 0;
   mutable std::mutex mutex_;
   bool started_ = false;
-  PerWheel<std::uint64_t> wheel_steps_lost_{};
-  PerWheel<std::uint64_t> first_step_lost_{};
   std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
-  std::array<std::uint64_t, kStreams> expected_{};
-  std::uint64_t next_ = 0;
-  std::uint64_t max_seen_ = 0;
-  std::uint64_t received_ = 0;
-  std::uint64_t lost_ = 0;
-  std::uint64_t out_of_order_ = 0;
-  std::uint64_t rejected_ = 0;
-  std::uint64_t incomplete_ = 0;
-  bool kinetic_start_set_ = false;
   RateLimitedLog log_;
 };
 
