@@ -32,11 +32,21 @@ dds::QosSpec keep_all(dds::TopicKind kind, dds::Clock clock) {
   return s;
 }
 
-RecordAssemblerConfig assembler_config(const SimConfig& cfg) {
+/// Real time: the energy balance tolerance for `complete`. Latest-sample semantics: the plant applies the torque
+/// of the last WheelState it has at its tick, so a late state makes the plant's step and the wheel's step disagree
+/// (each wheel's energies are exact, the pairing is not). Measured on 4 s of accel-lanechange-decel: 7e-4 with half
+/// the deadlines missed on a loaded machine; a wheel recorded as absent while it drove (the fault this guards
+/// against) was off by 1e-2 to 2e-1. Lockstep keeps ev4wd-sim's 1e-4.
+constexpr double kRealtimeBalanceTolerance = 5e-3;
+
+RecordAssemblerConfig assembler_config(const SimConfig& cfg, bool realtime) {
   RecordAssemblerConfig c;
   c.steps = steps_total(cfg);
   c.ts_s = cfg.ts_s;
   c.mu = cfg.maneuver.mu;
+  if (realtime) {
+    c.balance_tolerance = kRealtimeBalanceTolerance;
+  }
   return c;
 }
 
@@ -46,7 +56,7 @@ class Recorder {
       : o_(o),
         cfg_(make_sim_config(o)),
         out_dir_(std::move(out_dir)),
-        assembler_(assembler_config(cfg_), [this](const StepRecord& r, bool complete) { on_record(r, complete); }),
+        assembler_(assembler_config(cfg_, !lockstep(o)), [this](const StepRecord& r, bool complete) { on_record(r, complete); }),
         vs_topic_(shell.participant(), shell.clock()),
         md_topic_(shell.participant(), shell.clock()),
         ws_topic_(shell.participant(), shell.clock()),

@@ -67,6 +67,10 @@ void realtime_kill(const std::string& strategy) {
   const double ts = j["ts_s"].get<double>();
   const auto excluded = k["excluded_at_step"].get<std::uint64_t>();
   const auto dead = k["declared_dead_at_step"].get<std::uint64_t>();
+  // On a loaded machine the allocator may leave the live rl out for staleness a few steps before the kill: it is
+  // then planned zero at once, but its torque decays over a step or two while it still lives. After the kill it
+  // gives nothing (the recorder has no state of it).
+  const auto killed = k["killed_at_step"].get<std::uint64_t>();
   const auto tr = read_trace(dir + "/up/trace.csv");
   ASSERT_EQ(tr.at("t_s").size(), j["steps"].get<std::size_t>());
   for (const auto& [name, col] : tr) {
@@ -84,9 +88,10 @@ void realtime_kill(const std::string& strategy) {
   for (std::size_t i = 0; i < tr.at("t_s").size(); ++i) {
     const auto step = static_cast<std::uint64_t>(std::llround(tr.at("t_s")[i] / ts));
     if (step >= excluded) {
-      // zero torque planned for (and commanded to) the dead wheel; nothing comes from it
-      EXPECT_EQ(tr.at("torque_planned_nm_rl")[i], 0.0) << "step " << step;
-      EXPECT_EQ(tr.at("torque_nm_rl")[i], 0.0) << "step " << step;
+      EXPECT_EQ(tr.at("torque_planned_nm_rl")[i], 0.0) << "step " << step;  // zero planned from the exclusion on
+    }
+    if (step > std::max(excluded, killed) + 2) {
+      EXPECT_EQ(tr.at("torque_nm_rl")[i], 0.0) << "step " << step;  // nothing comes from the dead wheel
     }
     if (step > dead) {
       ++after;

@@ -651,6 +651,13 @@ int main(int argc, char** argv) {
                              {"joined_at_step", s.joined_at_step},
                              {"seen_at_s", at_s}});
         }
+        if (s.joined_at_step > seen.s.joined_at_step) {
+          for (auto& r : rejoins) {  // a new process says at which step it joined once its run loop starts
+            if (r["pid"].get<std::int64_t>() == s.pid) {
+              r["joined_at_step"] = s.joined_at_step;
+            }
+          }
+        }
         seen.s = s;
         seen.rx_ns = now_ns();
       }
