@@ -75,6 +75,9 @@ Qos::Qos(const QosSpec& spec) : Qos() {
   dds_qset_durability(qos_, spec.transient_local ? DDS_DURABILITY_TRANSIENT_LOCAL : DDS_DURABILITY_VOLATILE);
   dds_qset_deadline(qos_, spec.deadline_ns);
   dds_qset_liveliness(qos_, DDS_LIVELINESS_AUTOMATIC, spec.liveliness_lease_ns);
+  if (spec.max_samples > 0) {
+    dds_qset_resource_limits(qos_, spec.max_samples, DDS_LENGTH_UNLIMITED, spec.max_samples);
+  }
 }
 
 Qos& Qos::user_data(std::string_view identity) {

@@ -33,6 +33,8 @@ struct QosSpec {
   dds_duration_t deadline_ns = DDS_INFINITY;
   dds_duration_t liveliness_lease_ns = DDS_INFINITY;  // AUTOMATIC liveliness with this lease
   dds_duration_t max_blocking_ns = DDS_MSECS(100);    // reliable write blocks at most this long when full
+  int32_t max_samples = -1;  // resource limit (readers: samples held; KEEP_ALL past it rejects them, counted by
+                             // DDS_SAMPLE_REJECTED_STATUS); < 0: unlimited
 };
 
 /// Liveliness lease of every control-path writer: a killed process is noticed within about this time (50 ms

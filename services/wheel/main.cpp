@@ -87,7 +87,53 @@ struct HostedWheel {
         state(initial_wheel_state(unit, plant, cfg.vehicle, cfg.maneuver.initial_speed_m_s, wheel, start)),
         cmd_topic(shell.participant(), dds::qos_spec(dds::TopicKind::kWheelCommand, shell.clock()),
                   wheel_command_topic_name(wheel).c_str()),
-        cmd_reader(shell.participant(), cmd_topic) {}
+        cmd_reader(shell.participant(), cmd_topic, command_reader_spec(shell.clock())) {}
+
+  /// The inverter obeys the allocator only: a command from any other writer (identity in USER_DATA) is dropped
+  /// and counted. The identity of a writer is resolved once (allocates; a new writer is rare) and then cached.
+  bool from_allocator(dds_instance_handle_t publication) {
+    for (std::size_t i = 0; i < n_writers; ++i) {
+      if (writers[i].first == publication) {
+        return writers[i].second;
+      }
+    }
+    bool is_allocator = false;
+    if (dds_builtintopic_endpoint_t* ep = dds_get_matched_publication_data(cmd_reader.handle(), publication)) {
+      void* ud = nullptr;
+      std::size_t sz = 0;
+      if (ep->qos != nullptr && dds_qget_userdata(ep->qos, &ud, &sz) && ud != nullptr) {
+        is_allocator = std::string_view(static_cast<const char*>(ud), sz) == "allocator";
+        dds_free(ud);
+      }
+      dds_builtintopic_free_endpoint(ep);
+    }
+    if (n_writers < writers.size()) {
+      writers[n_writers++] = {publication, is_allocator};
+    }
+    return is_allocator;
+  }
+
+  /// A bounded queue drained by listener on every arrival (real time: from construction on): a command that
+  /// reaches the wheel is taken and then used, overwritten by a newer one before a tick applied it, or dropped,
+  /// each counted. KEEP_ALL, not KEEP_LAST: all writers share the wheel's instance, so a KEEP_LAST history lets a
+  /// flood push the allocator's commands out uncounted (measured with depth 64: 8 % of a flood and 7 % of the
+  /// allocator's commands vanished). The bound keeps memory fixed; a reader at its bound makes Cyclone hold back
+  /// delivery (reliable back-pressure on every writer), so it is sized far above what a draining listener holds
+  /// (measured with a bound of 64 and no listener yet: a flood before the run kept RUN_START from the wheel).
+  static dds::QosSpec command_reader_spec(dds::Clock clock) {
+    dds::QosSpec q = dds::qos_spec(dds::TopicKind::kWheelCommand, clock);
+    q.history_depth = 0;
+    q.max_samples = kCommandQueue;
+    return q;
+  }
+  static constexpr int32_t kCommandQueue = 4096;
+
+  std::array<std::pair<dds_instance_handle_t, bool>, 16> writers{};
+  std::size_t n_writers = 0;
+  bool cmd_applied = true;            // real time: the latest command was used by a tick
+  std::uint64_t taken = 0;            // every command taken from the reader
+  std::uint64_t foreign = 0;          // of them: not from the allocator (dropped)
+  std::uint64_t overwritten = 0;      // of them: replaced by a newer one before any tick applied it
 };
 
 class WheelShell {
@@ -125,6 +171,11 @@ class WheelShell {
                                                       wheel_identity(w));
       }
       h->omega_last_rad_s = start.omega_rad_s[w];
+    }
+    if (!lockstep(o_)) {
+      for (auto& h : wheels_) {
+        listener_.attach(h->cmd_reader);  // real time: commands are drained (and counted) from the start
+      }
     }
   }
 
@@ -216,10 +267,8 @@ class WheelShell {
 
   void run_realtime(const ev4wd_RunControl& start) {
     apply_realtime(o_);
-    // Commands are taken by listener, so their arrival (and the loop latency) is seen when it happens.
-    for (auto& h : wheels_) {
-      listener_.attach(h->cmd_reader);
-    }
+    // Commands are taken by listener (attached at construction), so their arrival (and the loop latency) is seen
+    // when it happens.
     const PeriodicTimer timer(start.stamp_ns, static_cast<int64_t>(std::llround(cfg_.ts_s * 1e9)),
                               static_cast<int64_t>(o_.phase_us * 1e3));
     const std::uint64_t k0 = std::min(timer.next_tick(now_ns()), steps_);
@@ -244,6 +293,7 @@ class WheelShell {
         const bool fresh = h->have_cmd && now - h->cmd_arrival_ns <= timeout_periods_ * timer.period_ns();
         std::uint32_t extra_health = 0;
         ev4wd_WheelCommand c = h->cmd;
+        h->cmd_applied = true;
         if (!fresh) {
           c.mode = ev4wd_MODE_SAFE;
           extra_health = wheel_health::kCommandStale;
@@ -327,13 +377,21 @@ class WheelShell {
     for (std::size_t i = 0; i < wheels_.size(); ++i) {
       const auto& h = wheels_[i];
       const LatencyStats::Summary s = h->latency.summary();
+      dds_sample_rejected_status_t rej{};
+      dds_sample_lost_status_t lost{};
+      static_cast<void>(dds_get_sample_rejected_status(h->cmd_reader.handle(), &rej));
+      static_cast<void>(dds_get_sample_lost_status(h->cmd_reader.handle(), &lost));
       std::fprintf(f,
                    "  \"%s\": {\"latency_us\": {\"p50\": %.3f, \"p99\": %.3f, \"p999\": %.3f, \"max\": %.3f, "
                    "\"mean\": %.3f, \"n\": %llu}, \"deadline_misses\": %u, \"steps\": %llu, \"stale_steps\": %llu, "
-                   "\"rejected_samples\": %u}%s\n",
+                   "\"rejected_samples\": %u, \"commands\": {\"taken\": %llu, \"not_from_allocator\": %llu, "
+                   "\"overwritten\": %llu, \"refused_by_dds\": %u, \"lost_in_transport\": %u}}%s\n",
                    std::string(kWheelNames[h->w]).c_str(), s.p50, s.p99, s.p999, s.max, s.mean,
                    static_cast<unsigned long long>(s.n), h->deadline_misses, static_cast<unsigned long long>(steps_),
-                   static_cast<unsigned long long>(h->stale_steps), h->rejected, i + 1 < wheels_.size() ? "," : "");
+                   static_cast<unsigned long long>(h->stale_steps), h->rejected,
+                   static_cast<unsigned long long>(h->taken), static_cast<unsigned long long>(h->foreign),
+                   static_cast<unsigned long long>(h->overwritten), rej.total_count, lost.total_count,
+                   i + 1 < wheels_.size() ? "," : "");
     }
     std::fprintf(f, "}\n");
     std::fclose(f);
@@ -349,7 +407,16 @@ class WheelShell {
     const int64_t now = now_ns();
     for (auto& h : self->wheels_) {
       ev4wd_WheelCommand c{};
-      while (h->cmd_reader.take_one(c) == 1) {
+      dds_sample_info_t info{};
+      while (h->cmd_reader.take_one(c, &info) == 1) {
+        ++h->taken;
+        if (!h->from_allocator(info.publication_handle)) {
+          ++h->foreign;
+          ++h->rejected;
+          self->log_.warn("WheelCommand for {} step {} dropped: not from the allocator (an unknown writer)",
+                          kWheelNames[h->w], c.step);
+          continue;
+        }
         const bool mode_accepted = c.mode >= 0 && c.mode < 3 && ((self->accepted_modes_ >> c.mode) & 1U) != 0;
         if (!valid(c) || c.wheel != h->w || !mode_accepted) {
           ++h->rejected;
@@ -358,8 +425,10 @@ class WheelShell {
           continue;
         }
         if (realtime) {
+          h->overwritten += h->have_cmd && !h->cmd_applied ? 1U : 0U;
           h->cmd = c;
           h->have_cmd = true;
+          h->cmd_applied = false;
           h->cmd_arrival_ns = now;
           if (c.state_stamp_ns == h->last_state_stamp_ns) {
             h->last_latency_us = static_cast<double>(now - c.state_stamp_ns) * 1e-3;

@@ -3,7 +3,9 @@
 // for its timeout it ramps to zero torque by itself and says so in WheelState.health; SIGTERM ends it cleanly.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
+#include <thread>
 
 #include "control/wheel_unit.hpp"
 #include "dds/all.hpp"
@@ -100,6 +102,107 @@ TEST(WheelService, GoesSafeWithoutFreshCommandsAndDropsBadOnes) {
 
   wheel.terminate();
   EXPECT_EQ(wheel.wait(std::chrono::seconds(10)), 0) << "see " << dir;
+}
+
+// A second writer on the wheel's command topic (any process on the domain can create one) floods it with 500 N m
+// commands while the allocator answers every state with 30 N m: the wheel obeys the allocator only, keeps its
+// real commands fresh, and every flood sample that reached it is counted (taken and dropped, or refused by DDS at
+// the bounded queue); memory stays bounded by that queue.
+TEST(WheelService, ObeysOnlyTheAllocatorAndCountsAFlood) {
+  setenv("CYCLONEDDS_URI", (std::string("file://") + EV4WD_CYCLONEDDS_DIR + "/single-host.xml").c_str(), 1);
+  const int domain = private_domain();
+  const std::string dir = temp_dir("wheel-flood");
+  Participant p(domain);
+  Participant intruder_side(domain);
+  Topic<ev4wd_VehicleState> vs_topic(p, Clock::kRealtime);
+  Topic<ev4wd_WheelState> ws_topic(p, Clock::kRealtime);
+  Topic<ev4wd_RunControl> run_topic(p, Clock::kRealtime);
+  Topic<ev4wd_WheelCommand> cmd_topic(p, qos_spec(TopicKind::kWheelCommand, Clock::kRealtime),
+                                      svc::wheel_command_topic_name(0).c_str());
+  Topic<ev4wd_WheelCommand> cmd_topic_i(intruder_side, qos_spec(TopicKind::kWheelCommand, Clock::kRealtime),
+                                        svc::wheel_command_topic_name(0).c_str());
+  Writer<ev4wd_VehicleState> vs_writer(p, vs_topic, "plant");
+  Writer<ev4wd_WheelCommand> cmd_writer(p, cmd_topic, "allocator");
+  Writer<ev4wd_WheelCommand> intruder(intruder_side, cmd_topic_i, "intruder");
+  Writer<ev4wd_RunControl> run_writer(p, run_topic, "launcher");
+  Reader<ev4wd_WheelState> ws_reader(p, ws_topic);
+  Reader<ev4wd_WheelState> ws_reader2(p, ws_topic);
+
+  ProcessGroup wheel({bin("ev4wd-wheel"), "--wheel", "fl", "--mode", "realtime", "--domain", std::to_string(domain),
+                      "--scenario", "accel-lanechange-decel", "--duration", "2", "--recorder", "false", "--log-file",
+                      dir + "/wheel.log", "--stats-file", dir + "/stats.json"},
+                     dir + "/wheel.console");
+  const auto t0 = std::chrono::steady_clock::now();
+  while (cmd_writer.matched_readers() < 1 || intruder.matched_readers() < 1 || ws_reader.matched_writers() < 1 ||
+         vs_writer.matched_readers() < 1) {
+    ASSERT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(20)) << "wheel not discovered";
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  ev4wd_VehicleState vs{};
+  ASSERT_GE(vs_writer.write(vs), 0);
+  ev4wd_RunControl start{};
+  start.run_id = 1;
+  start.stamp_ns = svc::now_ns() + 300'000'000;
+  start.command = ev4wd_RUN_START;
+  start.clock = ev4wd_CLOCK_REALTIME;
+  start.last_step = 1999;
+  start.dt_s = 1e-3;
+  ASSERT_GE(run_writer.write(start), 0);
+
+  std::atomic<bool> stop{false};
+  std::atomic<std::uint64_t> flooded{0};
+  std::thread flood([&] {
+    ev4wd_WheelCommand c{};
+    c.wheel = 0;
+    c.mode = ev4wd_MODE_TORQUE;
+    c.torque_nm = 500.0;
+    while (!stop.load() && flooded.load() < 100'000) {
+      c.step = flooded.load();
+      if (intruder.write(c) >= 0) {
+        ++flooded;
+      }
+    }
+  });
+  constexpr double kTorqueNm = 30.0;
+  ev4wd_WheelState s{};
+  ev4wd_WheelState last{};
+  int answered = 0;
+  const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(1200);
+  while (std::chrono::steady_clock::now() < end) {
+    while (ws_reader.take_one(s) == 1) {
+      last = s;
+      ev4wd_WheelCommand c{};
+      c.wheel = 0;
+      c.step = s.step;
+      c.mode = ev4wd_MODE_TORQUE;
+      c.torque_nm = kTorqueNm;
+      c.state_stamp_ns = s.stamp_ns;
+      cmd_writer.write(c);
+      ++answered;
+    }
+    std::this_thread::sleep_for(std::chrono::microseconds(100));
+  }
+  stop = true;
+  flood.join();
+  // Everything written has reached the wheel's reader (acknowledged); then give its listener time to drain.
+  EXPECT_EQ(dds_wait_for_acks(intruder.handle(), DDS_SECS(5)), DDS_RETCODE_OK);
+  EXPECT_EQ(dds_wait_for_acks(cmd_writer.handle(), DDS_SECS(5)), DDS_RETCODE_OK);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  ASSERT_GT(answered, 100);
+  EXPECT_NEAR(last.torque_nm, kTorqueNm, 0.05 * kTorqueNm) << "the wheel follows the allocator, not the flood";
+  EXPECT_GT(last.rejected_samples, 0U);
+  wheel.terminate();
+  ASSERT_EQ(wheel.wait(std::chrono::seconds(10)), 0) << "see " << dir;
+  const auto j = read_json(dir + "/stats.json");
+  const auto& c = j["fl"]["commands"];
+  const std::uint64_t counted = c["not_from_allocator"].get<std::uint64_t>() + c["refused_by_dds"].get<std::uint64_t>() +
+                                c["lost_in_transport"].get<std::uint64_t>();
+  std::printf("flood: %llu written, %s at the wheel\n", static_cast<unsigned long long>(flooded.load()),
+              c.dump().c_str());
+  EXPECT_GT(c["not_from_allocator"].get<std::uint64_t>(), 0U);
+  EXPECT_EQ(counted, flooded.load()) << "every flood sample that reached the wheel is counted, once";
+  const std::uint64_t own = c["taken"].get<std::uint64_t>() - c["not_from_allocator"].get<std::uint64_t>();
+  EXPECT_EQ(own, static_cast<std::uint64_t>(answered)) << "every command of the allocator reaches the wheel";
 }
 
 }  // namespace
