@@ -10,6 +10,7 @@ void torque_commands(const PerWheel<double>& torque_nm, const PerWheel<WheelFeed
 }
 
 EvenStrategy::EvenStrategy(const StrategyContext& ctx) : eff_(ctx.vehicle.wheel_radius_m, ctx.vehicle.track_m) {
+  check_options(ctx, kName, {});
   reset();
 }
 

@@ -11,7 +11,8 @@ namespace ev4wd {
 class EvenStrategy final : public AllocationStrategy {
  public:
   explicit EvenStrategy(const StrategyContext& ctx);
-  [[nodiscard]] std::string_view name() const override { return "even"; }
+  static constexpr std::string_view kName = "even";
+  [[nodiscard]] std::string_view name() const override { return kName; }
   void on_reset() override;
   AllocationOutput allocate_checked(const AllocationInput& in) noexcept override;
 

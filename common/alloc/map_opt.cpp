@@ -14,6 +14,7 @@ namespace ev4wd {
 namespace {
 
 optref::OptimalMap load_for(const StrategyContext& ctx) {
+  check_options(ctx, MapOptStrategy::kName, {});  // before the map: a bad option is named even without one
   if (ctx.map_path.empty()) {
     throw std::invalid_argument(
         "strategy map-opt needs an optref map file (ev4wd-sim --map FILE; build one with ev4wd-optref map "

@@ -29,7 +29,8 @@ class MapOptStrategy final : public AllocationStrategy {
   /// an unreadable or malformed file, optref::MapFingerprintMismatch if the map was built for other vehicle
   /// parameters than ctx.vehicle (params_fingerprint).
   explicit MapOptStrategy(const StrategyContext& ctx);
-  [[nodiscard]] std::string_view name() const override { return "map-opt"; }
+  static constexpr std::string_view kName = "map-opt";
+  [[nodiscard]] std::string_view name() const override { return kName; }
   void on_reset() override;
   AllocationOutput allocate_checked(const AllocationInput& in) noexcept override;
 

@@ -21,7 +21,7 @@ Eigen::Index idx(Eigen::Index step, std::size_t motor, Eigen::Index axis) {
 
 MpcMotorParams MpcMotorParams::from_options(const StrategyContext& ctx) {
   check_options(
-      ctx, "mpc.",
+      ctx, MpcMotorStrategy::kName,
       {"mpc.horizon", "mpc.a", "mpc.fx_scale_n", "mpc.mz_scale_nm", "mpc.power_scale_w", "mpc.input_rate_weight",
        "mpc.voltage_box_fraction", "mpc.voltage_polygon_sides", "mpc.adhesion_limits", "mpc.max_qp_iterations"});
   MpcMotorParams p;

@@ -45,7 +45,8 @@ class MpcMotorStrategy final : public AllocationStrategy {
  public:
   explicit MpcMotorStrategy(const StrategyContext& ctx);
   MpcMotorStrategy(const StrategyContext& ctx, const MpcMotorParams& params);
-  [[nodiscard]] std::string_view name() const override { return "mpc-motor"; }
+  static constexpr std::string_view kName = "mpc-motor";
+  [[nodiscard]] std::string_view name() const override { return kName; }
   void on_reset() override;
   AllocationOutput allocate_checked(const AllocationInput& in) noexcept override;
   [[nodiscard]] bool solves() const override { return true; }

@@ -22,7 +22,7 @@ double elapsed_us(std::chrono::steady_clock::time_point t0) {
 
 }  // namespace
 
-MpcaSlipStrategyParams MpcaSlipStrategy::default_params(const StrategyContext& ctx) {
+MpcaSlipStrategyParams MpcaSlipStrategy::default_params(const StrategyContext& ctx, Mode mode) {
   MpcaSlipStrategyParams p;
   p.problem.wheel_radius_m = ctx.vehicle.wheel_radius_m;
   p.problem.track_m = ctx.vehicle.track_m;
@@ -35,7 +35,7 @@ MpcaSlipStrategyParams MpcaSlipStrategy::default_params(const StrategyContext& c
   p.cgmres.sample_time_s = 0.01;
   p.cgmres.kmax = 4;
   // Options (ev4wd-sim --option KEY=VALUE): for diagnostics and ablations only; the defaults are Table III.
-  check_options(ctx, "mpca.", {"mpca.kmax", "mpca.r_scale", "mpca.q_scale", "mpca.zeta"});
+  check_options(ctx, name_of(mode), {"mpca.kmax", "mpca.r_scale", "mpca.q_scale", "mpca.zeta"});
   p.cgmres.kmax = static_cast<int>(option_or(ctx, "mpca.kmax", p.cgmres.kmax));
   p.cgmres.zeta_1_s = option_or(ctx, "mpca.zeta", p.cgmres.zeta_1_s);
   const double r_scale = option_or(ctx, "mpca.r_scale", 1.0);
@@ -48,7 +48,7 @@ MpcaSlipStrategyParams MpcaSlipStrategy::default_params(const StrategyContext& c
 }
 
 MpcaSlipStrategy::MpcaSlipStrategy(const StrategyContext& ctx, Mode mode)
-    : MpcaSlipStrategy(ctx, mode, default_params(ctx)) {}
+    : MpcaSlipStrategy(ctx, mode, default_params(ctx, mode)) {}
 
 MpcaSlipStrategy::MpcaSlipStrategy(const StrategyContext& ctx, Mode mode, const MpcaSlipStrategyParams& params)
     : mode_(mode),
@@ -72,7 +72,11 @@ MpcaSlipStrategy::MpcaSlipStrategy(const StrategyContext& ctx, Mode mode, const 
 MpcaSlipStrategy::~MpcaSlipStrategy() = default;
 
 std::string_view MpcaSlipStrategy::name() const {
-  switch (mode_) {
+  return name_of(mode_);
+}
+
+std::string_view MpcaSlipStrategy::name_of(Mode mode) {
+  switch (mode) {
     case Mode::kIpopt:
       return "mpca-slip-ipopt";
     case Mode::kCgmresShadow:

@@ -94,8 +94,10 @@ class MpcaSlipStrategy final : public AllocationStrategy {
 
   /// Default parameters for a vehicle (Table III, with the vehicle's R, d_s, J and geometry), then the options
   /// mpca.kmax, mpca.zeta (1/s), mpca.r_scale, mpca.q_scale (multipliers of Table III's R and Q; ablations only).
-  /// Throws std::invalid_argument for an unknown mpca.* option.
-  static MpcaSlipStrategyParams default_params(const StrategyContext& ctx);
+  /// Throws std::invalid_argument, naming the strategy of `mode`, for any other option.
+  static MpcaSlipStrategyParams default_params(const StrategyContext& ctx, Mode mode);
+  /// The registered name of the strategy in `mode` (mpca-slip, mpca-slip-ipopt, mpca-slip-shadow).
+  static std::string_view name_of(Mode mode);
 
  private:
   struct Stats {

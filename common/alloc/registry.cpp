@@ -138,20 +138,18 @@ double option_or(const StrategyContext& ctx, const std::string& key, double fall
   return it == ctx.options.end() ? fallback : it->second;
 }
 
-void check_options(const StrategyContext& ctx, const std::string& prefix, const std::vector<std::string>& known) {
+void check_options(const StrategyContext& ctx, std::string_view strategy, const std::vector<std::string>& known) {
   for (const auto& [key, value] : ctx.options) {
-    if (key.rfind(prefix, 0) != 0) {
-      continue;
-    }
     if (std::find(known.begin(), known.end(), key) == known.end()) {
       std::string list;
       for (const auto& k : known) {
         list += (list.empty() ? "" : ", ") + k;
       }
-      throw std::invalid_argument("unknown option '" + key + "' (known: " + list + ")");
+      throw std::invalid_argument("strategy '" + std::string(strategy) + "' does not know option '" + key +
+                                  "' (known: " + (list.empty() ? "none" : list) + ")");
     }
     if (!std::isfinite(value)) {
-      throw std::invalid_argument("option '" + key + "' is not finite");
+      throw std::invalid_argument("strategy '" + std::string(strategy) + "': option '" + key + "' is not finite");
     }
   }
 }

@@ -82,6 +82,7 @@ void StaticQpStrategy::record_qps(const std::string& path) {
 }
 
 StaticQpStrategy::StaticQpStrategy(const StrategyContext& ctx) : split_(ctx, StaticQpParams{}) {
+  check_options(ctx, kName, {});
   reset();
 }
 

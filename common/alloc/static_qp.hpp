@@ -43,7 +43,8 @@ class StaticQpSplit {
 class StaticQpStrategy final : public AllocationStrategy {
  public:
   explicit StaticQpStrategy(const StrategyContext& ctx);
-  [[nodiscard]] std::string_view name() const override { return "static-qp"; }
+  static constexpr std::string_view kName = "static-qp";
+  [[nodiscard]] std::string_view name() const override { return kName; }
   void on_reset() override;
   AllocationOutput allocate_checked(const AllocationInput& in) noexcept override;
   [[nodiscard]] bool solves() const override { return true; }

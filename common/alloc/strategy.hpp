@@ -74,7 +74,7 @@ struct StrategyContext {
   double ts_s = 1e-3;
   std::string map_path{};  ///< optimal-allocation map file (optref) for strategies that use one (map-opt)
   /// Numeric strategy options by name, e.g. "mpc.horizon" (ev4wd-sim --option mpc.horizon=6). A strategy refuses
-  /// keys with its own prefix that it does not know.
+  /// every key it does not know (check_options), also one meant for another strategy.
   std::map<std::string, double> options{};
 };
 
@@ -84,8 +84,9 @@ void add_strategy_option(std::map<std::string, double>& options, const std::stri
 
 /// The option `key` of ctx, or `fallback` if not given.
 double option_or(const StrategyContext& ctx, const std::string& key, double fallback);
-/// Throws std::invalid_argument if ctx has an option starting with `prefix` that is not in `known`.
-void check_options(const StrategyContext& ctx, const std::string& prefix, const std::vector<std::string>& known);
+/// Throws std::invalid_argument, naming `strategy`, the key and the keys in `known`, if ctx has an option that is
+/// not in `known`, or naming the key if its value is not finite. Every strategy calls it at construction.
+void check_options(const StrategyContext& ctx, std::string_view strategy, const std::vector<std::string>& known);
 
 class AllocationStrategy {
  public:

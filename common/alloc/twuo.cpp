@@ -15,6 +15,7 @@ TwuoStrategy::TwuoStrategy(const StrategyContext& ctx, const TwuoParams& params)
       eff_(ctx.vehicle.wheel_radius_m, ctx.vehicle.track_m),
       qp_(qp::Problem::zeros(4, 0)),
       warm_x_(Eigen::VectorXd::Zero(4)) {
+  check_options(ctx, kName, {});
   if (solver_.setup(4, 0) != qp::Error::kOk) {
     throw std::invalid_argument("twuo: QP setup failed");
   }

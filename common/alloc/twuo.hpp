@@ -24,7 +24,8 @@ struct TwuoParams {
 class TwuoStrategy final : public AllocationStrategy {
  public:
   explicit TwuoStrategy(const StrategyContext& ctx, const TwuoParams& params = TwuoParams{});
-  [[nodiscard]] std::string_view name() const override { return "twuo"; }
+  static constexpr std::string_view kName = "twuo";
+  [[nodiscard]] std::string_view name() const override { return kName; }
   void on_reset() override;
   AllocationOutput allocate_checked(const AllocationInput& in) noexcept override;
   [[nodiscard]] bool solves() const override { return true; }
