@@ -195,6 +195,9 @@ Maneuver double_lane_change_80(double mu, std::string name) {
   return m;
 }
 
+/// The columns a drive-cycle CSV may have: time_s, one speed and at most one steering-wheel angle.
+constexpr const char* kCsvColumns = "time_s, speed_kmh, speed_m_s, steering_wheel_rad, steering_wheel_deg";
+
 std::vector<std::string> split_csv_line(const std::string& line) {
   std::vector<std::string> out;
   std::string cell;
@@ -236,30 +239,39 @@ Maneuver parse_drive_cycle_csv(std::string_view text, std::string_view source) {
     if (line.find_first_not_of(" \t\r") == std::string::npos || line[line.find_first_not_of(" \t")] == '#') {
       continue;
     }
-    const std::vector<std::string> cells = split_csv_line(line);
+    std::vector<std::string> cells = split_csv_line(line);
+    if (line.find_last_not_of(" \t\r") == line.find_last_of(',')) {
+      cells.emplace_back();  // a trailing comma: an empty last field (getline drops it)
+    }
     if (header.empty()) {
       header = cells;
+      // Every column must be one we read: a misspelt one would otherwise be ignored (a cycle run straight).
+      auto take = [&](int& col, std::size_t i, const char* quantity) {
+        if (col >= 0) {
+          fail("columns " + header[static_cast<std::size_t>(col)] + " and " + header[i] + " both give the " + quantity);
+        }
+        col = static_cast<int>(i);
+      };
       for (std::size_t i = 0; i < header.size(); ++i) {
         const std::string& h = header[i];
-        const int c = static_cast<int>(i);
         if (h == "time_s") {
-          col_t = c;
+          take(col_t, i, "time");
         } else if (h == "speed_kmh") {
-          col_v = c;
+          take(col_v, i, "speed");
           v_scale = 1.0 / 3.6;
         } else if (h == "speed_m_s") {
-          col_v = c;
+          take(col_v, i, "speed");
         } else if (h == "steering_wheel_rad") {
-          col_s = c;
+          take(col_s, i, "steering-wheel angle");
         } else if (h == "steering_wheel_deg") {
-          col_s = c;
+          take(col_s, i, "steering-wheel angle");
           s_scale = kPi / 180.0;
+        } else {
+          fail("unknown column '" + h + "' (accepted: " + kCsvColumns + ")");
         }
       }
       if (col_t < 0) {
-        fail(
-            "missing column time_s (header must name time_s, speed_kmh or speed_m_s, optional steering_wheel_rad "
-            "or steering_wheel_deg)");
+        fail(std::string("missing column time_s (accepted: ") + kCsvColumns + ")");
       }
       if (col_v < 0) {
         fail("missing column speed_kmh or speed_m_s");
@@ -301,6 +313,10 @@ Maneuver parse_drive_cycle_csv(std::string_view text, std::string_view source) {
       s.push_back(number(col_s, header[static_cast<std::size_t>(col_s)].c_str()) * s_scale);
     }
   }
+  if (header.empty()) {
+    throw std::runtime_error(
+        src + ": no header line (a drive cycle starts with one naming its columns: " + kCsvColumns + ")");
+  }
   if (t.size() < 2) {
     throw std::runtime_error(src + ": a drive cycle needs at least two samples, found " + std::to_string(t.size()));
   }
@@ -332,6 +348,9 @@ class YamlReader {
   }
 
   void only(const YAML::Node& node, const std::string& path, const std::set<std::string>& allowed) const {
+    if (!node) {
+      fail(path, "missing");
+    }
     if (!node.IsMap()) {
       fail(path, "expected a map");
     }

@@ -78,8 +78,9 @@ std::vector<std::string> builtin_maneuver_names();
 Maneuver load_maneuver(std::string_view name_or_file);
 
 /// Parse a drive-cycle CSV: header with time_s and one of speed_kmh / speed_m_s, optionally one of
-/// steering_wheel_rad / steering_wheel_deg. '#' lines are comments. Time must be strictly increasing, values
-/// finite, speeds >= 0. `source` names the file in error messages.
+/// steering_wheel_rad / steering_wheel_deg; any other column, or two columns for one quantity, is refused, and so
+/// is a file without a header line. '#' lines are comments. Time must be strictly increasing, values finite,
+/// speeds >= 0. `source` names the file in error messages.
 Maneuver parse_drive_cycle_csv(std::string_view text, std::string_view source);
 
 /// Parse a YAML maneuver file (format in docs/maneuvers.md): name, description, vehicle, duration_s, mu,

@@ -165,6 +165,12 @@ TEST(ManeuverYaml, BadFilesGetErrorsNamingFileAndField) {
   expect_yaml_error("name: [x\n", "not valid YAML");
 }
 
+TEST(ManeuverYaml, AMissingRequiredMapIsNamedAsMissing) {
+  expect_yaml_error("name: x\nduration_s: 5\n", "m.yaml: speed: missing");
+  expect_yaml_error("name: x\nduration_s: 5\nspeed: 5\n", "m.yaml: speed: expected a map");
+  expect_yaml_error("name: x\nduration_s: 5\nspeed: {speed_kmh: [0, 1]}\n", "m.yaml: speed.time_s: missing");
+}
+
 TEST(ManeuverYaml, MinimalFileTakesDefaultsAndOpenLoopSteering) {
   const Maneuver m = parse_maneuver_yaml(
       "name: ramp\nduration_s: 10\nspeed: {time_s: [0, 10], speed_kmh: [36, 72]}\n"
@@ -202,6 +208,27 @@ TEST(DriveCycleCsv, BadFilesGetErrorsNamingFileLineAndField) {
   expect_error("time_s,speed_kmh\n0,0\n1\n", "cycle.csv:3: expected 2 fields");
   expect_error("time_s,speed_kmh\n0,0\n", "at least two samples");
   expect_error("time_s,speed_kmh\n0,0\n1,-3\n", "speed must be >= 0");
+}
+
+TEST(DriveCycleCsv, AnUnknownColumnIsRefusedWithTheAcceptedNames) {
+  // A misspelt steering column would otherwise run the cycle straight.
+  expect_error("time_s,speed_kmh,steering_wheel_degs\n0,0,0\n1,5,10\n",
+               "cycle.csv:1: unknown column 'steering_wheel_degs' (accepted: time_s, speed_kmh, speed_m_s, "
+               "steering_wheel_rad, steering_wheel_deg)");
+  expect_error("# c\nTime_s,speed_kmh\n0,0\n1,5\n", "cycle.csv:2: unknown column 'Time_s'");
+  expect_error("time_s,speed_kmh,\n0,0,\n1,5,\n", "cycle.csv:1: unknown column ''");
+}
+
+TEST(DriveCycleCsv, AQuantityGivenTwiceIsRefused) {
+  expect_error("time_s,speed_kmh,speed_m_s\n0,0,0\n1,5,1\n", "cycle.csv:1: columns speed_kmh and speed_m_s");
+  expect_error("time_s,time_s,speed_kmh\n0,0,0\n1,1,5\n", "cycle.csv:1: columns time_s and time_s");
+  expect_error("time_s,speed_kmh,steering_wheel_rad,steering_wheel_deg\n0,0,0,0\n1,5,0,0\n",
+               "cycle.csv:1: columns steering_wheel_rad and steering_wheel_deg");
+}
+
+TEST(DriveCycleCsv, AnEmptyFileSaysTheHeaderIsMissing) {
+  expect_error("", "cycle.csv: no header line");
+  expect_error("# only a comment\n\n", "cycle.csv: no header line");
 }
 
 TEST(DriveCycleCsv, UnitsComeFromTheHeader) {
