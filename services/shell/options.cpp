@@ -4,18 +4,55 @@
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
+#include <cerrno>
+#include <cstdlib>
 #include <memory>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
+#include "core/cli_validators.hpp"
 #include "params/params_io.hpp"
 #include "scenario/maneuver.hpp"
 
 namespace ev4wd::svc {
 
+namespace {
+
+/// Why Cyclone DDS would refuse domain id `id`; empty if it accepts it.
+std::string domain_id_problem(long id) {
+  if (id >= 0 && id <= kMaxDomainId) {
+    return {};
+  }
+  return "DDS domain id " + std::to_string(id) + " is out of range 0.." + std::to_string(kMaxDomainId);
+}
+
+}  // namespace
+
+void check_domain_id(int id) {
+  const std::string problem = domain_id_problem(id);
+  if (!problem.empty()) {
+    throw std::invalid_argument(problem);
+  }
+}
+
+CLI::Validator domain_id_validator() {
+  return CLI::Validator(
+      [](const std::string& text) -> std::string {
+        char* end = nullptr;
+        errno = 0;
+        const long id = std::strtol(text.c_str(), &end, 10);
+        if (text.empty() || end != text.c_str() + text.size() || errno == ERANGE) {
+          return "DDS domain id must be an integer in 0.." + std::to_string(kMaxDomainId) + " (got '" + text + "')";
+        }
+        return domain_id_problem(id);
+      },
+      "0.." + std::to_string(kMaxDomainId));
+}
+
 void add_common_options(CLI::App& app, ServiceOptions& o) {
   app.set_config("--config", "", "read options from this file (TOML / INI: key = value)");
-  app.add_option("--domain", o.domain_id, "DDS domain id")->capture_default_str();
+  app.add_option("--domain", o.domain_id, "DDS domain id")->check(domain_id_validator())->capture_default_str();
   app.add_option("--mode", o.mode, "clock: lockstep or realtime")
       ->check(CLI::IsMember({"lockstep", "realtime"}))
       ->capture_default_str();
@@ -23,7 +60,7 @@ void add_common_options(CLI::App& app, ServiceOptions& o) {
   app.add_option("--strategy", o.strategy, "allocation strategy")->capture_default_str();
   app.add_option("--vehicle", o.vehicle, "vehicle preset or YAML file (default: the scenario's)");
   app.add_option("--duration", o.duration_s, "run only the first S seconds of the maneuver (0: all)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(cli::non_negative_seconds());
   app.add_option("--wheel-processes", o.wheel_processes, "processes hosting the wheels (for discovery)")
       ->check(CLI::Range(1, 4))
       ->capture_default_str();

@@ -32,7 +32,17 @@ struct ServiceOptions {
   std::string d_axis = "zero";                ///< wheel FOC d-axis policy, as ev4wd-sim --d-axis
 };
 
-/// Adds the common options (and --config FILE, TOML/INI as CLI11 reads it) to `app`.
+/// The largest DDS domain id Cyclone DDS accepts: the RTPS port mapping (7400 + 250 d + ...) must stay below 65536.
+inline constexpr int kMaxDomainId = 232;
+
+/// Throws std::invalid_argument naming `id` and the range 0..kMaxDomainId if Cyclone DDS would refuse it.
+void check_domain_id(int id);
+
+/// check_domain_id as a CLI11 validator (for --domain): refuses a non-integer or an id out of range.
+CLI::Validator domain_id_validator();
+
+/// Adds the common options (and --config FILE, TOML/INI as CLI11 reads it) to `app`. Values are checked as they are
+/// parsed: --domain (0..232), --duration (finite, >= 0), the ranges of the others.
 void add_common_options(CLI::App& app, ServiceOptions& o);
 
 /// Console + file sinks, pattern with the service name. Call after parsing.

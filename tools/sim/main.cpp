@@ -10,6 +10,7 @@
 #include <iostream>
 
 #include "alloc/strategy.hpp"
+#include "core/cli_validators.hpp"
 #include "params/params_io.hpp"
 #include "params/presets.hpp"
 #include "scenario/maneuver.hpp"
@@ -78,11 +79,11 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::IsMember({"zero", "loss-min"}));
   app.add_option("--duration", duration_s, "simulate only the first S seconds of the maneuver (0: all of it)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(ev4wd::cli::non_negative_seconds());
   app.add_option("--out", out_dir, "output folder")->capture_default_str();
   app.add_flag("--mat", mat, "also write the trace as a MATLAB .mat file");
   app.add_option("--trace-every", trace_every, "keep one step in N in the trace (1 = every step)")
-      ->check(CLI::PositiveNumber)
+      ->check(ev4wd::cli::positive_integer())
       ->capture_default_str();
   app.add_flag("--no-trace", no_trace, "write no trace, only summary.json");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error")->capture_default_str();
