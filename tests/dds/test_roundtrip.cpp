@@ -166,7 +166,7 @@ TEST(DdsRoundTrip, RunControlArrivesFieldForField) {
   s.run_id = 77;
   s.stamp_ns = 12;
   s.command = ev4wd_RUN_START;
-  s.clock = ev4wd_CLOCK_REALTIME;
+  s.clock = ev4wd_REALTIME_CLOCK;
   s.first_step = 0;
   s.last_step = 194999;
   s.dt_s = 0.001;

@@ -48,7 +48,7 @@ TEST(WheelService, GoesSafeWithoutFreshCommandsAndDropsBadOnes) {
   start.run_id = 1;
   start.stamp_ns = svc::now_ns() + 300'000'000;
   start.command = ev4wd_RUN_START;
-  start.clock = ev4wd_CLOCK_REALTIME;
+  start.clock = ev4wd_REALTIME_CLOCK;
   start.last_step = 1999;
   start.dt_s = 1e-3;
   ASSERT_GE(run_writer.write(start), 0);

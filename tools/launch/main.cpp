@@ -516,7 +516,7 @@ int main(int argc, char** argv) {
     start.run_id = static_cast<std::uint64_t>(now_ns());
     start.stamp_ns = now_ns() + (lock ? 0 : 200'000'000);  // real time: the common epoch of every timer
     start.command = ev4wd_RUN_START;
-    start.clock = lock ? ev4wd_CLOCK_LOCKSTEP : ev4wd_CLOCK_REALTIME;
+    start.clock = lock ? ev4wd_LOCKSTEP_CLOCK : ev4wd_REALTIME_CLOCK;
     start.first_step = 0;
     start.last_step = steps - 1;
     start.dt_s = cfg.ts_s;

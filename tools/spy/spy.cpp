@@ -191,9 +191,9 @@ std::string command_name(ev4wd_RunCommand command) {
 
 std::string clock_name(ev4wd_ClockMode clock) {
   switch (clock) {
-    case ev4wd_CLOCK_LOCKSTEP:
+    case ev4wd_LOCKSTEP_CLOCK:
       return "lockstep";
-    case ev4wd_CLOCK_REALTIME:
+    case ev4wd_REALTIME_CLOCK:
       return "realtime";
   }
   return fmt::format("clock {}", static_cast<int>(clock));
