@@ -300,8 +300,6 @@ DomainUse probe_domain(const dds::Participant& participant, int64_t my_start_ns,
   return use;
 }
 
-constexpr int kMaxDomainId = 232;
-
 /// The launcher's own DDS entities on the domain of the run.
 struct Control {
   dds::Participant participant;
@@ -357,7 +355,7 @@ int main(int argc, char** argv) {
                "with --hosted-wheels: one keyed WheelState writer for the four wheels (one packet per reader)");
   app.add_flag("--no-recorder", no_recorder,
                "benchmark only: run without the recorder (no summary.json; done when the plant is done)");
-  app.add_option("--domain", o.domain_id, "DDS domain id (default: private, 100 + pid % 100)");
+  app.add_option("--domain", o.domain_id, "DDS domain id, 0..232 (default: the first of 100..199 from 100 + pid % 100 where no other system is live)");
   app.add_option("--dds-config", dds_config,
                  "Cyclone XML (default: $CYCLONEDDS_URI, else deploy/cyclonedds/single-host-batch.xml in lockstep, "
                  "single-host.xml in real time)");
@@ -395,10 +393,13 @@ int main(int argc, char** argv) {
   dds::ShutdownSignal shutdown;
 
   const bool domain_given = o.domain_id >= 0;
-  if (domain_given && o.domain_id > kMaxDomainId) {
-    spdlog::error("--domain {}: out of range (0..{}: Cyclone DDS maps the domain id to UDP ports)", o.domain_id,
-                  kMaxDomainId);
-    return 2;
+  if (domain_given) {
+    try {
+      check_domain_id(o.domain_id);
+    } catch (const std::exception& e) {
+      spdlog::error("{}", e.what());
+      return 2;
+    }
   }
   if (!domain_given) {
     o.domain_id = 100 + static_cast<int>(getpid() % 100);
@@ -719,7 +720,7 @@ int main(int argc, char** argv) {
     // 2. start
     start.stamp_ns = now_ns() + (lock ? 0 : 200'000'000);  // real time: the common epoch of every timer
     start.command = ev4wd_RUN_START;
-    start.clock = lock ? ev4wd_CLOCK_LOCKSTEP : ev4wd_CLOCK_REALTIME;
+    start.clock = lock ? ev4wd_LOCKSTEP_CLOCK : ev4wd_REALTIME_CLOCK;
     start.first_step = 0;
     start.last_step = steps - 1;
     start.dt_s = cfg.ts_s;
