@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "control/drive_limits.hpp"
 #include "core/types.hpp"
 
 namespace ev4wd {
@@ -33,13 +34,30 @@ WheelStepOutput WheelUnit::step(WheelUnitState& state, const WheelCommandIn& cmd
     torque_ref = state.safe_torque_nm;
   }
   if (c.mode == WheelMode::kVoltage) {
-    out.applied.u_d_v = c.u_d_v;
-    out.applied.u_q_v = c.u_q_v;
-    out.applied.voltage_limited = clamp_to_circle(out.applied.u_d_v, out.applied.u_q_v, circuit().inverter().u_max_v());
+    // The inverter's protection (drive_limits.hpp): voltage circle, current at the end of the step, torque.
+    // It predicts from the magnetising state of the simulated backend (on hardware: the current observer's).
+    const LimitedVoltage v =
+        limit_voltage_command(circuit(), state.motor, c.u_d_v, c.u_q_v, omega_m_rad_s, out.limits, ts_s);
+    out.applied.u_d_v = v.u_d_v;
+    out.applied.u_q_v = v.u_q_v;
+    out.applied.voltage_limited = (v.violated & drive_limit::kVoltage) != 0;
+    if ((v.violated & drive_limit::kCurrent) != 0) {
+      out.health |= wheel_health::kCurrentLimited;
+    }
+    if ((v.violated & drive_limit::kTorque) != 0) {
+      out.health |= wheel_health::kTorqueLimited;
+    }
+    if (v.violated != 0) {
+      ++state.limited_commands;
+    }
     state.foc = FocState{};  // the current loop is not in use; restart it clean when torque mode resumes
   } else {
+    // The FOC clamps its torque reference to the limits at this speed (FocController::reference).
     if (torque_ref > out.limits.max_nm || torque_ref < out.limits.min_nm) {
       out.health |= wheel_health::kTorqueLimited;
+      if (c.mode == WheelMode::kTorque) {
+        ++state.limited_commands;
+      }
     }
     out.applied = foc_.step(state.foc, torque_ref, state.i_d_meas_a, state.i_q_meas_a, omega_m_rad_s);
   }

@@ -1,7 +1,11 @@
 // One wheel's drive as the wheel service sees it: the inverter proxy with its simulated backend (the iron-loss
 // PMSM circuit), the inverter's voltage circle, the FOC for torque commands and the safe-state ramp.
 // On a vehicle the same interface would front the real inverter. Never throws; a non-finite command is rejected
-// (counted, flagged) and the wheel ramps to zero torque instead.
+// (counted, flagged) and the wheel ramps to zero torque instead. Like a real inverter's protection it enforces its
+// own limits whatever it is told (drive_limits.hpp): a torque command is clamped to the torque limits at the
+// present speed; a voltage command is cut so that the voltage stays in the circle, the stator current at the end
+// of the step within i_max and the torque within the torque limits. A command that had to be limited is flagged
+// and counted.
 #pragma once
 
 #include <cstdint>
@@ -26,8 +30,9 @@ inline constexpr std::uint32_t kVoltageLimited = 1U << 0;   ///< the command was
 inline constexpr std::uint32_t kOverCurrent = 1U << 1;      ///< stator current above the rated peak
 inline constexpr std::uint32_t kSafeState = 1U << 2;        ///< ramping to / holding zero torque
 inline constexpr std::uint32_t kCommandRejected = 1U << 3;  ///< last command was non-finite or malformed
-inline constexpr std::uint32_t kTorqueLimited = 1U << 4;    ///< torque command clamped to the drive's limits
+inline constexpr std::uint32_t kTorqueLimited = 1U << 4;    ///< torque (command, or voltage command's) held in limits
 inline constexpr std::uint32_t kCommandStale = 1U << 5;     ///< no fresh command within the timeout (service)
+inline constexpr std::uint32_t kCurrentLimited = 1U << 6;   ///< voltage command cut to keep the current within i_max
 }  // namespace wheel_health
 
 struct WheelUnitParams {
@@ -43,6 +48,7 @@ struct WheelUnitState {
   double torque_mean_nm = 0.0;  ///< mean torque of the last step
   double safe_torque_nm = 0.0;  ///< present value of the safe-state ramp
   std::uint64_t rejected_commands = 0;
+  std::uint64_t limited_commands = 0;  ///< commands that had to be limited (torque, voltage or current)
 };
 
 struct WheelStepOutput {

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "control/drive_limits.hpp"
+
 namespace ev4wd {
 
 WheelUnitState initial_wheel_state(const WheelUnit& unit, const VehiclePlant& plant, const VehicleParams& vehicle,
@@ -107,7 +109,11 @@ const StepRecord& Simulation::step() {
   vin.mu = cfg_.maneuver.mu;
   for (std::size_t w = 0; w < kWheels; ++w) {
     const WheelStepOutput o = wheels_[w].step(wheel_states_[w], a.commands[w], s.omega_rad_s[w], ts);
-    vin.torque_nm[w] = o.motor.torque_mean_nm;
+    // The plant's check of the torque it receives, as ev4wd-plant does it (never active when the wheel unit
+    // keeps its limits; kept here so that the distributed system and this wiring stay equal).
+    const TorqueCheck applied = check_wheel_torque(o.limits, o.motor.torque_mean_nm);
+    plant_torque_clamped_[w] += applied.clamped ? 1U : 0U;
+    vin.torque_nm[w] = applied.torque_nm;
     r.torque_planned_nm[w] = a.torque_planned_nm[w];
     r.torque_nm[w] = o.motor.torque_mean_nm;
     r.omega_rad_s[w] = s.omega_rad_s[w];

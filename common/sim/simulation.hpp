@@ -56,6 +56,8 @@ class Simulation {
   [[nodiscard]] const AllocationStrategy& strategy() const { return *strategy_; }
   /// What the allocator was given in the last step (benchmarks replay these).
   [[nodiscard]] const AllocationInput& last_allocation_input() const { return alloc_in_; }
+  /// Steps per wheel in which the plant clamped the wheel's torque to the drive's limits (check_wheel_torque).
+  [[nodiscard]] const PerWheel<std::uint64_t>& plant_torque_clamped() const { return plant_torque_clamped_; }
 
  private:
   SimConfig cfg_;
@@ -67,6 +69,7 @@ class Simulation {
   MotionState motion_state_;
   PerWheel<WheelUnitState> wheel_states_{};
   PerWheel<double> last_fy_n_{};  ///< lateral tire forces of the last step (the allocator's measurement)
+  PerWheel<std::uint64_t> plant_torque_clamped_{};
   Ledger ledger_;
   StepRecord record_;
   AllocationInput alloc_in_;

@@ -68,6 +68,7 @@ nlohmann::json make_summary(const SummaryMeta& meta, const Ledger& ledger) {
   j["wheel_health_wheel_steps"] = {{"voltage_limited", ledger.wheel_health_count(wheel_health::kVoltageLimited)},
                                    {"over_current", ledger.wheel_health_count(wheel_health::kOverCurrent)},
                                    {"torque_limited", ledger.wheel_health_count(wheel_health::kTorqueLimited)},
+                                   {"current_limited", ledger.wheel_health_count(wheel_health::kCurrentLimited)},
                                    {"command_rejected", ledger.wheel_health_count(wheel_health::kCommandRejected)},
                                    {"safe_state", ledger.wheel_health_count(wheel_health::kSafeState)}};
   return j;

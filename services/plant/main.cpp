@@ -7,9 +7,13 @@
 //           torques of step k) are in, step, publish PlantStep(k) and VehicleState(k + 1). Woken by listener.
 // realtime: on its own 1 kHz timer, step with the latest torques and steering; a wheel whose WheelState writer is
 //           not alive (process killed or hung: liveliness) gives zero torque.
+// A received torque beyond the drive's limits at that wheel's speed (same drive model, small tolerance:
+// check_wheel_torque) is clamped to the limit, counted per wheel and logged; the counts close the run's log.
 #include <mutex>
 #include <optional>
+#include <vector>
 
+#include "control/drive_limits.hpp"
 #include "shell/realtime.hpp"
 #include "shell/shell.hpp"
 
@@ -41,6 +45,9 @@ class PlantShell {
         md_reader_(shell.participant(), md_topic_),
         ws_reader_(shell.participant(), ws_topic_),
         listener_(&PlantShell::on_data, this) {
+    for (std::size_t w = 0; w < kWheels; ++w) {
+      drives_.emplace_back(cfg_.vehicle.drives[w].motor, cfg_.vehicle.drives[w].inverter);
+    }
     if (!lockstep(o)) {
       // Real time only (lockstep wakes on ws_reader_ by listener, and a reader has one listener).
       monitor_.emplace(ws_reader_);
@@ -65,6 +72,14 @@ class PlantShell {
   }
   [[nodiscard]] std::uint64_t steps() const { return steps_; }
   [[nodiscard]] std::uint64_t rejected() const { return rejected_; }
+
+  void report_torque_checks() const {
+    std::lock_guard lock(mutex_);
+    const std::uint64_t total = torque_clamped_[0] + torque_clamped_[1] + torque_clamped_[2] + torque_clamped_[3];
+    const auto log = total > 0 ? spdlog::level::warn : spdlog::level::info;
+    spdlog::log(log, "wheel torques clamped to the drive's limits (steps): fl {}, fr {}, rl {}, rr {}",
+                torque_clamped_[0], torque_clamped_[1], torque_clamped_[2], torque_clamped_[3]);
+  }
 
   void start_lockstep() {
     {
@@ -171,7 +186,15 @@ class PlantShell {
     vin.steer_rad = steer_rad_;
     vin.mu = cfg_.maneuver.mu;
     for (std::size_t w = 0; w < kWheels; ++w) {
-      vin.torque_nm[w] = torque_nm_[w];
+      // A wheel's torque is what its inverter says it gave; the plant still holds it to the drive's limits.
+      const double omega = state_.omega_rad_s[w];
+      const TorqueCheck applied = check_wheel_torque(drives_[w].torque_limits(omega), torque_nm_[w]);
+      if (applied.clamped) {
+        ++torque_clamped_[w];
+        log_.warn("wheel {} step {}: torque {:.1f} N m beyond the drive's limits at {:.1f} rad/s, applied {:.1f} N m",
+                  kWheelNames[w], k_, torque_nm_[w], omega, applied.torque_nm);
+      }
+      vin.torque_nm[w] = applied.torque_nm;
     }
     const VehicleStepResult p = plant_.step(state_, vin, cfg_.ts_s);
     ev4wd_PlantStep ps{};
@@ -269,6 +292,8 @@ class PlantShell {
   bool have_demand_ = false;
   std::uint32_t have_torque_ = 0;
   PerWheel<double> torque_nm_{};
+  std::vector<PmsmCircuit> drives_;  ///< each wheel's drive model, for its torque limits
+  PerWheel<std::uint64_t> torque_clamped_{};
   std::uint64_t rejected_ = 0;
   RateLimitedLog log_;
 };
@@ -285,6 +310,7 @@ int main(int argc, char** argv) {
     PlantShell plant(o, shell);
     spdlog::info("scenario {}, {} steps, mode {}, domain {}", o.scenario, plant.steps(), o.mode, o.domain_id);
     const RunOutcome run = run_steps(shell, plant, o);
+    plant.report_torque_checks();
     return finish_run(shell, run, plant.step(), plant.rejected());
   });
 }

@@ -87,13 +87,15 @@ TEST(WheelUnit, NonFiniteCommandIsRejectedAndTheWheelRampsToZero) {
   EXPECT_NEAR(st.torque_mean_nm, 0.0, 0.5);
 }
 
-TEST(WheelUnit, VoltageModeClampsToTheVoltageCircle) {
+TEST(WheelUnit, VoltageModeKeepsTheVoltageInTheCircle) {
   const VehicleParams v = vehicle_a();
   const WheelUnit unit(v.drives[0], WheelUnitParams{});
   WheelUnitState st;
   const WheelStepOutput o = unit.step(st, WheelCommandIn{WheelMode::kVoltage, 0.0, 300.0, 300.0}, 10.0, 1e-3);
   EXPECT_TRUE(o.health & wheel_health::kVoltageLimited);
-  EXPECT_NEAR(std::hypot(o.applied.u_d_v, o.applied.u_q_v), 300.0 / std::sqrt(3.0), 1e-9);
+  // Cut at the circle, then further so that the current stays within i_max (test_drive_limits.cpp).
+  EXPECT_LE(std::hypot(o.applied.u_d_v, o.applied.u_q_v), 300.0 / std::sqrt(3.0) * (1.0 + 1e-12));
+  EXPECT_TRUE(o.health & wheel_health::kCurrentLimited);
 }
 
 }  // namespace

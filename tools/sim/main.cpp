@@ -145,6 +145,11 @@ int main(int argc, char** argv) {
     if (trace) {
       trace->close();
     }
+    const auto& clamped = sim.plant_torque_clamped();
+    if (clamped[0] + clamped[1] + clamped[2] + clamped[3] > 0) {
+      spdlog::warn("wheel torques clamped by the plant to the drive's limits (steps): fl {}, fr {}, rl {}, rr {}",
+                   clamped[0], clamped[1], clamped[2], clamped[3]);
+    }
     ev4wd::SummaryMeta meta;
     meta.scenario = cfg.maneuver.name;
     meta.strategy = strategy;

@@ -28,12 +28,13 @@ constexpr std::array<BitName, 8> kAllocBits{{{alloc_status::kInputRejected, "inp
                                              {alloc_status::kReinitialised, "reinitialised"},
                                              {alloc_status::kLowSpeedFallback, "low_speed_fallback"},
                                              {alloc_status::kNoInputs, "no_inputs"}}};
-constexpr std::array<BitName, 6> kHealthBits{{{wheel_health::kVoltageLimited, "voltage_limited"},
+constexpr std::array<BitName, 7> kHealthBits{{{wheel_health::kVoltageLimited, "voltage_limited"},
                                               {wheel_health::kOverCurrent, "over_current"},
                                               {wheel_health::kSafeState, "safe_state"},
                                               {wheel_health::kCommandRejected, "command_rejected"},
                                               {wheel_health::kTorqueLimited, "torque_limited"},
-                                              {wheel_health::kCommandStale, "command_stale"}}};
+                                              {wheel_health::kCommandStale, "command_stale"},
+                                              {wheel_health::kCurrentLimited, "current_limited"}}};
 
 template <std::size_t N>
 std::vector<std::string> decode(std::uint32_t mask, const std::array<BitName, N>& table) {
