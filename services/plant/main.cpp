@@ -73,6 +73,18 @@ class PlantShell {
   [[nodiscard]] std::uint64_t steps() const { return steps_; }
   [[nodiscard]] std::uint64_t rejected() const { return rejected_; }
   [[nodiscard]] bool fault() const { return fault_; }
+  /// Lockstep: the inputs of step k not yet in (ServiceStatus.waiting_for).
+  [[nodiscard]] std::uint32_t waiting() const {
+    std::lock_guard lock(mutex_);
+    if (k_ >= steps_) {
+      return 0;
+    }
+    std::uint32_t m = have_demand_ ? 0U : waiting::kMotionDemand;
+    for (std::size_t w = 0; w < kWheels; ++w) {
+      m |= ((have_torque_ >> w) & 1U) != 0 ? 0U : (waiting::kWheelState0 << w);
+    }
+    return m;
+  }
 
   void report_torque_checks() const {
     std::lock_guard lock(mutex_);
