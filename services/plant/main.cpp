@@ -113,6 +113,7 @@ class PlantShell {
     apply_realtime(o_);
     const PeriodicTimer timer(start.stamp_ns, static_cast<int64_t>(std::llround(cfg_.ts_s * 1e9)),
                               static_cast<int64_t>(o_.phase_us * 1e3));
+    period_ns_ = timer.period_ns();
     if (timer.next_tick(now_ns()) > 0) {
       // The plant is the vehicle: a plant process that starts in a run in progress has lost the vehicle's state.
       spdlog::error("real time: the plant cannot join a run in progress (step {}): the vehicle's state is lost",
@@ -176,21 +177,33 @@ class PlantShell {
       if (realtime || s.step == k_ + 1) {  // the state after step k carries the mean torque of step k
         torque_nm_[s.wheel] = s.torque_nm;
         have_torque_ |= 1U << s.wheel;
+        state_rx_ns_[s.wheel] = now_ns();
       }
     }
   }
 
   // caller holds mutex_. Real time: a wheel whose WheelState writer lost its liveliness (process killed or hung,
-  // ~one 50 ms lease after the fact) gives no torque: its inverter is off, the wheel rolls free. Until then the
-  // plant holds the last torque it received (latest-sample semantics).
+  // ~one 50 ms lease after the fact), or that sent no state for kSilentPeriods (10 ms: a dead inverter's bridge is
+  // open long before its lease expires), gives no torque: its inverter is off, the wheel rolls free. A late state
+  // holds the last torque (latest-sample semantics); every wheel silent at once is this process's stall, not four
+  // dead inverters (the torques are held). Holding a killed wheel's torque until its lease expired gave the vehicle
+  // ~50 ms of torque that no inverter produced per kill (the record's energy balance showed it).
   void drop_lost_wheels(std::uint64_t k) {
-    const std::uint32_t live = liveliness_->mask();
+    std::uint32_t live = liveliness_->mask();
+    const int64_t now = now_ns();
+    std::uint32_t silent = 0;
+    for (std::size_t w = 0; w < kWheels; ++w) {
+      silent |= state_rx_ns_[w] != 0 && now - state_rx_ns_[w] > kSilentPeriods * period_ns_ ? (1U << w) : 0U;
+    }
+    if ((silent & live) != live) {
+      live &= ~silent;
+    }
     for (std::size_t w = 0; w < kWheels; ++w) {
       const std::uint32_t bit = 1U << w;
       if ((live_ & bit) != 0 && (live & bit) == 0) {
-        spdlog::warn("wheel {} lost at step {}: zero torque from now on (inverter off)", kWheelNames[w], k);
+        log_.warn("wheel {} lost or silent at step {}: zero torque while it is (inverter off)", kWheelNames[w], k);
       } else if ((live_ & bit) == 0 && (live & bit) != 0) {
-        spdlog::warn("wheel {} alive again at step {}", kWheelNames[w], k);
+        log_.warn("wheel {} alive again at step {}", kWheelNames[w], k);
       }
       if ((live & bit) == 0) {
         torque_nm_[w] = 0.0;
@@ -303,7 +316,10 @@ class PlantShell {
   dds::Reader<ev4wd_WheelState> ws_reader_;
   dds::DataListener listener_;
   std::optional<dds::WriterMonitor> monitor_;
-  bool fault_ = false;  ///< real time: started in a run in progress
+  bool fault_ = false;
+  static constexpr int64_t kSilentPeriods = 10;
+  int64_t period_ns_ = 1'000'000;
+  PerWheel<int64_t> state_rx_ns_{};  ///< real time: started in a run in progress
   std::optional<WheelLiveliness> liveliness_;
   std::uint32_t live_ = 0xFU;
   std::uint64_t lost_wheel_steps_ = 0;
