@@ -380,8 +380,8 @@ class AllocatorShell {
         }
       }
       ramping_[w] = ramping_[w] && (admitted_ & bit) != 0 && k - ramp_start_[w] + 1 < kRejoinRampTicks;
-      ramp_[w] = !ramping_[w] ? 1.0
-                              : static_cast<double>(k - ramp_start_[w] + 1) / static_cast<double>(kRejoinRampTicks);
+      ramp_[w] =
+          !ramping_[w] ? 1.0 : static_cast<double>(k - ramp_start_[w] + 1) / static_cast<double>(kRejoinRampTicks);
     }
     return usable & admitted_;
   }

@@ -56,7 +56,8 @@ class Recorder {
       : o_(o),
         cfg_(make_sim_config(o)),
         out_dir_(std::move(out_dir)),
-        assembler_(assembler_config(cfg_, !lockstep(o)), [this](const StepRecord& r, bool complete) { on_record(r, complete); }),
+        assembler_(assembler_config(cfg_, !lockstep(o)),
+                   [this](const StepRecord& r, bool complete) { on_record(r, complete); }),
         vs_topic_(shell.participant(), shell.clock()),
         md_topic_(shell.participant(), shell.clock()),
         ws_topic_(shell.participant(), shell.clock()),
@@ -334,7 +335,8 @@ int main(int argc, char** argv) {
     shell.publish(ev4wd_SERVICE_RUNNING, 0);
     rec.start();
     {
-      Heartbeat beat(shell, [&] { return rec.step(); }, [] { return 0U; });
+      Heartbeat beat(
+          shell, [&] { return rec.step(); }, [] { return 0U; });
       shell.wait_until([&] {
         rec.poll();
         return rec.done();

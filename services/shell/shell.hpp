@@ -8,9 +8,9 @@
 #include <array>
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <cstdint>
 #include <ctime>
-#include <condition_variable>
 #include <functional>
 #include <mutex>
 #include <string>

@@ -130,10 +130,10 @@ struct HostedWheel {
 
   std::array<std::pair<dds_instance_handle_t, bool>, 16> writers{};
   std::size_t n_writers = 0;
-  bool cmd_applied = true;            // real time: the latest command was used by a tick
-  std::uint64_t taken = 0;            // every command taken from the reader
-  std::uint64_t foreign = 0;          // of them: not from the allocator (dropped)
-  std::uint64_t overwritten = 0;      // of them: replaced by a newer one before any tick applied it
+  bool cmd_applied = true;        // real time: the latest command was used by a tick
+  std::uint64_t taken = 0;        // every command taken from the reader
+  std::uint64_t foreign = 0;      // of them: not from the allocator (dropped)
+  std::uint64_t overwritten = 0;  // of them: replaced by a newer one before any tick applied it
 };
 
 class WheelShell {

@@ -94,8 +94,8 @@ struct Reaper {
 // its energy balance closes, and no replacement outlives the run.
 TEST(Lifecycle, RealtimeWheelRestartedTenTimesRejoinsWithinOneSecond) {
   const std::string dir = temp_dir("restart-10");
-  std::vector<std::string> args = launcher_args("realtime", "accel-lanechange-decel", "static-qp", "17", dir + "/up",
-                                                "single-host.xml");
+  std::vector<std::string> args =
+      launcher_args("realtime", "accel-lanechange-decel", "static-qp", "17", dir + "/up", "single-host.xml");
   args.insert(args.end(), {"--trace-every", "1"});
   ProcessGroup up(args, dir + "/up.log");
   ASSERT_TRUE(wait_for_log(dir + "/up.log", "all services READY", std::chrono::seconds(60))) << "see " << dir;
@@ -146,7 +146,8 @@ TEST(Lifecycle, RealtimeWheelRestartedTenTimesRejoinsWithinOneSecond) {
   EXPECT_EQ(j["recorder"]["steps_recorded"], j["recorder"]["steps_expected"]);
   EXPECT_EQ(j["recorder"]["samples_out_of_order"].get<std::uint64_t>(), 0U);
   EXPECT_TRUE(j["recorder"]["energy_balance_closes"].get<bool>())
-      << "energy balance: " << j["energy_balance_rel_error"] << " against " << j["recorder"]["energy_balance_tolerance"];
+      << "energy balance: " << j["energy_balance_rel_error"] << " against "
+      << j["recorder"]["energy_balance_tolerance"];
   EXPECT_TRUE(j["recorder"]["complete"].get<bool>()) << j["recorder"].dump();
   const auto tr = read_trace(dir + "/up/trace.csv");
   for (const auto& [name, col] : tr) {
@@ -160,9 +161,8 @@ TEST(Lifecycle, RealtimeWheelRestartedTenTimesRejoinsWithinOneSecond) {
 // its own timeout a minute later), ends the run with the reason and writes the summary.
 TEST(Lifecycle, RealtimeHungAllocatorEndsTheRunWithTheReason) {
   const std::string dir = temp_dir("hung-allocator");
-  ProcessGroup up(
-      launcher_args("realtime", "accel-lanechange-decel", "static-qp", "4", dir + "/up", "single-host.xml"),
-      dir + "/up.log");
+  ProcessGroup up(launcher_args("realtime", "accel-lanechange-decel", "static-qp", "4", dir + "/up", "single-host.xml"),
+                  dir + "/up.log");
   ASSERT_TRUE(wait_for_log(dir + "/up.log", "all services READY", std::chrono::seconds(60))) << "see " << dir;
   std::this_thread::sleep_for(std::chrono::milliseconds(1500));
   const pid_t alloc = pid_in_group(up.pid(), "ev4wd-allocator");
@@ -211,21 +211,21 @@ TEST(Lifecycle, LockstepProgressWatchdogNamesWhatEachServiceWaitsFor) {
 // first finishes with the simulator's numbers.
 TEST(Lifecycle, SecondLauncherOnABusyDomainRefuses) {
   const std::string dir = temp_dir("two-launchers");
-  ProcessGroup a(launcher_args("lockstep", "accel-lanechange-decel", "static-qp", "4", dir + "/a",
-                               "single-host-batch.xml"),
-                 dir + "/a.log");
+  ProcessGroup a(
+      launcher_args("lockstep", "accel-lanechange-decel", "static-qp", "4", dir + "/a", "single-host-batch.xml"),
+      dir + "/a.log");
   ASSERT_TRUE(wait_for_log(dir + "/a.log", "processes started on domain", std::chrono::seconds(60))) << dir;
-  ProcessGroup b(launcher_args("lockstep", "accel-lanechange-decel", "static-qp", "4", dir + "/b",
-                               "single-host-batch.xml"),
-                 dir + "/b.log");
+  ProcessGroup b(
+      launcher_args("lockstep", "accel-lanechange-decel", "static-qp", "4", dir + "/b", "single-host-batch.xml"),
+      dir + "/b.log");
   ASSERT_EQ(b.wait(std::chrono::seconds(60)), 2) << file_text(dir + "/b.log");
   EXPECT_NE(file_text(dir + "/b.log").find("is in use by another ev4wd system"), std::string::npos)
       << file_text(dir + "/b.log");
   EXPECT_FALSE(std::filesystem::exists(dir + "/b/summary.json"));
   ASSERT_EQ(a.wait(std::chrono::seconds(120)), 0) << "see " << dir;
 
-  ProcessGroup sim({bin("ev4wd-sim"), "--scenario", "accel-lanechange-decel", "--strategy", "static-qp",
-                    "--duration", "4", "--out", dir + "/sim"},
+  ProcessGroup sim({bin("ev4wd-sim"), "--scenario", "accel-lanechange-decel", "--strategy", "static-qp", "--duration",
+                    "4", "--out", dir + "/sim"},
                    dir + "/sim.log");
   ASSERT_EQ(sim.wait(std::chrono::seconds(120)), 0);
   const auto ja = read_json(dir + "/a/summary.json");
@@ -259,8 +259,8 @@ TEST(Lifecycle, LockstepOnABusyMachineEqualsTheSimulator) {
     t.join();
   }
   ASSERT_EQ(rc, 0) << file_text(dir + "/up.log");
-  ProcessGroup sim({bin("ev4wd-sim"), "--scenario", "accel-lanechange-decel", "--strategy", "static-qp",
-                    "--duration", "2", "--out", dir + "/sim"},
+  ProcessGroup sim({bin("ev4wd-sim"), "--scenario", "accel-lanechange-decel", "--strategy", "static-qp", "--duration",
+                    "2", "--out", dir + "/sim"},
                    dir + "/sim.log");
   ASSERT_EQ(sim.wait(std::chrono::seconds(120)), 0);
   const auto ju = read_json(dir + "/up/summary.json");

@@ -195,8 +195,8 @@ TEST(WheelService, ObeysOnlyTheAllocatorAndCountsAFlood) {
   ASSERT_EQ(wheel.wait(std::chrono::seconds(10)), 0) << "see " << dir;
   const auto j = read_json(dir + "/stats.json");
   const auto& c = j["fl"]["commands"];
-  const std::uint64_t counted = c["not_from_allocator"].get<std::uint64_t>() + c["refused_by_dds"].get<std::uint64_t>() +
-                                c["lost_in_transport"].get<std::uint64_t>();
+  const std::uint64_t counted = c["not_from_allocator"].get<std::uint64_t>() +
+                                c["refused_by_dds"].get<std::uint64_t>() + c["lost_in_transport"].get<std::uint64_t>();
   std::printf("flood: %llu written, %s at the wheel\n", static_cast<unsigned long long>(flooded.load()),
               c.dump().c_str());
   EXPECT_GT(c["not_from_allocator"].get<std::uint64_t>(), 0U);

@@ -268,8 +268,8 @@ DomainUse probe_domain(const dds::Participant& participant, int64_t my_start_ns,
     const dds_return_t n = dds_take(reader.handle(), samples.data(), infos.data(), kMax, kMax);
     for (dds_return_t i = 0; i < n; ++i) {
       const auto* e = static_cast<const dds_builtintopic_endpoint_t*>(samples[static_cast<std::size_t>(i)]);
-      if (!infos[static_cast<std::size_t>(i)].valid_data ||
-          std::memcmp(&e->participant_key, &self, sizeof self) == 0 || e->topic_name == nullptr) {
+      if (!infos[static_cast<std::size_t>(i)].valid_data || std::memcmp(&e->participant_key, &self, sizeof self) == 0 ||
+          e->topic_name == nullptr) {
         continue;
       }
       const std::string topic = e->topic_name;
@@ -355,7 +355,9 @@ int main(int argc, char** argv) {
                "with --hosted-wheels: one keyed WheelState writer for the four wheels (one packet per reader)");
   app.add_flag("--no-recorder", no_recorder,
                "benchmark only: run without the recorder (no summary.json; done when the plant is done)");
-  app.add_option("--domain", o.domain_id, "DDS domain id, 0..232 (default: the first of 100..199 from 100 + pid % 100 where no other system is live)");
+  app.add_option(
+      "--domain", o.domain_id,
+      "DDS domain id, 0..232 (default: the first of 100..199 from 100 + pid % 100 where no other system is live)");
   app.add_option("--dds-config", dds_config,
                  "Cyclone XML (default: $CYCLONEDDS_URI, else deploy/cyclonedds/single-host-batch.xml in lockstep, "
                  "single-host.xml in real time)");
@@ -377,10 +379,11 @@ int main(int argc, char** argv) {
                  "fault injection: SIGKILL to wheel W's process at T s of the run (W@T, e.g. rl@2.0; repeatable; "
                  "separate wheel processes only). Real time: the run goes on over the wheels left; lockstep: a run "
                  "fault");
-  app.add_option("--hang-timeout", hang_timeout_s,
-                 "real time: a service whose ServiceStatus heartbeat (every 50 ms) is silent this long while its process "
-                 "is stopped, or 5x this long in any state, is hung: the run ends with that reason (wheels: the "
-                 "allocator reallocates, the run goes on)")
+  app.add_option(
+         "--hang-timeout", hang_timeout_s,
+         "real time: a service whose ServiceStatus heartbeat (every 50 ms) is silent this long while its process "
+         "is stopped, or 5x this long in any state, is hung: the run ends with that reason (wheels: the "
+         "allocator reallocates, the run goes on)")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   app.add_option("--progress-timeout", progress_timeout_s,
@@ -614,8 +617,8 @@ int main(int argc, char** argv) {
 
     struct Seen {
       ev4wd_ServiceStatus s{};
-      int64_t rx_ns = 0;      // when this launcher took it
-      bool hung = false;      // real time wheels: a hang episode already reported
+      int64_t rx_ns = 0;  // when this launcher took it
+      bool hung = false;  // real time wheels: a hang episode already reported
     };
     std::map<std::string, Seen> status;
     auto child_of = [&](const std::string& k) -> Child* {
@@ -803,8 +806,8 @@ int main(int argc, char** argv) {
           continue;  // running or sleeping but late: a loaded machine; 5x the bound before it counts as hung
         }
         const std::string what = fmt::format("{} (pid {}) hung: no ServiceStatus for {:.0f} ms (process state {}{})",
-                                             c != nullptr ? c->name : k, pid, static_cast<double>(silent_ns) * 1e-6,
-                                             st, stopped ? ": stopped" : "");
+                                             c != nullptr ? c->name : k, pid, static_cast<double>(silent_ns) * 1e-6, st,
+                                             stopped ? ": stopped" : "");
         if (!lock && k.rfind("wheel/", 0) == 0) {
           if (!seen.hung) {
             seen.hung = true;  // real time survives a wheel: the allocator leaves it out; reported once per episode
@@ -838,16 +841,15 @@ int main(int argc, char** argv) {
             const Seen& seen = status[k];
             const double silent_s = static_cast<double>(now_n - seen.rx_ns) * 1e-9;
             const pid_t pid = static_cast<pid_t>(seen.s.pid);
-            const std::string quiet =
-                silent_s > 1.0 ? fmt::format(" (no ServiceStatus for {:.1f} s, pid {} state {})", silent_s, pid,
-                                             pid > 0 ? process_state(pid) : '?')
-                               : std::string();
-            where += fmt::format("; {}{} at step {}{}", k, quiet, seen.s.last_step_done,
-                                 seen.s.state >= ev4wd_SERVICE_DONE
-                                     ? " (done)"
-                                     : (seen.s.waiting_for != 0
-                                            ? ", waiting for " + waiting::describe(seen.s.waiting_for)
-                                            : std::string()));
+            const std::string quiet = silent_s > 1.0 ? fmt::format(" (no ServiceStatus for {:.1f} s, pid {} state {})",
+                                                                   silent_s, pid, pid > 0 ? process_state(pid) : '?')
+                                                     : std::string();
+            where +=
+                fmt::format("; {}{} at step {}{}", k, quiet, seen.s.last_step_done,
+                            seen.s.state >= ev4wd_SERVICE_DONE
+                                ? " (done)"
+                                : (seen.s.waiting_for != 0 ? ", waiting for " + waiting::describe(seen.s.waiting_for)
+                                                           : std::string()));
           }
           run_fault = fmt::format("lockstep: no step completed for {:.1f} s (progress watchdog){}",
                                   static_cast<double>(now_n - progress_ns) * 1e-9, where);
