@@ -271,4 +271,27 @@ TEST(Lifecycle, LockstepOnABusyMachineEqualsTheSimulator) {
   EXPECT_EQ(ju["tracking_sse"]["yaw_rate"].get<double>(), js["tracking_sse"]["yaw_rate"].get<double>());
 }
 
+// The recorder killed in the middle of a run: the launcher ends the run with the reason and writes a summary of
+// what it knows, which claims nothing it does not hold; the trace holds whole rows only.
+TEST(Lifecycle, KilledRecorderLeavesASummaryThatClaimsNothing) {
+  const std::string dir = temp_dir("recorder-killed");
+  std::vector<std::string> args = launcher_args("lockstep", "nedc", "even", "0", dir + "/up", "single-host-batch.xml");
+  args.insert(args.end(), {"--trace-every", "1"});
+  ProcessGroup up(args, dir + "/up.log");
+  ASSERT_TRUE(wait_for_log(dir + "/up.log", "all services READY", std::chrono::seconds(60))) << "see " << dir;
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  const pid_t rec = pid_in_group(up.pid(), "ev4wd-recorder");
+  ASSERT_GT(rec, 0);
+  ASSERT_EQ(kill(rec, SIGKILL), 0);
+  ASSERT_EQ(up.wait(std::chrono::seconds(60)), 1) << "see " << dir;
+  const auto j = read_json(dir + "/up/summary.json");
+  EXPECT_FALSE(j["recorder"]["complete"].get<bool>());
+  EXPECT_TRUE(j["energy_kj"].is_null());
+  EXPECT_NE(j["warning"].get<std::string>().find("NO RECORD"), std::string::npos);
+  EXPECT_NE(j["launcher"]["run_fault"].get<std::string>().find("recorder exited during the run"), std::string::npos);
+  const std::string trace = file_text(dir + "/up/trace.csv");
+  ASSERT_FALSE(trace.empty());
+  EXPECT_EQ(trace.back(), '\n') << "the trace ends with a whole row";
+}
+
 }  // namespace
