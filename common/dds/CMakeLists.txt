@@ -10,6 +10,7 @@ target_include_directories(ev4wd_idl_c PUBLIC $<TARGET_PROPERTY:ev4wd_idl,INTERF
 
 add_library(ev4wd_dds STATIC
   error.cpp
+  log_sink.cpp
   qos.cpp
   writer_monitor.cpp
 )

@@ -5,6 +5,7 @@
 #include "dds/entity.hpp"
 #include "dds/error.hpp"
 #include "dds/listener.hpp"
+#include "dds/log_sink.hpp"
 #include "dds/qos.hpp"
 #include "dds/shutdown.hpp"
 #include "dds/staleness.hpp"

@@ -239,13 +239,19 @@ int finish_run(ServiceShell& shell, RunOutcome run, std::uint64_t step, std::uin
 template <typename Body>
 int serve(const std::string& name, const ServiceOptions& o, Body body) {
   setup_logging(name, o);
+  dds::route_cyclone_log();
   dds::ShutdownSignal shutdown;
+  int rc = 1;
   try {
-    return body();
+    rc = body();
   } catch (const std::exception& e) {
     spdlog::error("{}", e.what());
-    return 1;
   }
+  const dds::CycloneLogCounts c = dds::cyclone_log_counts();
+  if (c.messages > 0) {
+    spdlog::warn("Cyclone DDS logged {} messages ({} suppressed by the rate limit)", c.messages, c.suppressed);
+  }
+  return rc;
 }
 
 /// Validation of received samples: every double finite, indices in range.
