@@ -183,11 +183,12 @@ class PlantShell {
   }
 
   // caller holds mutex_. Real time: a wheel whose WheelState writer lost its liveliness (process killed or hung,
-  // ~one 50 ms lease after the fact), or that sent no state for kSilentPeriods (10 ms: a dead inverter's bridge is
-  // open long before its lease expires), gives no torque: its inverter is off, the wheel rolls free. A late state
-  // holds the last torque (latest-sample semantics); every wheel silent at once is this process's stall, not four
-  // dead inverters (the torques are held). Holding a killed wheel's torque until its lease expired gave the vehicle
-  // ~50 ms of torque that no inverter produced per kill (the record's energy balance showed it).
+  // ~one 50 ms lease after the fact), or that sent no state for kSilentPeriods (20 ms: a dead inverter's bridge is
+  // open long before its lease expires; 10 ms also cut live wheels' torque on a loaded machine), gives no torque: its
+  // inverter is off, the wheel rolls free. A late state holds the last torque (latest-sample semantics); every wheel
+  // silent at once is this process's stall, not four dead inverters (the torques are held). Holding a killed wheel's
+  // torque until its lease expired gave the vehicle ~50 ms of torque that no inverter produced per kill (the record's
+  // energy balance showed it).
   void drop_lost_wheels(std::uint64_t k) {
     std::uint32_t live = liveliness_->mask();
     const int64_t now = now_ns();
@@ -317,7 +318,7 @@ class PlantShell {
   dds::DataListener listener_;
   std::optional<dds::WriterMonitor> monitor_;
   bool fault_ = false;
-  static constexpr int64_t kSilentPeriods = 10;
+  static constexpr int64_t kSilentPeriods = 20;
   int64_t period_ns_ = 1'000'000;
   PerWheel<int64_t> state_rx_ns_{};  ///< real time: started in a run in progress
   std::optional<WheelLiveliness> liveliness_;

@@ -34,10 +34,11 @@ dds::QosSpec keep_all(dds::TopicKind kind, dds::Clock clock) {
 
 /// Real time: the energy balance tolerance for `complete`. Latest-sample semantics: the plant applies the torque
 /// of the last WheelState it has at its tick, so a late state makes the plant's step and the wheel's step disagree
-/// (each wheel's energies are exact, the pairing is not). Measured on 4 s of accel-lanechange-decel: 7e-4 with half
-/// the deadlines missed on a loaded machine; a wheel recorded as absent while it drove (the fault this guards
-/// against) was off by 1e-2 to 2e-1. Lockstep keeps ev4wd-sim's 1e-4.
-constexpr double kRealtimeBalanceTolerance = 5e-3;
+/// (each wheel's energies are exact, the pairing is not), and a killed wheel's last torque acts until the plant
+/// calls it silent (20 periods). Measured on 4 s of accel-lanechange-decel: 7e-4 with half the deadlines missed on
+/// a loaded machine; ten wheel kill/restart cycles in 17 s: 1.5e-3 to 3.7e-3. A wheel recorded as absent while it
+/// drove (the fault this guards against) was off by 4e-2 to 2e-1. Lockstep keeps ev4wd-sim's 1e-4.
+constexpr double kRealtimeBalanceTolerance = 1e-2;
 
 RecordAssemblerConfig assembler_config(const SimConfig& cfg, bool realtime) {
   RecordAssemblerConfig c;
