@@ -19,42 +19,76 @@ using namespace ev4wd;
 using namespace ev4wd::dds;
 using namespace ev4wd::testing;
 
+/// The test's side of one real-time wheel service: it plays plant (VehicleState), allocator (WheelCommand,
+/// identity "allocator") and launcher (RunControl), and reads WheelState as the plant and the allocator would.
+struct WheelRig {
+  Participant p;
+  Topic<ev4wd_VehicleState> vs_topic{p, Clock::kRealtime};
+  Topic<ev4wd_WheelState> ws_topic{p, Clock::kRealtime};
+  Topic<ev4wd_RunControl> run_topic{p, Clock::kRealtime};
+  Topic<ev4wd_WheelCommand> cmd_topic{p, qos_spec(TopicKind::kWheelCommand, Clock::kRealtime),
+                                      svc::wheel_command_topic_name(0).c_str()};
+  Writer<ev4wd_VehicleState> vs_writer{p, vs_topic, "plant"};
+  Writer<ev4wd_WheelCommand> cmd_writer{p, cmd_topic, "allocator"};
+  Writer<ev4wd_RunControl> run_writer{p, run_topic, "launcher"};
+  Reader<ev4wd_WheelState> ws_reader{p, ws_topic};
+  Reader<ev4wd_WheelState> ws_reader2{p, ws_topic};  // the wheel expects plant and allocator as readers
+
+  explicit WheelRig(int domain) : p(domain) {}
+
+  /// Waits for discovery both ways (and for `also` to match a reader), then sends a VehicleState and RUN_START for a
+  /// 2 s run starting 300 ms from now.
+  void start(const Writer<ev4wd_WheelCommand>* also = nullptr) {
+    const auto t0 = std::chrono::steady_clock::now();
+    while (cmd_writer.matched_readers() < 1 || ws_reader.matched_writers() < 1 || vs_writer.matched_readers() < 1 ||
+           (also != nullptr && also->matched_readers() < 1)) {
+      ASSERT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(20)) << "wheel not discovered";
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    ev4wd_VehicleState vs{};
+    ASSERT_GE(vs_writer.write(vs), 0);
+    ev4wd_RunControl rc{};
+    rc.run_id = 1;
+    rc.stamp_ns = svc::now_ns() + 300'000'000;
+    rc.command = ev4wd_RUN_START;
+    rc.clock = ev4wd_REALTIME_CLOCK;
+    rc.last_step = 1999;
+    rc.dt_s = 1e-3;
+    ASSERT_GE(run_writer.write(rc), 0);
+  }
+
+  /// Answers every WheelState that arrived with a torque command computed from it; returns how many.
+  int answer(double torque_nm, ev4wd_WheelState& last) {
+    int n = 0;
+    ev4wd_WheelState s{};
+    while (ws_reader.take_one(s) == 1) {
+      last = s;
+      ev4wd_WheelCommand c{};
+      c.wheel = 0;
+      c.step = s.step;
+      c.mode = ev4wd_MODE_TORQUE;
+      c.torque_nm = torque_nm;
+      c.state_stamp_ns = s.stamp_ns;
+      cmd_writer.write(c);
+      ++n;
+    }
+    return n;
+  }
+};
+
 TEST(WheelService, GoesSafeWithoutFreshCommandsAndDropsBadOnes) {
   setenv("CYCLONEDDS_URI", (std::string("file://") + EV4WD_CYCLONEDDS_DIR + "/single-host.xml").c_str(), 1);
   const int domain = private_domain();
   const std::string dir = temp_dir("wheel");
-  Participant p(domain);
-  Topic<ev4wd_VehicleState> vs_topic(p, Clock::kRealtime);
-  Topic<ev4wd_WheelState> ws_topic(p, Clock::kRealtime);
-  Topic<ev4wd_RunControl> run_topic(p, Clock::kRealtime);
-  Topic<ev4wd_WheelCommand> cmd_topic(p, qos_spec(TopicKind::kWheelCommand, Clock::kRealtime),
-                                      svc::wheel_command_topic_name(0).c_str());
-  Writer<ev4wd_VehicleState> vs_writer(p, vs_topic, "plant");
-  Writer<ev4wd_WheelCommand> cmd_writer(p, cmd_topic, "allocator");
-  Writer<ev4wd_RunControl> run_writer(p, run_topic, "launcher");
-  Reader<ev4wd_WheelState> ws_reader(p, ws_topic);
-  Reader<ev4wd_WheelState> ws_reader2(p, ws_topic);  // the wheel expects plant and allocator as readers
-
+  WheelRig rig(domain);
   ProcessGroup wheel({bin("ev4wd-wheel"), "--wheel", "fl", "--mode", "realtime", "--domain", std::to_string(domain),
                       "--command-modes", "torque,safe", "--scenario", "accel-lanechange-decel", "--duration", "2",
                       "--recorder", "false", "--log-file", dir + "/wheel.log"},
                      dir + "/wheel.console");
-  // Wait for discovery both ways.
-  const auto t0 = std::chrono::steady_clock::now();
-  while (cmd_writer.matched_readers() < 1 || ws_reader.matched_writers() < 1 || vs_writer.matched_readers() < 1) {
-    ASSERT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(20)) << "wheel not discovered";
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  rig.start();
+  if (HasFatalFailure()) {
+    return;
   }
-  ev4wd_VehicleState vs{};
-  ASSERT_GE(vs_writer.write(vs), 0);
-  ev4wd_RunControl start{};
-  start.run_id = 1;
-  start.stamp_ns = svc::now_ns() + 300'000'000;
-  start.command = ev4wd_RUN_START;
-  start.clock = ev4wd_REALTIME_CLOCK;
-  start.last_step = 1999;
-  start.dt_s = 1e-3;
-  ASSERT_GE(run_writer.write(start), 0);
 
   // Phase 1: answer every wheel state with a 30 Nm torque command; throw in three bad commands.
   constexpr double kTorqueNm = 30.0;
@@ -63,7 +97,7 @@ TEST(WheelService, GoesSafeWithoutFreshCommandsAndDropsBadOnes) {
   int answered = 0;
   const auto phase1_end = std::chrono::steady_clock::now() + std::chrono::milliseconds(700);
   while (std::chrono::steady_clock::now() < phase1_end) {
-    while (ws_reader.take_one(s) == 1) {
+    while (rig.ws_reader.take_one(s) == 1) {
       last = s;
       ev4wd_WheelCommand c{};
       c.wheel = 0;
@@ -80,7 +114,7 @@ TEST(WheelService, GoesSafeWithoutFreshCommandsAndDropsBadOnes) {
         c.mode = ev4wd_MODE_VOLTAGE;  // this wheel accepts torque commands only
         c.u_q_v = 10.0;
       }
-      cmd_writer.write(c);
+      rig.cmd_writer.write(c);
     }
     std::this_thread::sleep_for(std::chrono::microseconds(100));
   }
@@ -92,7 +126,7 @@ TEST(WheelService, GoesSafeWithoutFreshCommandsAndDropsBadOnes) {
   // Phase 2: silence. Within the timeout (5 periods) plus the ramp (30 Nm at 2000 Nm/s = 15 ms) it is at zero.
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
   bool saw_stale = false;
-  while (ws_reader.take_one(s) == 1) {
+  while (rig.ws_reader.take_one(s) == 1) {
     last = s;
     saw_stale = saw_stale || (s.health & wheel_health::kCommandStale) != 0;
   }
@@ -113,42 +147,19 @@ TEST(WheelService, ObeysOnlyTheAllocatorAndCountsAFlood) {
   setenv("CYCLONEDDS_URI", (std::string("file://") + EV4WD_CYCLONEDDS_DIR + "/single-host.xml").c_str(), 1);
   const int domain = private_domain();
   const std::string dir = temp_dir("wheel-flood");
-  Participant p(domain);
+  WheelRig rig(domain);
   Participant intruder_side(domain);
-  Topic<ev4wd_VehicleState> vs_topic(p, Clock::kRealtime);
-  Topic<ev4wd_WheelState> ws_topic(p, Clock::kRealtime);
-  Topic<ev4wd_RunControl> run_topic(p, Clock::kRealtime);
-  Topic<ev4wd_WheelCommand> cmd_topic(p, qos_spec(TopicKind::kWheelCommand, Clock::kRealtime),
-                                      svc::wheel_command_topic_name(0).c_str());
   Topic<ev4wd_WheelCommand> cmd_topic_i(intruder_side, qos_spec(TopicKind::kWheelCommand, Clock::kRealtime),
                                         svc::wheel_command_topic_name(0).c_str());
-  Writer<ev4wd_VehicleState> vs_writer(p, vs_topic, "plant");
-  Writer<ev4wd_WheelCommand> cmd_writer(p, cmd_topic, "allocator");
   Writer<ev4wd_WheelCommand> intruder(intruder_side, cmd_topic_i, "intruder");
-  Writer<ev4wd_RunControl> run_writer(p, run_topic, "launcher");
-  Reader<ev4wd_WheelState> ws_reader(p, ws_topic);
-  Reader<ev4wd_WheelState> ws_reader2(p, ws_topic);
-
   ProcessGroup wheel({bin("ev4wd-wheel"), "--wheel", "fl", "--mode", "realtime", "--domain", std::to_string(domain),
                       "--scenario", "accel-lanechange-decel", "--duration", "2", "--recorder", "false", "--log-file",
                       dir + "/wheel.log", "--stats-file", dir + "/stats.json"},
                      dir + "/wheel.console");
-  const auto t0 = std::chrono::steady_clock::now();
-  while (cmd_writer.matched_readers() < 1 || intruder.matched_readers() < 1 || ws_reader.matched_writers() < 1 ||
-         vs_writer.matched_readers() < 1) {
-    ASSERT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(20)) << "wheel not discovered";
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  rig.start(&intruder);
+  if (HasFatalFailure()) {
+    return;
   }
-  ev4wd_VehicleState vs{};
-  ASSERT_GE(vs_writer.write(vs), 0);
-  ev4wd_RunControl start{};
-  start.run_id = 1;
-  start.stamp_ns = svc::now_ns() + 300'000'000;
-  start.command = ev4wd_RUN_START;
-  start.clock = ev4wd_REALTIME_CLOCK;
-  start.last_step = 1999;
-  start.dt_s = 1e-3;
-  ASSERT_GE(run_writer.write(start), 0);
 
   std::atomic<bool> stop{false};
   std::atomic<std::uint64_t> flooded{0};
@@ -165,29 +176,18 @@ TEST(WheelService, ObeysOnlyTheAllocatorAndCountsAFlood) {
     }
   });
   constexpr double kTorqueNm = 30.0;
-  ev4wd_WheelState s{};
   ev4wd_WheelState last{};
   int answered = 0;
   const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(1200);
   while (std::chrono::steady_clock::now() < end) {
-    while (ws_reader.take_one(s) == 1) {
-      last = s;
-      ev4wd_WheelCommand c{};
-      c.wheel = 0;
-      c.step = s.step;
-      c.mode = ev4wd_MODE_TORQUE;
-      c.torque_nm = kTorqueNm;
-      c.state_stamp_ns = s.stamp_ns;
-      cmd_writer.write(c);
-      ++answered;
-    }
+    answered += rig.answer(kTorqueNm, last);
     std::this_thread::sleep_for(std::chrono::microseconds(100));
   }
   stop = true;
   flood.join();
   // Everything written has reached the wheel's reader (acknowledged); then give its listener time to drain.
   EXPECT_EQ(dds_wait_for_acks(intruder.handle(), DDS_SECS(5)), DDS_RETCODE_OK);
-  EXPECT_EQ(dds_wait_for_acks(cmd_writer.handle(), DDS_SECS(5)), DDS_RETCODE_OK);
+  EXPECT_EQ(dds_wait_for_acks(rig.cmd_writer.handle(), DDS_SECS(5)), DDS_RETCODE_OK);
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   ASSERT_GT(answered, 100);
   EXPECT_NEAR(last.torque_nm, kTorqueNm, 0.05 * kTorqueNm) << "the wheel follows the allocator, not the flood";
