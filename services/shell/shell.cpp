@@ -194,17 +194,10 @@ bool ServiceShell::wait_for_start(const std::function<bool()>& matched, ev4wd_Ru
   return false;
 }
 
-bool ServiceShell::wait_until(const std::function<bool()>& done, const std::function<void()>& heartbeat) {
-  int64_t last_beat = now_ns();
+bool ServiceShell::wait_until(const std::function<bool()>& done) {
   while (!done()) {
     if (stop_requested()) {
       return false;
-    }
-    if (now_ns() - last_beat > 1'000'000'000) {
-      last_beat = now_ns();
-      if (heartbeat) {
-        heartbeat();
-      }
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }

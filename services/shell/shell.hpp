@@ -79,9 +79,9 @@ class ServiceShell {
   /// outlives the run. Peers may still need this process's samples acknowledged until then.
   void stay_until_released();
 
-  /// Sleeps in slices until `done()` holds, a signal arrives or the launcher sends RUN_STOP; every second calls
-  /// `heartbeat()` (may be empty). Returns true if `done()` held.
-  bool wait_until(const std::function<bool()>& done, const std::function<void()>& heartbeat = {});
+  /// Sleeps in slices until `done()` holds, a signal arrives or the launcher sends RUN_STOP (the heartbeat is a
+  /// Heartbeat's thread). Returns true if `done()` held.
+  bool wait_until(const std::function<bool()>& done);
 
   /// True after a signal or RUN_STOP.
   [[nodiscard]] bool stop_requested();
@@ -178,13 +178,6 @@ std::string wheel_list(std::uint32_t mask);
 
 /// Conversions: doubles pass unchanged.
 VehicleState to_model(const ev4wd_VehicleState& s);
-
-/// After its run a service stays until SIGINT / SIGTERM (the launcher or systemd stops everyone): peers may still
-/// need its samples acknowledged.
-inline void stay_until_shutdown() {
-  while (!dds::ShutdownSignal::wait_for(std::chrono::seconds(1))) {
-  }
-}
 
 enum class RunOutcome { kNotStarted, kStopped, kComplete };
 
