@@ -1,10 +1,14 @@
 // One mpc-motor step at H = 6 (discretisation, condensing, warm-started QP solve) on the inputs of a real run of
 // accel-lanechange-decel, and Ipopt on the same QPs in the same run for the ratio. Per-call times are recorded and
 // reported as median / p99 / max counters (Google Benchmark's own mean is over its iterations).
+// BM_MpcMotorFormulation compares, in the same run, the drive-limit formulation (current polygon and torque rows,
+// the default) with seed 000's eq. 17 boxes, on the inputs of accel-lanechange-decel and of the WLTC class 3b's
+// saturated stretches (hard accelerations and brakings of vehicle-a).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
 #include <chrono>
+#include <utility>
 #include <vector>
 
 #include "alloc/mpc_motor.hpp"
@@ -22,6 +26,47 @@ struct Recorded {
   std::vector<AllocationInput> inputs;
   std::vector<ev4wd::qp::Problem> qps;
 };
+
+/// A window [t0, t1] of a drive cycle as a maneuver of its own, entered at the cycle's speed at t0.
+ev4wd::Maneuver window(const ev4wd::Maneuver& cycle, double t0_s, double t1_s) {
+  std::vector<double> t;
+  std::vector<double> v;
+  for (std::size_t i = 0; i < cycle.speed_m_s.xs().size(); ++i) {
+    const double x = cycle.speed_m_s.xs()[i];
+    if (x >= t0_s && x <= t1_s) {
+      t.push_back(x - t0_s);
+      v.push_back(cycle.speed_m_s.ys()[i]);
+    }
+  }
+  ev4wd::Maneuver m = cycle;
+  m.speed_m_s = ev4wd::PiecewiseLinear(t, v);
+  m.duration_s = t.back();
+  m.initial_speed_m_s = v.front();
+  return m;
+}
+
+/// The inputs mpc-motor saw in closed-loop runs of the WLTC's saturated stretches.
+const std::vector<AllocationInput>& wltc_saturated_inputs() {
+  static const std::vector<AllocationInput> inputs = [] {
+    std::vector<AllocationInput> r;
+    const ev4wd::Maneuver wltc = ev4wd::load_maneuver("wltc-class3b");
+    for (const auto& [t0, t1] : {std::pair{600.0, 616.0}, std::pair{790.0, 800.0}, std::pair{1535.0, 1545.0}}) {
+      ev4wd::SimConfig cfg;
+      cfg.maneuver = window(wltc, t0, t1);
+      cfg.vehicle = ev4wd::vehicle_a();
+      cfg.strategy = "mpc-motor";
+      ev4wd::Simulation sim(cfg);
+      while (!sim.finished()) {
+        const ev4wd::StepRecord& rec_step = sim.step();
+        if (rec_step.step % 5 == 0) {
+          r.push_back(sim.last_allocation_input());
+        }
+      }
+    }
+    return r;
+  }();
+  return inputs;
+}
 
 /// The inputs mpc-motor saw in a closed-loop run, and a sample of the QPs it solved.
 const Recorded& recorded() {
@@ -79,6 +124,39 @@ void BM_MpcMotorStep(benchmark::State& state) {
   report(state, us);
 }
 BENCHMARK(BM_MpcMotorStep)->Arg(6)->Arg(3)->Arg(10)->Unit(benchmark::kMicrosecond);
+
+/// range(0): 0 accel-lanechange-decel, 1 the WLTC's saturated stretches; range(1): 1 the default formulation
+/// (current polygon, torque rows), 0 seed 000's eq. 17 boxes without torque rows.
+void BM_MpcMotorFormulation(benchmark::State& state) {
+  const std::vector<AllocationInput>& inputs = state.range(0) == 0 ? recorded().inputs : wltc_saturated_inputs();
+  ev4wd::StrategyContext ctx{ev4wd::vehicle_a(), 1e-3};
+  if (state.range(1) == 0) {
+    ctx.options["mpc.current_polygon_sides"] = 0;
+    ctx.options["mpc.drive_torque_limits"] = 0;
+  }
+  ev4wd::MpcMotorStrategy mpc(ctx);
+  std::vector<double> us;
+  us.reserve(1 << 20);
+  std::size_t k = 0;
+  double iterations = 0.0;
+  for (auto _ : state) {
+    const AllocationInput& in = inputs[k++ % inputs.size()];
+    const auto t0 = std::chrono::steady_clock::now();
+    ev4wd::AllocationOutput out = mpc.allocate(in);
+    const auto t1 = std::chrono::steady_clock::now();
+    benchmark::DoNotOptimize(out);
+    iterations += out.iterations;
+    if (us.size() < us.capacity()) {
+      us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+    }
+  }
+  report(state, us);
+  state.counters["mean_iterations"] = iterations / static_cast<double>(std::max<std::size_t>(k, 1));
+}
+BENCHMARK(BM_MpcMotorFormulation)
+    ->ArgsProduct({{0, 1}, {1, 0}})
+    ->ArgNames({"wltc", "polygon"})
+    ->Unit(benchmark::kMicrosecond);
 
 void BM_IpoptSameQp(benchmark::State& state) {
   const Recorded& rec = recorded();

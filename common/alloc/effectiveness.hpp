@@ -5,6 +5,7 @@
 #include <Eigen/Core>
 
 #include "alloc/strategy.hpp"
+#include "control/attainable.hpp"
 
 namespace ev4wd {
 

@@ -9,7 +9,8 @@ void torque_commands(const PerWheel<double>& torque_nm, const PerWheel<WheelFeed
   }
 }
 
-EvenStrategy::EvenStrategy(const StrategyContext& ctx) : eff_(ctx.vehicle.wheel_radius_m, ctx.vehicle.track_m) {
+EvenStrategy::EvenStrategy(const StrategyContext& ctx)
+    : AllocationStrategy(ctx.vehicle), eff_(ctx.vehicle.wheel_radius_m, ctx.vehicle.track_m) {
   check_options(ctx, kName, {});
   reset();
 }
@@ -33,9 +34,6 @@ AllocationOutput EvenStrategy::allocate_checked(const AllocationInput& in) noexc
   out.mz_unallocated_nm = split.mz_unallocated_nm;
   if (!any_alive) {
     out.status |= alloc_status::kNoWheels;
-  }
-  if (std::abs(out.fx_unallocated_n) > 1e-6 || std::abs(out.mz_unallocated_nm) > 1e-6) {
-    out.status |= alloc_status::kSaturated;
   }
   return out;
 }

@@ -26,7 +26,7 @@ optref::OptimalMap load_for(const StrategyContext& ctx) {
 }  // namespace
 
 MapOptStrategy::MapOptStrategy(const StrategyContext& ctx)
-    : eff_(ctx.vehicle.wheel_radius_m, ctx.vehicle.track_m), map_(load_for(ctx)) {
+    : AllocationStrategy(ctx.vehicle), eff_(ctx.vehicle.wheel_radius_m, ctx.vehicle.track_m), map_(load_for(ctx)) {
   const WheelEffectiveness::Matrix& b = eff_.matrix();
   pinv_ = b.transpose() * (b * b.transpose()).inverse();
   reset();
@@ -100,10 +100,6 @@ AllocationOutput MapOptStrategy::allocate_checked(const AllocationInput& in) noe
   }
   if (!any_alive) {
     out.status |= alloc_status::kNoWheels;
-  }
-  // The map's demand residual is solver tolerance (1e-6 N m per row), far below this threshold.
-  if (std::abs(out.fx_unallocated_n) > 1e-3 || std::abs(out.mz_unallocated_nm) > 1e-3) {
-    out.status |= alloc_status::kSaturated;
   }
   return out;
 }

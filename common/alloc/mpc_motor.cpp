@@ -22,17 +22,21 @@ Eigen::Index idx(Eigen::Index step, std::size_t motor, Eigen::Index axis) {
 MpcMotorParams MpcMotorParams::from_options(const StrategyContext& ctx) {
   check_options(
       ctx, MpcMotorStrategy::kName,
-      {"mpc.horizon", "mpc.a", "mpc.fx_scale_n", "mpc.mz_scale_nm", "mpc.power_scale_w", "mpc.input_rate_weight",
-       "mpc.voltage_box_fraction", "mpc.voltage_polygon_sides", "mpc.adhesion_limits", "mpc.max_qp_iterations"});
+      {"mpc.horizon", "mpc.a", "mpc.fx_scale_n", "mpc.mz_scale_nm", "mpc.power_scale_w", "mpc.saturated_mz_priority",
+       "mpc.input_rate_weight", "mpc.voltage_box_fraction", "mpc.voltage_polygon_sides", "mpc.current_polygon_sides",
+       "mpc.drive_torque_limits", "mpc.adhesion_limits", "mpc.max_qp_iterations"});
   MpcMotorParams p;
   p.horizon = static_cast<int>(option_or(ctx, "mpc.horizon", p.horizon));
   p.a = option_or(ctx, "mpc.a", p.a);
   p.fx_scale_n = option_or(ctx, "mpc.fx_scale_n", p.fx_scale_n);
   p.mz_scale_nm = option_or(ctx, "mpc.mz_scale_nm", p.mz_scale_nm);
   p.power_scale_w = option_or(ctx, "mpc.power_scale_w", p.power_scale_w);
+  p.saturated_mz_priority = option_or(ctx, "mpc.saturated_mz_priority", p.saturated_mz_priority);
   p.input_rate_weight = option_or(ctx, "mpc.input_rate_weight", p.input_rate_weight);
   p.voltage_box_fraction = option_or(ctx, "mpc.voltage_box_fraction", p.voltage_box_fraction);
   p.voltage_polygon_sides = static_cast<int>(option_or(ctx, "mpc.voltage_polygon_sides", p.voltage_polygon_sides));
+  p.current_polygon_sides = static_cast<int>(option_or(ctx, "mpc.current_polygon_sides", p.current_polygon_sides));
+  p.drive_torque_limits = option_or(ctx, "mpc.drive_torque_limits", 1.0) != 0.0;
   p.adhesion_limits = option_or(ctx, "mpc.adhesion_limits", 0.0) != 0.0;
   p.max_qp_iterations = static_cast<int>(option_or(ctx, "mpc.max_qp_iterations", p.max_qp_iterations));
   if (p.horizon < 1 || p.horizon > 30) {
@@ -41,14 +45,18 @@ MpcMotorParams MpcMotorParams::from_options(const StrategyContext& ctx) {
   if (!(p.a > 0.0 && p.a <= 1.0)) {
     throw std::invalid_argument("mpc.a must be in (0, 1]");
   }
-  if (!(p.fx_scale_n > 0.0 && p.mz_scale_nm > 0.0 && p.power_scale_w > 0.0 && p.input_rate_weight > 0.0)) {
-    throw std::invalid_argument("mpc scales and weights must be > 0");
+  if (!(p.fx_scale_n > 0.0 && p.mz_scale_nm > 0.0 && p.power_scale_w > 0.0 && p.input_rate_weight > 0.0 &&
+        p.saturated_mz_priority >= 1.0)) {
+    throw std::invalid_argument("mpc scales and weights must be > 0, mpc.saturated_mz_priority >= 1");
   }
   if (!(p.voltage_box_fraction > 0.0 && p.voltage_box_fraction <= 1.0)) {
     throw std::invalid_argument("mpc.voltage_box_fraction must be in (0, 1]");
   }
   if (p.voltage_polygon_sides != 0 && (p.voltage_polygon_sides < 4 || p.voltage_polygon_sides % 2 != 0)) {
     throw std::invalid_argument("mpc.voltage_polygon_sides must be 0 or an even number >= 4");
+  }
+  if (p.current_polygon_sides != 0 && (p.current_polygon_sides < 4 || p.current_polygon_sides % 2 != 0)) {
+    throw std::invalid_argument("mpc.current_polygon_sides must be 0 or an even number >= 4");
   }
   if (p.max_qp_iterations < 1) {
     throw std::invalid_argument("mpc.max_qp_iterations must be >= 1");
@@ -60,7 +68,10 @@ MpcMotorStrategy::MpcMotorStrategy(const StrategyContext& ctx)
     : MpcMotorStrategy(ctx, MpcMotorParams::from_options(ctx)) {}
 
 MpcMotorStrategy::MpcMotorStrategy(const StrategyContext& ctx, const MpcMotorParams& params)
-    : ctx_(ctx), params_(params), fallback_(ctx, StaticQpParams{params.fx_scale_n, params.mz_scale_nm, 1e-6}) {
+    : AllocationStrategy(ctx.vehicle),
+      ctx_(ctx),
+      params_(params),
+      fallback_(ctx, StaticQpParams{params.fx_scale_n, params.mz_scale_nm, 1e-6}) {
   for (std::size_t j = 0; j < kWheels; ++j) {
     models_.emplace_back(ctx.vehicle.drives[j].motor, ctx.vehicle.drives[j].inverter);
   }
@@ -99,6 +110,8 @@ MpcMotorStrategy::MpcMotorStrategy(const StrategyContext& ctx, const MpcMotorPar
   warm_x_ = Eigen::VectorXd::Zero(n_);
   warm_bounds_.assign(static_cast<std::size_t>(n_), qp::ActiveState::kInactive);
   warm_rows_.assign(static_cast<std::size_t>(m_), qp::ActiveState::kInactive);
+  ax_ = Eigen::VectorXd::Zero(m_);
+  plan_ = Eigen::VectorXd::Zero(n_);
   reset();
 }
 
@@ -107,13 +120,54 @@ void MpcMotorStrategy::record_qps(const std::string& path) {
   solver_.set_recorder(recorder_.get());
 }
 
+Eigen::Index MpcMotorStrategy::current_rows_per_motor() const {
+  return params_.current_polygon_sides == 0 ? 2 : params_.current_polygon_sides / 2;
+}
+
 Eigen::Index MpcMotorStrategy::rows_per_step() const {
-  // current boxes (2 per motor) + polygon (sides / 2 two-sided rows per motor) + adhesion torque rows (1 per motor)
-  return 8 + (params_.voltage_polygon_sides / 2) * 4 + (params_.adhesion_limits ? 4 : 0);
+  // per motor: current rows (2 boxes, or sides / 2 two-sided polygon rows), voltage polygon rows (sides / 2), one
+  // torque row (drive limits and / or adhesion)
+  const bool torque_rows = params_.drive_torque_limits || params_.adhesion_limits;
+  return 4 * (current_rows_per_motor() + params_.voltage_polygon_sides / 2 + (torque_rows ? 1 : 0));
+}
+
+std::vector<std::pair<std::string, double>> MpcMotorStrategy::diagnostics() const {
+  return {{"qp_failures", static_cast<double>(qp_failures_)},
+          {"qp_iteration_caps", static_cast<double>(iteration_caps_)},
+          {"shifted_plans_applied", static_cast<double>(shifted_plans_)},
+          {"static_fallbacks", static_cast<double>(static_fallbacks_)},
+          {"qp_max_iterations_seen", static_cast<double>(max_iterations_seen_)}};
+}
+
+Eigen::VectorXd MpcMotorStrategy::planned_currents() const {
+  return gamma_ * plan_ + d_;
+}
+
+bool MpcMotorStrategy::meets_constraints(const Eigen::VectorXd& x) {
+  constexpr double kTol = 1e-6;
+  for (Eigen::Index i = 0; i < n_; ++i) {
+    if (x(i) < problem_.lb(i) - kTol || x(i) > problem_.ub(i) + kTol) {
+      return false;
+    }
+  }
+  ax_.noalias() = problem_.a * x;
+  for (Eigen::Index r = 0; r < m_; ++r) {
+    if (ax_(r) < problem_.l(r) - kTol || ax_(r) > problem_.u(r) + kTol) {
+      return false;
+    }
+  }
+  return x.allFinite();
 }
 
 void MpcMotorStrategy::on_reset() {
   have_last_ = false;
+  last_solve_ok_ = false;
+  plan_.setZero();
+  qp_failures_ = 0;
+  shifted_plans_ = 0;
+  static_fallbacks_ = 0;
+  iteration_caps_ = 0;
+  max_iterations_seen_ = 0;
   last_u_.setZero();
   warm_x_.setZero();
   std::fill(warm_bounds_.begin(), warm_bounds_.end(), qp::ActiveState::kInactive);
@@ -128,6 +182,8 @@ void MpcMotorStrategy::build(const AllocationInput& in) {
   for (std::size_t j = 0; j < kWheels; ++j) {
     const double w_e = ctx_.vehicle.drives[j].motor.pole_pairs * in.wheels[j].omega_rad_s;
     const PmsmDiscreteModel dm = models_[j].discretise(w_e, ts);  // eq. 13
+    // eq. 12: T = t_i . (i_d, i_q) + t0, so on the circle |i| = i_max the most torque lies along +-t_i.
+    anchor_rad_[j] = std::atan2(dm.torque_row(1), dm.torque_row(0));
     const bool alive = in.wheels[j].alive;
     Eigen::Matrix2d* ap = &a_pow_[j * static_cast<std::size_t>(hz + 1)];
     ap[0].setIdentity();
@@ -166,7 +222,8 @@ void MpcMotorStrategy::build(const AllocationInput& in) {
   }
   // Cost (eq. 15) as 0.5 U'HU + f'U.
   const double wf = params_.a / (params_.fx_scale_n * params_.fx_scale_n);
-  const double wm = params_.a / (params_.mz_scale_nm * params_.mz_scale_nm);
+  const double wm = params_.a / (params_.mz_scale_nm * params_.mz_scale_nm) *
+                    (in.demand_saturated ? params_.saturated_mz_priority : 1.0);
   const double wp = (1.0 - params_.a) / params_.power_scale_w;
   Eigen::MatrixXd& hm = problem_.h;
   Eigen::VectorXd& f = problem_.f;
@@ -193,19 +250,35 @@ void MpcMotorStrategy::build(const AllocationInput& in) {
       const bool alive = in.wheels[j].alive;
       const double u_max = ctx_.vehicle.drives[j].inverter.u_max_v();
       const double box = alive ? params_.voltage_box_fraction * u_max : 0.0;  // lost wheel: inverter off
+      const double i_max = ctx_.vehicle.drives[j].motor.i_max_a;
+      const Eigen::Index crows = current_rows_per_motor();
+      const Eigen::Index sd = idx(h, j, 0);
+      const Eigen::Index sq = idx(h, j, 1);
       for (Eigen::Index ax = 0; ax < 2; ++ax) {
         problem_.lb(idx(h, j, ax)) = -box;
         problem_.ub(idx(h, j, ax)) = box;
-        // Current boxes on the predicted currents (eq. 17).
-        const Eigen::Index r = base + 2 * static_cast<Eigen::Index>(j) + ax;
-        const Eigen::Index srow = idx(h, j, ax);
-        const double i_max = ctx_.vehicle.drives[j].motor.i_max_a;
-        problem_.a.row(r) = gamma_.row(srow);
-        problem_.l(r) = alive ? -i_max - d_(srow) : -qp::kInf;
-        problem_.u(r) = alive ? i_max - d_(srow) : qp::kInf;
       }
-      Eigen::Index r = base + 8 + static_cast<Eigen::Index>(j) * (params_.voltage_polygon_sides / 2);
+      for (Eigen::Index s = 0; s < crows; ++s) {
+        const Eigen::Index r = base + crows * static_cast<Eigen::Index>(j) + s;
+        double cd = s == 0 ? 1.0 : 0.0;  // eq. 17's boxes: |i_d| <= i_max, |i_q| <= i_max
+        double cq = s == 0 ? 0.0 : 1.0;
+        double bound = i_max;
+        if (params_.current_polygon_sides != 0) {
+          // Inscribed regular polygon of the current circle with a vertex on the anchor: face s has its normal at
+          // anchor + pi / sides + 2 pi s / sides and lies at the apothem i_max cos(pi / sides).
+          const double sides = params_.current_polygon_sides;
+          const double t = anchor_rad_[j] + kPi / sides + 2.0 * kPi * static_cast<double>(s) / sides;
+          cd = std::cos(t);
+          cq = std::sin(t);
+          bound = i_max * std::cos(kPi / sides);
+        }
+        problem_.a.row(r).noalias() = cd * gamma_.row(sd) + cq * gamma_.row(sq);
+        const double offset = cd * d_(sd) + cq * d_(sq);
+        problem_.l(r) = alive ? -bound - offset : -qp::kInf;
+        problem_.u(r) = alive ? bound - offset : qp::kInf;
+      }
       const int half = params_.voltage_polygon_sides / 2;
+      Eigen::Index r = base + 4 * crows + static_cast<Eigen::Index>(j) * half;
       for (int s = 0; s < half; ++s, ++r) {
         // Inscribed regular polygon: |cos(t) u_d + sin(t) u_q| <= u_max cos(pi / sides).
         const double t = kPi * s / half;
@@ -216,13 +289,24 @@ void MpcMotorStrategy::build(const AllocationInput& in) {
         problem_.l(r) = -apothem;
         problem_.u(r) = apothem;
       }
-      if (params_.adhesion_limits) {
-        const Eigen::Index ra = base + 8 + 4 * static_cast<Eigen::Index>(half) + static_cast<Eigen::Index>(j);
+      if (params_.drive_torque_limits || params_.adhesion_limits) {
+        const Eigen::Index ra = base + 4 * crows + 4 * static_cast<Eigen::Index>(half) + static_cast<Eigen::Index>(j);
         const Eigen::Index trow = 4 * h + static_cast<Eigen::Index>(j);
-        const double t_adh = in.mu * in.fz_n[j] * ctx_.vehicle.wheel_radius_m;
+        double t_lo = -qp::kInf;
+        double t_hi = qp::kInf;
+        if (params_.drive_torque_limits) {
+          // The drive's torque range at the present speed (the wheel unit enforces the same, drive_limits.hpp).
+          t_lo = in.wheels[j].limits.min_nm;
+          t_hi = in.wheels[j].limits.max_nm;
+        }
+        if (params_.adhesion_limits) {
+          const double t_adh = in.mu * in.fz_n[j] * ctx_.vehicle.wheel_radius_m;
+          t_lo = std::max(t_lo, -t_adh);
+          t_hi = std::min(t_hi, t_adh);
+        }
         problem_.a.row(ra) = torque_.row(trow);
-        problem_.l(ra) = alive ? -t_adh - t0_(trow) : -qp::kInf;
-        problem_.u(ra) = alive ? t_adh - t0_(trow) : qp::kInf;
+        problem_.l(ra) = alive ? std::min(t_lo, t_hi) - t0_(trow) : -qp::kInf;
+        problem_.u(ra) = alive ? t_hi - t0_(trow) : qp::kInf;
       }
     }
   }
@@ -232,55 +316,105 @@ AllocationOutput MpcMotorStrategy::allocate_checked(const AllocationInput& in) n
   const auto t0 = std::chrono::steady_clock::now();
   AllocationOutput out;
   build(in);
-  // Warm start: the previous solution shifted by one step, its last step repeated; active sets likewise.
+  // Warm start: the plan applied last shifted by one step, its last step repeated; the solver's active sets
+  // likewise when its last solve succeeded.
   const Eigen::Index rps = rows_per_step();
   const qp::Solution& prev = solver_.solution();
-  bool warm = have_last_ && prev.x.size() == n_;
+  const bool warm = have_last_;
+  const bool warm_sets = warm && last_solve_ok_ && prev.x.size() == n_;
   if (warm) {
-    warm_x_.head(n_ - kInputs) = prev.x.tail(n_ - kInputs);
-    warm_x_.tail<kInputs>() = prev.x.tail<kInputs>();
+    warm_x_.head(n_ - kInputs) = plan_.tail(n_ - kInputs);
+    warm_x_.tail<kInputs>() = plan_.tail<kInputs>();
     for (Eigen::Index i = 0; i < n_; ++i) {
       const Eigen::Index src = i + kInputs < n_ ? i + kInputs : i;
-      warm_bounds_[static_cast<std::size_t>(i)] = prev.bound_state[static_cast<std::size_t>(src)];
+      warm_bounds_[static_cast<std::size_t>(i)] =
+          warm_sets ? prev.bound_state[static_cast<std::size_t>(src)] : qp::ActiveState::kInactive;
       warm_x_(i) = std::clamp(warm_x_(i), problem_.lb(i), problem_.ub(i));
     }
     for (Eigen::Index r = 0; r < m_; ++r) {
       const Eigen::Index src = r + rps < m_ ? r + rps : r;
-      warm_rows_[static_cast<std::size_t>(r)] = prev.row_state[static_cast<std::size_t>(src)];
+      warm_rows_[static_cast<std::size_t>(r)] =
+          warm_sets ? prev.row_state[static_cast<std::size_t>(src)] : qp::ActiveState::kInactive;
     }
   }
   const qp::Error e =
       warm ? solver_.solve(problem_, qp::WarmStart{&warm_x_, warm_bounds_, warm_rows_}) : solver_.solve(problem_);
   const qp::Status st = solver_.info().status;
-  const bool ok = e == qp::Error::kOk && (st == qp::Status::kSolved || st == qp::Status::kInaccurate) &&
-                  solver_.solution().x.allFinite();
-  if (ok) {
-    const Eigen::VectorXd& x = solver_.solution().x;
-    for (std::size_t j = 0; j < kWheels; ++j) {
-      if (in.wheels[j].alive) {
-        out.commands[j] = WheelCommandIn{WheelMode::kVoltage, 0.0, x(idx(0, j, 0)), x(idx(0, j, 1))};
-        out.torque_planned_nm[j] = torque_.row(static_cast<Eigen::Index>(j)).dot(x) + t0_(static_cast<Eigen::Index>(j));
-      } else {
-        out.commands[j] = WheelCommandIn{};
-        out.torque_planned_nm[j] = 0.0;
-      }
-      last_u_.segment<2>(2 * static_cast<Eigen::Index>(j)) = x.segment<2>(idx(0, j, 0));
-      out.saturated[j] =
-          solver_.solution().bound_state[static_cast<std::size_t>(idx(0, j, 0))] != qp::ActiveState::kInactive ||
-          solver_.solution().bound_state[static_cast<std::size_t>(idx(0, j, 1))] != qp::ActiveState::kInactive;
-    }
-    const Eigen::Vector2d y1 = psi_.topRows<2>() * x + y0_.head<2>();
-    out.fx_unallocated_n = in.fx_demand_n - y1(0);
-    out.mz_unallocated_nm = in.mz_demand_nm - y1(1);
+  if (e == qp::Error::kOk) {
+    max_iterations_seen_ = std::max(max_iterations_seen_, solver_.info().iterations);
+    iteration_caps_ += st == qp::Status::kMaxIterations ? 1U : 0U;
+  }
+  last_solve_ok_ = e == qp::Error::kOk && (st == qp::Status::kSolved || st == qp::Status::kInaccurate) &&
+                   solver_.solution().x.allFinite();
+  bool use_plan = last_solve_ok_;
+  if (last_solve_ok_) {
+    plan_ = solver_.solution().x;
     out.iterations = solver_.info().iterations;
     if (st == qp::Status::kInaccurate) {
       out.status |= alloc_status::kInaccurate;
     }
+  } else {
+    ++qp_failures_;
+    // Infeasible or out of iterations: the dual active-set method ends without a primal-feasible iterate, but the
+    // previous plan shifted by one step may still meet every constraint of this step.
+    if (warm && meets_constraints(warm_x_)) {
+      plan_ = warm_x_;
+      use_plan = true;
+      ++shifted_plans_;
+      out.status |= alloc_status::kInaccurate;
+      out.iterations = solver_.info().iterations;
+    }
+  }
+  if (use_plan) {
+    const Eigen::VectorXd& x = plan_;
+    // Step 0's rows, to tell which wheels are at a limit.
+    ax_.head(rps).noalias() = problem_.a.topRows(rps) * x;
+    const auto at = [](double v, double lo, double hi) {
+      constexpr double kTol = 1e-6;
+      return v <= lo + kTol * (1.0 + std::abs(lo)) || v >= hi - kTol * (1.0 + std::abs(hi));
+    };
+    const Eigen::Index crows = current_rows_per_motor();
+    const int half = params_.voltage_polygon_sides / 2;
+    const bool torque_rows = params_.drive_torque_limits || params_.adhesion_limits;
+    for (std::size_t j = 0; j < kWheels; ++j) {
+      const auto jj = static_cast<Eigen::Index>(j);
+      if (in.wheels[j].alive) {
+        out.commands[j] = WheelCommandIn{WheelMode::kVoltage, 0.0, x(idx(0, j, 0)), x(idx(0, j, 1))};
+        out.torque_planned_nm[j] = torque_.row(jj).dot(x) + t0_(jj);
+      } else {
+        out.commands[j] = WheelCommandIn{};
+        out.torque_planned_nm[j] = 0.0;
+        continue;
+      }
+      last_u_.segment<2>(2 * jj) = x.segment<2>(idx(0, j, 0));
+      bool limited = false;
+      for (Eigen::Index ax = 0; ax < 2; ++ax) {
+        const Eigen::Index i = idx(0, j, ax);
+        limited = limited || at(x(i), problem_.lb(i), problem_.ub(i));
+      }
+      for (Eigen::Index s = 0; s < crows; ++s) {
+        const Eigen::Index r = crows * jj + s;
+        limited = limited || at(ax_(r), problem_.l(r), problem_.u(r));
+      }
+      for (Eigen::Index s = 0; s < half; ++s) {
+        const Eigen::Index r = 4 * crows + jj * half + s;
+        limited = limited || at(ax_(r), problem_.l(r), problem_.u(r));
+      }
+      if (torque_rows) {
+        const Eigen::Index r = 4 * crows + 4 * half + jj;
+        limited = limited || at(ax_(r), problem_.l(r), problem_.u(r));
+      }
+      out.saturated[j] = limited;
+    }
+    const Eigen::Vector2d y1 = psi_.topRows<2>() * x + y0_.head<2>();
+    out.fx_unallocated_n = in.fx_demand_n - y1(0);
+    out.mz_unallocated_nm = in.mz_demand_nm - y1(1);
     have_last_ = true;
   } else {
-    // The QP failed (infeasible, iteration cap or bad data): seed 000's static split, realised by the FOC.
+    // No plan meets this step's constraints: seed 000's static split, realised by the FOC.
     (void)fallback_.split(in, out);
     out.status |= alloc_status::kFallback;
+    ++static_fallbacks_;
     have_last_ = false;
     last_u_.setZero();
   }

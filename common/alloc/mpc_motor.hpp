@@ -8,9 +8,16 @@
 //     defaults) rather than buy it with power; the speed controller's integrator takes the rest;
 //   P(k+h) = 1.5 sum_j u_j(k+h-1)' (i_j(k+h-1) + i_j(k+h)) / 2, the input power over the step (quadratic in U);
 //   plus a tiny input-rate term that makes the QP strictly convex.
-// Constraints: seed 000's voltage boxes (eq. 16) as variable bounds and current boxes (eq. 17) on the predicted
-// currents; as options the voltage circle as an inscribed polygon and adhesion-based torque limits.
-// The first voltages go straight to the inverters (no FOC). Falls back to static-qp + FOC when the QP fails.
+// Constraints: seed 000's voltage boxes (eq. 16) as variable bounds; the drive's current limit i_d^2 + i_q^2 <=
+// i_max^2 on every predicted current as an inscribed regular polygon (seed 000's eq. 17 boxes |i_d|, |i_q| <=
+// i_max allow sqrt(2) i_max in their corners; they remain as an option), one vertex on the direction of most
+// torque per ampere of eq. 12 so that the torque-optimal current reaches i_max exactly; the drive's torque limits
+// at the present speed on every predicted torque; as options the voltage circle as an inscribed polygon and
+// adhesion-based torque limits. A demand beyond the drive limits reaches the MPC already reduced (Mz first) by
+// the shared guard (AllocationStrategy::allocate), so the tracking term never asks for more than the drives give.
+// The first voltages go straight to the inverters (no FOC). When the QP fails (infeasible, iteration cap), the
+// previous plan shifted by one step is applied if it meets every constraint of this step (kInaccurate); otherwise
+// static-qp + FOC (kFallback). The dual active-set solver has no primal-feasible iterate to return before it ends.
 #pragma once
 
 #include <vector>
@@ -31,10 +38,15 @@ struct MpcMotorParams {
   double fx_scale_n = 5.0;
   double mz_scale_nm = 5.0;
   double power_scale_w = 1000.0;
+  /// Factor on the Mz tracking weight when the demand was cut to the drives' limits (AllocationInput::
+  /// demand_saturated): the shortfall the MPC's own horizon adds (current dynamics, the polygon) goes to Fx.
+  double saturated_mz_priority = 1000.0;
   double input_rate_weight = 1e-6;                    ///< per V^2, on u(k+h) - u(k+h-1) (and u(k) - last applied)
   double voltage_box_fraction = 0.70710678118654752;  ///< |u_d|, |u_q| <= fraction * Vdc / sqrt 3 (box in circle)
   int voltage_polygon_sides = 0;                      ///< 0: boxes only; else an inscribed polygon (even, >= 4)
-  bool adhesion_limits = false;                       ///< |T_j| <= mu Fz_j R
+  int current_polygon_sides = 8;    ///< the current circle as an inscribed polygon (even, >= 4); 0: eq. 17's boxes
+  bool drive_torque_limits = true;  ///< T_min(w) <= T_j <= T_max(w) on every predicted torque
+  bool adhesion_limits = false;     ///< |T_j| <= mu Fz_j R
   int max_qp_iterations = 200;
 
   /// From StrategyContext options "mpc.*"; throws std::invalid_argument on bad values.
@@ -51,15 +63,21 @@ class MpcMotorStrategy final : public AllocationStrategy {
   AllocationOutput allocate_checked(const AllocationInput& in) noexcept override;
   [[nodiscard]] bool solves() const override { return true; }
   void record_qps(const std::string& path) override;
+  [[nodiscard]] std::vector<std::pair<std::string, double>> diagnostics() const override;
 
   [[nodiscard]] const MpcMotorParams& params() const { return params_; }
   /// The QP of the last allocate() (for recording, replay and tests).
   [[nodiscard]] const qp::Problem& last_problem() const { return problem_; }
   [[nodiscard]] const qp::Solver& solver() const { return solver_; }
+  /// The stator currents the last solved QP planned, (i_d, i_q) of motor j at step h (1..H) at rows 8 (h - 1) +
+  /// 2 j (for tests and analysis: it allocates).
+  [[nodiscard]] Eigen::VectorXd planned_currents() const;
 
  private:
   void build(const AllocationInput& in);
   [[nodiscard]] Eigen::Index rows_per_step() const;
+  [[nodiscard]] Eigen::Index current_rows_per_motor() const;
+  [[nodiscard]] bool meets_constraints(const Eigen::VectorXd& x);
 
   StrategyContext ctx_;
   MpcMotorParams params_;
@@ -87,7 +105,16 @@ class MpcMotorStrategy final : public AllocationStrategy {
   std::vector<qp::ActiveState> warm_bounds_;
   std::vector<qp::ActiveState> warm_rows_;
   Eigen::Matrix<double, 8, 1> last_u_;
-  bool have_last_ = false;
+  bool have_last_ = false;         ///< plan_ holds a plan to shift into the warm start
+  bool last_solve_ok_ = false;     ///< the solver's active sets belong to plan_
+  PerWheel<double> anchor_rad_{};  ///< direction of most torque per ampere (eq. 12) of each motor, this step
+  Eigen::VectorXd ax_;             ///< A x of a candidate plan (feasibility check)
+  Eigen::VectorXd plan_;           ///< the solution applied last (optimal or shifted)
+  std::uint64_t qp_failures_ = 0;
+  std::uint64_t shifted_plans_ = 0;
+  std::uint64_t static_fallbacks_ = 0;
+  std::uint64_t iteration_caps_ = 0;
+  int max_iterations_seen_ = 0;
   std::unique_ptr<qp::QpRecorder> recorder_;
 };
 

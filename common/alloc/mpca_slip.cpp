@@ -51,7 +51,8 @@ MpcaSlipStrategy::MpcaSlipStrategy(const StrategyContext& ctx, Mode mode)
     : MpcaSlipStrategy(ctx, mode, default_params(ctx, mode)) {}
 
 MpcaSlipStrategy::MpcaSlipStrategy(const StrategyContext& ctx, Mode mode, const MpcaSlipStrategyParams& params)
-    : mode_(mode),
+    : AllocationStrategy(ctx.vehicle),
+      mode_(mode),
       params_(params),
       ts_s_(ctx.ts_s),
       steps_per_sample_(std::max(1, static_cast<int>(std::lround(params.cgmres.sample_time_s / ctx.ts_s)))),

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "alloc/effectiveness.hpp"
 #include "alloc/even.hpp"
 #include "alloc/map_opt.hpp"
 #include "alloc/mpc_motor.hpp"
@@ -89,7 +90,28 @@ AllocationOutput AllocationStrategy::allocate(const AllocationInput& in) noexcep
   if (input_has_non_finite(in)) {
     reject = alloc_status::kInputRejected;
   } else {
-    AllocationOutput out = allocate_checked(in);
+    // The saturation rule shared by every strategy: the demand beyond the drive limits is cut, Mz first.
+    PerWheel<TorqueLimits> limits{};
+    PerWheel<bool> alive{};
+    for (std::size_t w = 0; w < kWheels; ++w) {
+      limits[w] = in.wheels[w].limits;
+      alive[w] = in.wheels[w].alive;
+    }
+    const AttainableDemand a =
+        attainable_demand(eq7_wheel_radius_m_, eq7_track_m_, in.fx_demand_n, in.mz_demand_nm, limits, alive);
+    AllocationOutput out;
+    if (a.saturated) {
+      AllocationInput attainable = in;
+      attainable.fx_demand_n = a.fx_n;
+      attainable.mz_demand_nm = a.mz_nm;
+      attainable.demand_saturated = true;
+      out = allocate_checked(attainable);
+      out.fx_unallocated_n += in.fx_demand_n - a.fx_n;
+      out.mz_unallocated_nm += in.mz_demand_nm - a.mz_nm;
+      out.status |= alloc_status::kSaturated;
+    } else {
+      out = allocate_checked(in);
+    }
     if (!output_has_non_finite(out)) {
       held_ = out;
       return out;

@@ -62,9 +62,6 @@ bool StaticQpSplit::split(const AllocationInput& in, AllocationOutput& out) {
   const Eigen::Vector2d achieved = eff_.apply(out.torque_planned_nm);
   out.fx_unallocated_n = v(0) - achieved(0);
   out.mz_unallocated_nm = v(1) - achieved(1);
-  if (std::any_of(out.saturated.begin(), out.saturated.end(), [](bool b) { return b; })) {
-    out.status |= alloc_status::kSaturated;
-  }
   return ok;
 }
 
@@ -81,7 +78,8 @@ void StaticQpStrategy::record_qps(const std::string& path) {
   split_.set_recorder(recorder_.get());
 }
 
-StaticQpStrategy::StaticQpStrategy(const StrategyContext& ctx) : split_(ctx, StaticQpParams{}) {
+StaticQpStrategy::StaticQpStrategy(const StrategyContext& ctx)
+    : AllocationStrategy(ctx.vehicle), split_(ctx, StaticQpParams{}) {
   check_options(ctx, kName, {});
   reset();
 }

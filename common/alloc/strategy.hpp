@@ -42,13 +42,18 @@ struct AllocationInput {
   PerWheel<double> fz_n{};  ///< vertical loads (estimated or measured)
   PerWheel<double> fy_n{};  ///< lateral tire forces (measured at the end of the previous step; seed 001 eq. 24)
   PerWheel<WheelFeedback> wheels{};
+  /// Set by the shared guard (AllocationStrategy::allocate) when it cut the demand to what the drives can give:
+  /// the demand then lies on the edge of the attainable set, and a strategy that trades Fx against Mz keeps Mz.
+  bool demand_saturated = false;
 };
 
 /// Status bits of an allocation.
 namespace alloc_status {
 inline constexpr std::uint32_t kOk = 0;
 inline constexpr std::uint32_t kInputRejected = 1U << 0;  ///< non-finite input: last safe command held
-inline constexpr std::uint32_t kSaturated = 1U << 1;      ///< some demand could not be allocated
+/// The demand was outside what the wheels can give: the alive wheels' drive torque limits (set by the shared guard
+/// for every strategy), or a stricter limit the strategy itself models (tire adhesion, seed 001's eq. 24/27 box).
+inline constexpr std::uint32_t kSaturated = 1U << 1;
 inline constexpr std::uint32_t kFallback = 1U << 2;       ///< solver failed: the static split was used
 inline constexpr std::uint32_t kInaccurate = 1U << 3;     ///< solver stopped before full accuracy
 inline constexpr std::uint32_t kNoWheels = 1U << 4;       ///< no wheel alive
@@ -91,16 +96,21 @@ void check_options(const StrategyContext& ctx, std::string_view strategy, const 
 class AllocationStrategy {
  public:
   virtual ~AllocationStrategy() = default;
-  AllocationStrategy() = default;
+  /// The vehicle's wheel radius and track define the attainable set that allocate() checks every demand against.
+  explicit AllocationStrategy(const VehicleParams& vehicle)
+      : eq7_wheel_radius_m_(vehicle.wheel_radius_m), eq7_track_m_(vehicle.track_m) {}
   AllocationStrategy(const AllocationStrategy&) = delete;
   AllocationStrategy& operator=(const AllocationStrategy&) = delete;
 
   [[nodiscard]] virtual std::string_view name() const = 0;
 
-  /// One allocation; the same guard for every strategy (the strategy's work is allocate_checked()). Input with a
-  /// non-finite field is rejected: the last accepted output is held with kInputRejected. An output with a
-  /// non-finite command or planned torque is never passed on: the last accepted output is held with kFallback.
-  /// Never throws, never allocates.
+  /// One allocation; the same guard and the same saturation rule for every strategy (the strategy's work is
+  /// allocate_checked()). Input with a non-finite field is rejected: the last accepted output is held with
+  /// kInputRejected. A demand outside what the alive wheels' torque limits can give (attainable_demand(), eq. 7)
+  /// is flagged kSaturated and reduced to the attainable one, the yaw moment first, before the strategy sees it;
+  /// the unallocated Fx / Mz returned are against the demand as it came. An output with a non-finite command or
+  /// planned torque is never passed on: the last accepted output is held with kFallback. Never throws, never
+  /// allocates.
   AllocationOutput allocate(const AllocationInput& in) noexcept;
 
   /// Forget warm starts and filters (new run); the held output becomes zero torque.
@@ -123,6 +133,8 @@ class AllocationStrategy {
 
  private:
   AllocationOutput held_;
+  double eq7_wheel_radius_m_;
+  double eq7_track_m_;
 };
 
 using StrategyFactory = std::unique_ptr<AllocationStrategy> (*)(const StrategyContext&);

@@ -9,7 +9,8 @@
 namespace ev4wd {
 
 TwuoStrategy::TwuoStrategy(const StrategyContext& ctx, const TwuoParams& params)
-    : params_(params),
+    : AllocationStrategy(ctx.vehicle),
+      params_(params),
       wheel_radius_m_(ctx.vehicle.wheel_radius_m),
       track_m_(ctx.vehicle.track_m),
       eff_(ctx.vehicle.wheel_radius_m, ctx.vehicle.track_m),

@@ -213,8 +213,22 @@ std::vector<std::string> split_csv_line(const std::string& line) {
 }  // namespace
 
 std::vector<std::string> builtin_maneuver_names() {
-  return {"nedc",           "accel-lanechange-decel", "lanechange-80-high-mu", "lanechange-80-low-mu",
+  return {"nedc",           "wltc-class3b", "accel-lanechange-decel", "lanechange-80-high-mu", "lanechange-80-low-mu",
           "dlc-80-high-mu", "dlc-80-low-mu"};
+}
+
+namespace builtin_cycles {
+extern const std::string_view kWltcClass3bCsv;  // builtin_cycles.cpp, from data/wltc-class3b.csv
+}  // namespace builtin_cycles
+
+Maneuver wltc_class3b_maneuver() {
+  // WLTC class 3b (UN GTR No. 15 / UN R154): the regulation's 1 Hz table (data/wltc-class3b.csv), driven as a
+  // drive-cycle file is, linear between the samples.
+  Maneuver m = parse_drive_cycle_csv(builtin_cycles::kWltcClass3bCsv, "wltc-class3b");
+  m.name = "wltc-class3b";
+  m.description = "WLTC class 3b (UN GTR No. 15), 0-1800 s, up to 131.3 km/h, straight road";
+  m.default_vehicle = "vehicle-a";
+  return m;
 }
 
 Maneuver parse_drive_cycle_csv(std::string_view text, std::string_view source) {
@@ -522,6 +536,9 @@ Maneuver load_maneuver(std::string_view name_or_file) {
   const std::string n(name_or_file);
   if (n == "nedc") {
     return nedc_maneuver();
+  }
+  if (n == "wltc-class3b") {
+    return wltc_class3b_maneuver();
   }
   if (n == "accel-lanechange-decel") {
     return accel_lanechange_decel();

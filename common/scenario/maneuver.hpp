@@ -91,5 +91,7 @@ Maneuver parse_maneuver_yaml(std::string_view text, std::string_view source);
 
 /// The NEDC urban cycle (ECE-15), 0-195 s breakpoints, as in reference nedc-ece15.csv.
 Maneuver nedc_maneuver();
+/// The WLTC class 3b drive cycle (built-in `wltc-class3b`).
+Maneuver wltc_class3b_maneuver();
 
 }  // namespace ev4wd

@@ -78,7 +78,7 @@ TEST(Even, NonFiniteInputIsRejectedAndTheLastCommandHeld) {
 /// A strategy whose computation goes wrong on demand: the shared guard must never pass a NaN on.
 class FaultyStrategy final : public AllocationStrategy {
  public:
-  FaultyStrategy() { reset(); }
+  FaultyStrategy() : AllocationStrategy(VehicleParams{}) { reset(); }
   [[nodiscard]] std::string_view name() const override { return "faulty"; }
   bool emit_nan = false;
 

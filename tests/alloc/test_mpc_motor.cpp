@@ -1,8 +1,13 @@
 // mpc-motor (seed 000 eqs. 13-17) and static-qp: QPs from a real run against Ipopt, hard cases, the paper's claims.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "alloc/mpc_motor.hpp"
 #include "alloc/static_qp.hpp"
@@ -149,6 +154,122 @@ TEST(MpcMotor, PolygonAndAdhesionOptionsKeepTheVoltageInsideTheCircle) {
   for (std::size_t j = 0; j < kWheels; ++j) {
     EXPECT_LE(std::hypot(out.commands[j].u_d_v, out.commands[j].u_q_v), 300.0 / std::sqrt(3.0) + 1e-6);
   }
+}
+
+/// A window [t0, t1] of a drive cycle as a maneuver of its own, entered at the cycle's speed at t0.
+Maneuver window(const Maneuver& cycle, double t0_s, double t1_s) {
+  std::vector<double> t;
+  std::vector<double> v;
+  for (std::size_t i = 0; i < cycle.speed_m_s.xs().size(); ++i) {
+    const double x = cycle.speed_m_s.xs()[i];
+    if (x >= t0_s && x <= t1_s) {
+      t.push_back(x - t0_s);
+      v.push_back(cycle.speed_m_s.ys()[i]);
+    }
+  }
+  Maneuver m = cycle;
+  m.name = cycle.name + " " + std::to_string(t0_s) + "-" + std::to_string(t1_s);
+  m.speed_m_s = PiecewiseLinear(t, v);
+  m.duration_s = t.back();
+  m.initial_speed_m_s = v.front();
+  return m;
+}
+
+double max_planned_current_a(const MpcMotorStrategy& s) {
+  const Eigen::VectorXd i = s.planned_currents();
+  double peak = 0.0;
+  for (Eigen::Index r = 0; r + 1 < i.size(); r += 2) {
+    peak = std::max(peak, std::hypot(i(r), i(r + 1)));
+  }
+  return peak;
+}
+
+AllocationInput braking_at(double speed_m_s, double fx_n) {
+  AllocationInput in = cruise(fx_n, 0.0);
+  const VehicleParams v = vehicle_a();
+  in.vx_m_s = speed_m_s;
+  for (std::size_t j = 0; j < kWheels; ++j) {
+    in.wheels[j].omega_rad_s = speed_m_s / v.wheel_radius_m;
+    in.wheels[j].limits = PmsmCircuit(v.drives[j].motor, v.drives[j].inverter).torque_limits(in.wheels[j].omega_rad_s);
+  }
+  return in;
+}
+
+TEST(MpcMotor, NoPlannedCurrentLeavesTheDrivesCircleUnderSaturation) {
+  // Hard regenerative braking and full acceleration at 120 km/h, far beyond the drives: every current the MPC
+  // plans over its horizon stays within i_max (70 A), and the step is flagged saturated.
+  const double i_max = vehicle_a().drives[0].motor.i_max_a;
+  for (const double fx : {-20000.0, 20000.0}) {
+    MpcMotorStrategy s(StrategyContext{vehicle_a(), 1e-3});
+    for (int k = 0; k < 30; ++k) {
+      const AllocationOutput out = s.allocate(braking_at(120.0 / 3.6, fx));
+      ASSERT_EQ(out.status & alloc_status::kFallback, 0U) << fx;
+      EXPECT_NE(out.status & alloc_status::kSaturated, 0U) << fx;
+      EXPECT_LE(max_planned_current_a(s), i_max * (1.0 + 1e-9)) << fx << " step " << k;
+    }
+  }
+}
+
+struct WindowRun {
+  double planned_peak_a = 0.0;
+  double d_axis_excess_a = 0.0;  ///< largest i_d beyond the most-torque-per-ampere share (eq. 12)
+  std::uint64_t over_current = 0;
+  std::uint64_t saturated = 0;
+  std::uint64_t fallback = 0;
+  double balance = 0.0;
+};
+
+WindowRun run_window(const Maneuver& m, const std::map<std::string, double>& options) {
+  SimConfig cfg = config("mpc-motor");
+  cfg.maneuver = m;
+  cfg.strategy_options = options;
+  Simulation sim(cfg);
+  const auto& mpc = dynamic_cast<const MpcMotorStrategy&>(sim.strategy());
+  std::vector<PmsmControlModel> models;
+  for (const DriveParams& d : cfg.vehicle.drives) {
+    models.emplace_back(d.motor, d.inverter);
+  }
+  WindowRun r;
+  sim.run([&](const StepRecord& rec) {
+    r.planned_peak_a = std::max(r.planned_peak_a, max_planned_current_a(mpc));
+    for (std::size_t j = 0; j < kWheels; ++j) {
+      // Eq. 12: T = t_d i_d + t_q i_q + t0 with t_d = -1.5 pn psi_f w_e Ls / Rf: on the current circle the most
+      // braking torque lies along -(t_d, t_q), a positive i_d of |t_d / t_q| |i_q|. Any more spends current
+      // without torque; motoring, no positive i_d helps at all.
+      const double w_e = cfg.vehicle.drives[j].motor.pole_pairs * rec.omega_rad_s[j];
+      const PmsmDiscreteModel dm = models[j].discretise(w_e, cfg.ts_s);
+      const double share = rec.i_q_a[j] < 0.0 ? std::abs(dm.torque_row(0) / dm.torque_row(1)) * -rec.i_q_a[j] : 0.0;
+      r.d_axis_excess_a = std::max(r.d_axis_excess_a, rec.i_d_a[j] - share);
+    }
+  });
+  r.over_current = sim.ledger().wheel_health_count(wheel_health::kOverCurrent);
+  r.saturated = sim.ledger().status_count(alloc_status::kSaturated);
+  r.fallback = sim.ledger().status_count(alloc_status::kFallback);
+  r.balance = sim.ledger().energy().balance_rel_error();
+  return r;
+}
+
+TEST(MpcMotor, OnTheWltcsHardestStretchesNoWheelExceedsItsCurrentAndSaturationIsFlagged) {
+  // The WLTC class 3b's stretches where vehicle-a's drives saturate (found from a full static-qp run): the long
+  // low-phase acceleration, the medium phase's braking from 60 km/h and the extra-high phase's acceleration at
+  // 73 km/h. The MPC never plans a current above i_max, the applied current never exceeds it, a positive d-axis
+  // current is never more than the torque-optimal share, the steps whose demand the drives cannot meet are flagged,
+  // and the energy balance closes.
+  const Maneuver wltc = load_maneuver("wltc-class3b");
+  const double i_max = vehicle_a().drives[0].motor.i_max_a;
+  for (const auto& [t0, t1] : {std::pair{600.0, 616.0}, std::pair{790.0, 800.0}, std::pair{1535.0, 1545.0}}) {
+    SCOPED_TRACE(std::to_string(t0));
+    const WindowRun r = run_window(window(wltc, t0, t1), {});
+    EXPECT_EQ(r.over_current, 0U);
+    EXPECT_LE(r.planned_peak_a, i_max * (1.0 + 1e-9));
+    EXPECT_LE(r.d_axis_excess_a, 2.0);  // A: the polygon's edges and the current transients
+    EXPECT_GT(r.saturated, 1000U);
+    EXPECT_EQ(r.fallback, 0U);
+    EXPECT_LT(r.balance, 0.005);
+  }
+  // Seed 000's eq. 17 boxes (mpc.current_polygon_sides=0) allow sqrt 2 i_max in their corners; behind the shared
+  // guard's cut of the demand they stayed within 70.2 A on these stretches, but only the polygon makes it a
+  // guarantee (NoPlannedCurrentLeavesTheDrivesCircleUnderSaturation).
 }
 
 }  // namespace

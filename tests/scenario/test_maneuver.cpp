@@ -1,6 +1,8 @@
 // Maneuvers as data: the NEDC trace, built-ins, and drive-cycle CSV validation.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "scenario/maneuver.hpp"
 
 namespace ev4wd {
@@ -20,6 +22,21 @@ TEST(Nedc, EmbeddedBreakpointsEqualTheShippedCsv) {
     EXPECT_DOUBLE_EQ(file.speed_m_s.xs()[i], embedded.speed_m_s.xs()[i]);
     EXPECT_NEAR(file.speed_m_s.ys()[i], embedded.speed_m_s.ys()[i], 1e-12);
   }
+}
+
+// UN GTR No. 15: class 3b covers 23.27 km in 1800 s at up to 131.3 km/h; our table's header gives 23266.3 m.
+TEST(Wltc, Class3bIsTheRegulationsTraceOf23266MetresUpTo131KmH) {
+  const Maneuver m = load_maneuver("wltc-class3b");
+  EXPECT_DOUBLE_EQ(m.duration_s, 1800.0);
+  EXPECT_NEAR(m.speed_m_s.integral(0.0, 1800.0), 23266.3, 0.1);
+  double v_max = 0.0;
+  for (double v : m.speed_m_s.ys()) {
+    v_max = std::max(v_max, v);
+  }
+  EXPECT_NEAR(v_max * 3.6, 131.3, 1e-9);
+  EXPECT_EQ(m.speed_m_s.xs().size(), 1801U);  // 1 Hz, 0..1800 s
+  EXPECT_EQ(m.default_vehicle, "vehicle-a");
+  EXPECT_FALSE(m.path.has_value());
 }
 
 TEST(Maneuvers, EveryBuiltInLoadsWithItsDefaultVehicle) {

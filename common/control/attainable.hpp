@@ -1,0 +1,31 @@
+// What the four wheels can give together: the set of total longitudinal force and yaw moment that the alive
+// wheels' torque limits allow (seed 000 eq. 7), and the part of a demand inside it, chosen with the yaw moment
+// first. One rule for every allocation strategy (AllocationStrategy::allocate) and for the energy bound's
+// saturated blocks (optref/bound.hpp). Pure, no allocation, never throws.
+#pragma once
+
+#include "core/types.hpp"
+#include "model/pmsm.hpp"
+
+namespace ev4wd {
+
+/// The part of a demand the alive wheels can give, chosen with the yaw moment first (the degraded-mode priority:
+/// a vehicle that keeps its line and loses speed is the safe one).
+struct AttainableDemand {
+  double fx_n = 0.0;
+  double mz_nm = 0.0;
+  bool saturated = false;  ///< the demand was outside the attainable set (beyond 1e-6 + 1e-9 |demand|)
+  double fx_min_n = 0.0;   ///< Fx range at the chosen Mz
+  double fx_max_n = 0.0;
+  double mz_min_nm = 0.0;  ///< Mz range of the alive wheels
+  double mz_max_nm = 0.0;
+};
+
+/// Seed 000 eq. 7 makes Fx = (L + R) / R_w and Mz = k (R - L) with L = T_fl + T_rl, R = T_fr + T_rr, k = d / 2R_w:
+/// the attainable set of the torque boxes is the parallelogram image of [L_min, L_max] x [R_min, R_max] (a lost
+/// wheel's box is {0}). Mz is clamped into its range first, then Fx into its range at that Mz. A demand inside the
+/// set is returned unchanged, bit for bit.
+[[nodiscard]] AttainableDemand attainable_demand(double wheel_radius_m, double track_m, double fx_n, double mz_nm,
+                                                 const PerWheel<TorqueLimits>& limits, const PerWheel<bool>& alive);
+
+}  // namespace ev4wd
