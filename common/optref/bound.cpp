@@ -6,6 +6,9 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "control/attainable.hpp"
+#include "model/pmsm.hpp"
+
 namespace ev4wd::optref {
 
 DemandTrace reference_demand(const VehicleParams& vehicle, const Maneuver& maneuver, const MotionParams& motion,
@@ -111,12 +114,34 @@ struct BlockPower {
   double mechanical_w = 0.0;
   double equal_split_w = 0.0;
   SolveStatus status = SolveStatus::failed;
+  bool saturated = false;  ///< the demand was beyond the drives and was cut to what they give
 };
 
-BlockPower block_power(AllocationSolver& solver, const VehicleSetup& vehicle, const Demand& d,
+/// The demand cut to what the drives can give at its speed, Mz first: the cut every allocation strategy's shared
+/// guard makes (control/attainable.hpp), over the drives' torque limits at i_dt = 0 and, with the friction limit
+/// on, |T_j| <= mu Fz_j R.
+Demand attainable(const VehicleSetup& vehicle, const Demand& d, bool& saturated) {
+  PerWheel<TorqueLimits> limits{};
+  const double omega = d.speed_m_s / vehicle.wheel_radius_m;
+  for (std::size_t j = 0; j < kWheels; ++j) {
+    limits[j] = PmsmCircuit(vehicle.drives[j].motor, vehicle.drives[j].inverter).torque_limits(omega);
+    if (vehicle.friction_limit) {
+      const double t_adh = vehicle.mu * vehicle.fz_n[j] * vehicle.wheel_radius_m;
+      limits[j].max_nm = std::min(limits[j].max_nm, t_adh);
+      limits[j].min_nm = std::max(limits[j].min_nm, -t_adh);
+    }
+  }
+  const AttainableDemand a =
+      attainable_demand(vehicle.wheel_radius_m, vehicle.track_m, d.fx_n, d.mz_nm, limits, {true, true, true, true});
+  saturated = a.saturated;
+  return Demand{d.speed_m_s, a.fx_n, a.mz_nm};
+}
+
+BlockPower block_power(AllocationSolver& solver, const VehicleSetup& vehicle, const Demand& demand,
                        std::optional<Currents>& warm) {
-  const AllocationProblem p = make_problem(vehicle, d);
   BlockPower b;
+  const Demand d = attainable(vehicle, demand, b.saturated);
+  const AllocationProblem p = make_problem(vehicle, d);
   b.mechanical_w = d.fx_n * d.speed_m_s;
   b.equal_split_w = total_power_w(p, equal_split_currents(p));
   const AllocationSolution s = solver.solve(p, warm);
@@ -155,6 +180,7 @@ BoundResult energy_bound(const VehicleSetup& vehicle, const DemandTrace& trace, 
     r.solved += is_solved(b.status) ? 1 : 0;
     r.infeasible += b.status == SolveStatus::infeasible ? 1 : 0;
     r.failed += (!is_solved(b.status) && b.status != SolveStatus::infeasible) ? 1 : 0;
+    r.saturated += b.saturated ? 1 : 0;
     if (options.zero_yaw_variant) {
       Demand d0 = trace.samples[k * stride + stride / 2].demand;
       d0.mz_nm = 0.0;

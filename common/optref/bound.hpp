@@ -50,7 +50,7 @@ struct BoundResult {
   double bound_j = 0.0;           ///< midpoint rule over blocks of `stride` samples
   double bound_coarse_j = 0.0;    ///< the same with blocks of 2 stride (for the error estimate)
   double error_estimate_j = 0.0;  ///< |bound - bound_coarse| / 3 (midpoint rule, Richardson)
-  double mechanical_j = 0.0;      ///< integral of Fx v over the same blocks (lossless motor)
+  double mechanical_j = 0.0;      ///< integral of Fx v over the same blocks (lossless motor; the cut Fx if saturated)
   double equal_split_j = 0.0;     ///< the same demand with the equal split at i_dt = 0 (steady state)
   /// The same speeds and Fx with Mz = 0. For left/right-identical drives with Ld = Lq, P*(v, Fx, Mz) is convex
   /// (value of a convex QCQP in its right-hand side) and even in Mz (mirror symmetry), so this is a lower bound
@@ -62,6 +62,7 @@ struct BoundResult {
   int solved = 0;        ///< fine blocks solved to optimal / acceptable
   int infeasible = 0;    ///< fine blocks whose demand no allocation meets (count only Fx v there)
   int failed = 0;        ///< fine blocks Ipopt did not solve (iteration limit, failure): Fx v there
+  int saturated = 0;     ///< fine blocks whose demand was beyond the drives: cut to what they give, Mz first
   double max_power_w = 0.0;
   double min_power_w = 0.0;
 };
@@ -70,8 +71,10 @@ struct BoundResult {
 /// represented by its middle sample (the midpoint rule; for the reference trace at 1 ms and stride 50 the
 /// midpoints are at 25 + 50 k ms and never fall on a breakpoint of a profile given at whole or half seconds).
 /// Blocks the trace does not fill are left out, and the trace's length is reported by block_s * samples.
-/// A block whose demand is infeasible or unsolved counts its mechanical power Fx v only (losses >= 0), so the
-/// result stays a lower bound of any allocation that meets the demand.
+/// A block whose demand is beyond what the drives can give at its speed (torque limits at i_dt = 0, friction) is
+/// solved at the demand cut to that set, Mz first (control/attainable.hpp): the demand every strategy's shared
+/// guard passes on, so the result bounds any allocation that gives the attainable demand. A block still infeasible
+/// or unsolved counts its mechanical power Fx v only (losses >= 0).
 [[nodiscard]] BoundResult energy_bound(const VehicleSetup& vehicle, const DemandTrace& trace,
                                        const BoundOptions& options = {});
 

@@ -19,6 +19,7 @@ double EnergyTotals::balance_rel_error() const {
 
 Ledger::Ledger(std::size_t expected_steps) {
   solve_times_us_.reserve(expected_steps);
+  solve_iterations_.reserve(expected_steps);
 }
 
 void Ledger::resume_after_gap(double kinetic_before_j) {
@@ -88,6 +89,7 @@ void Ledger::add(const StepRecord& r) {
     ++solved_steps_;
     if (solve_times_us_.size() < solve_times_us_.capacity()) {
       solve_times_us_.push_back(r.solve_time_us);
+      solve_iterations_.push_back(static_cast<double>(r.iterations));
     }
   }
   for (std::size_t w = 0; w < kWheels; ++w) {
@@ -147,6 +149,10 @@ Percentiles percentiles(std::vector<double> v) {
 
 Percentiles Ledger::solve_time_us() const {
   return percentiles(solve_times_us_);
+}
+
+Percentiles Ledger::solve_iterations() const {
+  return percentiles(solve_iterations_);
 }
 
 }  // namespace ev4wd

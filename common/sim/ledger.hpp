@@ -94,6 +94,8 @@ class Ledger {
   [[nodiscard]] double max_unallocated_mz_nm() const { return max_unalloc_mz_; }
   /// Solve-time statistics (sorts a copy; call at the end).
   [[nodiscard]] Percentiles solve_time_us() const;
+  /// Solver iterations (active-set changes, Newton steps) over the same steps as solve_time_us().
+  [[nodiscard]] Percentiles solve_iterations() const;
 
  private:
   EnergyTotals energy_;
@@ -108,6 +110,7 @@ class Ledger {
   double max_unalloc_fx_ = 0.0;
   double max_unalloc_mz_ = 0.0;
   std::vector<double> solve_times_us_;
+  std::vector<double> solve_iterations_;
 };
 
 /// Percentiles of a sample (nearest-rank). Empty input gives zeros.

@@ -57,6 +57,8 @@ nlohmann::json make_summary(const SummaryMeta& meta, const Ledger& ledger) {
   j["unallocated_max"] = {{"fx_n", ledger.max_unallocated_fx_n()}, {"mz_nm", ledger.max_unallocated_mz_nm()}};
   j["solve_time_us"] = {{"mean", st.mean}, {"p50", st.p50},           {"p99", st.p99},
                         {"max", st.max},   {"variance", st.variance}, {"solved_steps", ledger.solved_steps()}};
+  const Percentiles si = ledger.solve_iterations();
+  j["solve_iterations"] = {{"mean", si.mean}, {"p50", si.p50}, {"p99", si.p99}, {"max", si.max}};
   // Seed 001 eqs. 44-45 (the plant integrates F_x (w R - v_x) and -F_y v_y per tire) and Tables V, VII.
   j["tire_slip_energy_j"] = {
       {"longitudinal", e.slip_long_j}, {"lateral", e.slip_lat_j}, {"total", e.slip_long_j + e.slip_lat_j}};

@@ -1,8 +1,10 @@
 // The energy lower bound: demand of the reference motion, the integration rule, and bound <= equal split.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
+#include "model/pmsm.hpp"
 #include "optref/bound.hpp"
 #include "optref/vehicle_setup.hpp"
 #include "params/presets.hpp"
@@ -69,8 +71,11 @@ TEST(EnergyBound, ConstantDemandIntegratesExactlyAndBelowTheEqualSplit) {
   EXPECT_GT(r.bound_j, r.mechanical_j);      // losses are positive
 }
 
-TEST(EnergyBound, InfeasibleDemandCountsOnlyItsMechanicalPower) {
-  const VehicleSetup v = vehicle_setup(vehicle_a());
+TEST(EnergyBound, ADemandBeyondTheDrivesIsBoundedAtWhatTheyGive) {
+  // 3000 N at 50 km/h is beyond vehicle-a's four drives (about 1350 N): the block is solved at the demand cut to
+  // the drives' torque limits (i_dt = 0), as every strategy's shared guard cuts it, and counted as saturated.
+  const VehicleParams p = vehicle_a();
+  const VehicleSetup v = vehicle_setup(p);
   DemandTrace t;
   t.dt_s = 0.5;
   t.samples = {DemandSample{0.0, Demand{13.9, 3000.0, 0.0}}, DemandSample{0.5, Demand{13.9, 3000.0, 0.0}}};
@@ -78,8 +83,22 @@ TEST(EnergyBound, InfeasibleDemandCountsOnlyItsMechanicalPower) {
   o.stride = 1;
   o.zero_yaw_variant = false;
   const BoundResult r = energy_bound(v, t, o);
-  EXPECT_EQ(r.infeasible, 2);
-  EXPECT_NEAR(r.bound_j, 3000.0 * 13.9 * 1.0, 1e-6);
+  EXPECT_EQ(r.saturated, 2);
+  EXPECT_EQ(r.infeasible, 0);
+  EXPECT_EQ(r.solved, 2);
+  double fx_max = 0.0;
+  for (std::size_t j = 0; j < kWheels; ++j) {
+    const double t_max =
+        PmsmCircuit(p.drives[j].motor, p.drives[j].inverter).torque_limits(13.9 / p.wheel_radius_m).max_nm;
+    fx_max += std::min(t_max, v.mu * v.fz_n[j] * p.wheel_radius_m) / p.wheel_radius_m;
+  }
+  ASSERT_LT(fx_max, 3000.0);
+  AllocationSolver solver;
+  const AllocationSolution s = solver.solve(make_problem(v, Demand{13.9, fx_max, 0.0}));
+  ASSERT_TRUE(is_solved(s.status));
+  EXPECT_NEAR(r.bound_j, s.power_w * 1.0, 1e-3 * s.power_w);
+  EXPECT_NEAR(r.mechanical_j, fx_max * 13.9, 1e-6 * r.mechanical_j);  // Fx v of what the drives give
+  EXPECT_GT(r.bound_j, r.mechanical_j);                               // and the losses on top
 }
 
 }  // namespace

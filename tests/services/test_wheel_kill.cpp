@@ -80,6 +80,8 @@ void realtime_kill(const std::string& strategy) {
   }
   double demand = 0.0;
   double unallocated = 0.0;
+  std::size_t saturated_steps = 0;
+  std::size_t short_unflagged = 0;
   double fx_max = 0.0;
   double vx_err_max = 0.0;
   double yaw_err_max = 0.0;
@@ -96,8 +98,16 @@ void realtime_kill(const std::string& strategy) {
     if (step > dead) {
       ++after;
       if (static_cast<std::uint32_t>(tr.at("wheels_allocated")[i]) == 0b1011U) {  // fl, fr, rr
-        demand += std::abs(tr.at("fx_demand_n")[i]);
-        unallocated += std::abs(tr.at("fx_unallocated_n")[i]);
+        const bool saturated = (static_cast<std::uint32_t>(tr.at("alloc_status")[i]) & alloc_status::kSaturated) != 0;
+        if (saturated) {
+          ++saturated_steps;
+        } else {
+          demand += std::abs(tr.at("fx_demand_n")[i]);
+          unallocated += std::abs(tr.at("fx_unallocated_n")[i]);
+        }
+        if (std::abs(tr.at("fx_unallocated_n")[i]) > 50.0 && !saturated) {
+          ++short_unflagged;
+        }
       } else {
         ++other_sets;
       }
@@ -108,12 +118,16 @@ void realtime_kill(const std::string& strategy) {
   }
   ASSERT_GT(after, 1000U) << "the run goes on after the loss";
   EXPECT_GT(fx_max, 300.0) << "the demand after the loss is not trivial (the acceleration)";
-  // The three alive wheels give the demand: in the steps allocated over exactly those three (a wheel state delayed
-  // by the loaded machine can exclude a live wheel for a few ticks: such steps are counted, not judged), what could
-  // not be placed is small against the demand (sums over the steps; the even split's fl reaches its motor limit
-  // late in the acceleration, with one wheel left on its side).
-  EXPECT_LT(unallocated, 0.05 * demand) << "unallocated " << unallocated << " N of " << demand << " N (sums; "
-                                        << other_sets << " steps over another wheel set left out)";
+  // The three alive wheels give the demand where they can: in the steps allocated over exactly those three (a
+  // wheel state delayed by the loaded machine can exclude a live wheel for a few ticks: such steps are counted, not
+  // judged), what could not be placed is small against the demand wherever the demand was within what they give.
+  // Beyond it (fl is alone on its side: keeping Mz caps Fx at twice fl's limit, late in the acceleration) the step
+  // is flagged saturated and the yaw moment is kept first (the shared guard, control/attainable.hpp): a shortfall
+  // of more than 50 N is never left unflagged.
+  EXPECT_LT(unallocated, 0.05 * demand) << "unallocated " << unallocated << " N of " << demand << " N (sums over "
+                                        << "unsaturated steps; " << saturated_steps << " saturated, " << other_sets
+                                        << " steps over another wheel set left out)";
+  EXPECT_EQ(short_unflagged, 0U);
   EXPECT_LT(other_sets, after / 2) << "most steps after the loss are allocated over the three that are left";
   // ... and the vehicle keeps tracking the speed and yaw-rate references.
   EXPECT_LT(vx_err_max, 1.0) << "km/h";

@@ -138,7 +138,9 @@ int run_bound(const BoundRun& b) {
                         "the reference speed profile and path (Fx = m_eff a_ref + drag + rolling, Mz = Iz dr_ref/dt)"
                       : "the motion layer issued in a closed-loop run (" + source +
                             ": total Fx and Mz demand at the measured speed, every control step)") +
-      "; midpoint rule over blocks of sample_dt_s; infeasible or unsolved blocks count Fx v only";
+      "; midpoint rule over blocks of sample_dt_s; a demand beyond the drives' torque limits (i_dt = 0) and "
+      "friction is cut to what they give, the yaw moment first, as every allocation strategy's shared guard does "
+      "(counted as saturated); infeasible or unsolved blocks count Fx v only";
   j["not_included"] = {"tire slip losses (longitudinal and lateral): outside the motor model, >= 0",
                        "transients: current dynamics and magnetic-energy change, wheel-speed differences in turns"};
   j["mu"] = b.mu;
@@ -150,6 +152,7 @@ int run_bound(const BoundRun& b) {
   j["solved"] = r.solved;
   j["infeasible"] = r.infeasible;
   j["failed"] = r.failed;
+  j["saturated"] = r.saturated;
   j["bound_kj"] = r.bound_j / 1e3;
   j["bound_coarse_kj"] = r.bound_coarse_j / 1e3;
   j["error_estimate_kj"] = r.error_estimate_j / 1e3;

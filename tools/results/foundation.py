@@ -14,7 +14,7 @@ import sys
 import tempfile
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-SCENARIOS = ["nedc", "accel-lanechange-decel", "lanechange-80-high-mu", "lanechange-80-low-mu", "dlc-80-high-mu",
+SCENARIOS = ["nedc", "wltc-class3b", "accel-lanechange-decel", "lanechange-80-high-mu", "lanechange-80-low-mu", "dlc-80-high-mu",
              "dlc-80-low-mu"]
 
 

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
-"""Seed 000 results: mpc-motor against its static-qp benchmark on accel-lanechange-decel and nedc, the horizon sweep
-H = 1..10, and PNG plots like the paper's Figs. 6-9 and 16. Writes docs/results-seed000.md and docs/img/seed000-*.png.
-Every number in the doc comes from the ev4wd-sim runs this script makes.
+"""Seed 000 results: mpc-motor against its static-qp benchmark on accel-lanechange-decel, nedc and wltc-class3b, the
+horizon sweep H = 1..10, and PNG plots like the paper's Figs. 6-9 and 16. Writes docs/results-seed000.md and
+docs/img/seed000-*.png. Every number in the doc comes from the ev4wd-sim and ev4wd-optref runs this script makes.
 
 usage: tools/results/seed000.py [--build build] [--sweep-scenario accel-lanechange-decel] [--no-sweep]
 """
@@ -15,7 +15,10 @@ import sys
 import tempfile
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-SCENARIOS = ["accel-lanechange-decel", "nedc"]
+SCENARIOS = ["accel-lanechange-decel", "nedc", "wltc-class3b"]
+# Ipopt bound block length per scenario (s): 0.05 s as in docs/optref.md; 0.2 s on the 1800 s WLTC to keep the
+# script's run time near ten minutes (its error estimate is reported beside it).
+BOUND_DT = {"wltc-class3b": 0.2}
 SCHEMES = ["static-qp", "mpc-motor"]
 PAPER = {  # seed 000 as published (reference paper-results.md); None where the paper gives no number
     "accel-lanechange-decel": {
@@ -27,6 +30,7 @@ PAPER = {  # seed 000 as published (reference paper-results.md); None where the 
         "static-qp": {"fd": 79.88, "fr": 87.65, "rd": 79.88, "rr": 87.65},
         "mpc-motor": {"fd": 98.37, "fr": 100.0, "rd": 61.39, "rr": 73.51, "max_red_kw": 0.14},
     },
+    "wltc-class3b": {"static-qp": {}, "mpc-motor": {}},  # not in the paper
 }
 
 
@@ -150,7 +154,7 @@ def main():
             b, m = res[sc]["static-qp"], res[sc]["mpc-motor"]
             bound_path = os.path.join(tmp, sc, "bound.json")
             subprocess.run([os.path.join(args.build, "bin", "ev4wd-optref"), "bound", "--scenario", sc, "--out",
-                            bound_path], check=True, capture_output=True)
+                            bound_path, "--sample-dt", str(BOUND_DT.get(sc, 0.05))], check=True, capture_output=True)
             with open(bound_path) as f:
                 bound = json.load(f)
             res[sc]["bound"] = bound
@@ -162,7 +166,8 @@ def main():
                       "| --- | --- | --- | --- | --- |",
                       f"| energy (kJ) | {b['energy_kj']:.3f} | {m['energy_kj']:.3f} | - | - |",
                       f"| energy reduction | | {100 * (b['energy_kj'] - m['energy_kj']) / b['energy_kj']:.2f} % | | \"significantly lower\" |",
-                      f"| Ipopt lower bound (kJ, `ev4wd-optref bound`) | {bound['bound_kj']:.3f} | {bound['bound_kj']:.3f} | | |",
+                      f"| Ipopt lower bound (kJ, `ev4wd-optref bound`, {bound['sample_dt_s']:g} s blocks, +- {bound['error_estimate_kj']:.3f} kJ) | {bound['bound_kj']:.3f} | {bound['bound_kj']:.3f} | | |",
+                      f"| bound blocks beyond the drives (cut to what they give, Mz first) | {bound.get('saturated', 0)} of {bound['samples']} | | | |",
                       f"| gap to the Ipopt bound % | {gap(b['energy_kj']):.2f} | {gap(m['energy_kj']):.2f} | | |",
                       f"| copper / series resistor / iron loss (kJ) | {b['losses_kj']['copper']:.3f} / {b['losses_kj']['series_resistor']:.3f} / {b['losses_kj']['iron']:.3f} | {m['losses_kj']['copper']:.3f} / {m['losses_kj']['series_resistor']:.3f} / {m['losses_kj']['iron']:.3f} | - | - |",
                       f"| tire slip long / lat (kJ) | {b['losses_kj']['tire_slip_long']:.4f} / {b['losses_kj']['tire_slip_lat']:.4f} | {m['losses_kj']['tire_slip_long']:.4f} / {m['losses_kj']['tire_slip_lat']:.4f} | - | - |",
@@ -172,12 +177,18 @@ def main():
                       f"| max driving torque, front (N m) | {b['torque_max_nm']['front_drive']:.2f} | {m['torque_max_nm']['front_drive']:.2f} | {fmt(pb, 'fd')} | {fmt(pm, 'fd')} |",
                       f"| max regenerative torque, front (N m) | {b['torque_max_nm']['front_regen']:.2f} | {m['torque_max_nm']['front_regen']:.2f} | {fmt(pb, 'fr')} | {fmt(pm, 'fr')} |",
                       f"| max driving / regen torque, rear (N m) | {b['torque_max_nm']['rear_drive']:.2f} / {b['torque_max_nm']['rear_regen']:.2f} | {m['torque_max_nm']['rear_drive']:.2f} / {m['torque_max_nm']['rear_regen']:.2f} | {fmt(pb, 'rd')} / {fmt(pb, 'rr')} | {fmt(pm, 'rd')} / {fmt(pm, 'rr')} |",
-                      f"| max front-rear difference, driving / braking (N m) | {b['torque_max_nm']['front_rear_diff_drive']:.2f} / {b['torque_max_nm']['front_rear_diff_regen']:.2f} | {m['torque_max_nm']['front_rear_diff_drive']:.2f} / {m['torque_max_nm']['front_rear_diff_regen']:.2f} | 0 / 0 | {'43.43 / 26.01' if sc != 'nedc' else '-'} |",
+                      f"| max front-rear difference, driving / braking (N m) | {b['torque_max_nm']['front_rear_diff_drive']:.2f} / {b['torque_max_nm']['front_rear_diff_regen']:.2f} | {m['torque_max_nm']['front_rear_diff_drive']:.2f} / {m['torque_max_nm']['front_rear_diff_regen']:.2f} | {'0 / 0' if sc != 'wltc-class3b' else '-'} | {'43.43 / 26.01' if sc == 'accel-lanechange-decel' else '-'} |",
                       f"| max power reduction, 0.5 s mean power (kW) | | {red_kw:.3f} (t = {red_t:.2f} s) | | {fmt(pm, 'max_red_kw')} |",
                       f"| max power reduction / power, 0.5 s mean, benchmark >= 1 kW | | {ratio:.2f} % (t = {ratio_t:.2f} s) | | {fmt(pm, 'max_ratio')} {'%' if 'max_ratio' in pm else ''} |",
                       f"| the same, instantaneous (10 ms trace samples) | | {ired_kw:.3f} kW (t = {ired_t:.2f} s), {iratio:.1f} % (t = {iratio_t:.2f} s) | | |",
                       f"| solve time per step mean / p99 / max (us) | {b['solve_time_us']['mean']:.1f} / {b['solve_time_us']['p99']:.1f} / {b['solve_time_us']['max']:.0f} | {m['solve_time_us']['mean']:.1f} / {m['solve_time_us']['p99']:.1f} / {m['solve_time_us']['max']:.0f} | - | - |",
+                      f"| QP iterations per step mean / p99 / max | {b['solve_iterations']['mean']:.2f} / {b['solve_iterations']['p99']:.0f} / {b['solve_iterations']['max']:.0f} | {m['solve_iterations']['mean']:.2f} / {m['solve_iterations']['p99']:.0f} / {m['solve_iterations']['max']:.0f} | - | - |",
+                      f"| steps flagged saturated (demand beyond the drives) | {b['allocator_status_steps']['saturated']} | {m['allocator_status_steps']['saturated']} | | |",
+                      f"| max unallocated Fx (N) / Mz (N m) | {b['unallocated_max']['fx_n']:.0f} / {b['unallocated_max']['mz_nm']:.2f} | {m['unallocated_max']['fx_n']:.0f} / {m['unallocated_max']['mz_nm']:.2f} | | |",
+                      f"| max vx error (km/h) | {b['tracking_max_abs']['vx_kmh']:.2f} | {m['tracking_max_abs']['vx_kmh']:.2f} | | |",
+                      f"| wheel-steps over the current limit / commands the inverter had to cut for current | {b['wheel_health_wheel_steps']['over_current']} / {b['wheel_health_wheel_steps']['current_limited']} | {m['wheel_health_wheel_steps']['over_current']} / {m['wheel_health_wheel_steps']['current_limited']} | | |",
                       f"| QP fallbacks (steps) | {b['allocator_status_steps']['fallback']} | {m['allocator_status_steps']['fallback']} | | |",
+                      f"| QP failures / shifted plans applied / iteration caps (mpc-motor) | | {m['strategy_diagnostics'].get('qp_failures', 0):.0f} / {m['strategy_diagnostics'].get('shifted_plans_applied', 0):.0f} / {m['strategy_diagnostics'].get('qp_iteration_caps', 0):.0f} | | |",
                       f"| energy balance rel. error | {b['energy_balance_rel_error']:.1e} | {m['energy_balance_rel_error']:.1e} | | |",
                       "",
                       f"![tracking](img/seed000-{sc}-tracking.png)", f"![torques](img/seed000-{sc}-torques.png)",
