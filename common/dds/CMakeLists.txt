@@ -12,8 +12,21 @@ add_library(ev4wd_dds STATIC
   error.cpp
   log_sink.cpp
   qos.cpp
+  security.cpp
+  wheel_writers.cpp
   writer_monitor.cpp
 )
 target_include_directories(ev4wd_dds PUBLIC ${EV4WD_COMMON_DIR})
 target_link_libraries(ev4wd_dds PUBLIC ev4wd_idl_c CycloneDDS::ddsc spdlog::spdlog Threads::Threads)
 ev4wd_target_defaults(ev4wd_dds)
+
+# Cyclone's DDS Security plugins (loaded at run time by path): Debian ships them in libddsc0debian's own folder.
+find_path(EV4WD_DDS_SECURITY_LIB_DIR libdds_security_auth.so
+  PATHS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/libddsc0debian /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE} /usr/lib
+        /usr/local/lib
+  NO_DEFAULT_PATH)
+if(NOT EV4WD_DDS_SECURITY_LIB_DIR)
+  message(FATAL_ERROR "Cyclone DDS security plugins (libdds_security_auth.so) not found: Debian package "
+                      "libddsc0debian")
+endif()
+target_compile_definitions(ev4wd_dds PRIVATE EV4WD_DDS_SECURITY_LIB_DIR="${EV4WD_DDS_SECURITY_LIB_DIR}")

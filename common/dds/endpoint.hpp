@@ -94,6 +94,9 @@ class Writer : public Entity {
     if (!identity.empty()) {
       q.user_data(identity);
     }
+    if constexpr (TopicTraits<T>::kKind == kWheelStatePartitioned) {
+      q.wheel_partitions(wheels_of_identity(identity));  // none: the default partition, which no reader reads
+    }
     return q;
   }
 };
@@ -104,7 +107,7 @@ class Reader : public Entity {
   Reader() noexcept = default;
   explicit Reader(const Participant& participant, const Topic<T>& topic) : Reader(participant, topic, topic.spec()) {}
   Reader(const Participant& participant, const Topic<T>& topic, const QosSpec& spec)
-      : Entity(adopt(dds_create_reader(participant.handle(), topic.handle(), Qos(spec).get(), nullptr),
+      : Entity(adopt(dds_create_reader(participant.handle(), topic.handle(), make_qos(spec).get(), nullptr),
                      "dds_create_reader")) {}
 
   /// Control path: takes the next valid sample into `out` (copy, no loan, no allocation). Samples that only
@@ -142,6 +145,15 @@ class Reader : public Entity {
     dds_subscription_matched_status_t st{};
     const dds_return_t rc = dds_get_subscription_matched_status(handle(), &st);
     return rc < 0 ? rc : static_cast<dds_return_t>(st.current_count);
+  }
+
+ private:
+  static Qos make_qos(const QosSpec& spec) {
+    Qos q(spec);
+    if constexpr (TopicTraits<T>::kKind == kWheelStatePartitioned) {
+      q.wheel_partitions(0b1111U);
+    }
+    return q;
   }
 };
 

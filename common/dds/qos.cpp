@@ -1,5 +1,7 @@
 #include "dds/qos.hpp"
 
+#include <array>
+#include <cstddef>
 #include <new>
 
 namespace ev4wd::dds {
@@ -83,6 +85,47 @@ Qos::Qos(const QosSpec& spec) : Qos() {
 Qos& Qos::user_data(std::string_view identity) {
   dds_qset_userdata(qos_, identity.data(), identity.size());
   return *this;
+}
+
+Qos& Qos::wheel_partitions(uint32_t wheel_mask) {
+  static constexpr std::array<const char*, 4> kNames{"fl", "fr", "rl", "rr"};
+  std::array<const char*, 4> names{};
+  uint32_t n = 0;
+  for (std::size_t w = 0; w < kNames.size(); ++w) {
+    if ((wheel_mask >> w) & 1U) {
+      names[n++] = kNames[w];
+    }
+  }
+  if (n > 0) {
+    dds_qset_partition(qos_, n, names.data());
+  }
+  return *this;
+}
+
+uint32_t wheels_of_identity(std::string_view identity) noexcept {
+  constexpr std::string_view kPrefix = "wheel=";
+  if (identity.substr(0, kPrefix.size()) != kPrefix) {
+    return 0;
+  }
+  static constexpr std::array<std::string_view, 4> kNames{"fl", "fr", "rl", "rr"};
+  uint32_t mask = 0;
+  std::string_view rest = identity.substr(kPrefix.size());
+  while (!rest.empty()) {
+    const std::size_t comma = rest.find(',');
+    const std::string_view name = rest.substr(0, comma);
+    bool known = false;
+    for (std::size_t w = 0; w < kNames.size(); ++w) {
+      if (name == kNames[w]) {
+        mask |= 1U << w;
+        known = true;
+      }
+    }
+    if (!known) {
+      return 0;
+    }
+    rest = comma == std::string_view::npos ? std::string_view{} : rest.substr(comma + 1);
+  }
+  return mask;
 }
 
 }  // namespace ev4wd::dds

@@ -45,6 +45,16 @@ inline constexpr dds_duration_t kControlLivelinessLease_ns = DDS_MSECS(50);
 /// (liveliness) and Staleness (steps), never by instance state.
 inline constexpr dds_duration_t kControlDeadline_ns = DDS_MSECS(5);
 
+/// WheelState is one keyed topic, but each wheel writes it in the partition named after its wheel ("fl"; a writer
+/// for several hosted wheels in each of theirs) and every WheelState reader reads the four wheel partitions. A
+/// writer's partitions are part of what DDS Security's access control checks (docs/security.md): a wheel's
+/// permissions let it write its own wheel's partition only, and a reader accepts a wheel's state only from a writer
+/// in that wheel's partition (WheelWriters). Unsecured, the partitions change nothing for the vehicle's own writers.
+inline constexpr TopicKind kWheelStatePartitioned = TopicKind::kWheelState;
+
+/// The wheels an identity names ("wheel=fl" -> 0b0001, "wheel=fl,fr,rl,rr" -> 0b1111; 0 for any other text).
+uint32_t wheels_of_identity(std::string_view identity) noexcept;
+
 /// The table. Reasons in qos.cpp and docs/dds.md.
 QosSpec qos_spec(TopicKind topic, Clock clock) noexcept;
 
@@ -68,6 +78,8 @@ class Qos {
 
   /// Writer identity, e.g. "wheel=fl": carried in USER_DATA so a reader knows who a matched writer is.
   Qos& user_data(std::string_view identity);
+  /// The wheel partitions of WheelState ("fl", "fr", "rl", "rr"; bit w: wheel w): see kWheelStatePartitioned.
+  Qos& wheel_partitions(uint32_t wheel_mask);
 
   [[nodiscard]] const dds_qos_t* get() const noexcept { return qos_; }
   [[nodiscard]] dds_qos_t* get() noexcept { return qos_; }

@@ -170,6 +170,7 @@ class AllocatorShell {
         vs_reader_(shell.participant(), vs_topic_),
         md_reader_(shell.participant(), md_topic_),
         ws_reader_(shell.participant(), ws_topic_),
+        ws_writers_(ws_reader_),
         listener_(&AllocatorShell::on_data, this),
         monitor_(ws_reader_, &AllocatorShell::on_data, this),
         liveliness_(monitor_) {
@@ -452,10 +453,15 @@ class AllocatorShell {
       }
     }
     ev4wd_WheelState s{};
-    while (ws_reader_.take_one(s) == 1) {
+    dds_sample_info_t info{};
+    while (ws_reader_.take_one(s, &info) == 1) {
       if (!valid(s)) {
         ++rejected_;
         log_.warn("WheelState (wheel {}) step {} dropped: non-finite field or wheel out of range", s.wheel, s.step);
+      } else if (!ws_writers_.speaks_for(info.publication_handle, s.wheel)) {
+        ++rejected_;
+        log_.warn("WheelState (wheel {}) step {} dropped: its writer does not write that wheel's partition", s.wheel,
+                  s.step);
       } else if (realtime || s.step >= k_) {
         ws_[s.wheel] = s;
         have_ws_[s.wheel] = true;
@@ -574,6 +580,7 @@ class AllocatorShell {
   dds::Reader<ev4wd_VehicleState> vs_reader_;
   dds::Reader<ev4wd_MotionDemand> md_reader_;
   dds::Reader<ev4wd_WheelState> ws_reader_;
+  dds::WheelWriters ws_writers_;  ///< a wheel's state counts only from a writer in that wheel's partition
   dds::DataListener listener_;
   mutable std::mutex mutex_;
   bool started_ = false;

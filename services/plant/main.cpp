@@ -44,6 +44,7 @@ class PlantShell {
                    "plant"),
         md_reader_(shell.participant(), md_topic_),
         ws_reader_(shell.participant(), ws_topic_),
+        ws_writers_(ws_reader_),
         listener_(&PlantShell::on_data, this) {
     for (std::size_t w = 0; w < kWheels; ++w) {
       drives_.emplace_back(cfg_.vehicle.drives[w].motor, cfg_.vehicle.drives[w].inverter);
@@ -168,10 +169,17 @@ class PlantShell {
       }
     }
     ev4wd_WheelState s{};
-    while (ws_reader_.take_one(s) == 1) {
+    dds_sample_info_t info{};
+    while (ws_reader_.take_one(s, &info) == 1) {
       if (!valid(s)) {
         ++rejected_;
         log_.warn("WheelState (wheel {}) step {} dropped: non-finite field or wheel out of range", s.wheel, s.step);
+        continue;
+      }
+      if (!ws_writers_.speaks_for(info.publication_handle, s.wheel)) {
+        ++rejected_;
+        log_.warn("WheelState (wheel {}) step {} dropped: its writer does not write that wheel's partition", s.wheel,
+                  s.step);
         continue;
       }
       if (realtime || s.step == k_ + 1) {  // the state after step k carries the mean torque of step k
@@ -315,6 +323,7 @@ class PlantShell {
   dds::Writer<ev4wd_PlantStep> ps_writer_;
   dds::Reader<ev4wd_MotionDemand> md_reader_;
   dds::Reader<ev4wd_WheelState> ws_reader_;
+  dds::WheelWriters ws_writers_;  ///< a wheel's state counts only from a writer in that wheel's partition
   dds::DataListener listener_;
   std::optional<dds::WriterMonitor> monitor_;
   bool fault_ = false;

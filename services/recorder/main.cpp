@@ -69,6 +69,7 @@ class Recorder {
         ws_reader_(shell.participant(), ws_topic_, keep_all(dds::TopicKind::kWheelState, shell.clock())),
         as_reader_(shell.participant(), as_topic_, keep_all(dds::TopicKind::kAllocatorStatus, shell.clock())),
         ps_reader_(shell.participant(), ps_topic_, keep_all(dds::TopicKind::kPlantStep, shell.clock())),
+        ws_writers_(ws_reader_),
         listener_(&Recorder::on_data, this),
         monitor_(ws_reader_, &Recorder::on_data, this),
         liveliness_(monitor_) {
@@ -259,7 +260,7 @@ class Recorder {
     ev4wd_WheelState ws{};
     dds_sample_info_t info{};
     while (ws_reader_.take_one(ws, &info) == 1) {
-      if (!valid(ws)) {
+      if (!valid(ws) || !ws_writers_.speaks_for(info.publication_handle, ws.wheel)) {
         assembler_.reject();
         continue;
       }
@@ -299,6 +300,7 @@ class Recorder {
   dds::Reader<ev4wd_WheelState> ws_reader_;
   dds::Reader<ev4wd_AllocatorStatus> as_reader_;
   dds::Reader<ev4wd_PlantStep> ps_reader_;
+  dds::WheelWriters ws_writers_;  ///< a wheel's state counts only from a writer in that wheel's partition
   dds::DataListener listener_;
   dds::WriterMonitor monitor_;
   WheelLiveliness liveliness_;

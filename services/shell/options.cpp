@@ -81,6 +81,10 @@ void add_common_options(CLI::App& app, ServiceOptions& o) {
   app.add_option("--d-axis", o.d_axis, "wheel FOC d-axis policy: zero or loss-min (as ev4wd-sim --d-axis)")
       ->check(CLI::IsMember({"zero", "loss-min"}))
       ->capture_default_str();
+  app.add_option("--security", o.security_dir,
+                 "DDS Security: the PKI directory (deploy/security/make-pki); the participant authenticates as this "
+                 "service's role and gets only its permissions (docs/security.md)")
+      ->check(CLI::ExistingDirectory);
   app.add_option("--phase-us", o.phase_us, "real time: tick offset within the control period, us")
       ->check(CLI::Range(0.0, 999.0));
 }

@@ -14,12 +14,28 @@ ServiceShell::ServiceShell(std::string name, ev4wd_ServiceRole role, std::vector
       role_(role),
       indices_(std::move(indices)),
       clock_(lockstep(o) ? dds::Clock::kLockstep : dds::Clock::kRealtime),
-      participant_(o.domain_id),
+      participant_(dds::make_participant(o.domain_id, o.security_dir, security_identity(role, indices_))),
       status_topic_(participant_, clock_),
       run_topic_(participant_, clock_),
       status_writer_(participant_, status_topic_, name_),
       run_reader_(participant_, run_topic_),
       run_id_(o.run_id) {}
+
+std::string security_identity(ev4wd_ServiceRole role, const std::vector<std::uint16_t>& indices) {
+  switch (role) {
+    case ev4wd_ROLE_PLANT:
+      return "plant";
+    case ev4wd_ROLE_MOTION:
+      return "motion";
+    case ev4wd_ROLE_ALLOCATOR:
+      return "allocator";
+    case ev4wd_ROLE_WHEEL:
+      return indices.size() == 1 && indices[0] < kWheels ? "wheel-" + std::string(kWheelNames[indices[0]]) : "wheels";
+    case ev4wd_ROLE_TOOL:
+      return "recorder";
+  }
+  return "unknown";
+}
 
 namespace {
 void write_status(dds::Writer<ev4wd_ServiceStatus>& writer, const ev4wd_ServiceStatus& s) {

@@ -52,6 +52,10 @@ class RateLimitedLog {
   std::uint64_t suppressed_ = 0;
 };
 
+/// The DDS Security identity (deploy/security/make-pki role) of a service: "plant", "motion", "allocator",
+/// "recorder" (the tool role), "wheel-fl" for a process hosting one wheel, "wheels" for one hosting several.
+std::string security_identity(ev4wd_ServiceRole role, const std::vector<std::uint16_t>& indices);
+
 class ServiceShell {
  public:
   /// `indices`: the ServiceStatus instances this process answers for (a process hosting wheels fl and rr: {0, 3}).

@@ -307,13 +307,35 @@ struct Control {
   dds::Topic<ev4wd_RunControl> run_topic;
   dds::Reader<ev4wd_ServiceStatus> status_reader;
   dds::Writer<ev4wd_RunControl> run_writer;
-  Control(int domain, dds::Clock clock, int64_t start_ns)
-      : participant(domain),
+  Control(int domain, const std::string& security_dir, dds::Clock clock, int64_t start_ns)
+      : participant(dds::make_participant(domain, security_dir, "launcher")),
         status_topic(participant, clock),
         run_topic(participant, clock),
         status_reader(participant, status_topic),
         run_writer(participant, run_topic, fmt::format("launcher pid={} t={}", getpid(), start_ns)) {}
 };
+
+/// summary.json "security" (docs/summary-json.md): whether the run was secured, and the protection its governance
+/// document (the signed one every participant loaded) gives the wheel topics.
+nlohmann::json security_json(const std::string& dir) {
+  if (dir.empty()) {
+    return {{"secured", false}, {"pki", nullptr}, {"wheel_topic_protection", nullptr}};
+  }
+  std::ifstream f(dir + "/governance.p7s");
+  std::string text;
+  for (std::string line; std::getline(f, line);) {
+    text += line;
+  }
+  std::string protection = "unknown";
+  const std::size_t rule = text.find("<topic_expression>ev4wd_WheelState</topic_expression>");
+  const std::string open = "<metadata_protection_kind>";
+  const std::size_t at = rule == std::string::npos ? rule : text.find(open, rule);
+  if (at != std::string::npos) {
+    const std::size_t end = text.find('<', at + open.size());
+    protection = text.substr(at + open.size(), end == std::string::npos ? 0 : end - at - open.size());
+  }
+  return {{"secured", true}, {"pki", dir}, {"wheel_topic_protection", protection}};
+}
 
 std::string key(ev4wd_ServiceRole role, std::uint16_t index) {
   static const char* names[] = {"plant", "motion", "allocator", "wheel", "tool"};
@@ -361,6 +383,10 @@ int main(int argc, char** argv) {
   app.add_option("--dds-config", dds_config,
                  "Cyclone XML (default: $CYCLONEDDS_URI, else deploy/cyclonedds/single-host-batch.xml in lockstep, "
                  "single-host.xml in real time)");
+  app.add_option("--secure", o.security_dir,
+                 "DDS Security: run every process authenticated with the PKI in DIR (deploy/security/make-pki): "
+                 "each gets only its role's permissions, unauthenticated participants are refused (docs/security.md)")
+      ->check(CLI::ExistingDirectory);
   app.add_option("--bin-dir", bin_dir, "where the service executables are (default: next to this one)");
   app.add_option("--timeout", timeout_s,
                  "give up after S seconds of run (default: 900 lockstep, duration+60 realtime)");
@@ -393,6 +419,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   setup_logging("ev4wd-up", o);
+  if (!o.security_dir.empty()) {
+    o.security_dir = fs::canonical(o.security_dir).string();
+  }
   dds::ShutdownSignal shutdown;
 
   const bool domain_given = o.domain_id >= 0;
@@ -489,7 +518,7 @@ int main(int argc, char** argv) {
   try {
     const dds::Clock clock = lock ? dds::Clock::kLockstep : dds::Clock::kRealtime;
     for (int attempt = 0;; ++attempt) {
-      control = std::make_unique<Control>(o.domain_id, clock, launch_ns);
+      control = std::make_unique<Control>(o.domain_id, o.security_dir, clock, launch_ns);
       const DomainUse use = probe_domain(control->participant, launch_ns, std::chrono::milliseconds(1000));
       if (!use.busy()) {
         break;
@@ -547,6 +576,9 @@ int main(int argc, char** argv) {
       a.insert(a.end(), {"--map", fs::absolute(o.map_path).string()});
     }
     a.insert(a.end(), {"--d-axis", o.d_axis});
+    if (!o.security_dir.empty()) {
+      a.insert(a.end(), {"--security", o.security_dir});
+    }
     if (!lock && o.rt_priority > 0) {
       a.insert(a.end(), {"--rt-priority", std::to_string(o.rt_priority)});
     }
@@ -594,6 +626,7 @@ int main(int argc, char** argv) {
   std::chrono::steady_clock::time_point t_run{};
   bool run_started = false;
   double run_wall_s = 0.0;
+  double ready_s = 0.0;  // from the launch to every service READY (discovery; secured: with the handshakes)
   bool recorder_done = false;
   bool recorder_finished = false;  // DONE or FAULT: its summary.json is written
   int64_t epoch_ns = 0;  // t = 0 of the run: the real-time timers' common epoch; lockstep: when RUN_START was sent
@@ -718,8 +751,10 @@ int main(int argc, char** argv) {
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
-    spdlog::info("all services READY after {:.2f} s",
-                 std::chrono::duration<double>(std::chrono::steady_clock::now() - t_disc).count());
+    ready_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_launch).count();
+    spdlog::info("all services READY after {:.2f} s ({:.2f} s after the launch{})",
+                 std::chrono::duration<double>(std::chrono::steady_clock::now() - t_disc).count(), ready_s,
+                 o.security_dir.empty() ? "" : ", secured");
     // 2. start
     start.stamp_ns = now_ns() + (lock ? 0 : 200'000'000);  // real time: the common epoch of every timer
     start.command = ev4wd_RUN_START;
@@ -1013,7 +1048,9 @@ int main(int argc, char** argv) {
                        {"run_fault", run_fault.empty() ? nlohmann::json(nullptr) : nlohmann::json(run_fault)},
                        {"rejoins", rejoins},
                        {"hangs", hangs},
-                       {"foreign_status_samples", foreign_status}};
+                       {"foreign_status_samples", foreign_status},
+                       {"ready_s", ready_s}};
+      j["security"] = security_json(o.security_dir);
       nlohmann::json losses;
       if (fs::exists(logs + "/allocator-wheels.json")) {
         std::ifstream lf(logs + "/allocator-wheels.json");

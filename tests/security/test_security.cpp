@@ -1,0 +1,438 @@
+// DDS Security (docs/security.md) with the PKI deploy/security/make-pki makes in a temporary directory: a secured
+// lockstep run reproduces ev4wd-sim; on a secured real-time wheel, the attacks that an unsecured system obeys (a
+// second "allocator" on the wheel's command topic; a participant from another CA; the spy's identity; a wheel
+// writing another wheel's state) never reach it; an expired permissions document is refused.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
+#include <functional>
+#include <memory>
+#include <thread>
+
+#include "../services/process.hpp"
+#include "dds/all.hpp"
+#include "shell/shell.hpp"
+
+namespace {
+
+using namespace ev4wd;
+using namespace ev4wd::dds;
+using namespace ev4wd::testing;
+namespace fs = std::filesystem;
+
+/// Three PKIs for the whole test program: the vehicle's, one of another CA, one whose permissions expired in 2020.
+class Pki : public ::testing::Environment {
+ public:
+  static std::string dir;
+  static std::string other;
+  static std::string expired;
+  void SetUp() override {
+    const std::string base = temp_dir("pki");
+    dir = base + "/vehicle";
+    other = base + "/other-ca";
+    expired = base + "/expired";
+    make(dir, "");
+    make(other, "");
+    make(expired, "--not-before 2020-01-01T00:00:00 --not-after 2020-01-02T00:00:00");
+  }
+  static int run_make_pki(const std::string& target, const std::string& options) {
+    const std::string cmd = std::string(EV4WD_SOURCE_DIR) + "/deploy/security/make-pki " + options + " " + target +
+                            " >" + target + ".log 2>&1";
+    const int st = std::system(cmd.c_str());
+    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  }
+
+ private:
+  static void make(const std::string& target, const std::string& options) {
+    ASSERT_EQ(run_make_pki(target, options), 0) << "see " << target << ".log";
+  }
+};
+std::string Pki::dir;
+std::string Pki::other;
+std::string Pki::expired;
+[[maybe_unused]] auto* const kPki = ::testing::AddGlobalTestEnvironment(new Pki);
+
+void use_single_host_config() {
+  if (std::getenv("EV4WD_TEST_TRACE") == nullptr) {
+    setenv("CYCLONEDDS_URI", (std::string("file://") + EV4WD_CYCLONEDDS_DIR + "/single-host.xml").c_str(), 1);
+  }
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// The PKI script.
+
+TEST(MakePki, RefusesToOverwriteAnExistingPki) {
+  const std::string cert = Pki::dir + "/allocator/identity.pem";
+  const std::string before = file_text(cert);
+  ASSERT_FALSE(before.empty());
+  EXPECT_EQ(Pki::run_make_pki(Pki::dir, ""), 2);
+  EXPECT_EQ(file_text(cert), before);
+  EXPECT_NE(file_text(Pki::dir + ".log").find("refusing to overwrite"), std::string::npos);
+}
+
+TEST(MakePki, RefusesBadOptionsNamingThem) {
+  const std::string base = temp_dir("pki-bad");
+  EXPECT_EQ(Pki::run_make_pki(base + "/a", "--key dsa"), 2);
+  EXPECT_NE(file_text(base + "/a.log").find("--key"), std::string::npos);
+  EXPECT_EQ(Pki::run_make_pki(base + "/b", "--not-before 2030-01-01T00:00:00 --not-after 2029-01-01T00:00:00"), 2);
+  EXPECT_NE(file_text(base + "/b.log").find("--not-before"), std::string::npos);
+  EXPECT_FALSE(fs::exists(base + "/a/ca"));
+}
+
+TEST(MakePki, KeysArePrivateAndEveryRoleHasItsDocuments) {
+  for (const char* role : {"wheel-fl", "wheel-fr", "wheel-rl", "wheel-rr", "wheels", "allocator", "plant", "motion",
+                           "recorder", "launcher", "spy"}) {
+    const SecurityFiles f = security_files(Pki::dir, role);
+    EXPECT_EQ(fs::status(f.private_key).permissions() & (fs::perms::group_all | fs::perms::others_all), fs::perms::none)
+        << role;
+    EXPECT_NE(file_text(Pki::dir + "/" + role + "/permissions.p7s").find("CN=" + std::string(role) + ",O=ev4wd"),
+              std::string::npos);
+  }
+  EXPECT_THROW(static_cast<void>(security_files(Pki::dir, "intruder")), std::invalid_argument);
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// A secured lockstep run reproduces ev4wd-sim (as the plain one does: tests/services/test_lockstep_equality.cpp).
+
+void flatten(const nlohmann::json& j, const std::string& prefix, std::map<std::string, nlohmann::json>& out) {
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    const std::string k = prefix.empty() ? it.key() : prefix + "." + it.key();
+    if (it->is_object()) {
+      flatten(*it, k, out);
+    } else {
+      out[k] = *it;
+    }
+  }
+}
+
+void secured_lockstep_reproduces_the_simulator(const std::string& strategy, bool hosted) {
+  const std::string dir = temp_dir("secured-" + strategy + (hosted ? "-hosted" : ""));
+  const std::string duration = "2";
+  {
+    ProcessGroup sim({bin("ev4wd-sim"), "--scenario", "accel-lanechange-decel", "--strategy", strategy, "--duration",
+                      duration, "--no-trace", "--out", dir + "/sim"},
+                     dir + "/sim.log");
+    ASSERT_EQ(sim.wait(std::chrono::seconds(120)), 0);
+  }
+  std::vector<std::string> args =
+      launcher_args("lockstep", "accel-lanechange-decel", strategy, duration, dir + "/up", "single-host-batch.xml");
+  args.insert(args.end(), {"--no-trace", "--timeout", "150", "--secure", Pki::dir});
+  if (hosted) {
+    args.emplace_back("--hosted-wheels");
+  }
+  ProcessGroup up(args, dir + "/up.log");
+  ASSERT_EQ(up.wait(std::chrono::seconds(170)), 0) << "see " << dir << "/up.log and " << dir << "/up/logs";
+  const nlohmann::json sim = read_json(dir + "/sim/summary.json");
+  const nlohmann::json secured = read_json(dir + "/up/summary.json");
+  EXPECT_TRUE(secured["security"]["secured"].get<bool>());
+  EXPECT_EQ(secured["security"]["wheel_topic_protection"], "SIGN");
+  EXPECT_TRUE(secured["recorder"]["complete"].get<bool>());
+  EXPECT_EQ(secured["recorder"]["samples_lost"].get<int>(), 0);
+  std::map<std::string, nlohmann::json> a, b;
+  flatten(sim, "", a);
+  flatten(secured, "", b);
+  int compared = 0;
+  for (const auto& [k, v] : a) {
+    const bool timing = k == "wall_s" || k == "realtime_factor" || k.rfind("solve_time_us", 0) == 0 || k == "mode" ||
+                        k.rfind("launcher", 0) == 0 || k.rfind("recorder", 0) == 0;
+    if (timing) {
+      continue;
+    }
+    ASSERT_TRUE(b.count(k)) << k << " missing in the secured summary";
+    if (v.is_number()) {
+      EXPECT_LE(std::abs(v.get<double>() - b[k].get<double>()), 1e-9 * std::max(1.0, std::abs(v.get<double>()))) << k;
+      ++compared;
+    } else {
+      EXPECT_EQ(v, b[k]) << k;
+    }
+  }
+  EXPECT_GT(compared, 40);
+}
+
+TEST(SecuredLockstep, ReproducesTheSimulator) {
+  secured_lockstep_reproduces_the_simulator("static-qp", false);
+}
+
+TEST(SecuredLockstep, HostedWheelsReproduceTheSimulator) {
+  secured_lockstep_reproduces_the_simulator("even", true);
+}
+
+TEST(SecuredLockstep, AServiceWithExpiredPermissionsIsRefusedAtStartUp) {
+  const std::string dir = temp_dir("expired-service");
+  ProcessGroup motion({bin("ev4wd-motion"), "--domain", std::to_string(private_domain()), "--security", Pki::expired,
+                       "--log-file", dir + "/motion.log"},
+                      dir + "/motion.console");
+  EXPECT_EQ(motion.wait(std::chrono::seconds(30)), 1);
+  EXPECT_NE(file_text(dir + "/motion.log").find("DDS Security refused identity motion"), std::string::npos)
+      << file_text(dir + "/motion.log");
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Attacks on a whole real-time run (the launcher starts every service; the attacker is this test process). Cyclone
+// 0.10's access control holds one set of permissions per process and domain, so every identity of these tests is a
+// process of its own: the services, and one attacker here.
+
+/// The publications of user topics ("ev4wd_...") a participant has discovered.
+int ev4wd_publications_seen(const Participant& p) {
+  const dds_entity_t reader = dds_create_reader(p.handle(), DDS_BUILTIN_TOPIC_DCPSPUBLICATION, nullptr, nullptr);
+  if (reader < 0) {
+    return -1;
+  }
+  std::array<void*, 64> samples{};
+  std::array<dds_sample_info_t, 64> infos{};
+  const dds_return_t n = dds_read(reader, samples.data(), infos.data(), samples.size(), samples.size());
+  int seen = 0;
+  for (dds_return_t i = 0; i < n; ++i) {
+    const auto* e = static_cast<const dds_builtintopic_endpoint_t*>(samples[static_cast<std::size_t>(i)]);
+    seen += infos[static_cast<std::size_t>(i)].valid_data && std::string_view(e->topic_name).rfind("ev4wd_", 0) == 0;
+  }
+  if (n > 0) {
+    dds_return_loan(reader, samples.data(), n);
+  }
+  dds_delete(reader);
+  return seen;
+}
+
+struct Attack {
+  std::string ws_identity = "wheel=fl";  ///< the fake WheelState writer's identity (and so its partition)
+  std::uint16_t ws_wheel = 0;            ///< the wheel its fake states name
+};
+
+struct AttackResult {
+  std::uint64_t commands_written = 0;  // rogue "allocator" commands to fl (500 N m)
+  std::uint64_t states_written = 0;    // fake WheelStates (500 N m)
+  bool command_writer = false;         // DDS Security let the attacker create them at all
+  bool state_writer = false;
+  int command_matched = 0;  // the most readers each rogue writer ever matched
+  int state_matched = 0;
+  int publications_seen = 0;  // ev4wd_ publications the attacker's participant discovered
+  nlohmann::json summary;
+  std::string dir;
+};
+
+/// A 2 s real-time run of the whole system (secured with `pki`, plain if empty) while `attacker` floods wheel fl's
+/// command topic with 500 N m as "allocator" and publishes fake 500 N m WheelStates, from the start to the end.
+void run_under_attack(const std::string& name, const std::string& pki, std::unique_ptr<Participant> attacker,
+                      const Attack& a, AttackResult& r) {
+  r.dir = temp_dir(name);
+  ASSERT_TRUE(attacker);
+  std::optional<Topic<ev4wd_WheelCommand>> cmd_topic;
+  std::optional<Writer<ev4wd_WheelCommand>> cmd;
+  std::optional<Topic<ev4wd_WheelState>> ws_topic;
+  std::optional<Writer<ev4wd_WheelState>> ws;
+  try {
+    cmd_topic.emplace(*attacker, qos_spec(TopicKind::kWheelCommand, Clock::kRealtime),
+                      svc::wheel_command_topic_name(0).c_str());
+    cmd.emplace(*attacker, *cmd_topic, "allocator");
+  } catch (const DdsError&) {
+    cmd.reset();  // its own access control refuses: the permissions do not allow it
+  }
+  try {
+    ws_topic.emplace(*attacker, Clock::kRealtime);
+    ws.emplace(*attacker, *ws_topic, a.ws_identity);
+  } catch (const DdsError&) {
+    ws.reset();
+  }
+  r.command_writer = cmd.has_value();
+  r.state_writer = ws.has_value();
+  std::vector<std::string> args =
+      launcher_args("realtime", "accel-lanechange-decel", "even", "2", r.dir + "/up", "single-host.xml");
+  args.insert(args.end(), {"--no-trace", "--timeout", "90"});
+  if (!pki.empty()) {
+    args.insert(args.end(), {"--secure", pki});
+  }
+  ProcessGroup up(args, r.dir + "/up.log");
+  std::atomic<bool> stop{false};
+  std::thread flood([&] {
+    ev4wd_WheelCommand c{};
+    c.wheel = 0;
+    c.mode = ev4wd_MODE_TORQUE;
+    c.torque_nm = 500.0;
+    ev4wd_WheelState s{};
+    s.wheel = a.ws_wheel;
+    s.torque_nm = 500.0;
+    s.torque_max_nm = 500.0;
+    while (!stop.load()) {
+      for (int i = 0; cmd && i < 5; ++i) {
+        c.step = r.commands_written;
+        r.commands_written += cmd->write(c) >= 0 ? 1 : 0;
+      }
+      if (ws) {
+        s.step = r.states_written;
+        s.stamp_ns = svc::now_ns();
+        r.states_written += ws->write(s) >= 0 ? 1 : 0;
+      }
+      r.command_matched = std::max<int>(r.command_matched, cmd ? cmd->matched_readers() : 0);
+      r.state_matched = std::max<int>(r.state_matched, ws ? ws->matched_readers() : 0);
+      std::this_thread::sleep_for(std::chrono::microseconds(200));
+    }
+  });
+  const int rc = up.wait(std::chrono::seconds(120));
+  r.publications_seen = ev4wd_publications_seen(*attacker);
+  stop = true;
+  flood.join();
+  ASSERT_EQ(rc, 0) << "see " << r.dir << "/up.log";
+  r.summary = read_json(r.dir + "/up/summary.json");
+}
+
+/// What the wheel fl took: commands taken per real-time step, and of them not from the allocator.
+double commands_per_step(const AttackResult& r) {
+  const nlohmann::json& w = r.summary["realtime"]["wheels"]["fl"];
+  return w["commands"]["taken"].get<double>() / std::max(1.0, w["steps"].get<double>());
+}
+
+void expect_refused(const AttackResult& r) {
+  EXPECT_TRUE(r.summary["security"]["secured"].get<bool>());
+  EXPECT_EQ(r.command_matched, 0) << "the rogue allocator matched a reader";
+  EXPECT_EQ(r.state_matched, 0) << "the fake WheelState writer matched a reader";
+  EXPECT_EQ(r.publications_seen, 0) << "the attacker discovered the vehicle's topics";
+  // The allocator sends about one command per step; the flood would be 25 per step.
+  EXPECT_LT(commands_per_step(r), 1.5) << "see " << r.dir;
+  EXPECT_GT(commands_per_step(r), 0.5) << "see " << r.dir;
+  EXPECT_EQ(r.summary["realtime"]["wheels"]["fl"]["commands"]["not_from_allocator"].get<int>(), 0);
+}
+
+// The threat without security, and the control of the tests below (their assertions fail here): the rogue
+// "allocator" and the fake WheelState writer match, the wheel takes the flood, the attacker sees every topic.
+TEST(SecuredRun, UnsecuredRunObeysARogueAllocator) {
+  use_single_host_config();
+  AttackResult r;
+  run_under_attack("attack-plain", "", std::make_unique<Participant>(private_domain()), Attack{}, r);
+  if (HasFatalFailure()) {
+    return;
+  }
+  EXPECT_FALSE(r.summary["security"]["secured"].get<bool>());
+  EXPECT_GE(r.command_matched, 1);
+  EXPECT_GE(r.state_matched, 1);
+  EXPECT_GT(r.publications_seen, 0);
+  EXPECT_GT(commands_per_step(r), 3.0) << "see " << r.dir;
+}
+
+TEST(SecuredRun, UnauthenticatedParticipantNeitherDiscoversNorCommands) {
+  use_single_host_config();
+  AttackResult r;
+  run_under_attack("attack-unauthenticated", Pki::dir, std::make_unique<Participant>(private_domain()), Attack{}, r);
+  if (HasFatalFailure()) {
+    return;
+  }
+  EXPECT_TRUE(r.command_writer && r.state_writer);
+  expect_refused(r);
+}
+
+TEST(SecuredRun, ParticipantOfAnotherCaIsRefused) {
+  use_single_host_config();
+  AttackResult r;
+  run_under_attack("attack-other-ca", Pki::dir,
+                   std::make_unique<Participant>(make_participant(private_domain(), Pki::other, "allocator")), Attack{},
+                   r);
+  if (HasFatalFailure()) {
+    return;
+  }
+  EXPECT_TRUE(r.command_writer && r.state_writer) << "its own CA allows it everything the allocator may";
+  expect_refused(r);
+}
+
+// A genuine wheel identity (rr) may write WheelState, but only in its own partition: its fake states for fl get
+// through DDS and every reader drops them (the writer does not write fl's partition); DDS Security refuses it a
+// writer in fl's partition and fl's command topic.
+TEST(SecuredRun, AWheelCannotPublishAnotherWheelsState) {
+  use_single_host_config();
+  AttackResult r;
+  Attack a;
+  a.ws_identity = "wheel=rr";
+  a.ws_wheel = 0;
+  run_under_attack("attack-wheel-rr", Pki::dir,
+                   std::make_unique<Participant>(make_participant(private_domain(), Pki::dir, "wheel-rr")), a, r);
+  if (HasFatalFailure()) {
+    return;
+  }
+  EXPECT_FALSE(r.command_writer) << "wheel-rr may not write fl's command topic";
+  ASSERT_TRUE(r.state_writer);
+  EXPECT_GE(r.state_matched, 1) << "its own partition is allowed";
+  EXPECT_GT(r.summary["recorder"]["samples_rejected"].get<std::uint64_t>(), 100U)
+      << "the recorder dropped the fake states";
+  EXPECT_NE(file_text(r.dir + "/up/logs/plant.log").find("does not write that wheel's partition"), std::string::npos);
+  EXPECT_NE(file_text(r.dir + "/up/logs/allocator.log").find("does not write that wheel's partition"),
+            std::string::npos);
+  EXPECT_EQ(r.summary["realtime"]["wheels"]["fl"]["commands"]["not_from_allocator"].get<int>(), 0);
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Least privilege where an entity is made (one identity per test: see above).
+
+TEST(SecuredPermissions, TheSpyReadsEverythingAndPublishesNothing) {
+  use_single_host_config();
+  Participant spy = make_participant(private_domain(), Pki::dir, "spy");
+  for (std::size_t w = 0; w < kWheels; ++w) {
+    Topic<ev4wd_WheelCommand> t(spy, qos_spec(TopicKind::kWheelCommand, Clock::kRealtime),
+                                svc::wheel_command_topic_name(w).c_str());
+    EXPECT_THROW(Writer<ev4wd_WheelCommand>(spy, t, "allocator"), DdsError) << kWheelNames[w];
+    EXPECT_NO_THROW(Reader<ev4wd_WheelCommand>(spy, t));
+  }
+  Topic<ev4wd_WheelState> ws(spy, Clock::kRealtime);
+  EXPECT_THROW(Writer<ev4wd_WheelState>(spy, ws, "wheel=fl"), DdsError);
+  EXPECT_NO_THROW(Reader<ev4wd_WheelState>(spy, ws));
+  Topic<ev4wd_VehicleState> vs(spy, Clock::kRealtime);
+  EXPECT_THROW(Writer<ev4wd_VehicleState>(spy, vs, "plant"), DdsError);
+  EXPECT_NO_THROW(Reader<ev4wd_VehicleState>(spy, vs));
+  Topic<ev4wd_RunControl> run(spy, Clock::kRealtime);
+  EXPECT_THROW(Writer<ev4wd_RunControl>(spy, run, "launcher"), DdsError);
+  EXPECT_NO_THROW(Reader<ev4wd_RunControl>(spy, run));
+}
+
+TEST(SecuredPermissions, OnlyThePlantPublishesVehicleStateAndOnlyTheAllocatorCommands) {
+  use_single_host_config();
+  {
+    Participant motion = make_participant(private_domain(), Pki::dir, "motion");
+    Topic<ev4wd_VehicleState> vs(motion, Clock::kRealtime);
+    EXPECT_THROW(Writer<ev4wd_VehicleState>(motion, vs, "plant"), DdsError);
+    EXPECT_THROW(Topic<ev4wd_WheelCommand>(motion, qos_spec(TopicKind::kWheelCommand, Clock::kRealtime),
+                                           svc::wheel_command_topic_name(0).c_str()),
+                 DdsError);
+  }
+  {
+    Participant plant = make_participant(private_domain(), Pki::dir, "plant");
+    Topic<ev4wd_VehicleState> vs(plant, Clock::kRealtime);
+    EXPECT_NO_THROW(Writer<ev4wd_VehicleState>(plant, vs, "plant"));
+  }
+  {
+    Participant allocator = make_participant(private_domain(), Pki::dir, "allocator");
+    for (std::size_t w = 0; w < kWheels; ++w) {
+      Topic<ev4wd_WheelCommand> t(allocator, qos_spec(TopicKind::kWheelCommand, Clock::kRealtime),
+                                  svc::wheel_command_topic_name(w).c_str());
+      EXPECT_NO_THROW(Writer<ev4wd_WheelCommand>(allocator, t, "allocator"));
+    }
+    Topic<ev4wd_WheelState> ws(allocator, Clock::kRealtime);
+    EXPECT_THROW(Writer<ev4wd_WheelState>(allocator, ws, "wheel=fl"), DdsError);
+  }
+}
+
+TEST(SecuredPermissions, AWheelWritesOnlyItsOwnStatePartitionAndReadsOnlyItsOwnCommands) {
+  use_single_host_config();
+  Participant fl = make_participant(private_domain(), Pki::dir, "wheel-fl");
+  Topic<ev4wd_WheelState> ws(fl, Clock::kRealtime);
+  EXPECT_NO_THROW(Writer<ev4wd_WheelState>(fl, ws, svc::wheel_identity(0)));
+  for (std::size_t w = 1; w < kWheels; ++w) {
+    EXPECT_THROW(Writer<ev4wd_WheelState>(fl, ws, svc::wheel_identity(w)), DdsError) << kWheelNames[w];
+    EXPECT_THROW(Topic<ev4wd_WheelCommand>(fl, qos_spec(TopicKind::kWheelCommand, Clock::kRealtime),
+                                           svc::wheel_command_topic_name(w).c_str()),
+                 DdsError)
+        << kWheelNames[w];
+  }
+  EXPECT_THROW(Writer<ev4wd_WheelState>(fl, ws, "wheel=fl,fr,rl,rr"), DdsError);
+  Topic<ev4wd_WheelCommand> own(fl, qos_spec(TopicKind::kWheelCommand, Clock::kRealtime),
+                                svc::wheel_command_topic_name(0).c_str());
+  EXPECT_NO_THROW(Reader<ev4wd_WheelCommand>(fl, own));
+  EXPECT_THROW(Writer<ev4wd_WheelCommand>(fl, own, "allocator"), DdsError);
+}
+
+TEST(SecuredPermissions, ExpiredPermissionsAreRefused) {
+  use_single_host_config();
+  EXPECT_THROW(static_cast<void>(make_participant(private_domain(), Pki::expired, "allocator")), DdsError);
+  // The same identity with valid permissions is accepted (the refusal is the dates').
+  EXPECT_NO_THROW(static_cast<void>(make_participant(private_domain(), Pki::dir, "allocator")));
+}
+
+}  // namespace
