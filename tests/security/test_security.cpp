@@ -7,6 +7,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <functional>
 #include <memory>
 #include <thread>
@@ -174,10 +175,10 @@ TEST(SecuredLockstep, AServiceWithExpiredPermissionsIsRefusedAtStartUp) {
 // 0.10's access control holds one set of permissions per process and domain, so every identity of these tests is a
 // process of its own: the services, and one attacker here.
 
-/// The publications of user topics ("ev4wd_...") a participant has discovered.
-int ev4wd_publications_seen(const Participant& p) {
-  const dds_entity_t reader = dds_create_reader(p.handle(), DDS_BUILTIN_TOPIC_DCPSPUBLICATION, nullptr, nullptr);
-  if (reader < 0) {
+/// The publications of user topics ("ev4wd_...") of other participants that `reader` (on DCPSPublication) holds.
+int ev4wd_publications_seen(const Participant& p, dds_entity_t reader) {
+  dds_guid_t own{};
+  if (dds_get_guid(p.handle(), &own) < 0) {
     return -1;
   }
   std::array<void*, 64> samples{};
@@ -186,12 +187,13 @@ int ev4wd_publications_seen(const Participant& p) {
   int seen = 0;
   for (dds_return_t i = 0; i < n; ++i) {
     const auto* e = static_cast<const dds_builtintopic_endpoint_t*>(samples[static_cast<std::size_t>(i)]);
-    seen += infos[static_cast<std::size_t>(i)].valid_data && std::string_view(e->topic_name).rfind("ev4wd_", 0) == 0;
+    const bool mine = std::memcmp(e->participant_key.v, own.v, sizeof(own.v)) == 0;
+    seen += infos[static_cast<std::size_t>(i)].valid_data && !mine &&
+            std::string_view(e->topic_name).rfind("ev4wd_", 0) == 0;
   }
   if (n > 0) {
     dds_return_loan(reader, samples.data(), n);
   }
-  dds_delete(reader);
   return seen;
 }
 
@@ -237,6 +239,8 @@ void run_under_attack(const std::string& name, const std::string& pki, std::uniq
   }
   r.command_writer = cmd.has_value();
   r.state_writer = ws.has_value();
+  const Entity publications(dds_create_reader(attacker->handle(), DDS_BUILTIN_TOPIC_DCPSPUBLICATION, nullptr, nullptr));
+  ASSERT_TRUE(publications.valid());
   std::vector<std::string> args =
       launcher_args("realtime", "accel-lanechange-decel", "even", "2", r.dir + "/up", "single-host.xml");
   args.insert(args.end(), {"--no-trace", "--timeout", "90"});
@@ -254,6 +258,7 @@ void run_under_attack(const std::string& name, const std::string& pki, std::uniq
     s.wheel = a.ws_wheel;
     s.torque_nm = 500.0;
     s.torque_max_nm = 500.0;
+    std::uint64_t rounds = 0;
     while (!stop.load()) {
       for (int i = 0; cmd && i < 5; ++i) {
         c.step = r.commands_written;
@@ -266,11 +271,13 @@ void run_under_attack(const std::string& name, const std::string& pki, std::uniq
       }
       r.command_matched = std::max<int>(r.command_matched, cmd ? cmd->matched_readers() : 0);
       r.state_matched = std::max<int>(r.state_matched, ws ? ws->matched_readers() : 0);
+      if (++rounds % 500 == 0) {
+        r.publications_seen = std::max(r.publications_seen, ev4wd_publications_seen(*attacker, publications.handle()));
+      }
       std::this_thread::sleep_for(std::chrono::microseconds(200));
     }
   });
   const int rc = up.wait(std::chrono::seconds(120));
-  r.publications_seen = ev4wd_publications_seen(*attacker);
   stop = true;
   flood.join();
   ASSERT_EQ(rc, 0) << "see " << r.dir << "/up.log";
@@ -330,7 +337,8 @@ TEST(SecuredRun, ParticipantOfAnotherCaIsRefused) {
   if (HasFatalFailure()) {
     return;
   }
-  EXPECT_TRUE(r.command_writer && r.state_writer) << "its own CA allows it everything the allocator may";
+  EXPECT_TRUE(r.command_writer) << "its own CA's permissions allow it what the allocator may";
+  EXPECT_FALSE(r.state_writer) << "the allocator's permissions do not include WheelState";
   expect_refused(r);
 }
 
