@@ -26,7 +26,7 @@ void round_trip(T sent, bool (*equal)(const T&, const T&)) {
   Participant participant(testing::private_domain());
   Topic<T> topic(participant, Clock::kLockstep);
   Reader<T> reader(participant, topic);
-  Writer<T> writer(participant, topic);
+  Writer<T> writer(participant, topic, "wheel=rr");  // WheelState: a writer names its wheel (its partition, qos.hpp)
   WaitSet waitset(participant);
   ReadCondition cond(reader, DDS_ANY_STATE);
   waitset.attach(cond, 1);

@@ -95,6 +95,34 @@ TEST(MakePki, KeysArePrivateAndEveryRoleHasItsDocuments) {
 }
 
 // ---------------------------------------------------------------------------------------------------------------
+// WheelState's wheel partitions (common/dds/qos.hpp), unsecured: what the permissions build on.
+
+TEST(WheelStatePartitions, AWriterSpeaksForTheWheelsItNamesOnly) {
+  use_single_host_config();
+  Participant p(private_domain());
+  Topic<ev4wd_WheelState> topic(p, Clock::kLockstep);
+  Reader<ev4wd_WheelState> reader(p, topic);
+  WheelWriters writers(reader);
+  Writer<ev4wd_WheelState> fl(p, topic, svc::wheel_identity(0));
+  Writer<ev4wd_WheelState> hosted(p, topic, "wheel=fl,fr,rl,rr");
+  Writer<ev4wd_WheelState> anonymous(p, topic);
+  for (auto t0 = std::chrono::steady_clock::now(); fl.matched_readers() < 1 || hosted.matched_readers() < 1;) {
+    ASSERT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(10));
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  EXPECT_EQ(anonymous.matched_readers(), 0) << "a WheelState writer naming no wheel reaches no reader";
+  EXPECT_EQ(writers.wheels_of(fl.instance_handle()), 0b0001U);
+  EXPECT_EQ(writers.wheels_of(hosted.instance_handle()), 0b1111U);
+  EXPECT_TRUE(writers.speaks_for(fl.instance_handle(), 0));
+  EXPECT_FALSE(writers.speaks_for(fl.instance_handle(), 3));
+  EXPECT_TRUE(writers.speaks_for(hosted.instance_handle(), 3));
+  EXPECT_FALSE(writers.speaks_for(anonymous.instance_handle(), 0)) << "not matched: unknown";
+  EXPECT_EQ(wheels_of_identity("wheel=rl"), 0b0100U);
+  EXPECT_EQ(wheels_of_identity("wheel=fl,xx"), 0U);
+  EXPECT_EQ(wheels_of_identity("allocator"), 0U);
+}
+
+// ---------------------------------------------------------------------------------------------------------------
 // A secured lockstep run reproduces ev4wd-sim (as the plain one does: tests/services/test_lockstep_equality.cpp).
 
 void flatten(const nlohmann::json& j, const std::string& prefix, std::map<std::string, nlohmann::json>& out) {
