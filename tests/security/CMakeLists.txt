@@ -6,7 +6,7 @@ target_link_libraries(test_security PRIVATE GTest::gtest GTest::gtest_main ev4wd
 ev4wd_target_defaults(test_security)
 gtest_discover_tests(test_security DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE TIMEOUT 600)
 add_dependencies(test_security ev4wd-launch ev4wd-sim ev4wd-plant ev4wd-motion ev4wd-allocator ev4wd-wheel
-                 ev4wd-recorder)
+                 ev4wd-recorder ev4wd-spy)
 target_compile_definitions(test_security PRIVATE
   EV4WD_BIN_DIR="$<TARGET_FILE_DIR:ev4wd-launch>"
   EV4WD_CYCLONEDDS_DIR="${PROJECT_SOURCE_DIR}/deploy/cyclonedds"

@@ -395,6 +395,53 @@ TEST(SecuredRun, AWheelCannotPublishAnotherWheelsState) {
   EXPECT_EQ(r.summary["realtime"]["wheels"]["fl"]["commands"]["not_from_allocator"].get<int>(), 0);
 }
 
+// The spy with the spy identity sees a secured run; without it, nothing.
+TEST(SecuredRun, TheSpyNeedsItsIdentityToSeeASecuredRun) {
+  use_single_host_config();
+  const std::string dir = temp_dir("secured-spy");
+  auto spy = [&](const std::string& name, bool secured) {
+    std::vector<std::string> a{bin("ev4wd-spy"), "--domain", std::to_string(private_domain()), "--json", "--interval",
+                               "0.2", "--duration", "300", "--output", dir + "/" + name + ".jsonl", "--dds-config",
+                               std::string(EV4WD_CYCLONEDDS_DIR) + "/single-host.xml"};
+    if (secured) {
+      a.insert(a.end(), {"--security", Pki::dir});
+    }
+    return std::make_unique<ProcessGroup>(a, dir + "/" + name + ".log");
+  };
+  const auto with = spy("with", true);
+  const auto without = spy("without", false);
+  std::this_thread::sleep_for(std::chrono::seconds(1));
+  std::vector<std::string> args =
+      launcher_args("realtime", "accel-lanechange-decel", "even", "2", dir + "/up", "single-host.xml");
+  args.insert(args.end(), {"--no-trace", "--timeout", "90", "--secure", Pki::dir});
+  ProcessGroup up(args, dir + "/up.log");
+  ASSERT_EQ(up.wait(std::chrono::seconds(120)), 0) << "see " << dir;
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  with->terminate();
+  without->terminate();
+  ASSERT_EQ(with->wait(std::chrono::seconds(30)), 0) << "see " << dir << "/with.log";
+  ASSERT_EQ(without->wait(std::chrono::seconds(30)), 0) << "see " << dir << "/without.log";
+  auto states_seen = [&](const std::string& name) {
+    std::uint64_t n = 0;
+    bool start = false;
+    std::ifstream f(dir + "/" + name + ".jsonl");
+    for (std::string line; std::getline(f, line);) {
+      const nlohmann::json r = nlohmann::json::parse(line);
+      n += r["wheels"]["fl"]["samples"].is_number() ? r["wheels"]["fl"]["samples"].get<std::uint64_t>() : 0U;
+      for (const auto& c : r["run_control"]["seen"]) {
+        start = start || c["command"] == "RUN_START";
+      }
+    }
+    return std::make_pair(n, start);
+  };
+  const auto [n_with, start_with] = states_seen("with");
+  const auto [n_without, start_without] = states_seen("without");
+  EXPECT_GT(n_with, 1000U) << "the spy identity reads fl's states";
+  EXPECT_TRUE(start_with);
+  EXPECT_EQ(n_without, 0U) << "an unauthenticated spy sees nothing";
+  EXPECT_FALSE(start_without);
+}
+
 // ---------------------------------------------------------------------------------------------------------------
 // Least privilege where an entity is made (one identity per test: see above).
 
