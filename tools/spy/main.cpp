@@ -37,6 +37,7 @@ int main(int argc, char** argv) {
   std::string output = "-";
   std::string log_level = "warn";
   std::string subscribe = "run";
+  std::string security_dir;
   app.add_option("--domain", domain, "DDS domain id of the system")->check(CLI::Range(0, 230))->capture_default_str();
   app.add_option("--dds-config", dds_config,
                  "Cyclone XML, as the services use (default: $CYCLONEDDS_URI, else deploy/cyclonedds/single-host.xml)")
@@ -57,6 +58,11 @@ int main(int argc, char** argv) {
                  "never counted in the services' start barriers; always: from the start (a system without RunControl)")
       ->check(CLI::IsMember({"run", "always"}))
       ->capture_default_str();
+  app.add_option(
+         "--security", security_dir,
+         "DDS Security: authenticate as the read-only spy identity of the PKI in DIR (deploy/security/make-pki; "
+         "needed to see a secured system, docs/security.md)")
+      ->check(CLI::ExistingDirectory);
   app.add_option("--output", output, "write the reports to this file instead of stdout ('-')")->capture_default_str();
   app.add_option("--log-level", log_level, "diagnostics on stderr: trace, debug, info, warn, error")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}))
@@ -96,7 +102,7 @@ int main(int argc, char** argv) {
   dds::ShutdownSignal shutdown;
   std::uint64_t report_errors = 0;
   try {
-    dds::Participant participant(static_cast<dds_domainid_t>(domain));
+    dds::Participant participant = dds::make_participant(static_cast<dds_domainid_t>(domain), security_dir, "spy");
     spy::Spy spy(participant, groups, subscribe == "run" ? spy::Subscribe::kRun : spy::Subscribe::kAlways);
     spdlog::info("watching domain {} ({}), topics {}", domain, std::getenv("CYCLONEDDS_URI"),
                  spy::join_names(groups.names(), "none"));
