@@ -315,6 +315,9 @@ struct Control {
         run_writer(participant, run_topic, fmt::format("launcher pid={} t={}", getpid(), start_ns)) {}
 };
 
+/// The largest domain id a governance document can name in Cyclone 0.10 (its parser refuses more).
+constexpr int kMaxSecuredDomainId = 230;
+
 /// summary.json "security" (docs/summary-json.md): whether the run was secured, and the protection its governance
 /// document (the signed one every participant loaded) gives the wheel topics.
 nlohmann::json security_json(const std::string& dir) {
@@ -435,6 +438,13 @@ int main(int argc, char** argv) {
   }
   if (!domain_given) {
     o.domain_id = 100 + static_cast<int>(getpid() % 100);
+  }
+  if (!o.security_dir.empty() && o.domain_id > kMaxSecuredDomainId) {
+    spdlog::error(
+        "--secure: domain {} is out of range 0..{} (Cyclone 0.10 reads no larger domain id in a governance "
+        "document; docs/security.md)",
+        o.domain_id, kMaxSecuredDomainId);
+    return 2;
   }
   if (bin_dir.empty()) {
     bin_dir = fs::canonical("/proc/self/exe").parent_path().string();
