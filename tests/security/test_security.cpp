@@ -188,6 +188,15 @@ TEST(SecuredLockstep, HostedWheelsReproduceTheSimulator) {
   secured_lockstep_reproduces_the_simulator("even", true);
 }
 
+TEST(SecuredLockstep, ADomainTheGovernanceCannotNameIsRefusedBeforeAnythingStarts) {
+  const std::string dir = temp_dir("secured-domain");
+  ProcessGroup up(
+      {bin("ev4wd-launch"), "--bin-dir", EV4WD_BIN_DIR, "--secure", Pki::dir, "--domain", "231", "--out", dir + "/up"},
+      dir + "/up.log");
+  EXPECT_EQ(up.wait(std::chrono::seconds(30)), 2);
+  EXPECT_NE(file_text(dir + "/up.log").find("out of range 0..230"), std::string::npos) << file_text(dir + "/up.log");
+}
+
 TEST(SecuredLockstep, AServiceWithExpiredPermissionsIsRefusedAtStartUp) {
   const std::string dir = temp_dir("expired-service");
   ProcessGroup motion({bin("ev4wd-motion"), "--domain", std::to_string(private_domain()), "--security", Pki::expired,
@@ -400,8 +409,17 @@ TEST(SecuredRun, TheSpyNeedsItsIdentityToSeeASecuredRun) {
   use_single_host_config();
   const std::string dir = temp_dir("secured-spy");
   auto spy = [&](const std::string& name, bool secured) {
-    std::vector<std::string> a{bin("ev4wd-spy"), "--domain", std::to_string(private_domain()), "--json", "--interval",
-                               "0.2", "--duration", "300", "--output", dir + "/" + name + ".jsonl", "--dds-config",
+    std::vector<std::string> a{bin("ev4wd-spy"),
+                               "--domain",
+                               std::to_string(private_domain()),
+                               "--json",
+                               "--interval",
+                               "0.2",
+                               "--duration",
+                               "300",
+                               "--output",
+                               dir + "/" + name + ".jsonl",
+                               "--dds-config",
                                std::string(EV4WD_CYCLONEDDS_DIR) + "/single-host.xml"};
     if (secured) {
       a.insert(a.end(), {"--security", Pki::dir});
