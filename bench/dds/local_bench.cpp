@@ -14,7 +14,7 @@ void BM_WriteTake(benchmark::State& state) {
   Participant participant(static_cast<dds_domainid_t>(200 + getpid() % 30));
   Topic<T> topic(participant, Clock::kLockstep);
   Reader<T> reader(participant, topic);
-  Writer<T> writer(participant, topic);
+  Writer<T> writer(participant, topic, "wheel=fl");  // WheelState: a writer names its wheel (its partition, qos.hpp)
   T sample{};
   T received{};
   for (auto _ : state) {

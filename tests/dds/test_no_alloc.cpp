@@ -20,7 +20,7 @@ long allocations_per_write_take_loop() {
   Participant participant(testing::private_domain());
   Topic<T> topic(participant, Clock::kLockstep);
   Reader<T> reader(participant, topic);
-  Writer<T> writer(participant, topic);
+  Writer<T> writer(participant, topic, "wheel=fl");  // WheelState: a writer names its wheel (its partition, qos.hpp)
   T sent{};
   T received{};
   for (int i = 0; i < kWarmup; ++i) {
