@@ -379,6 +379,39 @@ TEST(SecuredRun, ParticipantOfAnotherCaIsRefused) {
   expect_refused(r);
 }
 
+// The spy's genuine certificate with forged permissions (the allocator's grant, renamed to the spy and signed by a
+// permissions CA of the attacker's own, which its participant is configured to trust): its own access control lets
+// it write wheel fl's command topic, and the vehicle's participants refuse it, because its permissions are not
+// signed by the vehicle's permissions CA. What the vehicle enforces does not rest on the attacker's plugins.
+TEST(SecuredRun, TheSpysCertificateWithForgedPermissionsIsRefused) {
+  use_single_host_config();
+  const std::string forged = temp_dir("forged-pki");
+  fs::create_directories(forged + "/ca");
+  fs::create_directories(forged + "/spy");
+  fs::copy_file(Pki::dir + "/ca/identity_ca.pem", forged + "/ca/identity_ca.pem");
+  fs::copy_file(Pki::other + "/ca/permissions_ca.pem", forged + "/ca/permissions_ca.pem");
+  fs::copy_file(Pki::other + "/governance.p7s", forged + "/governance.p7s");
+  fs::copy_file(Pki::dir + "/spy/identity.pem", forged + "/spy/identity.pem");
+  fs::copy_file(Pki::dir + "/spy/identity.key", forged + "/spy/identity.key");
+  std::string grant = file_text(Pki::other + "/allocator/permissions.xml");
+  const std::string subject = "CN=allocator,O=ev4wd";
+  ASSERT_NE(grant.find(subject), std::string::npos);
+  grant.replace(grant.find(subject), subject.size(), "CN=spy,O=ev4wd");
+  { std::ofstream(forged + "/spy/permissions.xml") << grant; }
+  const std::string sign = "openssl smime -sign -text -in " + forged + "/spy/permissions.xml -out " + forged +
+                           "/spy/permissions.p7s -signer " + Pki::other + "/ca/permissions_ca.pem -inkey " +
+                           Pki::other + "/ca-private/permissions_ca.key";
+  ASSERT_EQ(std::system(sign.c_str()), 0);
+  AttackResult r;
+  run_under_attack("attack-forged-permissions", Pki::dir,
+                   std::make_unique<Participant>(make_participant(private_domain(), forged, "spy")), Attack{}, r);
+  if (HasFatalFailure()) {
+    return;
+  }
+  EXPECT_TRUE(r.command_writer) << "its own access control trusts the forged grant";
+  expect_refused(r);
+}
+
 // A genuine wheel identity (rr) may write WheelState, but only in its own partition: its fake states for fl get
 // through DDS and every reader drops them (the writer does not write fl's partition); DDS Security refuses it a
 // writer in fl's partition and fl's command topic.
