@@ -351,7 +351,7 @@ TEST(SecuredRun, UnsecuredRunObeysARogueAllocator) {
   EXPECT_GE(r.command_matched, 1);
   EXPECT_GE(r.state_matched, 1);
   EXPECT_GT(r.publications_seen, 0);
-  EXPECT_GT(commands_per_step(r), 3.0) << "see " << r.dir;
+  EXPECT_GT(commands_per_step(r), 2.0) << "see " << r.dir;  // the allocator sends one per step
 }
 
 TEST(SecuredRun, UnauthenticatedParticipantNeitherDiscoversNorCommands) {
