@@ -23,37 +23,38 @@ using namespace ev4wd::dds;
 using namespace ev4wd::testing;
 namespace fs = std::filesystem;
 
-/// Three PKIs for the whole test program: the vehicle's, one of another CA, one whose permissions expired in 2020.
-class Pki : public ::testing::Environment {
- public:
-  static std::string dir;
-  static std::string other;
-  static std::string expired;
-  void SetUp() override {
-    const std::string base = temp_dir("pki");
-    dir = base + "/vehicle";
-    other = base + "/other-ca";
-    expired = base + "/expired";
-    make(dir, "");
-    make(other, "");
-    make(expired, "--not-before 2020-01-01T00:00:00 --not-after 2020-01-02T00:00:00");
-  }
-  static int run_make_pki(const std::string& target, const std::string& options) {
-    const std::string cmd = std::string(EV4WD_SOURCE_DIR) + "/deploy/security/make-pki " + options + " " + target +
-                            " >" + target + ".log 2>&1";
-    const int st = std::system(cmd.c_str());
-    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  }
+/// Runs deploy/security/make-pki OPTIONS TARGET (output in TARGET.log); returns its exit code.
+int run_make_pki(const std::string& target, const std::string& options) {
+  const std::string cmd = std::string(EV4WD_SOURCE_DIR) + "/deploy/security/make-pki " + options + " " + target + " >" +
+                          target + ".log 2>&1";
+  const int st = std::system(cmd.c_str());
+  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
 
- private:
-  static void make(const std::string& target, const std::string& options) {
-    ASSERT_EQ(run_make_pki(target, options), 0) << "see " << target << ".log";
+/// A PKI of this test process, made on first use (ctest runs every test in a process of its own).
+const std::string& pki(const std::string& name, const std::string& options) {
+  static std::map<std::string, std::string> made;
+  auto it = made.find(name);
+  if (it == made.end()) {
+    static const std::string base = temp_dir("pki");
+    const std::string dir = base + "/" + name;
+    if (run_make_pki(dir, options) != 0) {
+      ADD_FAILURE() << "make-pki failed: see " << dir << ".log";
+    }
+    it = made.emplace(name, dir).first;
   }
-};
-std::string Pki::dir;
-std::string Pki::other;
-std::string Pki::expired;
-[[maybe_unused]] auto* const kPki = ::testing::AddGlobalTestEnvironment(new Pki);
+  return it->second;
+}
+/// The vehicle's PKI, one of another CA, and one whose permissions expired in 2020.
+const std::string& vehicle_pki() {
+  return pki("vehicle", "");
+}
+const std::string& other_ca_pki() {
+  return pki("other-ca", "");
+}
+const std::string& expired_pki() {
+  return pki("expired", "--not-before 2020-01-01T00:00:00 --not-after 2020-01-02T00:00:00");
+}
 
 void use_single_host_config() {
   if (std::getenv("EV4WD_TEST_TRACE") == nullptr) {
@@ -65,19 +66,19 @@ void use_single_host_config() {
 // The PKI script.
 
 TEST(MakePki, RefusesToOverwriteAnExistingPki) {
-  const std::string cert = Pki::dir + "/allocator/identity.pem";
+  const std::string cert = vehicle_pki() + "/allocator/identity.pem";
   const std::string before = file_text(cert);
   ASSERT_FALSE(before.empty());
-  EXPECT_EQ(Pki::run_make_pki(Pki::dir, ""), 2);
+  EXPECT_EQ(run_make_pki(vehicle_pki(), ""), 2);
   EXPECT_EQ(file_text(cert), before);
-  EXPECT_NE(file_text(Pki::dir + ".log").find("refusing to overwrite"), std::string::npos);
+  EXPECT_NE(file_text(vehicle_pki() + ".log").find("refusing to overwrite"), std::string::npos);
 }
 
 TEST(MakePki, RefusesBadOptionsNamingThem) {
   const std::string base = temp_dir("pki-bad");
-  EXPECT_EQ(Pki::run_make_pki(base + "/a", "--key dsa"), 2);
+  EXPECT_EQ(run_make_pki(base + "/a", "--key dsa"), 2);
   EXPECT_NE(file_text(base + "/a.log").find("--key"), std::string::npos);
-  EXPECT_EQ(Pki::run_make_pki(base + "/b", "--not-before 2030-01-01T00:00:00 --not-after 2029-01-01T00:00:00"), 2);
+  EXPECT_EQ(run_make_pki(base + "/b", "--not-before 2030-01-01T00:00:00 --not-after 2029-01-01T00:00:00"), 2);
   EXPECT_NE(file_text(base + "/b.log").find("--not-before"), std::string::npos);
   EXPECT_FALSE(fs::exists(base + "/a/ca"));
 }
@@ -85,13 +86,13 @@ TEST(MakePki, RefusesBadOptionsNamingThem) {
 TEST(MakePki, KeysArePrivateAndEveryRoleHasItsDocuments) {
   for (const char* role : {"wheel-fl", "wheel-fr", "wheel-rl", "wheel-rr", "wheels", "allocator", "plant", "motion",
                            "recorder", "launcher", "spy"}) {
-    const SecurityFiles f = security_files(Pki::dir, role);
+    const SecurityFiles f = security_files(vehicle_pki(), role);
     EXPECT_EQ(fs::status(f.private_key).permissions() & (fs::perms::group_all | fs::perms::others_all), fs::perms::none)
         << role;
-    EXPECT_NE(file_text(Pki::dir + "/" + role + "/permissions.p7s").find("CN=" + std::string(role) + ",O=ev4wd"),
+    EXPECT_NE(file_text(vehicle_pki() + "/" + role + "/permissions.p7s").find("CN=" + std::string(role) + ",O=ev4wd"),
               std::string::npos);
   }
-  EXPECT_THROW(static_cast<void>(security_files(Pki::dir, "intruder")), std::invalid_argument);
+  EXPECT_THROW(static_cast<void>(security_files(vehicle_pki(), "intruder")), std::invalid_argument);
 }
 
 // ---------------------------------------------------------------------------------------------------------------
@@ -147,7 +148,7 @@ void secured_lockstep_reproduces_the_simulator(const std::string& strategy, bool
   }
   std::vector<std::string> args =
       launcher_args("lockstep", "accel-lanechange-decel", strategy, duration, dir + "/up", "single-host-batch.xml");
-  args.insert(args.end(), {"--no-trace", "--timeout", "150", "--secure", Pki::dir});
+  args.insert(args.end(), {"--no-trace", "--timeout", "150", "--secure", vehicle_pki()});
   if (hosted) {
     args.emplace_back("--hosted-wheels");
   }
@@ -190,16 +191,16 @@ TEST(SecuredLockstep, HostedWheelsReproduceTheSimulator) {
 
 TEST(SecuredLockstep, ADomainTheGovernanceCannotNameIsRefusedBeforeAnythingStarts) {
   const std::string dir = temp_dir("secured-domain");
-  ProcessGroup up(
-      {bin("ev4wd-launch"), "--bin-dir", EV4WD_BIN_DIR, "--secure", Pki::dir, "--domain", "231", "--out", dir + "/up"},
-      dir + "/up.log");
+  ProcessGroup up({bin("ev4wd-launch"), "--bin-dir", EV4WD_BIN_DIR, "--secure", vehicle_pki(), "--domain", "231",
+                   "--out", dir + "/up"},
+                  dir + "/up.log");
   EXPECT_EQ(up.wait(std::chrono::seconds(30)), 2);
   EXPECT_NE(file_text(dir + "/up.log").find("out of range 0..230"), std::string::npos) << file_text(dir + "/up.log");
 }
 
 TEST(SecuredLockstep, AServiceWithExpiredPermissionsIsRefusedAtStartUp) {
   const std::string dir = temp_dir("expired-service");
-  ProcessGroup motion({bin("ev4wd-motion"), "--domain", std::to_string(private_domain()), "--security", Pki::expired,
+  ProcessGroup motion({bin("ev4wd-motion"), "--domain", std::to_string(private_domain()), "--security", expired_pki(),
                        "--log-file", dir + "/motion.log"},
                       dir + "/motion.console");
   EXPECT_EQ(motion.wait(std::chrono::seconds(30)), 1);
@@ -357,7 +358,8 @@ TEST(SecuredRun, UnsecuredRunObeysARogueAllocator) {
 TEST(SecuredRun, UnauthenticatedParticipantNeitherDiscoversNorCommands) {
   use_single_host_config();
   AttackResult r;
-  run_under_attack("attack-unauthenticated", Pki::dir, std::make_unique<Participant>(private_domain()), Attack{}, r);
+  run_under_attack("attack-unauthenticated", vehicle_pki(), std::make_unique<Participant>(private_domain()), Attack{},
+                   r);
   if (HasFatalFailure()) {
     return;
   }
@@ -368,9 +370,9 @@ TEST(SecuredRun, UnauthenticatedParticipantNeitherDiscoversNorCommands) {
 TEST(SecuredRun, ParticipantOfAnotherCaIsRefused) {
   use_single_host_config();
   AttackResult r;
-  run_under_attack("attack-other-ca", Pki::dir,
-                   std::make_unique<Participant>(make_participant(private_domain(), Pki::other, "allocator")), Attack{},
-                   r);
+  run_under_attack("attack-other-ca", vehicle_pki(),
+                   std::make_unique<Participant>(make_participant(private_domain(), other_ca_pki(), "allocator")),
+                   Attack{}, r);
   if (HasFatalFailure()) {
     return;
   }
@@ -388,22 +390,22 @@ TEST(SecuredRun, TheSpysCertificateWithForgedPermissionsIsRefused) {
   const std::string forged = temp_dir("forged-pki");
   fs::create_directories(forged + "/ca");
   fs::create_directories(forged + "/spy");
-  fs::copy_file(Pki::dir + "/ca/identity_ca.pem", forged + "/ca/identity_ca.pem");
-  fs::copy_file(Pki::other + "/ca/permissions_ca.pem", forged + "/ca/permissions_ca.pem");
-  fs::copy_file(Pki::other + "/governance.p7s", forged + "/governance.p7s");
-  fs::copy_file(Pki::dir + "/spy/identity.pem", forged + "/spy/identity.pem");
-  fs::copy_file(Pki::dir + "/spy/identity.key", forged + "/spy/identity.key");
-  std::string grant = file_text(Pki::other + "/allocator/permissions.xml");
+  fs::copy_file(vehicle_pki() + "/ca/identity_ca.pem", forged + "/ca/identity_ca.pem");
+  fs::copy_file(other_ca_pki() + "/ca/permissions_ca.pem", forged + "/ca/permissions_ca.pem");
+  fs::copy_file(other_ca_pki() + "/governance.p7s", forged + "/governance.p7s");
+  fs::copy_file(vehicle_pki() + "/spy/identity.pem", forged + "/spy/identity.pem");
+  fs::copy_file(vehicle_pki() + "/spy/identity.key", forged + "/spy/identity.key");
+  std::string grant = file_text(other_ca_pki() + "/allocator/permissions.xml");
   const std::string subject = "CN=allocator,O=ev4wd";
   ASSERT_NE(grant.find(subject), std::string::npos);
   grant.replace(grant.find(subject), subject.size(), "CN=spy,O=ev4wd");
   { std::ofstream(forged + "/spy/permissions.xml") << grant; }
   const std::string sign = "openssl smime -sign -text -in " + forged + "/spy/permissions.xml -out " + forged +
-                           "/spy/permissions.p7s -signer " + Pki::other + "/ca/permissions_ca.pem -inkey " +
-                           Pki::other + "/ca-private/permissions_ca.key";
+                           "/spy/permissions.p7s -signer " + other_ca_pki() + "/ca/permissions_ca.pem -inkey " +
+                           other_ca_pki() + "/ca-private/permissions_ca.key";
   ASSERT_EQ(std::system(sign.c_str()), 0);
   AttackResult r;
-  run_under_attack("attack-forged-permissions", Pki::dir,
+  run_under_attack("attack-forged-permissions", vehicle_pki(),
                    std::make_unique<Participant>(make_participant(private_domain(), forged, "spy")), Attack{}, r);
   if (HasFatalFailure()) {
     return;
@@ -421,8 +423,8 @@ TEST(SecuredRun, AWheelCannotPublishAnotherWheelsState) {
   Attack a;
   a.ws_identity = "wheel=rr";
   a.ws_wheel = 0;
-  run_under_attack("attack-wheel-rr", Pki::dir,
-                   std::make_unique<Participant>(make_participant(private_domain(), Pki::dir, "wheel-rr")), a, r);
+  run_under_attack("attack-wheel-rr", vehicle_pki(),
+                   std::make_unique<Participant>(make_participant(private_domain(), vehicle_pki(), "wheel-rr")), a, r);
   if (HasFatalFailure()) {
     return;
   }
@@ -455,7 +457,7 @@ TEST(SecuredRun, TheSpyNeedsItsIdentityToSeeASecuredRun) {
                                "--dds-config",
                                std::string(EV4WD_CYCLONEDDS_DIR) + "/single-host.xml"};
     if (secured) {
-      a.insert(a.end(), {"--security", Pki::dir});
+      a.insert(a.end(), {"--security", vehicle_pki()});
     }
     return std::make_unique<ProcessGroup>(a, dir + "/" + name + ".log");
   };
@@ -464,7 +466,7 @@ TEST(SecuredRun, TheSpyNeedsItsIdentityToSeeASecuredRun) {
   std::this_thread::sleep_for(std::chrono::seconds(1));
   std::vector<std::string> args =
       launcher_args("realtime", "accel-lanechange-decel", "even", "2", dir + "/up", "single-host.xml");
-  args.insert(args.end(), {"--no-trace", "--timeout", "90", "--secure", Pki::dir});
+  args.insert(args.end(), {"--no-trace", "--timeout", "90", "--secure", vehicle_pki()});
   ProcessGroup up(args, dir + "/up.log");
   ASSERT_EQ(up.wait(std::chrono::seconds(120)), 0) << "see " << dir;
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
@@ -498,7 +500,7 @@ TEST(SecuredRun, TheSpyNeedsItsIdentityToSeeASecuredRun) {
 
 TEST(SecuredPermissions, TheSpyReadsEverythingAndPublishesNothing) {
   use_single_host_config();
-  Participant spy = make_participant(private_domain(), Pki::dir, "spy");
+  Participant spy = make_participant(private_domain(), vehicle_pki(), "spy");
   for (std::size_t w = 0; w < kWheels; ++w) {
     Topic<ev4wd_WheelCommand> t(spy, qos_spec(TopicKind::kWheelCommand, Clock::kRealtime),
                                 svc::wheel_command_topic_name(w).c_str());
@@ -519,7 +521,7 @@ TEST(SecuredPermissions, TheSpyReadsEverythingAndPublishesNothing) {
 TEST(SecuredPermissions, OnlyThePlantPublishesVehicleStateAndOnlyTheAllocatorCommands) {
   use_single_host_config();
   {
-    Participant motion = make_participant(private_domain(), Pki::dir, "motion");
+    Participant motion = make_participant(private_domain(), vehicle_pki(), "motion");
     Topic<ev4wd_VehicleState> vs(motion, Clock::kRealtime);
     EXPECT_THROW(Writer<ev4wd_VehicleState>(motion, vs, "plant"), DdsError);
     EXPECT_THROW(Topic<ev4wd_WheelCommand>(motion, qos_spec(TopicKind::kWheelCommand, Clock::kRealtime),
@@ -527,12 +529,12 @@ TEST(SecuredPermissions, OnlyThePlantPublishesVehicleStateAndOnlyTheAllocatorCom
                  DdsError);
   }
   {
-    Participant plant = make_participant(private_domain(), Pki::dir, "plant");
+    Participant plant = make_participant(private_domain(), vehicle_pki(), "plant");
     Topic<ev4wd_VehicleState> vs(plant, Clock::kRealtime);
     EXPECT_NO_THROW(Writer<ev4wd_VehicleState>(plant, vs, "plant"));
   }
   {
-    Participant allocator = make_participant(private_domain(), Pki::dir, "allocator");
+    Participant allocator = make_participant(private_domain(), vehicle_pki(), "allocator");
     for (std::size_t w = 0; w < kWheels; ++w) {
       Topic<ev4wd_WheelCommand> t(allocator, qos_spec(TopicKind::kWheelCommand, Clock::kRealtime),
                                   svc::wheel_command_topic_name(w).c_str());
@@ -545,7 +547,7 @@ TEST(SecuredPermissions, OnlyThePlantPublishesVehicleStateAndOnlyTheAllocatorCom
 
 TEST(SecuredPermissions, AWheelWritesOnlyItsOwnStatePartitionAndReadsOnlyItsOwnCommands) {
   use_single_host_config();
-  Participant fl = make_participant(private_domain(), Pki::dir, "wheel-fl");
+  Participant fl = make_participant(private_domain(), vehicle_pki(), "wheel-fl");
   Topic<ev4wd_WheelState> ws(fl, Clock::kRealtime);
   EXPECT_NO_THROW(Writer<ev4wd_WheelState>(fl, ws, svc::wheel_identity(0)));
   for (std::size_t w = 1; w < kWheels; ++w) {
@@ -564,9 +566,9 @@ TEST(SecuredPermissions, AWheelWritesOnlyItsOwnStatePartitionAndReadsOnlyItsOwnC
 
 TEST(SecuredPermissions, ExpiredPermissionsAreRefused) {
   use_single_host_config();
-  EXPECT_THROW(static_cast<void>(make_participant(private_domain(), Pki::expired, "allocator")), DdsError);
+  EXPECT_THROW(static_cast<void>(make_participant(private_domain(), expired_pki(), "allocator")), DdsError);
   // The same identity with valid permissions is accepted (the refusal is the dates').
-  EXPECT_NO_THROW(static_cast<void>(make_participant(private_domain(), Pki::dir, "allocator")));
+  EXPECT_NO_THROW(static_cast<void>(make_participant(private_domain(), vehicle_pki(), "allocator")));
 }
 
 }  // namespace
