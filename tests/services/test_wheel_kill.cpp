@@ -98,7 +98,8 @@ void realtime_kill(const std::string& strategy) {
     if (step > dead) {
       ++after;
       if (static_cast<std::uint32_t>(tr.at("wheels_allocated")[i]) == 0b1011U) {  // fl, fr, rr
-        const bool saturated = (static_cast<std::uint32_t>(tr.at("alloc_status")[i]) & alloc_status::kSaturated) != 0;
+        const bool saturated =
+            (static_cast<std::uint32_t>(tr.at("alloc_status")[i]) & ev4wd::alloc_status::kSaturated) != 0;
         if (saturated) {
           ++saturated_steps;
         } else {

@@ -194,6 +194,26 @@ def main():
                       f"![tracking](img/seed000-{sc}-tracking.png)", f"![torques](img/seed000-{sc}-torques.png)",
                       f"![power](img/seed000-{sc}-power.png)", ""]
             plot_maneuver(tmp, sc, img_dir)
+            if sc == "wltc-class3b":
+                sd = m["strategy_diagnostics"]
+                lines += ["### Saturation on the WLTC", "",
+                          f"vehicle-a cannot follow the WLTC class 3b everywhere: in its hardest accelerations and brakings the",
+                          f"demand is beyond what the four drives give ({m['allocator_status_steps']['saturated']} of {m['steps']} steps with mpc-motor,",
+                          f"{b['allocator_status_steps']['saturated']} with static-qp; max vx error {m['tracking_max_abs']['vx_kmh']:.2f} / {b['tracking_max_abs']['vx_kmh']:.2f} km/h). Both strategies",
+                          "flag such steps the same way (the shared guard: the demand is cut to the attainable set, Mz first,",
+                          "docs/architecture.md) and report the rest as unallocated. mpc-motor plans every current inside the",
+                          "drive's circle (an inscribed octagon with a vertex on eq. 12's most-torque-per-ampere direction) and every",
+                          f"torque inside the drive's limits: {m['wheel_health_wheel_steps']['over_current']} wheel-steps over the current limit; the inverter cut",
+                          f"{m['wheel_health_wheel_steps']['current_limited']} of its {4 * m['steps']} commands for current (the MPC's simplified eq. 12 model",
+                          "against the exact circuit, near the limit). Seed 000's eq. 17 boxes (`mpc.current_polygon_sides=0`) allow",
+                          "sqrt 2 i_max in their corners; with the demand beyond the drives that is what the MPC used (i_d of about",
+                          "+70 A beside i_q of -70 A in hard regenerative braking, 680,291 wheel-steps over the limit and +7.4 % energy",
+                          "before this change).",
+                          f"The QP failed in {sd.get('qp_failures', 0):.0f} steps (iteration cap reached {sd.get('qp_iteration_caps', 0):.0f} times, most iterations in a step",
+                          f"{sd.get('qp_max_iterations_seen', 0):.0f} of the budget of 200); a failed QP is answered by the previous plan shifted when it meets",
+                          f"every constraint ({sd.get('shifted_plans_applied', 0):.0f} steps), else by static-qp + FOC ({sd.get('static_fallbacks', 0):.0f} steps).",
+                          f"The bound's {bound.get('saturated', 0)} saturated blocks are solved at the cut demand (docs/optref.md), so the",
+                          "gap compares both strategies with the least energy of giving what the drives can give.", ""]
         if not args.no_sweep:
             lines += [f"## Horizon sweep on {args.sweep_scenario} (cf. seed 000 Fig. 16)", "",
                       "| H | energy (kJ) | vx SSE | yaw-rate SSE | solve mean (us) | p99 (us) | max (us) | fallbacks |",
