@@ -1,11 +1,19 @@
-# ev4wd-spy: a passive observer of a live system (readers only), reports as text or JSON lines (docs/spy.md).
-# The observer itself is a library so that the tests can exercise its decoding and step counting without DDS.
-add_library(ev4wd_spy STATIC spy.cpp)
+# ev4wd-spy: a passive observer of a live domain (readers only), one file per subcommand (cmd_*.cpp) over a shared
+# core (docs/spy.md). The core is a library so that the tests can exercise its decoding and counting without DDS.
+add_library(ev4wd_spy STATIC
+  spy.cpp         # top's observer of an ev4wd system
+  cli.cpp         # common options, session
+  discovery.cpp   # built-in topics: participants, writers, readers
+  qos_view.cpp    # QoS summaries, request-versus-offer check
+  xtypes.cpp      # type trees from TypeObjects, the CDR decoder
+  any_reader.cpp  # a reader of any topic (type lookup, serialized samples)
+  rate.cpp        # hz / bw
+)
 target_include_directories(ev4wd_spy PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(ev4wd_spy PUBLIC ev4wd_service nlohmann_json::nlohmann_json)
+target_link_libraries(ev4wd_spy PUBLIC ev4wd_service nlohmann_json::nlohmann_json CLI11::CLI11)
+target_compile_definitions(ev4wd_spy PRIVATE EV4WD_DEPLOY_DIR="${PROJECT_SOURCE_DIR}/deploy")
 ev4wd_target_defaults(ev4wd_spy)
 
-add_executable(ev4wd-spy main.cpp)
+add_executable(ev4wd-spy main.cpp cmd_top.cpp cmd_ps.cpp cmd_ls.cpp cmd_events.cpp cmd_echo.cpp cmd_hz.cpp cmd_bw.cpp)
 target_link_libraries(ev4wd-spy PRIVATE ev4wd_spy)
-target_compile_definitions(ev4wd-spy PRIVATE EV4WD_DEPLOY_DIR="${PROJECT_SOURCE_DIR}/deploy")
 ev4wd_target_defaults(ev4wd-spy)

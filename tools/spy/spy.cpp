@@ -127,6 +127,27 @@ Groups parse_groups(const std::vector<std::string>& entries) {
   return g;
 }
 
+Groups filter_groups(const Groups& groups, const Filters& filters) {
+  using dds::TopicTraits;
+  auto match = [&](const char* topic, const dds_topic_descriptor_t* d) { return filters.match(topic, d->m_typename); };
+  Groups out = groups;
+  auto set = [&](Group g, bool m) { out.on[static_cast<std::size_t>(g)] = groups.has(g) && m; };
+  set(Group::kStatus, match(TopicTraits<ev4wd_ServiceStatus>::kName, TopicTraits<ev4wd_ServiceStatus>::descriptor()));
+  set(Group::kRun, match(TopicTraits<ev4wd_RunControl>::kName, TopicTraits<ev4wd_RunControl>::descriptor()));
+  set(Group::kWheelState, match(TopicTraits<ev4wd_WheelState>::kName, TopicTraits<ev4wd_WheelState>::descriptor()));
+  bool any_command = false;
+  for (std::size_t w = 0; w < kWheels; ++w) {
+    any_command = any_command || match(svc::wheel_command_topic_name(w).c_str(), TopicTraits<ev4wd_WheelCommand>::descriptor());
+  }
+  set(Group::kWheelCommand, any_command);
+  set(Group::kVehicle, match(TopicTraits<ev4wd_VehicleState>::kName, TopicTraits<ev4wd_VehicleState>::descriptor()));
+  set(Group::kDemand, match(TopicTraits<ev4wd_MotionDemand>::kName, TopicTraits<ev4wd_MotionDemand>::descriptor()));
+  set(Group::kAllocator,
+      match(TopicTraits<ev4wd_AllocatorStatus>::kName, TopicTraits<ev4wd_AllocatorStatus>::descriptor()));
+  set(Group::kPlantStep, match(TopicTraits<ev4wd_PlantStep>::kName, TopicTraits<ev4wd_PlantStep>::descriptor()));
+  return out;
+}
+
 std::vector<std::string> alloc_status_names(std::uint32_t status) {
   return decode(status, kAllocBits);
 }
@@ -263,6 +284,9 @@ void StepStream::valid(std::uint64_t step, int64_t now_ns) noexcept {
     } else if (step <= last_step_) {
       d.backwards = 1;
     }
+  }
+  if (!seen_) {
+    first_step_ = step;
   }
   seen_ = true;
   last_step_ = step;
@@ -587,6 +611,16 @@ nlohmann::json Spy::topic_json(const StreamCounts& interval, const StreamCounts&
           {"total_invalid", total.invalid}};
 }
 
+void Spy::add_incompatible(nlohmann::json& topic, dds_entity_t reader) {
+  dds_requested_incompatible_qos_status_t st{};
+  if (reader > 0 && dds_get_requested_incompatible_qos_status(reader, &st) == DDS_RETCODE_OK) {
+    topic["incompatible_writers"] = st.total_count;
+    topic["incompatible_policy_id"] = st.last_policy_id;
+  } else {
+    topic["incompatible_writers"] = 0;
+  }
+}
+
 nlohmann::json Spy::report(int64_t now_ns, double t_s, double interval_s, bool final) {
   ++report_;
   nlohmann::json j;
@@ -612,11 +646,13 @@ nlohmann::json Spy::report(int64_t now_ns, double t_s, double interval_s, bool f
   };
   if (groups_.has(Group::kStatus)) {
     topics["ServiceStatus"] = topic_json(status_counts_, status_total_, writers_of(status_reader_), interval_s);
+    add_incompatible(topics["ServiceStatus"], status_reader_.handle());
     j["services"] = services_json();
     status_counts_ = StreamCounts{};
   }
   if (groups_.has(Group::kRun)) {
     topics["RunControl"] = topic_json(run_counts_, run_total_, writers_of(run_reader_), interval_s);
+    add_incompatible(topics["RunControl"], run_reader_.handle());
     auto run_json = [](const ev4wd_RunControl& r) {
       return nlohmann::json{{"command", command_name(r.command)}, {"clock", clock_name(r.clock)}, {"run_id", r.run_id},
                             {"first_step", r.first_step},         {"last_step", r.last_step},     {"dt_s", r.dt_s}};
@@ -636,6 +672,7 @@ nlohmann::json Spy::report(int64_t now_ns, double t_s, double interval_s, bool f
     t.invalid += ws_invalid_unknown_;
     ws_invalid_unknown_ = 0;
     topics["WheelState"] = topic_json(i, t, writers_of(ws_reader_), interval_s);
+    add_incompatible(topics["WheelState"], ws_reader_.handle());
   }
   if (groups_.has(Group::kWheelCommand)) {
     dds_return_t writers = 0;
@@ -643,6 +680,14 @@ nlohmann::json Spy::report(int64_t now_ns, double t_s, double interval_s, bool f
       writers += writers_of(r);
     }
     topics["WheelCommand"] = topic_json(sum(cmd_streams_, false), sum(cmd_streams_, true), writers, interval_s);
+    std::uint32_t incompatible = 0;
+    for (const auto& r : cmd_readers_) {
+      dds_requested_incompatible_qos_status_t st{};
+      if (r.valid() && dds_get_requested_incompatible_qos_status(r.handle(), &st) == DDS_RETCODE_OK) {
+        incompatible += st.total_count;
+      }
+    }
+    topics["WheelCommand"]["incompatible_writers"] = incompatible;
   }
   if (groups_.has(Group::kWheelState) || groups_.has(Group::kWheelCommand)) {
     j["wheels"] = wheels_json(now_ns);
@@ -658,6 +703,8 @@ nlohmann::json Spy::report(int64_t now_ns, double t_s, double interval_s, bool f
   if (groups_.has(Group::kAllocator)) {
     topics["AllocatorStatus"] =
         topic_json(as_stream_.interval(), as_stream_.total(), writers_of(as_reader_), interval_s);
+    add_incompatible(topics["AllocatorStatus"], as_reader_.handle());
+    topics["AllocatorStatus"]["first_step"] = as_stream_.seen() ? nlohmann::json(as_stream_.first_step()) : nlohmann::json();
     const bool fresh = as_stream_.take_interval().samples > 0;  // the interval's OR and maximum mean something
     if (as_last_) {
       const ev4wd_AllocatorStatus& s = *as_last_;
@@ -688,6 +735,8 @@ nlohmann::json Spy::report(int64_t now_ns, double t_s, double interval_s, bool f
   }
   if (groups_.has(Group::kVehicle)) {
     topics["VehicleState"] = topic_json(vs_stream_.interval(), vs_stream_.total(), writers_of(vs_reader_), interval_s);
+    add_incompatible(topics["VehicleState"], vs_reader_.handle());
+    topics["VehicleState"]["first_step"] = vs_stream_.seen() ? nlohmann::json(vs_stream_.first_step()) : nlohmann::json();
     vs_stream_.take_interval();
     if (vs_last_) {
       const ev4wd_VehicleState& s = *vs_last_;
@@ -703,6 +752,8 @@ nlohmann::json Spy::report(int64_t now_ns, double t_s, double interval_s, bool f
   }
   if (groups_.has(Group::kDemand)) {
     topics["MotionDemand"] = topic_json(md_stream_.interval(), md_stream_.total(), writers_of(md_reader_), interval_s);
+    add_incompatible(topics["MotionDemand"], md_reader_.handle());
+    topics["MotionDemand"]["first_step"] = md_stream_.seen() ? nlohmann::json(md_stream_.first_step()) : nlohmann::json();
     md_stream_.take_interval();
     if (md_last_) {
       const ev4wd_MotionDemand& s = *md_last_;
@@ -720,6 +771,8 @@ nlohmann::json Spy::report(int64_t now_ns, double t_s, double interval_s, bool f
   }
   if (groups_.has(Group::kPlantStep)) {
     topics["PlantStep"] = topic_json(ps_stream_.interval(), ps_stream_.total(), writers_of(ps_reader_), interval_s);
+    add_incompatible(topics["PlantStep"], ps_reader_.handle());
+    topics["PlantStep"]["first_step"] = ps_stream_.seen() ? nlohmann::json(ps_stream_.first_step()) : nlohmann::json();
     ps_stream_.take_interval();
   }
   j["topics"] = topics;
@@ -850,11 +903,12 @@ std::string render_text(const nlohmann::json& r) {
       o += "demand    (no MotionDemand seen)\n";
     }
   }
-  o += fmt::format("{:<16} {:>7} {:>8} {:>10} {:>6} {:>8} {:>8}\n", "topic", "writers", "samples", "rate_hz", "gaps",
-                   "lost", "invalid");
+  o += fmt::format("{:<16} {:>7} {:>8} {:>10} {:>6} {:>8} {:>8} {:>12}\n", "topic", "writers", "samples", "rate_hz",
+                   "gaps", "lost", "invalid", "incompatible");
   for (const auto& [k, t] : r["topics"].items()) {
-    o += fmt::format("{:<16} {:>7} {:>8} {:>10.1f} {:>6} {:>8} {:>8}\n", k, str(t, "writers"), str(t, "samples"),
-                     num(t, "rate_hz"), str(t, "gaps"), str(t, "steps_lost"), str(t, "invalid"));
+    o += fmt::format("{:<16} {:>7} {:>8} {:>10.1f} {:>6} {:>8} {:>8} {:>12}\n", k, str(t, "writers"), str(t, "samples"),
+                     num(t, "rate_hz"), str(t, "gaps"), str(t, "steps_lost"), str(t, "invalid"),
+                     str(t, "incompatible_writers", "0"));
   }
   return o;
 }

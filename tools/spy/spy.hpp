@@ -17,6 +17,7 @@
 
 #include "core/types.hpp"
 #include "dds/all.hpp"
+#include "discovery.hpp"
 #include "shell/shell.hpp"
 
 namespace ev4wd::spy {
@@ -36,6 +37,9 @@ struct Groups {
 
 /// "status,wheel-state" (or "all") -> groups; throws std::invalid_argument naming the bad entry and the valid ones.
 Groups parse_groups(const std::vector<std::string>& entries);
+
+/// The groups of `groups` whose topic (one of them, for wheel-command) and type names match `filters`.
+Groups filter_groups(const Groups& groups, const Filters& filters);
 
 /// Bit masks decoded by name (the names of summary.json); unknown bits as "bit N". Empty vector: no bit set.
 std::vector<std::string> alloc_status_names(std::uint32_t status);
@@ -96,11 +100,14 @@ class StepStream {
   [[nodiscard]] const StreamCounts& total() const noexcept { return total_; }
   [[nodiscard]] bool seen() const noexcept { return seen_; }
   [[nodiscard]] std::uint64_t last_step() const noexcept { return last_step_; }
+  /// The first step received (0 if none yet): with --subscribe always, step 0 of a run.
+  [[nodiscard]] std::uint64_t first_step() const noexcept { return first_step_; }
   [[nodiscard]] int64_t last_rx_ns() const noexcept { return last_rx_ns_; }
 
  private:
   bool seen_ = false;
   std::uint64_t last_step_ = 0;
+  std::uint64_t first_step_ = 0;
   int64_t last_rx_ns_ = 0;
   StreamCounts interval_{};
   StreamCounts total_{};
@@ -111,7 +118,8 @@ class StepStream {
 ///   services' start barriers count matched readers ("at least N"): a spy reader present during discovery could
 ///   stand in for a peer not yet matched, and a service could go READY before, e.g., the recorder is matched.
 ///   The spy joins after the barrier and leaves before the next one. ServiceStatus and RunControl are always read.
-/// - kAlways: from the start (a system run without RunControl, or when the first steps matter more).
+/// - kAlways (default): from the start, so that step 0 is seen. Safe for the start barriers because they count
+///   only reliable readers (Writer::matched_peer_readers) and the spy's per-step readers are best effort.
 enum class Subscribe { kRun, kAlways };
 
 class Spy {
@@ -140,6 +148,9 @@ class Spy {
   nlohmann::json wheels_json(int64_t now_ns);
   static nlohmann::json topic_json(const StreamCounts& interval, const StreamCounts& total, dds_return_t writers,
                                    double interval_s);
+  /// Writers of the reader's topic that do not match it for their QoS (requested-incompatible status), e.g. a
+  /// volatile ServiceStatus writer against the spy's transient-local reader: count and last policy.
+  static void add_incompatible(nlohmann::json& topic, dds_entity_t reader);
 
   const dds::Participant& participant_;
   Groups groups_;

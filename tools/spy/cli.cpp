@@ -1,0 +1,86 @@
+#include "cli.hpp"
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+
+#include "shell/options.hpp"
+#include "shell/shell.hpp"
+
+namespace ev4wd::spy {
+
+void add_common(CLI::App& app, CommonOptions& o) {
+  app.add_option("--domain", o.domain, "DDS domain id of the system")->check(CLI::Range(0, 230))->capture_default_str();
+  app.add_option("--dds-config", o.dds_config,
+                 "Cyclone XML, as the services use (default: $CYCLONEDDS_URI, else deploy/cyclonedds/single-host.xml)")
+      ->check(CLI::ExistingFile);
+  app.add_flag("--json", o.json, "JSON lines (one object per line) instead of text");
+  app.add_option("--topic", o.topic, "only topics whose name matches this regular expression (ECMAScript, whole name)");
+  app.add_option("--type", o.type, "only topics whose type name matches this regular expression");
+  app.add_option("--output", o.output, "write to this file instead of stdout ('-')")->capture_default_str();
+  app.add_option("--log-level", o.log_level, "diagnostics on stderr: trace, debug, info, warn, error")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}))
+      ->capture_default_str();
+}
+
+std::optional<int> parse(CLI::App& app, int argc, char** argv) {
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);  // prints the message (or the help)
+    return rc == 0 ? 0 : 2;
+  }
+  return std::nullopt;
+}
+
+namespace {
+
+Filters make_filters(const CommonOptions& o) {
+  try {
+    return Filters(o.topic, o.type);
+  } catch (const std::regex_error& e) {
+    throw UsageError(std::string("--topic / --type: not a regular expression: ") + e.what());
+  }
+}
+
+}  // namespace
+
+Session::Session(const CommonOptions& o, const char* tool) : options_(o), filters_(make_filters(o)) {
+  svc::ServiceOptions log_options;
+  log_options.log_level = o.log_level;
+  svc::setup_logging(tool, log_options);
+  if (o.output != "-") {
+    file_.open(o.output, std::ios::out | std::ios::trunc);
+    if (!file_) {
+      throw UsageError("--output " + o.output + ": cannot write");
+    }
+  }
+  namespace fs = std::filesystem;
+  if (!o.dds_config.empty()) {
+    setenv("CYCLONEDDS_URI", ("file://" + fs::absolute(o.dds_config).string()).c_str(), 1);
+  } else if (std::getenv("CYCLONEDDS_URI") == nullptr) {
+    setenv("CYCLONEDDS_URI", ("file://" + std::string(EV4WD_DEPLOY_DIR) + "/cyclonedds/single-host.xml").c_str(), 1);
+  }
+  participant_ = std::make_unique<dds::Participant>(static_cast<dds_domainid_t>(o.domain));
+}
+
+void Session::line(const std::string& s) {
+  out() << s << '\n';
+  out().flush();
+}
+
+void Session::json_line(const nlohmann::json& j) {
+  line(j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
+}
+
+void Session::sample_line(const nlohmann::ordered_json& j) {
+  line(j.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace));
+}
+
+double elapsed_s() {
+  static const auto t0 = std::chrono::steady_clock::now();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace ev4wd::spy

@@ -1,0 +1,78 @@
+// What every subcommand of ev4wd-spy shares: the common options (--domain, --dds-config, --json, --topic and
+// --type filters, --output, --log-level), their checks (a bad one exits 2 with a message naming it), the Cyclone
+// configuration, the output stream, and the one DDS participant of the spy.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <fstream>
+#include <memory>
+#include <optional>
+#include <ostream>
+#include <string>
+
+#include "discovery.hpp"
+#include "dds/all.hpp"
+
+namespace ev4wd::spy {
+
+struct CommonOptions {
+  int domain = 0;
+  std::string dds_config;
+  bool json = false;
+  std::string topic;  // regular expression on topic names
+  std::string type;   // regular expression on type names
+  std::string output = "-";
+  std::string log_level = "warn";
+};
+
+/// Adds the common options to a subcommand's parser.
+void add_common(CLI::App& app, CommonOptions& o);
+
+/// Parses; returns nullopt to go on, or the exit code (0 for --help, 2 for a bad command line, message printed).
+std::optional<int> parse(CLI::App& app, int argc, char** argv);
+
+/// The checked options, the Cyclone configuration (CYCLONEDDS_URI), logging, the output and the participant.
+/// Throws UsageError (exit 2) for a bad filter or output, dds::DdsError (exit 1) if DDS cannot be set up.
+class UsageError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+class Session {
+ public:
+  explicit Session(const CommonOptions& o, const char* tool);
+  [[nodiscard]] std::ostream& out() { return file_.is_open() ? file_ : std::cout; }
+  /// Writes one line and flushes (reports are read live, e.g. through a pipe).
+  void line(const std::string& s);
+  void json_line(const nlohmann::json& j);
+  void sample_line(const nlohmann::ordered_json& j);
+  [[nodiscard]] const Filters& filters() const { return filters_; }
+  [[nodiscard]] const dds::Participant& participant() const { return *participant_; }
+  [[nodiscard]] const CommonOptions& options() const { return options_; }
+
+ private:
+  CommonOptions options_;
+  Filters filters_;
+  std::ofstream file_;
+  std::unique_ptr<dds::Participant> participant_;
+};
+
+/// Runs `body` and maps its exceptions to exit codes (UsageError: 2, anything else: 1), the message on stderr.
+template <typename F>
+int guarded(F&& body) {
+  try {
+    return body();
+  } catch (const UsageError& e) {
+    std::cerr << e.what() << '\n';
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "ev4wd-spy: " << e.what() << '\n';
+    return 1;
+  }
+}
+
+/// Seconds on the steady clock since the first call.
+double elapsed_s();
+
+}  // namespace ev4wd::spy
