@@ -8,6 +8,14 @@ add_test(NAME ev4wd_effmap_writes_physical_maps
 ev4wd_add_gtest(test_spy test_spy.cpp)
 target_link_libraries(test_spy PRIVATE ev4wd_spy nlohmann_json::nlohmann_json)
 target_include_directories(test_spy PRIVATE ${PROJECT_SOURCE_DIR}/tests/services)
+# A foreign participant in plain Cyclone C with a type of its own (probe/probe.idl, compiled by idlc here), for the
+# spy's ps / ls / echo / events tests.
+idlc_generate(TARGET ev4wd_test_probe_idl FILES ${CMAKE_CURRENT_SOURCE_DIR}/probe/probe.idl WARNINGS no-implicit-extensibility)
+add_executable(ev4wd-test-probe probe/probe.c)
+target_link_libraries(ev4wd-test-probe PRIVATE ev4wd_test_probe_idl CycloneDDS::ddsc)
+target_compile_options(ev4wd-test-probe PRIVATE -Wall -Wextra -Werror)
+add_dependencies(test_spy ev4wd-test-probe)
+target_compile_definitions(test_spy PRIVATE EV4WD_PROBE="$<TARGET_FILE:ev4wd-test-probe>")
 add_dependencies(test_spy ev4wd-spy ev4wd-launch ev4wd-plant ev4wd-motion ev4wd-allocator ev4wd-wheel ev4wd-recorder)
 target_compile_definitions(test_spy PRIVATE
   EV4WD_BIN_DIR="$<TARGET_FILE_DIR:ev4wd-launch>"

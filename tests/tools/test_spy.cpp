@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <limits>
 #include <set>
@@ -19,7 +20,9 @@
 #include "alloc/strategy.hpp"
 #include "control/wheel_unit.hpp"
 #include "process.hpp"
+#include "qos_view.hpp"
 #include "spy.hpp"
+#include "xtypes.hpp"
 
 namespace {
 
@@ -116,6 +119,126 @@ TEST(Spy, RendersAReportWithoutAnySample) {
   const std::string text = spy::render_text(r);
   EXPECT_NE(text.find("no AllocatorStatus seen"), std::string::npos) << text;
   EXPECT_NE(text.find("no VehicleState seen"), std::string::npos) << text;
+}
+
+// ---- the type decoder and the QoS check, without DDS ---------------------------------------------------------------
+
+std::shared_ptr<spy::TypeNode> node(spy::TypeNode::Kind k, const char* name = "") {
+  auto n = std::make_shared<spy::TypeNode>();
+  n->kind = k;
+  n->name = name;
+  return n;
+}
+
+/// struct S { int16 a; double b; string c; sequence<uint8> d; E e; } with enum E { X, Y } and the given
+/// extensibility.
+std::shared_ptr<spy::TypeNode> test_type(spy::TypeNode::Extensibility ext) {
+  using K = spy::TypeNode::Kind;
+  auto e = node(K::kEnum, "E");
+  e->names = {{0, "X"}, {1, "Y"}};
+  auto seq = node(K::kSequence);
+  seq->element = node(K::kUInt8);
+  auto s = node(K::kStruct, "S");
+  s->extensibility = ext;
+  s->members = {{"a", 0, false, false, node(K::kInt16)},
+                {"b", 1, false, false, node(K::kFloat64)},
+                {"c", 2, false, false, node(K::kString)},
+                {"d", 3, false, false, seq},
+                {"e", 4, false, false, e}};
+  return s;
+}
+
+template <typename T>
+void put(std::vector<std::uint8_t>& b, T v) {
+  std::array<std::uint8_t, sizeof(T)> raw{};
+  std::memcpy(raw.data(), &v, sizeof(T));  // little-endian host (x86-64)
+  b.insert(b.end(), raw.begin(), raw.end());
+}
+
+// The layout of XTypes 1.3, 7.4.3: XCDR1 aligns the double to 8 (relative to the end of the 4-byte header),
+// XCDR2 to 4 and puts a DHEADER (byte count) before an appendable struct.
+TEST(SpyDecoder, DecodesXcdr1AndXcdr2WithFieldNames) {
+  std::vector<std::uint8_t> x1{0x00, 0x01, 0x00, 0x00};  // CDR little-endian
+  put<std::int16_t>(x1, -3);
+  x1.insert(x1.end(), 6, 0);  // padding to 8
+  put<double>(x1, 2.5);
+  put<std::uint32_t>(x1, 3);  // "hi\0"
+  x1.insert(x1.end(), {'h', 'i', 0});
+  x1.push_back(0);  // padding to 4
+  put<std::uint32_t>(x1, 2);
+  x1.insert(x1.end(), {7, 9});
+  x1.insert(x1.end(), 2, 0);
+  put<std::uint32_t>(x1, 1);
+  const auto a = spy::decode_cdr(*test_type(spy::TypeNode::Extensibility::kFinal), x1);
+  EXPECT_EQ(a.dump(), R"({"a":-3,"b":2.5,"c":"hi","d":[7,9],"e":"Y"})");
+  EXPECT_EQ(spy::encoding_name(x1), "XCDR1 little-endian");
+
+  std::vector<std::uint8_t> body;
+  put<std::int16_t>(body, -3);
+  body.insert(body.end(), 2, 0);  // padding to 4 only
+  put<double>(body, 2.5);
+  put<std::uint32_t>(body, 3);
+  body.insert(body.end(), {'h', 'i', 0});
+  body.push_back(0);
+  put<std::uint32_t>(body, 2);
+  body.insert(body.end(), {7, 9});
+  body.insert(body.end(), 2, 0);
+  put<std::uint32_t>(body, 0);
+  std::vector<std::uint8_t> x2{0x00, 0x09, 0x00, 0x00};                 // D_CDR2 little-endian (appendable)
+  put<std::uint32_t>(x2, static_cast<std::uint32_t>(body.size() + 4));  // a newer writer: 4 more bytes
+  x2.insert(x2.end(), body.begin(), body.end());
+  put<std::uint32_t>(x2, 0xdeadbeef);  // the member this reader does not know: skipped
+  const auto b = spy::decode_cdr(*test_type(spy::TypeNode::Extensibility::kAppendable), x2);
+  EXPECT_EQ(b.dump(), R"({"a":-3,"b":2.5,"c":"hi","d":[7,9],"e":"X"})");
+  EXPECT_EQ(spy::field_at(b, "d.1"), 9);
+  EXPECT_TRUE(spy::field_at(b, "d.5").is_null());
+}
+
+TEST(SpyDecoder, RefusesTruncatedSamplesNamingTheField) {
+  std::vector<std::uint8_t> x1{0x00, 0x01, 0x00, 0x00};
+  put<std::int16_t>(x1, 1);
+  x1.insert(x1.end(), 6, 0);
+  put<std::uint32_t>(x1, 0);  // half a double
+  try {
+    static_cast<void>(spy::decode_cdr(*test_type(spy::TypeNode::Extensibility::kFinal), x1));
+    FAIL() << "a truncated sample must be refused";
+  } catch (const spy::CdrError& e) {
+    EXPECT_NE(std::string(e.what()).find("b"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("offset 12"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(static_cast<void>(spy::decode_cdr(*test_type(spy::TypeNode::Extensibility::kFinal),
+                                                 std::vector<std::uint8_t>{0x00, 0x03, 0, 0, 1, 2, 3, 4})),
+               spy::CdrError)
+      << "PL_CDR (XCDR1 mutable) is not decoded: hex instead";
+  EXPECT_EQ(spy::hex(std::vector<std::uint8_t>{0x00, 0xab, 0x10}), "00 ab 10");
+}
+
+// DDS 1.4, 2.2.3: a reader that requests more than the writer offers never matches.
+TEST(SpyQos, RequestedVersusOfferedNamesThePolicies) {
+  spy::QosCopy w(nullptr);
+  spy::QosCopy r(nullptr);
+  EXPECT_TRUE(spy::incompatible(w.get(), r.get()).empty()) << "defaults: reliable writer, best-effort reader";
+  dds_qset_reliability(w.get(), DDS_RELIABILITY_BEST_EFFORT, 0);
+  dds_qset_reliability(r.get(), DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
+  dds_qset_durability(r.get(), DDS_DURABILITY_TRANSIENT_LOCAL);
+  dds_qset_deadline(w.get(), DDS_MSECS(10));
+  dds_qset_deadline(r.get(), DDS_MSECS(5));
+  const auto m = spy::incompatible(w.get(), r.get());
+  ASSERT_EQ(m.size(), 3U);
+  EXPECT_EQ(m[0].policy, "RELIABILITY");
+  EXPECT_EQ(m[0].offered, "best-effort");
+  EXPECT_EQ(m[0].requested, "reliable");
+  EXPECT_EQ(m[1].policy, "DURABILITY");
+  EXPECT_EQ(m[2].policy, "DEADLINE");
+  EXPECT_EQ(m[2].offered, "10ms");
+  // The spy's own per-step readers: compatible with what our writers offer in real time.
+  spy::QosCopy offer(nullptr);
+  dds_qset_deadline(offer.get(), DDS_MSECS(5));
+  dds_qset_liveliness(offer.get(), DDS_LIVELINESS_AUTOMATIC, DDS_MSECS(50));
+  spy::QosCopy spy_reader(nullptr);
+  dds_qset_reliability(spy_reader.get(), DDS_RELIABILITY_BEST_EFFORT, 0);
+  EXPECT_TRUE(spy::incompatible(offer.get(), spy_reader.get()).empty());
+  EXPECT_EQ(spy::qos_line(offer.get(), true), "reliable volatile keep-last 1 deadline 5ms lease 50ms");
 }
 
 // ---- in process, with our own writers ----------------------------------------------------------------------------
@@ -264,18 +387,21 @@ TEST(SpyRun, LockstepRunIsReportedAndNotDisturbed) {
   ASSERT_GE(reports.size(), 2U) << lines;
   const nlohmann::json& last = reports.back();
   EXPECT_TRUE(last["spy"]["final"].get<bool>());
-  EXPECT_EQ(last["spy"]["subscriptions"], 1U) << "per-step readers from RUN_START";
-  EXPECT_FALSE(last["spy"]["subscribed"].get<bool>()) << "... to RUN_STOP";
+  // Default --subscribe always: the per-step readers exist from the start (the start barriers count only reliable
+  // readers, so the run above is the same as without the spy), and the run's first step is seen.
+  EXPECT_EQ(last["spy"]["subscribe"], "always");
+  EXPECT_TRUE(last["spy"]["subscribed"].get<bool>());
   EXPECT_EQ(last["spy"]["subscribe_errors"], 0U);
+  ASSERT_FALSE(last["topics"]["VehicleState"]["first_step"].is_null()) << lines;
+  EXPECT_EQ(last["topics"]["VehicleState"]["first_step"], 0U) << "step 0 seen";
+  EXPECT_EQ(last["topics"]["VehicleState"]["incompatible_writers"], 0U);
+  EXPECT_EQ(last["topics"]["ServiceStatus"]["incompatible_writers"], 0U);
   bool four_alive = false;
   bool allocator_seen = false;
   bool start_seen = false;
   std::uint64_t previous_step = 0;
   std::set<std::uint64_t> steps;
   for (const auto& r : reports) {
-    if (r["run_control"]["last"].is_null()) {
-      EXPECT_FALSE(r["spy"]["subscribed"].get<bool>()) << "no per-step reader before RUN_START (start barriers)";
-    }
     four_alive = four_alive || (r["wheels_alive_mask"] == 15U && r["wheels"]["fl"]["alive"].get<bool>() &&
                                 r["wheels"]["fr"]["alive"].get<bool>() && r["wheels"]["rl"]["alive"].get<bool>() &&
                                 r["wheels"]["rr"]["alive"].get<bool>());
@@ -316,7 +442,9 @@ TEST(SpyRun, LockstepRunIsReportedAndNotDisturbed) {
 TEST(SpyRun, RealtimeWheelKillIsReportedWhileTheOthersStayAlive) {
   const std::string dir = temp_dir("spy-kill");
   const std::string lines = dir + "/spy.jsonl";
-  ProcessGroup spy(spy_args(lines, "single-host.xml", "0.25"), dir + "/spy.log");
+  std::vector<std::string> spy_cmd = spy_args(lines, "single-host.xml", "0.25");
+  spy_cmd.insert(spy_cmd.end(), {"--subscribe", "run"});  // the other mode: per-step readers from RUN_START
+  ProcessGroup spy(spy_cmd, dir + "/spy.log");
   wait_for_first_report(lines);
   std::vector<std::string> args = launch_args("realtime", dir + "/up", "single-host.xml", "4");
   args.insert(args.end(), {"--kill-wheel", "rl@1"});
@@ -326,6 +454,10 @@ TEST(SpyRun, RealtimeWheelKillIsReportedWhileTheOthersStayAlive) {
   ASSERT_EQ(spy.wait(std::chrono::seconds(30)), 0) << "see " << dir << "/spy.log";
 
   const std::vector<nlohmann::json> reports = read_lines(lines);
+  ASSERT_FALSE(reports.empty()) << lines;
+  EXPECT_EQ(reports.back()["spy"]["subscribe"], "run");
+  EXPECT_EQ(reports.back()["spy"]["subscriptions"], 1U) << "per-step readers created once, at RUN_START";
+  EXPECT_FALSE(reports.back()["spy"]["subscribed"].get<bool>()) << "... and deleted at RUN_STOP";
   // Before the kill: all four alive; after it, while the others run on: rl lost, fl, fr, rr alive, and the
   // allocator (seen through the spy) allocates without rl.
   std::size_t all_four = reports.size();
@@ -386,6 +518,308 @@ TEST(SpyRun, BadOptionsAreRefusedWithExitCode2) {
   ProcessGroup help({bin("ev4wd-spy"), "--help"}, dir + "/help.log");
   EXPECT_EQ(help.wait(std::chrono::seconds(30)), 0);
   EXPECT_NE(slurp(dir + "/help.log").find("--json"), std::string::npos);
+}
+
+TEST(SpyRun, SubcommandsRefuseBadCommandLinesWithExitCode2) {
+  const std::string dir = temp_dir("spy-sub-options");
+  const std::string domain = std::to_string(private_domain());
+  const std::vector<std::vector<std::string>> cases{{"ps", "--wait", "-1"},
+                                                    {"ls", "--topic", "(unclosed"},
+                                                    {"events", "--duration", "-2"},
+                                                    {"echo"},  // TOPIC missing
+                                                    {"echo", "probe_Readings", "--csv", "--json"},
+                                                    {"typeof"},
+                                                    {"hz", "--interval", "0"},
+                                                    {"bw", "--no-such-option"},
+                                                    {"no-such-subcommand"}};
+  for (const auto& c : cases) {
+    std::vector<std::string> args{bin("ev4wd-spy")};
+    args.insert(args.end(), c.begin(), c.end());
+    if (c[0] != "no-such-subcommand") {
+      args.insert(args.end(), {"--domain", domain});
+    }
+    ProcessGroup p(args, dir + "/bad.log");
+    EXPECT_EQ(p.wait(std::chrono::seconds(30)), 2) << c[0] << " " << (c.size() > 1 ? c[1] : "");
+    EXPECT_FALSE(slurp(dir + "/bad.log").empty()) << c[0] << ": a message says why";
+  }
+  ProcessGroup help({bin("ev4wd-spy"), "help"}, dir + "/help.log");
+  EXPECT_EQ(help.wait(std::chrono::seconds(30)), 0);
+  for (const char* sub : {"top", "ps", "ls", "events", "echo", "typeof", "hz", "bw"}) {
+    EXPECT_NE(slurp(dir + "/help.log").find(sub), std::string::npos) << sub;
+  }
+}
+
+// ---- a foreign participant: plain Cyclone C, a type of its own (tests/tools/probe) ---------------------------------
+
+/// One CSV line split into its fields ("a,\"[1,2]\",b": three; doubled quotes inside quotes are one quote).
+std::vector<std::string> csv_fields(const std::string& row) {
+  std::vector<std::string> out(1);
+  bool quoted = false;
+  for (std::size_t i = 0; i < row.size(); ++i) {
+    const char c = row[i];
+    if (c == '"') {
+      if (quoted && i + 1 < row.size() && row[i + 1] == '"') {
+        out.back() += '"';
+        ++i;
+      } else {
+        quoted = !quoted;
+      }
+    } else if (c == ',' && !quoted) {
+      out.emplace_back();
+    } else {
+      out.back() += c;
+    }
+  }
+  return out;
+}
+
+/// The probe on this test's private domain, started and waited for (its entities exist once it says so).
+class Probe {
+ public:
+  explicit Probe(const std::string& dir) : log_(dir + "/probe.log"), group_(probe_args(), log_) {
+    EXPECT_TRUE(wait_for_log(log_, "probe ready", std::chrono::seconds(30))) << log_;
+  }
+  [[nodiscard]] pid_t pid() const { return group_.pid(); }
+  int stop() {
+    group_.terminate();
+    return group_.wait(std::chrono::seconds(30));
+  }
+
+ private:
+  /// The probe inherits the test's environment: the same Cyclone configuration as the spy (unicast on loopback).
+  static std::vector<std::string> probe_args() {
+    setenv("CYCLONEDDS_URI", ("file://" + std::string(EV4WD_CYCLONEDDS_DIR) + "/single-host.xml").c_str(), 1);
+    return {EV4WD_PROBE, std::to_string(private_domain())};
+  }
+  std::string log_;
+  ProcessGroup group_;
+};
+
+/// Runs `ev4wd-spy SUB --domain D ARGS... --output OUT` to its end (bounded) and returns its exit code.
+int run_spy(const std::string& sub, std::vector<std::string> args, const std::string& out, const std::string& log) {
+  std::vector<std::string> a{
+      bin("ev4wd-spy"), sub, "--domain",     std::to_string(private_domain()),
+      "--output",       out, "--dds-config", std::string(EV4WD_CYCLONEDDS_DIR) + "/single-host.xml"};
+  a.insert(a.end(), args.begin(), args.end());
+  ProcessGroup p(a, log);
+  return p.wait(std::chrono::seconds(90));
+}
+
+TEST(SpyProbe, PsListsTheForeignParticipantWithItsPidAndEndpoints) {
+  const std::string dir = temp_dir("spy-probe-ps");
+  Probe probe(dir);
+  ASSERT_EQ(run_spy("ps", {"--json", "--wait", "3"}, dir + "/ps.json", dir + "/ps.log"), 0) << dir;
+  const auto lines = read_lines(dir + "/ps.json");
+  ASSERT_EQ(lines.size(), 1U);
+  const nlohmann::json* found = nullptr;
+  const nlohmann::json* self = nullptr;
+  for (const auto& p : lines[0]["participants"]) {
+    if (p["pid"] == probe.pid()) {
+      found = &p;
+    }
+    if (p["self"].get<bool>()) {
+      self = &p;
+    }
+  }
+  ASSERT_NE(found, nullptr) << "no participant with the probe's pid " << probe.pid() << ": " << lines[0].dump();
+  EXPECT_EQ((*found)["process"], "ev4wd-test-probe");
+  EXPECT_EQ((*found)["vendor"], "Eclipse Cyclone DDS");
+  EXPECT_FALSE((*found)["host"].get<std::string>().empty());
+  std::set<std::string> writers;
+  for (const auto& w : (*found)["writers"]) {
+    writers.insert(w["topic"].get<std::string>() + " " + w["type"].get<std::string>());
+    EXPECT_TRUE(w["typeinfo"].get<bool>()) << "Cyclone 0.10 offers type information";
+  }
+  EXPECT_EQ(writers, (std::set<std::string>{"probe_Mismatch probe::Reading", "probe_Readings probe::Reading"}));
+  ASSERT_EQ((*found)["readers"].size(), 1U);
+  EXPECT_EQ((*found)["readers"][0]["qos"]["reliability"], "reliable");
+  EXPECT_EQ((*found)["readers"][0]["qos"]["durability"], "transient-local");
+  ASSERT_NE(self, nullptr) << "the spy lists itself";
+  EXPECT_EQ((*self)["process"], "ev4wd-spy");
+  EXPECT_TRUE((*self)["writers"].empty()) << "the spy never writes";
+  // A filter keeps only participants with a matching endpoint.
+  ASSERT_EQ(run_spy("ps", {"--json", "--wait", "3", "--topic", "no_such_.*"}, dir + "/none.json", dir + "/none.log"),
+            0);
+  EXPECT_TRUE(read_lines(dir + "/none.json")[0]["participants"].empty());
+  EXPECT_EQ(probe.stop(), 0);
+}
+
+TEST(SpyProbe, LsShowsTheForeignTopicsWithCountsQosAndTheIncompatiblePair) {
+  const std::string dir = temp_dir("spy-probe-ls");
+  Probe probe(dir);
+  ASSERT_EQ(run_spy("ls", {"--json", "--wait", "3", "--topic", "probe_.*"}, dir + "/ls.json", dir + "/ls.log"), 0);
+  const auto lines = read_lines(dir + "/ls.json");
+  ASSERT_EQ(lines.size(), 1U);
+  std::map<std::string, nlohmann::json> topics;
+  for (const auto& t : lines[0]["topics"]) {
+    topics[t["topic"].get<std::string>()] = t;
+  }
+  ASSERT_EQ(topics.size(), 2U) << lines[0].dump();
+  const auto& r = topics["probe_Readings"];
+  EXPECT_EQ(r["types"], nlohmann::json::array({"probe::Reading"}));
+  EXPECT_EQ(r["writers"], 1);
+  EXPECT_EQ(r["readers"], 0);
+  EXPECT_EQ(r["incompatible_pairs"], 0);
+  EXPECT_TRUE(r["typeinfo"].get<bool>());
+  EXPECT_EQ(r["writer_qos"], nlohmann::json::array({"reliable volatile keep-last 1"}));
+  const auto& m = topics["probe_Mismatch"];
+  EXPECT_EQ(m["writers"], 1);
+  EXPECT_EQ(m["readers"], 1);
+  EXPECT_EQ(m["incompatible_pairs"], 1);
+  EXPECT_EQ(probe.stop(), 0);
+}
+
+TEST(SpyProbe, EchoDecodesTheForeignTypeByTypeLookup) {
+  const std::string dir = temp_dir("spy-probe-echo");
+  Probe probe(dir);
+  ASSERT_EQ(run_spy("echo", {"probe_Readings", "--json", "--count", "6"}, dir + "/echo.json", dir + "/echo.log"), 0)
+      << dir;
+  const auto lines = read_lines(dir + "/echo.json");
+  ASSERT_EQ(lines.size(), 7U) << "a header and six samples; " << dir;
+  EXPECT_TRUE(lines[0]["decoded"].get<bool>()) << lines[0].dump();
+  EXPECT_EQ(lines[0]["type"], "probe::Reading");
+  const std::array<const char*, 3> moods{"CALM", "BUSY", "ALARM"};
+  std::uint64_t previous = 0;
+  for (std::size_t i = 1; i < lines.size(); ++i) {
+    const auto& s = lines[i]["sample"];
+    ASSERT_TRUE(s.is_object()) << lines[i].dump();
+    const auto seq = s["seq"].get<std::uint64_t>();
+    if (i > 1) {
+      EXPECT_GT(seq, previous);
+    }
+    previous = seq;
+    // What probe.c writes for this seq, field by field.
+    EXPECT_EQ(s["sensor"], 7);
+    EXPECT_EQ(s["label"], "reading-" + std::to_string(seq));
+    EXPECT_EQ(s["values"][0].get<double>(), static_cast<double>(seq));
+    EXPECT_EQ(s["values"][1].get<double>(), static_cast<double>(seq) / 2.0);
+    EXPECT_EQ(s["values"][2].get<double>(), -1.25);
+    ASSERT_EQ(s["samples"].size(), seq % 3);
+    for (std::size_t k = 0; k < s["samples"].size(); ++k) {
+      EXPECT_EQ(s["samples"][k].get<double>(), 0.5 + static_cast<double>(k));
+    }
+    EXPECT_EQ(s["mood"], moods[seq % 3]);
+    EXPECT_EQ(s["where"]["x"].get<double>(), 1.5);
+    EXPECT_EQ(s["where"]["y"].get<double>(), -2.25);
+  }
+  // One field; CSV with one column per field (the sequence in one cell); typeof.
+  ASSERT_EQ(
+      run_spy("echo", {"probe_Readings", "--field", "where.y", "--count", "2"}, dir + "/field.txt", dir + "/field.log"),
+      0);
+  const std::string field = slurp(dir + "/field.txt");
+  EXPECT_NE(field.find("\n-2.25\n-2.25\n"), std::string::npos) << field;
+  ASSERT_EQ(run_spy("echo", {"probe_Readings", "--csv", "--count", "3"}, dir + "/echo.csv", dir + "/csv.log"), 0);
+  std::ifstream csv(dir + "/echo.csv");
+  std::string header;
+  std::getline(csv, header);
+  EXPECT_EQ(header, "sensor,seq,label,values.0,values.1,values.2,samples,mood,where.x,where.y");
+  int rows = 0;
+  for (std::string row; std::getline(csv, row);) {
+    ++rows;
+    const std::vector<std::string> f = csv_fields(row);
+    ASSERT_EQ(f.size(), 10U) << row;
+    EXPECT_EQ(f[2], "reading-" + f[1]) << row;
+    EXPECT_EQ(nlohmann::json::parse(f[6]).size(), std::stoull(f[1]) % 3) << "the sequence, one cell: " << row;
+    EXPECT_EQ(f[9], "-2.25") << row;
+  }
+  EXPECT_EQ(rows, 3);
+  ASSERT_EQ(run_spy("typeof", {"probe_Readings"}, dir + "/typeof.txt", dir + "/typeof.log"), 0);
+  const std::string idl = slurp(dir + "/typeof.txt");
+  EXPECT_NE(idl.find("@appendable struct probe::Reading"), std::string::npos) << idl;
+  EXPECT_NE(idl.find("sequence<float32> samples;"), std::string::npos) << idl;
+  EXPECT_NE(idl.find("enum probe::Mood { CALM=0 BUSY=1 ALARM=2 } mood;"), std::string::npos) << idl;
+  EXPECT_EQ(probe.stop(), 0);
+}
+
+TEST(SpyProbe, EventsReportTheParticipantItsEndpointsAndTheDeliberateIncompatibleQos) {
+  const std::string dir = temp_dir("spy-probe-events");
+  const std::string out = dir + "/events.jsonl";
+  ProcessGroup events({bin("ev4wd-spy"), "events", "--domain", std::to_string(private_domain()), "--json", "--duration",
+                       "120", "--output", out, "--dds-config", std::string(EV4WD_CYCLONEDDS_DIR) + "/single-host.xml"},
+                      dir + "/events.log");
+  // The spy lists itself first: then it is on the domain before the probe.
+  ASSERT_TRUE(wait_for_log(out, "participant_appeared", std::chrono::seconds(30))) << out;
+  pid_t probe_pid = -1;
+  {
+    Probe probe(dir);
+    probe_pid = probe.pid();
+    EXPECT_TRUE(wait_for_log(out, "incompatible_qos", std::chrono::seconds(30))) << out;
+    EXPECT_EQ(probe.stop(), 0);
+  }
+  EXPECT_TRUE(wait_for_log(out, "participant_left", std::chrono::seconds(30))) << "a clean exit is seen at once";
+  events.terminate();
+  ASSERT_EQ(events.wait(std::chrono::seconds(30)), 0);
+  bool appeared = false;
+  bool left = false;
+  bool writer = false;
+  int incompatible = 0;
+  for (const auto& e : read_lines(out)) {
+    const std::string ev = e["event"].get<std::string>();
+    if (ev == "participant_appeared" && e["participant"]["pid"] == probe_pid) {
+      appeared = true;
+      EXPECT_EQ(e["participant"]["process"], "ev4wd-test-probe");
+    }
+    left = left || (ev == "participant_left" && e["participant"]["pid"] == probe_pid);
+    writer = writer || (ev == "writer_appeared" && e["topic"] == "probe_Readings" && e["endpoint"]["pid"] == probe_pid);
+    if (ev == "incompatible_qos") {
+      ++incompatible;
+      EXPECT_EQ(e["topic"], "probe_Mismatch");
+      EXPECT_EQ(e["writer"]["pid"], probe_pid);
+      EXPECT_EQ(e["reader"]["pid"], probe_pid);
+      ASSERT_EQ(e["policies"].size(), 2U) << e.dump();
+      EXPECT_EQ(e["policies"][0]["policy"], "RELIABILITY");
+      EXPECT_EQ(e["policies"][0]["offered"], "best-effort");
+      EXPECT_EQ(e["policies"][0]["requested"], "reliable");
+      EXPECT_EQ(e["policies"][1]["policy"], "DURABILITY");
+      EXPECT_EQ(e["policies"][1]["offered"], "volatile");
+      EXPECT_EQ(e["policies"][1]["requested"], "transient-local");
+    }
+  }
+  EXPECT_TRUE(appeared);
+  EXPECT_TRUE(writer);
+  EXPECT_TRUE(left);
+  EXPECT_EQ(incompatible, 1) << "the pair, reported once";
+}
+
+// ---- the bar: ps --json on a running system ----------------------------------------------------------------------
+
+TEST(SpyRun, PsJsonListsEveryServiceOfARunningSystemWithItsPid) {
+  const std::string dir = temp_dir("spy-ps-system");
+  ProcessGroup up(launch_args("realtime", dir + "/up", "single-host.xml", "30"), dir + "/up.log");
+  // The services' PIDs as the operating system knows them (the launcher's process group).
+  std::map<std::string, pid_t> expected;
+  nlohmann::json listed;
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  bool complete = false;
+  while (!complete && std::chrono::steady_clock::now() < until) {
+    expected = {{"ev4wd-launch", up.pid()},
+                {"ev4wd-plant", pid_in_group(up.pid(), "ev4wd-plant")},
+                {"ev4wd-motion", pid_in_group(up.pid(), "ev4wd-motion")},
+                {"ev4wd-allocator", pid_in_group(up.pid(), "ev4wd-allocator")},
+                {"ev4wd-recorder", pid_in_group(up.pid(), "ev4wd-recorder")}};
+    for (const char* w : {"fl", "fr", "rl", "rr"}) {
+      expected[std::string("ev4wd-wheel/") + w] = wheel_pid_in_group(up.pid(), w);
+    }
+    ASSERT_EQ(run_spy("ps", {"--json", "--wait", "2"}, dir + "/ps.json", dir + "/ps.log"), 0);
+    listed = read_lines(dir + "/ps.json").at(0);
+    std::set<pid_t> pids;
+    for (const auto& p : listed["participants"]) {
+      pids.insert(static_cast<pid_t>(p["pid"].get<std::int64_t>()));
+    }
+    complete = std::all_of(expected.begin(), expected.end(),
+                           [&](const auto& e) { return e.second > 0 && pids.contains(e.second); });
+  }
+  ASSERT_TRUE(complete) << listed.dump(1) << "\nsee " << dir;
+  for (const auto& [name, pid] : expected) {
+    const auto it = std::find_if(listed["participants"].begin(), listed["participants"].end(),
+                                 [&](const nlohmann::json& p) { return p["pid"] == pid; });
+    ASSERT_NE(it, listed["participants"].end()) << name;
+    EXPECT_EQ((*it)["process"], name.substr(0, name.find('/'))) << name;
+    EXPECT_EQ((*it)["vendor"], "Eclipse Cyclone DDS");
+    EXPECT_FALSE((*it)["writers"].empty()) << name << " writes its ServiceStatus (or RunControl)";
+  }
+  up.terminate();  // the run itself is not what this test is about: stopped, reaped
+  static_cast<void>(up.wait(std::chrono::seconds(60)));
 }
 
 }  // namespace

@@ -80,7 +80,8 @@ dds_return_t AnyReader::take(std::vector<Received>& out, std::size_t max) noexce
   try {
     while (out.size() < max) {
       const std::size_t want = std::min(kBatch, max - out.size());
-      const dds_return_t n = dds_takecdr(reader_.handle(), sd.data(), static_cast<uint32_t>(want), info.data(), DDS_ANY_STATE);
+      const dds_return_t n =
+          dds_takecdr(reader_.handle(), sd.data(), static_cast<uint32_t>(want), info.data(), DDS_ANY_STATE);
       if (n < 0) {
         return n;
       }

@@ -11,8 +11,8 @@
 #include <ostream>
 #include <string>
 
-#include "discovery.hpp"
 #include "dds/all.hpp"
+#include "discovery.hpp"
 
 namespace ev4wd::spy {
 

@@ -57,6 +57,28 @@ std::string csv_cell(const nlohmann::ordered_json& v) {
   return v.dump();
 }
 
+/// CSV columns by the type: structs and arrays (fixed sizes) spread into columns, a sequence (its length varies
+/// from sample to sample) is one cell holding its JSON text.
+void flatten_typed(const TypeNode& t, const Sample& v, const std::string& prefix,
+                   std::vector<std::pair<std::string, Sample>>& out) {
+  using K = TypeNode::Kind;
+  if (t.kind == K::kStruct && v.is_object()) {
+    for (const auto& m : t.members) {
+      flatten_typed(*m.type, v.contains(m.name) ? v[m.name] : Sample(), prefix.empty() ? m.name : prefix + "." + m.name,
+                    out);
+    }
+  } else if (t.kind == K::kArray && v.is_array()) {
+    // Nested JSON arrays for several dimensions: spread them all, row-major.
+    std::vector<std::pair<std::string, Sample>> leaves;
+    flatten(v, prefix, leaves);
+    out.insert(out.end(), leaves.begin(), leaves.end());
+  } else if (t.kind == K::kSequence || t.kind == K::kBitmask) {
+    out.emplace_back(prefix, v.dump());
+  } else {
+    out.emplace_back(prefix, v);
+  }
+}
+
 void add_lookup_options(CLI::App& app, std::string& topic, double& wait_s, double& lookup_s) {
   app.add_option("TOPIC", topic, "topic name (exact)")->required();
   app.add_option("--wait", wait_s, "seconds to wait for a writer of the topic")
@@ -121,8 +143,12 @@ int run_echo(int argc, char** argv) {
     if (!common.json && !csv) {
       session.line(fmt::format("# {} [{}] from {}: {}", topic, reader->type_name(), origin, how));
     } else if (common.json) {
-      session.json_line({{"topic", topic}, {"type", reader->type_name()}, {"decoded", type != nullptr}, {"how", how},
-                         {"writer", source->guid}, {"origin", origin}});
+      session.json_line({{"topic", topic},
+                         {"type", reader->type_name()},
+                         {"decoded", type != nullptr},
+                         {"how", how},
+                         {"writer", source->guid},
+                         {"origin", origin}});
     }
     const auto end = duration_s > 0.0 ? std::chrono::steady_clock::now() +
                                             std::chrono::duration_cast<std::chrono::steady_clock::duration>(
@@ -155,10 +181,15 @@ int run_echo(int argc, char** argv) {
         if (type == nullptr || !error.empty()) {
           const std::string why = error.empty() ? how : "raw CDR: sample not decoded: " + error;
           if (common.json) {
-            session.sample_line(Sample{{"t_s", t_s}, {"n", n}, {"encoding", encoding_name(rx.bytes)},
-                                     {"size", rx.bytes.size()}, {"hex", hex(rx.bytes)}, {"why", why}});
+            session.sample_line(Sample{{"t_s", t_s},
+                                       {"n", n},
+                                       {"encoding", encoding_name(rx.bytes)},
+                                       {"size", rx.bytes.size()},
+                                       {"hex", hex(rx.bytes)},
+                                       {"why", why}});
           } else {
-            session.line(fmt::format("{} ({} bytes, {}): {}", why, rx.bytes.size(), encoding_name(rx.bytes), hex(rx.bytes)));
+            session.line(
+                fmt::format("{} ({} bytes, {}): {}", why, rx.bytes.size(), encoding_name(rx.bytes), hex(rx.bytes)));
           }
           continue;
         }
@@ -166,13 +197,15 @@ int run_echo(int argc, char** argv) {
           value = Sample{{field, field_at(value, field)}};
         }
         if (common.json) {
-          session.sample_line(Sample{{"t_s", t_s},
-                                   {"n", n},
-                                   {"source_timestamp_ns", rx.info.source_timestamp},
-                                   {"sample", value}});
+          session.sample_line(
+              Sample{{"t_s", t_s}, {"n", n}, {"source_timestamp_ns", rx.info.source_timestamp}, {"sample", value}});
         } else if (csv) {
           std::vector<std::pair<std::string, Sample>> cols;
-          flatten(value, "", cols);
+          if (field.empty()) {
+            flatten_typed(*type, value, "", cols);
+          } else {
+            flatten(value, "", cols);
+          }
           if (!header_done) {
             std::string h;
             for (const auto& [k, v] : cols) {
@@ -219,8 +252,8 @@ int run_typeof(int argc, char** argv) {
       AnyReader reader(session.participant(), source, o);
       const std::string idl = reader.tree() != nullptr ? reader.tree()->describe() : reader.type_error();
       if (common.json) {
-        session.json_line({{"topic", topic}, {"type", reader.type_name()}, {"decodable", reader.type() != nullptr},
-                           {"idl", idl}});
+        session.json_line(
+            {{"topic", topic}, {"type", reader.type_name()}, {"decodable", reader.type() != nullptr}, {"idl", idl}});
       } else {
         session.line(fmt::format("// {} [{}]\n{}", topic, reader.type_name(), idl));
       }

@@ -10,6 +10,7 @@
 
 #include <chrono>
 #include <memory>
+#include <set>
 #include <thread>
 
 #include "any_reader.hpp"
@@ -21,7 +22,9 @@ namespace ev4wd::spy {
 namespace {
 
 nlohmann::json who(const Discovery& d, const EndpointInfo& e) {
-  nlohmann::json j{{"guid", e.guid}, {"participant", e.participant_guid}, {"type", e.type},
+  nlohmann::json j{{"guid", e.guid},
+                   {"participant", e.participant_guid},
+                   {"type", e.type},
                    {"qos", qos_line(e.qos.get(), e.writer)}};
   if (const ParticipantInfo* p = d.participant_of(e)) {
     j["pid"] = p->pid;
@@ -38,7 +41,9 @@ std::string who_text(const nlohmann::json& j) {
 }
 
 /// The writer/reader pairs of `e`'s topic that do not match for their QoS or type names.
-void pair_events(const Discovery& d, const EndpointInfo& e, std::vector<nlohmann::json>& out) {
+/// Each pair is reported once (both of its endpoints may be discovered in the same poll).
+void pair_events(const Discovery& d, const EndpointInfo& e, std::set<std::string>& reported,
+                 std::vector<nlohmann::json>& out) {
   for (const auto& [g, o] : d.endpoints()) {
     if (!o.alive || o.writer == e.writer || o.topic != e.topic || o.participant_guid == d.self_guid() ||
         e.participant_guid == d.self_guid()) {
@@ -46,7 +51,7 @@ void pair_events(const Discovery& d, const EndpointInfo& e, std::vector<nlohmann
     }
     const EndpointInfo& w = e.writer ? e : o;
     const EndpointInfo& r = e.writer ? o : e;
-    if (!partitions_match(w.qos.get(), r.qos.get())) {
+    if (!partitions_match(w.qos.get(), r.qos.get()) || !reported.insert(w.guid + "/" + r.guid).second) {
       continue;
     }
     const auto mismatches = incompatible(w.qos.get(), r.qos.get());
@@ -138,24 +143,32 @@ void watch_statuses(const std::string& topic, Watch& w, std::vector<nlohmann::js
   }
   dds_requested_deadline_missed_status_t dm{};
   if (dds_get_requested_deadline_missed_status(r, &dm) == DDS_RETCODE_OK && dm.total_count > w.deadline_missed) {
-    out.push_back({{"event", "deadline_missed"}, {"topic", topic}, {"count", dm.total_count - w.deadline_missed},
+    out.push_back({{"event", "deadline_missed"},
+                   {"topic", topic},
+                   {"count", dm.total_count - w.deadline_missed},
                    {"total", dm.total_count}});
     w.deadline_missed = dm.total_count;
   }
   dds_sample_lost_status_t sl{};
   if (dds_get_sample_lost_status(r, &sl) == DDS_RETCODE_OK && sl.total_count > w.lost) {
-    out.push_back({{"event", "sample_lost"}, {"topic", topic}, {"count", sl.total_count - w.lost}, {"total", sl.total_count}});
+    out.push_back(
+        {{"event", "sample_lost"}, {"topic", topic}, {"count", sl.total_count - w.lost}, {"total", sl.total_count}});
     w.lost = sl.total_count;
   }
   dds_sample_rejected_status_t sr{};
   if (dds_get_sample_rejected_status(r, &sr) == DDS_RETCODE_OK && sr.total_count > w.rejected) {
-    out.push_back({{"event", "sample_rejected"}, {"topic", topic}, {"count", sr.total_count - w.rejected},
-                   {"total", sr.total_count}, {"last_reason", static_cast<int>(sr.last_reason)}});
+    out.push_back({{"event", "sample_rejected"},
+                   {"topic", topic},
+                   {"count", sr.total_count - w.rejected},
+                   {"total", sr.total_count},
+                   {"last_reason", static_cast<int>(sr.last_reason)}});
     w.rejected = sr.total_count;
   }
   dds_requested_incompatible_qos_status_t iq{};
   if (dds_get_requested_incompatible_qos_status(r, &iq) == DDS_RETCODE_OK && iq.total_count > w.incompatible) {
-    out.push_back({{"event", "incompatible_with_spy"}, {"topic", topic}, {"count", iq.total_count - w.incompatible},
+    out.push_back({{"event", "incompatible_with_spy"},
+                   {"topic", topic},
+                   {"count", iq.total_count - w.incompatible},
                    {"last_policy_id", iq.last_policy_id}});
     w.incompatible = iq.total_count;
   }
@@ -166,8 +179,9 @@ void watch_statuses(const std::string& topic, Watch& w, std::vector<nlohmann::js
 }  // namespace
 
 int run_events(int argc, char** argv) {
-  CLI::App app{"ev4wd-spy events: participants and endpoints appearing and leaving, incompatible QoS, and (with "
-               "--subscribe) liveliness, deadlines missed, samples lost and rejected"};
+  CLI::App app{
+      "ev4wd-spy events: participants and endpoints appearing and leaving, incompatible QoS, and (with "
+      "--subscribe) liveliness, deadlines missed, samples lost and rejected"};
   CommonOptions common;
   add_common(app, common);
   double duration_s = 0.0;
@@ -190,6 +204,7 @@ int run_events(int argc, char** argv) {
     dds::ShutdownSignal shutdown;
     Discovery d(session.participant());
     std::map<std::string, Watch> watches;
+    std::set<std::string> reported_pairs;
     std::map<std::string, std::string> unwatchable;  // topic -> why (said once)
     const auto end = duration_s > 0.0 ? std::chrono::steady_clock::now() +
                                             std::chrono::duration_cast<std::chrono::steady_clock::duration>(
@@ -220,7 +235,7 @@ int run_events(int argc, char** argv) {
         }
         out.push_back({{"event", c.event}, {"topic", it->second.topic}, {"endpoint", who(d, it->second)}});
         if (c.event.ends_with("_appeared")) {
-          pair_events(d, it->second, out);
+          pair_events(d, it->second, reported_pairs, out);
           const EndpointInfo& e = it->second;
           if (subscribe && e.writer && e.participant_guid != d.self_guid() && !watches.contains(e.topic)) {
             AnyReaderOptions o;

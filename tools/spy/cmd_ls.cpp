@@ -86,7 +86,8 @@ int run_ls(int argc, char** argv) {
         qos += (qos.empty() ? "" : "; ") + std::string("R ") + q;
       }
       session.line(fmt::format("{:<32} {:<28} {:>3} {:>3} {:>6}  {}{}", name, types, t.writers, t.readers,
-                               t.incompatible_pairs, qos, t.typeinfo || t.writers == 0 ? "" : "  (no type information)"));
+                               t.incompatible_pairs, qos,
+                               t.typeinfo || t.writers == 0 ? "" : "  (no type information)"));
     }
     return 0;
   });

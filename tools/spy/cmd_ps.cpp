@@ -52,15 +52,17 @@ int run_ps(int argc, char** argv) {
     session.line(fmt::format("{:<36} {:>8} {:<16} {:<20} {:<20} {:>3} {:>3}  {}", "participant", "pid", "host",
                              "process", "vendor", "w", "r", "name"));
     for (const auto& j : list) {
-      session.line(fmt::format("{:<36} {:>8} {:<16} {:<20} {:<20} {:>3} {:>3}  {}{}", j["guid"].get<std::string>(),
-                               j["pid"].get<std::int64_t>() < 0 ? std::string("-") : std::to_string(j["pid"].get<std::int64_t>()),
-                               j["host"].get<std::string>(), j["process"].get<std::string>(),
-                               j["vendor"].get<std::string>(), j["writers"].size(), j["readers"].size(),
-                               j["name"].get<std::string>(), j["self"].get<bool>() ? " (this spy)" : ""));
+      session.line(fmt::format(
+          "{:<36} {:>8} {:<16} {:<20} {:<20} {:>3} {:>3}  {}{}", j["guid"].get<std::string>(),
+          j["pid"].get<std::int64_t>() < 0 ? std::string("-") : std::to_string(j["pid"].get<std::int64_t>()),
+          j["host"].get<std::string>(), j["process"].get<std::string>(), j["vendor"].get<std::string>(),
+          j["writers"].size(), j["readers"].size(), j["name"].get<std::string>(),
+          j["self"].get<bool>() ? " (this spy)" : ""));
       for (const char* kind : {"writers", "readers"}) {
         for (const auto& e : j[kind]) {
-          session.line(fmt::format("    {} {:<32} {:<32} {}{}", kind[0] == 'w' ? "W" : "R", e["topic"].get<std::string>(),
-                                   e["type"].get<std::string>(), e["qos_line"].get<std::string>(),
+          session.line(fmt::format("    {} {:<32} {:<32} {}{}", kind[0] == 'w' ? "W" : "R",
+                                   e["topic"].get<std::string>(), e["type"].get<std::string>(),
+                                   e["qos_line"].get<std::string>(),
                                    e["typeinfo"].get<bool>() ? "" : " (no type information)"));
         }
       }

@@ -24,8 +24,9 @@ constexpr auto kPoll = std::chrono::milliseconds(10);
 }  // namespace
 
 int run_top(int argc, char** argv) {
-  CLI::App app{"ev4wd-spy top: watch a running ev4wd system on a DDS domain (readers only; docs/spy.md). "
-               "Other subcommands: ps, ls, events, echo, typeof, hz, bw (ev4wd-spy help)"};
+  CLI::App app{
+      "ev4wd-spy top: watch a running ev4wd system on a DDS domain (readers only; docs/spy.md). "
+      "Other subcommands: ps, ls, events, echo, typeof, hz, bw (ev4wd-spy help)"};
   CommonOptions common;
   add_common(app, common);
   double interval_s = 1.0;

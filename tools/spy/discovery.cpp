@@ -4,6 +4,7 @@
 
 #include <array>
 #include <chrono>
+#include <string_view>
 #include <thread>
 
 namespace ev4wd::spy {
@@ -59,9 +60,9 @@ std::string vendor_name(const dds_guid_t& g) {
 }
 
 nlohmann::json ParticipantInfo::json() const {
-  return {{"guid", guid},   {"vendor", vendor},         {"name", name},    {"host", host},
-          {"pid", pid},     {"process", process},       {"self", self},    {"alive", alive},
-          {"properties", properties}};
+  return {{"guid", guid}, {"vendor", vendor}, {"name", name},
+          {"host", host}, {"pid", pid},       {"process", process},
+          {"self", self}, {"alive", alive},   {"properties", properties}};
 }
 
 nlohmann::json EndpointInfo::json() const {
@@ -174,7 +175,8 @@ void Discovery::take_participants(std::vector<DiscoveryEvent>& events) {
           if (it != participants_.end() && it->second.alive) {
             it->second.alive = false;
             nlohmann::json d = it->second.json();
-            d["reason"] = si.instance_state == DDS_IST_NOT_ALIVE_DISPOSED ? "disposed (left)" : "lease expired or unregistered";
+            d["reason"] =
+                si.instance_state == DDS_IST_NOT_ALIVE_DISPOSED ? "disposed (left)" : "lease expired or unregistered";
             events.push_back({"participant_left", d});
           }
         }
@@ -200,6 +202,24 @@ void Discovery::take_endpoints(dds::Entity& reader, bool writers, std::vector<Di
     for (dds_return_t i = 0; i < n; ++i) {
       const auto& si = info[static_cast<std::size_t>(i)];
       const auto* s = static_cast<const dds_builtintopic_endpoint_t*>(buf[static_cast<std::size_t>(i)]);
+      if (si.valid_data && si.instance_state == DDS_IST_ALIVE && s->topic_name != nullptr &&
+          std::string_view(s->topic_name).starts_with("DCPS") && s->qos != nullptr) {
+        // Cyclone's local readers of the built-in topics (this spy's own, in "__BUILT-IN PARTITION__"): never
+        // on the wire, not shown.
+        uint32_t np = 0;
+        char** ps = nullptr;
+        bool builtin = false;
+        if (dds_qget_partition(s->qos, &np, &ps) && ps != nullptr) {
+          for (uint32_t k = 0; k < np; ++k) {
+            builtin = builtin || std::string_view(ps[k]) == "__BUILT-IN PARTITION__";
+            dds_free(ps[k]);
+          }
+          dds_free(ps);
+        }
+        if (builtin) {
+          continue;
+        }
+      }
       if (si.valid_data && si.instance_state == DDS_IST_ALIVE) {
         EndpointInfo e;
         e.guid = guid_text(s->key);

@@ -28,10 +28,10 @@ std::string vendor_name(const dds_guid_t& g);
 struct ParticipantInfo {
   std::string guid;
   std::string vendor;
-  std::string name;  // ENTITY_NAME, if set
-  std::string host;  // Cyclone's "__Hostname" property
-  std::string process;  // "__ProcessName"
-  std::int64_t pid = -1;  // "__Pid"; -1: not announced (not Cyclone)
+  std::string name;                               // ENTITY_NAME, if set
+  std::string host;                               // Cyclone's "__Hostname" property
+  std::string process;                            // "__ProcessName"
+  std::int64_t pid = -1;                          // "__Pid"; -1: not announced (not Cyclone)
   std::map<std::string, std::string> properties;  // every property announced
   bool self = false;
   bool alive = true;

@@ -139,7 +139,8 @@ nlohmann::json qos_json(const dds_qos_t* q, bool writer) {
 
 std::string qos_line(const dds_qos_t* q, bool writer) {
   const Policies p = read(q, writer);
-  std::string s = fmt::format("{} {} {}", reliability_text(p.reliability), durability_text(p.durability), history_text(p));
+  std::string s =
+      fmt::format("{} {} {}", reliability_text(p.reliability), durability_text(p.durability), history_text(p));
   if (p.deadline != DDS_INFINITY) {
     s += " deadline " + duration_text(p.deadline);
   }
@@ -203,7 +204,8 @@ bool partitions_match(const dds_qos_t* writer, const dds_qos_t* reader) {
   if (is_default(w) && is_default(r)) {
     return true;
   }
-  return std::any_of(w.begin(), w.end(), [&](const std::string& n) { return std::find(r.begin(), r.end(), n) != r.end(); });
+  return std::any_of(w.begin(), w.end(),
+                     [&](const std::string& n) { return std::find(r.begin(), r.end(), n) != r.end(); });
 }
 
 }  // namespace ev4wd::spy

@@ -78,13 +78,14 @@ void RateMeter::poll() {
         unreadable_[t] = e.what();
       }
     }
-    const double now = elapsed_s();
     for (auto& [t, s] : streams_) {
       while (s.reader->take(batch_) > 0) {
         for (const auto& rx : batch_) {
-          s.counts.add(rx.bytes.size(), now, s.last_t_s, s.has_last);
-          s.last_t_s = now;
-          s.has_last = true;
+          const auto it = s.last_stamp.find(rx.info.publication_handle);
+          const double stamp_s = static_cast<double>(rx.info.source_timestamp) * 1e-9;
+          const bool has_last = it != s.last_stamp.end();
+          s.counts.add(rx.bytes.size(), stamp_s, has_last ? static_cast<double>(it->second) * 1e-9 : 0.0, has_last);
+          s.last_stamp[rx.info.publication_handle] = rx.info.source_timestamp;
         }
       }
       dds_sample_lost_status_t sl{};
@@ -118,7 +119,9 @@ int run_meter(int argc, char** argv, bool bandwidth) {
   double duration_s = 0.0;
   double lookup_s = 10.0;
   app.add_option("TOPIC", topic, "one topic (exact name); without it every topic matching --topic / --type");
-  app.add_option("--interval", interval_s, "seconds between reports")->check(CLI::Range(0.01, 86400.0))->capture_default_str();
+  app.add_option("--interval", interval_s, "seconds between reports")
+      ->check(CLI::Range(0.01, 86400.0))
+      ->capture_default_str();
   app.add_option("--duration", duration_s, "stop after S seconds (0: until SIGINT / SIGTERM)")
       ->check(CLI::Range(0.0, 1e9))
       ->capture_default_str();
@@ -135,8 +138,9 @@ int run_meter(int argc, char** argv, bool bandwidth) {
     using clock = std::chrono::steady_clock;
     const auto interval = std::chrono::duration_cast<clock::duration>(std::chrono::duration<double>(interval_s));
     const auto t0 = clock::now();
-    const auto end = duration_s > 0.0 ? t0 + std::chrono::duration_cast<clock::duration>(std::chrono::duration<double>(duration_s))
-                                      : clock::time_point::max();
+    const auto end = duration_s > 0.0
+                         ? t0 + std::chrono::duration_cast<clock::duration>(std::chrono::duration<double>(duration_s))
+                         : clock::time_point::max();
     auto last = t0;
     auto next = t0 + interval;
     auto emit = [&](clock::time_point now) {
@@ -147,7 +151,8 @@ int run_meter(int argc, char** argv, bool bandwidth) {
         session.json_line(r);
         return;
       }
-      session.line(fmt::format("== t {:.2f} s, interval {:.2f} s ==", r["t_s"].get<double>(), r["interval_s"].get<double>()));
+      session.line(
+          fmt::format("== t {:.2f} s, interval {:.2f} s ==", r["t_s"].get<double>(), r["interval_s"].get<double>()));
       for (const auto& [t, c] : r["topics"].items()) {
         if (bandwidth) {
           session.line(fmt::format("{:<32} {:>12.0f} B/s  mean {:>8.1f} B  min {:>6} B  max {:>6} B  samples {:>8}", t,
@@ -155,11 +160,11 @@ int run_meter(int argc, char** argv, bool bandwidth) {
                                    c["size_min"].get<std::uint64_t>(), c["size_max"].get<std::uint64_t>(),
                                    c["samples"].get<std::uint64_t>()));
         } else {
-          session.line(fmt::format("{:<32} {:>10.1f} Hz  interval mean {:>9.6f} s  min {:>9.6f}  max {:>9.6f}  std {:>9.6f}"
-                                   "  lost {:>6}",
-                                   t, c["rate_hz"].get<double>(), c.value("interval_mean_s", 0.0),
-                                   c.value("interval_min_s", 0.0), c.value("interval_max_s", 0.0),
-                                   c.value("interval_std_s", 0.0), c["lost"].get<std::uint32_t>()));
+          session.line(fmt::format(
+              "{:<32} {:>10.1f} Hz  interval mean {:>9.6f} s  min {:>9.6f}  max {:>9.6f}  std {:>9.6f}"
+              "  lost {:>6}",
+              t, c["rate_hz"].get<double>(), c.value("interval_mean_s", 0.0), c.value("interval_min_s", 0.0),
+              c.value("interval_max_s", 0.0), c.value("interval_std_s", 0.0), c["lost"].get<std::uint32_t>()));
         }
       }
       for (const auto& [t, why] : r["unreadable"].items()) {

@@ -1,6 +1,8 @@
 // What hz and bw share: best-effort readers of every topic matching the filters (created as writers appear,
 // types from type lookup), and per topic and interval the samples, bytes, inter-arrival times and samples lost
-// (the reader's SAMPLE_LOST status: sequence-number gaps seen by the spy).
+// (the reader's SAMPLE_LOST status: sequence-number gaps seen by the spy). Intervals are taken per writer from
+// the samples' source timestamps (the writer's clock): the spy's own arrival times are quantised by its 5 ms
+// polling loop, and a topic with several writers (WheelState: four) interleaves them.
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -20,7 +22,7 @@ struct RateCounts {
   std::uint64_t bytes = 0;
   std::uint64_t size_min = 0;
   std::uint64_t size_max = 0;
-  double gap_min_s = 0.0;  // inter-arrival times at the spy
+  double gap_min_s = 0.0;  // intervals between a writer's samples, by their source timestamps
   double gap_max_s = 0.0;
   double gap_sum_s = 0.0;
   double gap_sum2_s2 = 0.0;
@@ -43,8 +45,7 @@ class RateMeter {
   struct Stream {
     std::unique_ptr<AnyReader> reader;
     RateCounts counts;
-    double last_t_s = 0.0;
-    bool has_last = false;
+    std::map<dds_instance_handle_t, dds_time_t> last_stamp;  // per writer (publication handle)
     std::uint32_t lost_total = 0;
   };
   Session& session_;

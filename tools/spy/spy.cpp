@@ -137,7 +137,8 @@ Groups filter_groups(const Groups& groups, const Filters& filters) {
   set(Group::kWheelState, match(TopicTraits<ev4wd_WheelState>::kName, TopicTraits<ev4wd_WheelState>::descriptor()));
   bool any_command = false;
   for (std::size_t w = 0; w < kWheels; ++w) {
-    any_command = any_command || match(svc::wheel_command_topic_name(w).c_str(), TopicTraits<ev4wd_WheelCommand>::descriptor());
+    any_command =
+        any_command || match(svc::wheel_command_topic_name(w).c_str(), TopicTraits<ev4wd_WheelCommand>::descriptor());
   }
   set(Group::kWheelCommand, any_command);
   set(Group::kVehicle, match(TopicTraits<ev4wd_VehicleState>::kName, TopicTraits<ev4wd_VehicleState>::descriptor()));
@@ -704,7 +705,8 @@ nlohmann::json Spy::report(int64_t now_ns, double t_s, double interval_s, bool f
     topics["AllocatorStatus"] =
         topic_json(as_stream_.interval(), as_stream_.total(), writers_of(as_reader_), interval_s);
     add_incompatible(topics["AllocatorStatus"], as_reader_.handle());
-    topics["AllocatorStatus"]["first_step"] = as_stream_.seen() ? nlohmann::json(as_stream_.first_step()) : nlohmann::json();
+    topics["AllocatorStatus"]["first_step"] =
+        as_stream_.seen() ? nlohmann::json(as_stream_.first_step()) : nlohmann::json();
     const bool fresh = as_stream_.take_interval().samples > 0;  // the interval's OR and maximum mean something
     if (as_last_) {
       const ev4wd_AllocatorStatus& s = *as_last_;
@@ -736,7 +738,8 @@ nlohmann::json Spy::report(int64_t now_ns, double t_s, double interval_s, bool f
   if (groups_.has(Group::kVehicle)) {
     topics["VehicleState"] = topic_json(vs_stream_.interval(), vs_stream_.total(), writers_of(vs_reader_), interval_s);
     add_incompatible(topics["VehicleState"], vs_reader_.handle());
-    topics["VehicleState"]["first_step"] = vs_stream_.seen() ? nlohmann::json(vs_stream_.first_step()) : nlohmann::json();
+    topics["VehicleState"]["first_step"] =
+        vs_stream_.seen() ? nlohmann::json(vs_stream_.first_step()) : nlohmann::json();
     vs_stream_.take_interval();
     if (vs_last_) {
       const ev4wd_VehicleState& s = *vs_last_;
@@ -753,7 +756,8 @@ nlohmann::json Spy::report(int64_t now_ns, double t_s, double interval_s, bool f
   if (groups_.has(Group::kDemand)) {
     topics["MotionDemand"] = topic_json(md_stream_.interval(), md_stream_.total(), writers_of(md_reader_), interval_s);
     add_incompatible(topics["MotionDemand"], md_reader_.handle());
-    topics["MotionDemand"]["first_step"] = md_stream_.seen() ? nlohmann::json(md_stream_.first_step()) : nlohmann::json();
+    topics["MotionDemand"]["first_step"] =
+        md_stream_.seen() ? nlohmann::json(md_stream_.first_step()) : nlohmann::json();
     md_stream_.take_interval();
     if (md_last_) {
       const ev4wd_MotionDemand& s = *md_last_;

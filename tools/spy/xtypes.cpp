@@ -114,8 +114,8 @@ std::shared_ptr<const TypeNode> TypeResolver::resolve(const DDS_XTypes_TypeIdent
       auto n = leaf(TypeNode::Kind::kSequence, "sequence");
       const bool small = id._d == DDS_XTypes_TI_PLAIN_SEQUENCE_SMALL;
       n->bound = small ? id._u.seq_sdefn.bound : id._u.seq_ldefn.bound;
-      n->element = resolve(small ? *id._u.seq_sdefn.element_identifier : *id._u.seq_ldefn.element_identifier,
-                           depth + 1);
+      n->element =
+          resolve(small ? *id._u.seq_sdefn.element_identifier : *id._u.seq_ldefn.element_identifier, depth + 1);
       return n;
     }
     case DDS_XTypes_TI_PLAIN_ARRAY_SMALL: {
@@ -176,7 +176,7 @@ std::shared_ptr<const TypeNode> TypeResolver::resolve_hashed(const DDS_XTypes_Ty
           n = leaf(TypeNode::Kind::kStruct, s.header.detail.type_name);
           n->extensibility = (s.struct_flags & DDS_XTypes_IS_MUTABLE) != 0      ? TypeNode::Extensibility::kMutable
                              : (s.struct_flags & DDS_XTypes_IS_APPENDABLE) != 0 ? TypeNode::Extensibility::kAppendable
-                                                                                 : TypeNode::Extensibility::kFinal;
+                                                                                : TypeNode::Extensibility::kFinal;
           if (s.header.base_type._d != DDS_XTypes_TK_NONE) {
             const auto base = resolve(s.header.base_type, depth + 1);
             if (base->kind == TypeNode::Kind::kStruct) {
@@ -557,10 +557,10 @@ std::string encoding_name(std::span<const std::uint8_t> s) {
     return "too short for an encapsulation header";
   }
   const unsigned id = (unsigned{s[0]} << 8U) | s[1];
-  static constexpr const char* kNames[] = {"XCDR1 big-endian",      "XCDR1 little-endian",     "PL_CDR1 big-endian",
-                                           "PL_CDR1 little-endian", "encapsulation 0x0004",    "encapsulation 0x0005",
-                                           "XCDR2 big-endian",      "XCDR2 little-endian",     "D_CDR2 big-endian",
-                                           "D_CDR2 little-endian",  "PL_CDR2 big-endian",      "PL_CDR2 little-endian"};
+  static constexpr const char* kNames[] = {"XCDR1 big-endian",      "XCDR1 little-endian",  "PL_CDR1 big-endian",
+                                           "PL_CDR1 little-endian", "encapsulation 0x0004", "encapsulation 0x0005",
+                                           "XCDR2 big-endian",      "XCDR2 little-endian",  "D_CDR2 big-endian",
+                                           "D_CDR2 little-endian",  "PL_CDR2 big-endian",   "PL_CDR2 little-endian"};
   return id < 12 ? kNames[id] : fmt::format("encapsulation 0x{:04x}", id);
 }
 
