@@ -551,6 +551,26 @@ TEST(SpyRun, SubcommandsRefuseBadCommandLinesWithExitCode2) {
 
 // ---- a foreign participant: plain Cyclone C, a type of its own (tests/tools/probe) ---------------------------------
 
+/// Waits (bounded, 30 s) until `path` has `n` lines that contain every one of `parts`.
+bool wait_for_lines(const std::string& path, const std::vector<std::string>& parts, int n) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (std::chrono::steady_clock::now() < until) {
+    std::ifstream f(path);
+    int found = 0;
+    for (std::string line; std::getline(f, line);) {
+      found += std::all_of(parts.begin(), parts.end(),
+                           [&](const std::string& p) { return line.find(p) != std::string::npos; })
+                   ? 1
+                   : 0;
+    }
+    if (found >= n) {
+      return true;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return false;
+}
+
 /// One CSV line split into its fields ("a,\"[1,2]\",b": three; doubled quotes inside quotes are one quote).
 std::vector<std::string> csv_fields(const std::string& row) {
   std::vector<std::string> out(1);
@@ -580,7 +600,10 @@ class Probe {
     EXPECT_TRUE(wait_for_log(log_, "probe ready", std::chrono::seconds(30))) << log_;
   }
   [[nodiscard]] pid_t pid() const { return group_.pid(); }
+  /// SIGSTOP / SIGCONT: the probe stops writing and asserting its liveliness, then goes on.
+  void pause(bool paused) const { kill(group_.pid(), paused ? SIGSTOP : SIGCONT); }
   int stop() {
+    pause(false);
     group_.terminate();
     return group_.wait(std::chrono::seconds(30));
   }
@@ -661,7 +684,7 @@ TEST(SpyProbe, LsShowsTheForeignTopicsWithCountsQosAndTheIncompatiblePair) {
   EXPECT_EQ(r["readers"], 0);
   EXPECT_EQ(r["incompatible_pairs"], 0);
   EXPECT_TRUE(r["typeinfo"].get<bool>());
-  EXPECT_EQ(r["writer_qos"], nlohmann::json::array({"reliable volatile keep-last 1"}));
+  EXPECT_EQ(r["writer_qos"], nlohmann::json::array({"reliable volatile keep-last 1 deadline 100ms lease 200ms"}));
   const auto& m = topics["probe_Mismatch"];
   EXPECT_EQ(m["writers"], 1);
   EXPECT_EQ(m["readers"], 1);
@@ -734,9 +757,10 @@ TEST(SpyProbe, EchoDecodesTheForeignTypeByTypeLookup) {
 TEST(SpyProbe, EventsReportTheParticipantItsEndpointsAndTheDeliberateIncompatibleQos) {
   const std::string dir = temp_dir("spy-probe-events");
   const std::string out = dir + "/events.jsonl";
-  ProcessGroup events({bin("ev4wd-spy"), "events", "--domain", std::to_string(private_domain()), "--json", "--duration",
-                       "120", "--output", out, "--dds-config", std::string(EV4WD_CYCLONEDDS_DIR) + "/single-host.xml"},
-                      dir + "/events.log");
+  ProcessGroup events(
+      {bin("ev4wd-spy"), "events", "--domain", std::to_string(private_domain()), "--json", "--subscribe", "--duration",
+       "120", "--output", out, "--dds-config", std::string(EV4WD_CYCLONEDDS_DIR) + "/single-host.xml"},
+      dir + "/events.log");
   // The spy lists itself first: then it is on the domain before the probe.
   ASSERT_TRUE(wait_for_log(out, "participant_appeared", std::chrono::seconds(30))) << out;
   pid_t probe_pid = -1;
@@ -744,6 +768,15 @@ TEST(SpyProbe, EventsReportTheParticipantItsEndpointsAndTheDeliberateIncompatibl
     Probe probe(dir);
     probe_pid = probe.pid();
     EXPECT_TRUE(wait_for_log(out, "incompatible_qos", std::chrono::seconds(30))) << out;
+    // The spy reads probe_Readings (best effort, the writer's 100 ms deadline requested); a stopped probe misses
+    // its deadline and, after its 200 ms lease, loses its liveliness; it regains it when it goes on.
+    EXPECT_TRUE(wait_for_lines(out, {"liveliness_alive", "probe_Readings"}, 1)) << out;
+    EXPECT_TRUE(wait_for_lines(out, {"first_sample", "probe_Readings"}, 1)) << out;  // an instance to miss
+    probe.pause(true);
+    EXPECT_TRUE(wait_for_lines(out, {"liveliness_lost", "probe_Readings"}, 1)) << out;
+    EXPECT_TRUE(wait_for_lines(out, {"deadline_missed", "probe_Readings"}, 1)) << out;
+    probe.pause(false);
+    EXPECT_TRUE(wait_for_lines(out, {"liveliness_alive", "probe_Readings"}, 2)) << out;
     EXPECT_EQ(probe.stop(), 0);
   }
   EXPECT_TRUE(wait_for_log(out, "participant_left", std::chrono::seconds(30))) << "a clean exit is seen at once";
@@ -752,6 +785,9 @@ TEST(SpyProbe, EventsReportTheParticipantItsEndpointsAndTheDeliberateIncompatibl
   bool appeared = false;
   bool left = false;
   bool writer = false;
+  bool watching = false;
+  bool lost = false;
+  bool regained = false;
   int incompatible = 0;
   for (const auto& e : read_lines(out)) {
     const std::string ev = e["event"].get<std::string>();
@@ -761,6 +797,13 @@ TEST(SpyProbe, EventsReportTheParticipantItsEndpointsAndTheDeliberateIncompatibl
     }
     left = left || (ev == "participant_left" && e["participant"]["pid"] == probe_pid);
     writer = writer || (ev == "writer_appeared" && e["topic"] == "probe_Readings" && e["endpoint"]["pid"] == probe_pid);
+    watching = watching || (ev == "watching" && e["topic"] == "probe_Readings" && e["deadline"] == "100ms");
+    if (ev == "liveliness_lost" && e["topic"] == "probe_Readings") {
+      lost = true;
+      EXPECT_EQ(e["alive_writers"], 0);
+    }
+    regained = regained || (lost && ev == "liveliness_alive" && e["topic"] == "probe_Readings");
+    EXPECT_NE(ev, "not_watched") << e.dump();
     if (ev == "incompatible_qos") {
       ++incompatible;
       EXPECT_EQ(e["topic"], "probe_Mismatch");
@@ -778,6 +821,9 @@ TEST(SpyProbe, EventsReportTheParticipantItsEndpointsAndTheDeliberateIncompatibl
   EXPECT_TRUE(appeared);
   EXPECT_TRUE(writer);
   EXPECT_TRUE(left);
+  EXPECT_TRUE(watching);
+  EXPECT_TRUE(lost);
+  EXPECT_TRUE(regained);
   EXPECT_EQ(incompatible, 1) << "the pair, reported once";
 }
 

@@ -110,6 +110,7 @@ struct Watch {
   std::uint32_t lost = 0;
   std::uint32_t rejected = 0;
   std::uint32_t incompatible = 0;
+  std::uint64_t samples = 0;
 };
 
 std::string writer_of(dds_entity_t reader, dds_instance_handle_t publication) {
@@ -173,7 +174,12 @@ void watch_statuses(const std::string& topic, Watch& w, std::vector<nlohmann::js
     w.incompatible = iq.total_count;
   }
   std::vector<AnyReader::Received> drained;
-  static_cast<void>(w.reader->take(drained));
+  if (w.reader->take(drained) > 0) {
+    if (w.samples == 0) {
+      out.push_back({{"event", "first_sample"}, {"topic", topic}});  // data flows to the spy
+    }
+    w.samples += drained.size();
+  }
 }
 
 }  // namespace

@@ -1,7 +1,8 @@
 /* A foreign participant for the spy's tests, in plain Cyclone C with a type of its own (probe.idl):
- * - writes probe::Reading on "probe_Readings" (reliable, volatile) every 20 ms: sensor 7, seq 0, 1, 2, ...,
- *   label "reading-<seq>", values {seq, seq / 2, -1.25}, samples {0.5, 1.5, ...} (seq % 3 of them), mood
- *   CALM / BUSY / ALARM by seq % 3, where {1.5, -2.25};
+ * - writes probe::Reading on "probe_Readings" (reliable, volatile, deadline 100 ms, automatic liveliness with a
+ *   200 ms lease: a SIGSTOP of this process is a missed deadline and lost liveliness) every 20 ms: sensor 7, seq 0, 1,
+ * 2, ..., label "reading-<seq>", values {seq, seq / 2, -1.25}, samples {0.5, 1.5, ...} (seq % 3 of them), mood CALM /
+ * BUSY / ALARM by seq % 3, where {1.5, -2.25};
  * - holds a deliberately incompatible pair on "probe_Mismatch": a best-effort volatile writer and a reliable
  *   transient-local reader (RELIABILITY and DURABILITY requested above what is offered);
  * - prints "probe ready pid N" once its entities exist, and runs until SIGTERM / SIGINT (exit 0).
@@ -43,6 +44,8 @@ int main(int argc, char** argv) {
   dds_qos_t* q = dds_create_qos();
   dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
   dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
+  dds_qset_deadline(q, DDS_MSECS(100));
+  dds_qset_liveliness(q, DDS_LIVELINESS_AUTOMATIC, DDS_MSECS(200));
   const dds_entity_t readings = check(dds_create_topic(pp, &probe_Reading_desc, "probe_Readings", q, NULL), "topic");
   const dds_entity_t writer = check(dds_create_writer(pp, readings, q, NULL), "writer");
 
