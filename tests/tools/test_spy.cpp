@@ -303,6 +303,30 @@ TEST(Spy, CountsInvalidSamplesAndKeepsReporting) {
   EXPECT_NO_THROW(static_cast<void>(r.dump()));
 }
 
+// A volatile ServiceStatus writer does not match the spy's transient-local reader: top says so instead of showing
+// nothing.
+TEST(Spy, ReportsAWriterIncompatibleWithItsReader) {
+  setenv("CYCLONEDDS_URI", ("file://" + std::string(EV4WD_CYCLONEDDS_DIR) + "/single-host.xml").c_str(), 1);
+  dds::Participant writer_side(private_domain());
+  dds::QosSpec volatile_status = dds::qos_spec(dds::TopicKind::kServiceStatus, dds::Clock::kRealtime);
+  volatile_status.transient_local = false;
+  dds::Topic<ev4wd_ServiceStatus> topic(writer_side, volatile_status);
+  dds::Writer<ev4wd_ServiceStatus> writer(writer_side, topic, "tool");
+  dds::Participant spy_side(private_domain());
+  spy::Spy s(spy_side, spy::parse_groups({"status"}));
+  nlohmann::json r;
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(20);  // discovery, bounded
+  do {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    s.poll(svc::now_ns());
+    r = s.report(svc::now_ns(), 1.0, 1.0, false);
+  } while (r["topics"]["ServiceStatus"]["incompatible_writers"] == 0 && std::chrono::steady_clock::now() < until);
+  EXPECT_EQ(r["topics"]["ServiceStatus"]["incompatible_writers"], 1U);
+  EXPECT_EQ(r["topics"]["ServiceStatus"]["incompatible_policy_id"], DDS_DURABILITY_QOS_POLICY_ID);
+  EXPECT_EQ(r["topics"]["ServiceStatus"]["writers"], 0) << "never matched";
+  EXPECT_NE(spy::render_text(r).find("incompatible"), std::string::npos);
+}
+
 // ---- the tool beside real runs --------------------------------------------------------------------------------
 
 std::vector<nlohmann::json> read_lines(const std::string& path) {
@@ -825,6 +849,48 @@ TEST(SpyProbe, EventsReportTheParticipantItsEndpointsAndTheDeliberateIncompatibl
   EXPECT_TRUE(lost);
   EXPECT_TRUE(regained);
   EXPECT_EQ(incompatible, 1) << "the pair, reported once";
+}
+
+TEST(SpyProbe, HzAndBwMeasureTheForeignTopic) {
+  const std::string dir = temp_dir("spy-probe-hz");
+  Probe probe(dir);
+  ASSERT_EQ(run_spy("hz", {"probe_Readings", "--json", "--interval", "1", "--duration", "4"}, dir + "/hz.jsonl",
+                    dir + "/hz.log"),
+            0);
+  std::uint64_t samples = 0;
+  std::uint64_t bytes = 0;
+  double interval_min_s = 1e9;
+  for (const auto& r : read_lines(dir + "/hz.jsonl")) {
+    if (!r["topics"].contains("probe_Readings")) {
+      continue;
+    }
+    const auto& t = r["topics"]["probe_Readings"];
+    EXPECT_EQ(t["type"], "probe::Reading");
+    samples += t["samples"].get<std::uint64_t>();
+    bytes += t["bytes"].get<std::uint64_t>();
+    if (t.contains("interval_min_s")) {
+      interval_min_s = std::min(interval_min_s, t["interval_min_s"].get<double>());
+      EXPECT_LE(t["interval_min_s"].get<double>(), t["interval_mean_s"].get<double>());
+      EXPECT_LE(t["interval_mean_s"].get<double>(), t["interval_max_s"].get<double>());
+    }
+    if (t["samples"].get<std::uint64_t>() > 0) {
+      EXPECT_LE(t["size_min"].get<std::uint64_t>(), t["size_max"].get<std::uint64_t>());
+      // The smallest serialized Reading: header 4 + DHEADER 4 + sensor 4 + pad 4 + seq 8 + label ("reading-N"
+      // and its terminator, >= 14 with its length) + values 24 + sequence length 4 + mood 4 + where 16.
+      EXPECT_GE(t["size_min"].get<std::uint64_t>(), 80U);
+    }
+  }
+  EXPECT_GT(samples, 0U) << dir;
+  EXPECT_GT(bytes, samples * 80U);
+  // The probe sleeps 20 ms between writes: no two of its samples are closer in source time.
+  EXPECT_GE(interval_min_s, 0.0195);
+  ASSERT_EQ(run_spy("bw", {"--topic", "probe_.*", "--json", "--interval", "1", "--duration", "2"}, dir + "/bw.jsonl",
+                    dir + "/bw.log"),
+            0);
+  const auto last = read_lines(dir + "/bw.jsonl").back();
+  EXPECT_TRUE(last["topics"].contains("probe_Readings")) << last.dump();
+  EXPECT_TRUE(last["topics"].contains("probe_Mismatch")) << "a topic without samples is listed too";
+  EXPECT_EQ(probe.stop(), 0);
 }
 
 // ---- the bar: ps --json on a running system ----------------------------------------------------------------------
