@@ -71,6 +71,18 @@ TEST(Spy, ParsesTopicGroups) {
   EXPECT_THROW(spy::parse_groups({"status", "wheels"}), std::invalid_argument);
 }
 
+TEST(Spy, SelectsTopicGroupsByTopicAndTypeRegex) {
+  const spy::Groups wheels = spy::filter_groups(spy::Groups{}, spy::Filters("ev4wd_Wheel.*", ""));
+  EXPECT_EQ(wheels.names(), (std::vector<std::string>{"wheel-state", "wheel-command"}));
+  const spy::Groups rl = spy::filter_groups(spy::Groups{}, spy::Filters("ev4wd_WheelCommand_rl", ""));
+  EXPECT_EQ(rl.names(), (std::vector<std::string>{"wheel-command"})) << "one of the four topics is enough";
+  const spy::Groups by_type = spy::filter_groups(spy::Groups{}, spy::Filters("", "ev4wd::(ServiceStatus|RunControl)"));
+  EXPECT_EQ(by_type.names(), (std::vector<std::string>{"status", "run"}));
+  EXPECT_FALSE(spy::filter_groups(spy::Groups{}, spy::Filters("ev4wd_PlantStep", "")).has(spy::Group::kPlantStep))
+      << "a filter narrows the groups asked for (plant-step is off by default), it does not add to them";
+  EXPECT_THROW(spy::Filters("(", ""), std::regex_error);
+}
+
 // The spy cannot hold a writer back: best effort on every per-step topic (no acknowledgements, no retransmits, no
 // writer history kept for it), reliable and transient-local only where the writers keep one sample per instance.
 TEST(Spy, ObserverQosIsCompatibleAndNeverReliableOnPerStepTopics) {
