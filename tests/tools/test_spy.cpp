@@ -787,6 +787,19 @@ TEST(SpyProbe, EchoDecodesTheForeignTypeByTypeLookup) {
   EXPECT_NE(idl.find("@appendable struct probe::Reading"), std::string::npos) << idl;
   EXPECT_NE(idl.find("sequence<float32> samples;"), std::string::npos) << idl;
   EXPECT_NE(idl.find("enum probe::Mood { CALM=0 BUSY=1 ALARM=2 } mood;"), std::string::npos) << idl;
+  // A type the decoder does not read (a union): raw CDR in hex, and the reason names the union.
+  ASSERT_EQ(run_spy("echo", {"probe_Tagged", "--json", "--count", "2"}, dir + "/tagged.json", dir + "/tagged.log"), 0);
+  const auto tagged = read_lines(dir + "/tagged.json");
+  ASSERT_EQ(tagged.size(), 3U) << dir;
+  EXPECT_FALSE(tagged[0]["decoded"].get<bool>());
+  EXPECT_NE(tagged[0]["how"].get<std::string>().find("union probe::Choice"), std::string::npos) << tagged[0].dump();
+  for (std::size_t i = 1; i < tagged.size(); ++i) {
+    EXPECT_EQ(tagged[i]["encoding"], "XCDR1 little-endian") << tagged[i].dump();
+    // header, id, discriminator 1, count = id: 4 + 4 + 4 + 4 bytes
+    EXPECT_EQ(tagged[i]["size"], 16U) << tagged[i].dump();
+    EXPECT_TRUE(tagged[i]["hex"].get<std::string>().starts_with("00 01 00 00 ")) << tagged[i].dump();
+    EXPECT_FALSE(tagged[i]["why"].get<std::string>().empty());
+  }
   EXPECT_EQ(probe.stop(), 0);
 }
 

@@ -3,6 +3,7 @@
  *   200 ms lease: a SIGSTOP of this process is a missed deadline and lost liveliness) every 20 ms: sensor 7, seq 0, 1,
  * 2, ..., label "reading-<seq>", values {seq, seq / 2, -1.25}, samples {0.5, 1.5, ...} (seq % 3 of them), mood CALM /
  * BUSY / ALARM by seq % 3, where {1.5, -2.25};
+ * - writes probe::Tagged (with a union) on "probe_Tagged" with each Reading: id = seq, choice.count = seq;
  * - holds a deliberately incompatible pair on "probe_Mismatch": a best-effort volatile writer and a reliable
  *   transient-local reader (RELIABILITY and DURABILITY requested above what is offered);
  * - prints "probe ready pid N" once its entities exist, and runs until SIGTERM / SIGINT (exit 0).
@@ -49,6 +50,9 @@ int main(int argc, char** argv) {
   const dds_entity_t readings = check(dds_create_topic(pp, &probe_Reading_desc, "probe_Readings", q, NULL), "topic");
   const dds_entity_t writer = check(dds_create_writer(pp, readings, q, NULL), "writer");
 
+  const dds_entity_t tagged_topic =
+      check(dds_create_topic(pp, &probe_Tagged_desc, "probe_Tagged", NULL, NULL), "topic");
+  const dds_entity_t tagged_writer = check(dds_create_writer(pp, tagged_topic, NULL, NULL), "tagged writer");
   const dds_entity_t mismatch = check(dds_create_topic(pp, &probe_Reading_desc, "probe_Mismatch", NULL, NULL), "topic");
   dds_qos_t* offered = dds_create_qos();
   dds_qset_reliability(offered, DDS_RELIABILITY_BEST_EFFORT, 0);
@@ -86,6 +90,14 @@ int main(int argc, char** argv) {
     const dds_return_t rc = dds_write(writer, &r);
     if (rc < 0) {
       fprintf(stderr, "probe: write: %s\n", dds_strretcode(rc));
+    }
+    probe_Tagged t;
+    memset(&t, 0, sizeof(t));
+    t.id = (int32_t)seq;
+    t.choice._d = 1;
+    t.choice._u.count = (int32_t)seq;
+    if (dds_write(tagged_writer, &t) < 0) {
+      fprintf(stderr, "probe: write Tagged failed\n");
     }
     dds_sleepfor(DDS_MSECS(20));
   }
