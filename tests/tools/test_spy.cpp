@@ -687,9 +687,10 @@ TEST(SpyProbe, PsListsTheForeignParticipantWithItsPidAndEndpoints) {
   std::set<std::string> writers;
   for (const auto& w : (*found)["writers"]) {
     writers.insert(w["topic"].get<std::string>() + " " + w["type"].get<std::string>());
-    EXPECT_TRUE(w["typeinfo"].get<bool>()) << "Cyclone 0.10 offers type information";
+    EXPECT_EQ(w["typeinfo"].get<bool>(), w["topic"] != "probe_Bare") << "Cyclone 0.10 offers type information";
   }
-  EXPECT_EQ(writers, (std::set<std::string>{"probe_Mismatch probe::Reading", "probe_Readings probe::Reading"}));
+  EXPECT_EQ(writers, (std::set<std::string>{"probe_Bare probe::Bare", "probe_Mismatch probe::Reading",
+                                            "probe_Readings probe::Reading", "probe_Tagged probe::Tagged"}));
   ASSERT_EQ((*found)["readers"].size(), 1U);
   EXPECT_EQ((*found)["readers"][0]["qos"]["reliability"], "reliable");
   EXPECT_EQ((*found)["readers"][0]["qos"]["durability"], "transient-local");
@@ -706,7 +707,9 @@ TEST(SpyProbe, PsListsTheForeignParticipantWithItsPidAndEndpoints) {
 TEST(SpyProbe, LsShowsTheForeignTopicsWithCountsQosAndTheIncompatiblePair) {
   const std::string dir = temp_dir("spy-probe-ls");
   Probe probe(dir);
-  ASSERT_EQ(run_spy("ls", {"--json", "--wait", "3", "--topic", "probe_.*"}, dir + "/ls.json", dir + "/ls.log"), 0);
+  ASSERT_EQ(run_spy("ls", {"--json", "--wait", "3", "--topic", "probe_(Readings|Mismatch)"}, dir + "/ls.json",
+                    dir + "/ls.log"),
+            0);
   const auto lines = read_lines(dir + "/ls.json");
   ASSERT_EQ(lines.size(), 1U);
   std::map<std::string, nlohmann::json> topics;
@@ -799,6 +802,19 @@ TEST(SpyProbe, EchoDecodesTheForeignTypeByTypeLookup) {
     EXPECT_EQ(tagged[i]["size"], 16U) << tagged[i].dump();
     EXPECT_TRUE(tagged[i]["hex"].get<std::string>().starts_with("00 01 00 00 ")) << tagged[i].dump();
     EXPECT_FALSE(tagged[i]["why"].get<std::string>().empty());
+  }
+  // A writer without type information: a raw reader of its type name, raw CDR in hex, saying so.
+  ASSERT_EQ(run_spy("echo", {"probe_Bare", "--json", "--count", "2"}, dir + "/bare.json", dir + "/bare.log"), 0);
+  const auto bare = read_lines(dir + "/bare.json");
+  ASSERT_EQ(bare.size(), 3U) << dir;
+  EXPECT_FALSE(bare[0]["decoded"].get<bool>());
+  EXPECT_NE(bare[0]["how"].get<std::string>().find("no type information"), std::string::npos) << bare[0].dump();
+  for (std::size_t i = 1; i < bare.size(); ++i) {
+    // header, n, "bare" with its length and terminator, padding: 4 + 4 + 4 + 5 + 3
+    EXPECT_EQ(bare[i]["size"], 20U) << bare[i].dump();
+    const std::string h = bare[i]["hex"].get<std::string>();
+    EXPECT_TRUE(h.starts_with("00 01 ")) << h;
+    EXPECT_NE(h.find("05 00 00 00 62 61 72 65 00"), std::string::npos) << "the string \"bare\": " << h;
   }
   EXPECT_EQ(probe.stop(), 0);
 }

@@ -7,6 +7,7 @@ add_library(ev4wd_spy STATIC
   qos_view.cpp    # QoS summaries, request-versus-offer check
   xtypes.cpp      # type trees from TypeObjects, the CDR decoder
   any_reader.cpp  # a reader of any topic (type lookup, serialized samples)
+  raw_type.cpp    # a reader type for writers without type information
   rate.cpp        # hz / bw
 )
 target_include_directories(ev4wd_spy PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -6,38 +6,53 @@
 
 #include <array>
 
+#include "raw_type.hpp"
+
 namespace ev4wd::spy {
 
 const EndpointInfo* type_source(const Discovery& d, const std::string& topic, const Filters& filters, bool& any) {
   any = false;
+  const EndpointInfo* untyped = nullptr;
   for (const auto& [guid, e] : d.endpoints()) {
-    if (!e.writer || !e.alive || e.topic != topic || !filters.match(e.topic, e.type)) {
+    if (!e.writer || !e.alive || e.topic != topic || !filters.match(e.topic, e.type) ||
+        d.self_guid() == e.participant_guid) {
       continue;
     }
     any = true;
-    if (e.has_typeinfo && d.self_guid() != e.participant_guid) {
+    if (e.has_typeinfo) {
       return &e;
     }
+    untyped = untyped != nullptr ? untyped : &e;
   }
-  return nullptr;
+  return untyped;  // no writer offers type information: a raw reader of the first one's type name
 }
 
 AnyReader::AnyReader(const dds::Participant& participant, const EndpointInfo& writer, const AnyReaderOptions& o)
     : topic_(writer.topic), type_name_(writer.type) {
   const dds_typeinfo_t* ti = writer.typeinfo();
+  dds_entity_t t = 0;
   if (ti == nullptr) {
-    throw NotReadable(fmt::format("the writer of {} (type {}) offers no type information", topic_, type_name_));
-  }
-  const dds_return_t rc =
-      dds_create_topic_descriptor(DDS_FIND_SCOPE_GLOBAL, participant.handle(), ti, o.lookup_timeout_ns, &descriptor_);
-  if (rc != DDS_RETCODE_OK) {
-    descriptor_ = nullptr;
-    throw NotReadable(fmt::format("type {} of {}: type lookup failed ({}) within {} s", type_name_, topic_,
-                                  dds_strretcode(rc), static_cast<double>(o.lookup_timeout_ns) * 1e-9));
-  }
-  const dds_entity_t t = dds_create_topic(participant.handle(), descriptor_, topic_.c_str(), nullptr, nullptr);
-  if (t < 0) {
-    throw NotReadable(fmt::format("{}: cannot create the topic ({})", topic_, dds_strretcode(t)));
+    // No type information: a reader of the raw type, matched by type name; samples shown as raw CDR.
+    t = create_raw_topic(participant.handle(), topic_, type_name_);
+    if (t < 0) {
+      throw NotReadable(
+          fmt::format("{}: the writer offers no type information and a raw reader of type {} cannot "
+                      "be created ({})",
+                      topic_, type_name_, dds_strretcode(t)));
+    }
+    type_error_ = "the writer offers no type information (XTypes TypeInformation)";
+  } else {
+    const dds_return_t rc =
+        dds_create_topic_descriptor(DDS_FIND_SCOPE_GLOBAL, participant.handle(), ti, o.lookup_timeout_ns, &descriptor_);
+    if (rc != DDS_RETCODE_OK) {
+      descriptor_ = nullptr;
+      throw NotReadable(fmt::format("type {} of {}: type lookup failed ({}) within {} s", type_name_, topic_,
+                                    dds_strretcode(rc), static_cast<double>(o.lookup_timeout_ns) * 1e-9));
+    }
+    t = dds_create_topic(participant.handle(), descriptor_, topic_.c_str(), nullptr, nullptr);
+    if (t < 0) {
+      throw NotReadable(fmt::format("{}: cannot create the topic ({})", topic_, dds_strretcode(t)));
+    }
   }
   topic_entity_ = dds::Entity(t);
   dds_qos_t* q = dds_create_qos();
@@ -51,6 +66,9 @@ AnyReader::AnyReader(const dds::Participant& participant, const EndpointInfo& wr
     throw NotReadable(fmt::format("{}: cannot create a reader ({})", topic_, dds_strretcode(r)));
   }
   reader_ = dds::Entity(r);
+  if (ti == nullptr) {
+    return;
+  }
   try {
     TypeResolver resolver(participant.handle(), o.lookup_timeout_ns);
     // dds_typeinfo_t wraps a DDS_XTypes_TypeInformation as its only member (ddsi_xt_impl.h).

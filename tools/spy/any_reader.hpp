@@ -1,8 +1,9 @@
-// A reader of any topic, ours or foreign, whose writers offer type information: the topic is created from the
+// A reader of any topic, ours or foreign. Where its writers offer type information the topic is created from the
 // descriptor Cyclone builds from the writer's TypeObjects (dds_create_topic_descriptor, which asks the writer's
 // participant through type lookup for what the domain does not know yet), samples are taken serialized
 // (dds_takecdr) and decoded with the complete TypeObjects (xtypes.hpp). Best effort, volatile: it never
-// acknowledges, is never sent a retransmit, and the services' start barriers never count it.
+// acknowledges, is never sent a retransmit, and the services' start barriers never count it. Where they offer
+// none, the topic has a raw type of the writer's type name (raw_type.hpp) and the samples stay undecoded.
 #pragma once
 
 #include <dds/dds.h>
@@ -24,8 +25,9 @@ class NotReadable : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// The alive writer of `topic` to take the type from (first one offering type information and matching
-/// `filters`' type pattern); nullptr if none. `any` is set when there is a writer at all.
+/// The alive writer of `topic` to take the type from: the first one offering type information and matching
+/// `filters`' type pattern, else the first one without (AnyReader then reads raw CDR); nullptr if none. `any` is
+/// set when there is a writer at all.
 const EndpointInfo* type_source(const Discovery& d, const std::string& topic, const Filters& filters, bool& any);
 
 struct AnyReaderOptions {

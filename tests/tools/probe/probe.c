@@ -4,6 +4,8 @@
  * 2, ..., label "reading-<seq>", values {seq, seq / 2, -1.25}, samples {0.5, 1.5, ...} (seq % 3 of them), mood CALM /
  * BUSY / ALARM by seq % 3, where {1.5, -2.25};
  * - writes probe::Tagged (with a union) on "probe_Tagged" with each Reading: id = seq, choice.count = seq;
+ * - writes probe::Bare on "probe_Bare" with each Reading (n = seq, note "bare"), its descriptor stripped of its
+ *   type information (as a writer without XTypes type lookup announces itself);
  * - holds a deliberately incompatible pair on "probe_Mismatch": a best-effort volatile writer and a reliable
  *   transient-local reader (RELIABILITY and DURABILITY requested above what is offered);
  * - prints "probe ready pid N" once its entities exist, and runs until SIGTERM / SIGINT (exit 0).
@@ -53,6 +55,20 @@ int main(int argc, char** argv) {
   const dds_entity_t tagged_topic =
       check(dds_create_topic(pp, &probe_Tagged_desc, "probe_Tagged", NULL, NULL), "topic");
   const dds_entity_t tagged_writer = check(dds_create_writer(pp, tagged_topic, NULL, NULL), "tagged writer");
+  const dds_topic_descriptor_t bare_desc = {probe_Bare_desc.m_size,
+                                            probe_Bare_desc.m_align,
+                                            probe_Bare_desc.m_flagset & ~DDS_TOPIC_XTYPES_METADATA,
+                                            probe_Bare_desc.m_nkeys,
+                                            probe_Bare_desc.m_typename,
+                                            probe_Bare_desc.m_keys,
+                                            probe_Bare_desc.m_nops,
+                                            probe_Bare_desc.m_ops,
+                                            probe_Bare_desc.m_meta,
+                                            {NULL, 0},
+                                            {NULL, 0},
+                                            probe_Bare_desc.restrict_data_representation};
+  const dds_entity_t bare_topic = check(dds_create_topic(pp, &bare_desc, "probe_Bare", NULL, NULL), "topic");
+  const dds_entity_t bare_writer = check(dds_create_writer(pp, bare_topic, NULL, NULL), "bare writer");
   const dds_entity_t mismatch = check(dds_create_topic(pp, &probe_Reading_desc, "probe_Mismatch", NULL, NULL), "topic");
   dds_qos_t* offered = dds_create_qos();
   dds_qset_reliability(offered, DDS_RELIABILITY_BEST_EFFORT, 0);
@@ -98,6 +114,12 @@ int main(int argc, char** argv) {
     t.choice._u.count = (int32_t)seq;
     if (dds_write(tagged_writer, &t) < 0) {
       fprintf(stderr, "probe: write Tagged failed\n");
+    }
+    probe_Bare b;
+    b.n = (int32_t)seq;
+    b.note = "bare";
+    if (dds_write(bare_writer, &b) < 0) {
+      fprintf(stderr, "probe: write Bare failed\n");
     }
     dds_sleepfor(DDS_MSECS(20));
   }
