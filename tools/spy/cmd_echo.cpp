@@ -15,7 +15,8 @@ namespace ev4wd::spy {
 
 namespace {
 
-/// Waits (bounded) until a writer of `topic` offering type information is discovered; throws NotReadable.
+/// Waits (bounded) until a writer of `topic` is discovered (type_source: one offering type information if any
+/// does); throws NotReadable.
 const EndpointInfo& wait_for_writer(Discovery& d, const std::string& topic, const Filters& f, double wait_s) {
   const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(wait_s);
   bool any = false;
@@ -23,18 +24,17 @@ const EndpointInfo& wait_for_writer(Discovery& d, const std::string& topic, cons
     std::vector<DiscoveryEvent> ignored;
     d.poll(ignored);
     if (const EndpointInfo* e = type_source(d, topic, f, any)) {
-      return *e;
+      // Discovery of a participant's writers arrives together: give the others a moment to show up, so that
+      // one with type information is preferred.
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      d.poll(ignored);
+      const EndpointInfo* best = type_source(d, topic, f, any);
+      return best != nullptr ? *best : *e;
     }
     if (std::chrono::steady_clock::now() >= end || dds::ShutdownSignal::requested()) {
       break;
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  if (any) {
-    throw NotReadable(fmt::format(
-        "{}: its writers offer no type information (XTypes TypeInformation), so the spy cannot create a reader "
-        "of that type (Cyclone 0.10 needs a type to read a topic); see `ev4wd-spy ps --topic {}` for who writes it",
-        topic, topic));
   }
   throw NotReadable(fmt::format("{}: no writer discovered in {} s", topic, wait_s));
 }
