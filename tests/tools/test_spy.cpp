@@ -689,8 +689,9 @@ TEST(SpyProbe, PsListsTheForeignParticipantWithItsPidAndEndpoints) {
     writers.insert(w["topic"].get<std::string>() + " " + w["type"].get<std::string>());
     EXPECT_EQ(w["typeinfo"].get<bool>(), w["topic"] != "probe_Bare") << "Cyclone 0.10 offers type information";
   }
-  EXPECT_EQ(writers, (std::set<std::string>{"probe_Bare probe::Bare", "probe_Mismatch probe::Reading",
-                                            "probe_Readings probe::Reading", "probe_Tagged probe::Tagged"}));
+  EXPECT_EQ(writers, (std::set<std::string>{"probe_Bare probe::Bare", "probe_Changing probe::Changing",
+                                            "probe_Mismatch probe::Reading", "probe_Readings probe::Reading",
+                                            "probe_Tagged probe::Tagged"}));
   ASSERT_EQ((*found)["readers"].size(), 1U);
   EXPECT_EQ((*found)["readers"][0]["qos"]["reliability"], "reliable");
   EXPECT_EQ((*found)["readers"][0]["qos"]["durability"], "transient-local");
@@ -803,6 +804,27 @@ TEST(SpyProbe, EchoDecodesTheForeignTypeByTypeLookup) {
     EXPECT_TRUE(tagged[i]["hex"].get<std::string>().starts_with("00 01 00 00 ")) << tagged[i].dump();
     EXPECT_FALSE(tagged[i]["why"].get<std::string>().empty());
   }
+  // A mutable type (XCDR2 member headers) with an optional member, decoded in declaration order.
+  ASSERT_EQ(run_spy("echo", {"probe_Changing", "--json", "--count", "4"}, dir + "/changing.json", dir + "/ch.log"), 0);
+  const auto changing = read_lines(dir + "/changing.json");
+  ASSERT_EQ(changing.size(), 5U) << dir;
+  EXPECT_TRUE(changing[0]["decoded"].get<bool>()) << changing[0].dump();
+  for (std::size_t i = 1; i < changing.size(); ++i) {
+    const auto& c = changing[i]["sample"];
+    const auto id = c["id"].get<std::uint64_t>();
+    if (id % 2 == 0) {
+      EXPECT_EQ(c["maybe"].get<double>(), static_cast<double>(id) / 4.0) << c.dump();
+    } else {
+      EXPECT_TRUE(c["maybe"].is_null()) << c.dump();
+    }
+    EXPECT_EQ(c["name"], "changing");
+    EXPECT_EQ(c["inner"], nlohmann::json({{"level", 7}, {"tag", "in"}}));
+    ASSERT_EQ(c["history"].size(), id % 2) << c.dump();
+    if (id % 2 == 1) {
+      EXPECT_EQ(c["history"][0], nlohmann::json({{"level", 1}, {"tag", "h"}}));
+    }
+  }
+  EXPECT_NE(slurp(dir + "/changing.json").find(R"("sample":{"id":)"), std::string::npos) << "declaration order";
   // A writer without type information: a raw reader of its type name, raw CDR in hex, saying so.
   ASSERT_EQ(run_spy("echo", {"probe_Bare", "--json", "--count", "2"}, dir + "/bare.json", dir + "/bare.log"), 0);
   const auto bare = read_lines(dir + "/bare.json");

@@ -406,6 +406,7 @@ Sample read_struct(CdrReader& r, const TypeNode& t, const std::string& path, int
     }
     const auto size = r.get<std::uint32_t>(path + " (DHEADER)");
     const std::size_t end = r.pos() + size;
+    std::map<std::uint32_t, Sample> got;
     while (r.pos() < end) {
       const auto em = r.get<std::uint32_t>(path + " (EMHEADER)");
       const std::uint32_t lc = (em >> 28) & 0x7U;
@@ -425,11 +426,20 @@ Sample read_struct(CdrReader& r, const TypeNode& t, const std::string& path, int
       }
       const auto it = std::find_if(t.members.begin(), t.members.end(), [&](const MemberNode& m) { return m.id == id; });
       if (it != t.members.end()) {
-        o[it->name] = read_value(r, *it->type, member_path(*it), depth + 1);
+        got[it->id] = read_value(r, *it->type, member_path(*it), depth + 1);
       }
       r.seek(start + len, path);  // unknown members are skipped
     }
     r.seek(end, path);
+    // In declaration order, whatever order the writer used; an absent optional member is null, an absent
+    // required one (a writer with an older type) is left out.
+    for (const MemberNode& m : t.members) {
+      if (const auto g = got.find(m.id); g != got.end()) {
+        o[m.name] = std::move(g->second);
+      } else if (m.optional) {
+        o[m.name] = nullptr;
+      }
+    }
     return o;
   }
   std::size_t end = 0;

@@ -6,6 +6,8 @@
  * - writes probe::Tagged (with a union) on "probe_Tagged" with each Reading: id = seq, choice.count = seq;
  * - writes probe::Bare on "probe_Bare" with each Reading (n = seq, note "bare"), its descriptor stripped of its
  *   type information (as a writer without XTypes type lookup announces itself);
+ * - writes probe::Changing (mutable, an optional member) on "probe_Changing" with each Reading: id = seq, maybe
+ *   = seq / 4 on even seq and absent on odd, name "changing", inner {7, "in"}, history of seq % 2 Inners {1, "h"};
  * - holds a deliberately incompatible pair on "probe_Mismatch": a best-effort volatile writer and a reliable
  *   transient-local reader (RELIABILITY and DURABILITY requested above what is offered);
  * - prints "probe ready pid N" once its entities exist, and runs until SIGTERM / SIGINT (exit 0).
@@ -69,6 +71,9 @@ int main(int argc, char** argv) {
                                             probe_Bare_desc.restrict_data_representation};
   const dds_entity_t bare_topic = check(dds_create_topic(pp, &bare_desc, "probe_Bare", NULL, NULL), "topic");
   const dds_entity_t bare_writer = check(dds_create_writer(pp, bare_topic, NULL, NULL), "bare writer");
+  const dds_entity_t changing_topic =
+      check(dds_create_topic(pp, &probe_Changing_desc, "probe_Changing", NULL, NULL), "topic");
+  const dds_entity_t changing_writer = check(dds_create_writer(pp, changing_topic, NULL, NULL), "changing writer");
   const dds_entity_t mismatch = check(dds_create_topic(pp, &probe_Reading_desc, "probe_Mismatch", NULL, NULL), "topic");
   dds_qos_t* offered = dds_create_qos();
   dds_qset_reliability(offered, DDS_RELIABILITY_BEST_EFFORT, 0);
@@ -114,6 +119,22 @@ int main(int argc, char** argv) {
     t.choice._u.count = (int32_t)seq;
     if (dds_write(tagged_writer, &t) < 0) {
       fprintf(stderr, "probe: write Tagged failed\n");
+    }
+    probe_Changing c;
+    memset(&c, 0, sizeof(c));
+    double maybe = (double)seq / 4.0;
+    probe_Inner history[1] = {{1, "h"}};
+    c.id = (int32_t)seq;
+    c.maybe = (seq % 2 == 0) ? &maybe : NULL;
+    c.name = "changing";
+    c.inner.level = 7;
+    c.inner.tag = "in";
+    c.history._length = (uint32_t)(seq % 2);
+    c.history._maximum = 1;
+    c.history._buffer = history;
+    c.history._release = false;
+    if (dds_write(changing_writer, &c) < 0) {
+      fprintf(stderr, "probe: write Changing failed\n");
     }
     probe_Bare b;
     b.n = (int32_t)seq;
