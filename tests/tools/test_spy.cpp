@@ -305,6 +305,8 @@ TEST(Spy, CountsInvalidSamplesAndKeepsReporting) {
   const auto& rl = r["wheels"]["rl"];
   EXPECT_EQ(rl["step"], 7U) << "the invalid sample is not shown";
   EXPECT_EQ(rl["torque_nm"].get<double>(), 70.0);
+  EXPECT_EQ(rl["e_copper_j"].get<double>(), 0.0) << "every field of WheelState, energies included";
+  EXPECT_TRUE(rl.contains("p_iron_w") && rl.contains("u_q_v") && rl.contains("e_magnetic_change_j"));
   EXPECT_TRUE(rl["alive"].get<bool>());
   EXPECT_EQ(r["wheels_alive"], "rl");
   EXPECT_FALSE(r["wheels"]["fl"]["alive"].get<bool>());
@@ -464,6 +466,10 @@ TEST(SpyRun, LockstepRunIsReportedAndNotDisturbed) {
   EXPECT_TRUE(start_seen);
   // Steps advance to the end of the run (3 s of 1 ms steps).
   ASSERT_TRUE(last["vehicle"].is_object());
+  ASSERT_EQ(last["vehicle"]["fz_n"].size(), 4U) << "the per-tire arrays";
+  for (const auto& fz : last["vehicle"]["fz_n"]) {
+    EXPECT_GT(fz.get<double>(), 0.0) << "every tire carries load";
+  }
   EXPECT_GE(last["vehicle"]["step"].get<std::uint64_t>(), with["steps"].get<std::uint64_t>() - 1);
   EXPECT_GE(last["allocator"]["step"].get<std::uint64_t>(), with["steps"].get<std::uint64_t>() - 1);
   EXPECT_GT(last["topics"]["WheelState"]["total_samples"].get<std::uint64_t>(), 0U);

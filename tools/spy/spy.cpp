@@ -573,6 +573,18 @@ nlohmann::json Spy::wheels_json(int64_t now_ns) {
         j["rejected_samples"] = s->rejected_samples;
         j["loop_latency_us"] = s->loop_latency_us;
         j["deadline_misses"] = s->deadline_misses;
+        // Loss powers, voltages and the step's energies (the recorder's ledger), every field of WheelState.
+        j["p_copper_w"] = s->p_copper_w;
+        j["p_iron_w"] = s->p_iron_w;
+        j["p_series_w"] = s->p_series_w;
+        j["u_d_v"] = s->u_d_v;
+        j["u_q_v"] = s->u_q_v;
+        j["e_in_j"] = s->e_in_j;
+        j["e_copper_j"] = s->e_copper_j;
+        j["e_series_j"] = s->e_series_j;
+        j["e_iron_j"] = s->e_iron_j;
+        j["e_mech_j"] = s->e_mech_j;
+        j["e_magnetic_change_j"] = s->e_magnetic_change_j;
       }
     }
     if (groups_.has(Group::kWheelCommand)) {
@@ -749,6 +761,13 @@ nlohmann::json Spy::report(int64_t now_ns, double t_s, double interval_s, bool f
                       {"x_m", s.x_m},         {"y_m", s.y_m},
                       {"yaw_rad", s.yaw_rad}, {"ax_m_s2", s.ax_m_s2},
                       {"ay_m_s2", s.ay_m_s2}, {"steer_rad", s.steer_rad}};
+      auto tires = [](const double(&a)[kWheels]) { return std::vector<double>(std::begin(a), std::end(a)); };
+      j["vehicle"]["omega_rad_s"] = tires(s.omega_rad_s);  // per tire: fl, fr, rl, rr
+      j["vehicle"]["fz_n"] = tires(s.fz_n);
+      j["vehicle"]["fx_n"] = tires(s.fx_n);
+      j["vehicle"]["fy_n"] = tires(s.fy_n);
+      j["vehicle"]["slip_ratio"] = tires(s.slip_ratio);
+      j["vehicle"]["slip_angle_rad"] = tires(s.slip_angle_rad);
     } else {
       j["vehicle"] = nullptr;
     }
