@@ -170,6 +170,30 @@ Maneuver lanechange_80(double mu, std::string name) {
   return m;
 }
 
+Maneuver slc_paper(double mu, double start_kmh, double length_m, std::string name) {
+  // Seed 001's single lane change at the paper's severity, calibrated on our plant (vehicle-b, LQR upper level)
+  // against the paper's published TWUO figures only (Tables IV-VII: TWUO's longitudinal / lateral slip energy and
+  // the per-step sum over the wheels of squared workload usage): a speed ramp from start_kmh to 80 km/h over 4 s,
+  // then a 3.5 m lane change over length_m starting where the reference profile is at 4 s, driver preview 0.3 s,
+  // 9 s in all. Derivation and the calibration's numbers: docs/results-seed001.md ("Calibrated profiles").
+  // MPCA's reduction against TWUO is an outcome of these runs, never a calibration target.
+  const double ramp_s = 4.0;
+  Maneuver m;
+  m.name = std::move(name);
+  m.description = "seed 001 at the paper's severity: " + std::to_string(static_cast<int>(start_kmh)) +
+                  " -> 80 km/h in 4 s, lane change 3.5 m over " + std::to_string(length_m).substr(0, 4) + " m, mu " +
+                  std::to_string(mu).substr(0, 4);
+  m.default_vehicle = "vehicle-b";
+  m.duration_s = 9.0;
+  m.initial_speed_m_s = start_kmh / 3.6;
+  m.mu = mu;
+  m.speed_m_s = PiecewiseLinear({0.0, ramp_s}, {start_kmh / 3.6, 80.0 / 3.6});
+  m.path = LanePath::single(m.speed_m_s.integral(0.0, ramp_s), length_m, 3.5);
+  m.preview_time_s = 0.3;
+  m.upper_controller = UpperController::kLqrDyc;
+  return m;
+}
+
 Maneuver double_lane_change_80(double mu, std::string name) {
   // ISO 3888-1 double lane change course (reference parameters.md): sections of 15 / 30 / 25 / 25 / 15 m, the
   // third lane offset 3.5 m. The driver follows the centre line: straight through section 1, a half-cosine
@@ -214,7 +238,7 @@ std::vector<std::string> split_csv_line(const std::string& line) {
 
 std::vector<std::string> builtin_maneuver_names() {
   return {"nedc",           "accel-lanechange-decel", "lanechange-80-high-mu", "lanechange-80-low-mu",
-          "dlc-80-high-mu", "dlc-80-low-mu"};
+          "dlc-80-high-mu", "dlc-80-low-mu",          "slc-paper-high-mu",     "slc-paper-low-mu"};
 }
 
 Maneuver parse_drive_cycle_csv(std::string_view text, std::string_view source) {
@@ -537,6 +561,12 @@ Maneuver load_maneuver(std::string_view name_or_file) {
   }
   if (n == "dlc-80-low-mu") {
     return double_lane_change_80(0.45, n);
+  }
+  if (n == "slc-paper-high-mu") {
+    return slc_paper(0.85, 62.0, 31.0, n);
+  }
+  if (n == "slc-paper-low-mu") {
+    return slc_paper(0.45, 68.0, 38.5, n);
   }
   const bool is_yaml = n.ends_with(".yaml") || n.ends_with(".yml");
   const bool looks_like_file = n.find('/') != std::string::npos || n.ends_with(".csv") || is_yaml;

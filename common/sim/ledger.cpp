@@ -90,17 +90,19 @@ void Ledger::add(const StepRecord& r) {
       solve_times_us_.push_back(r.solve_time_us);
     }
   }
+  double sum_sq = 0.0;
+  bool any_load = false;
   for (std::size_t w = 0; w < kWheels; ++w) {
     const double cap = r.mu * r.fz_n[w];
     if (cap > 0.0) {
       const double usage = std::hypot(r.fx_n[w], r.fy_n[w]) / cap;
-      WorkloadStats& s = workload_;
-      ++s.samples;
-      const double delta = usage - s.mean;
-      s.mean += delta / static_cast<double>(s.samples);
-      s.m2 += delta * (usage - s.mean);
-      s.max = std::max(s.max, usage);
+      workload_.add(usage);
+      sum_sq += usage * usage;
+      any_load = true;
     }
+  }
+  if (any_load) {
+    workload_sum_sq_.add(sum_sq);
   }
 }
 

@@ -2,6 +2,7 @@
 // times. Allocation-free per step after construction (solve times go into a reserved buffer).
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
@@ -60,6 +61,13 @@ struct WorkloadStats {
   double max = 0.0;
   double m2 = 0.0;  ///< Welford sum of squared deviations
   [[nodiscard]] double variance() const { return samples > 1 ? m2 / static_cast<double>(samples) : 0.0; }
+  void add(double x) {
+    ++samples;
+    const double delta = x - mean;
+    mean += delta / static_cast<double>(samples);
+    m2 += delta * (x - mean);
+    max = std::max(max, x);
+  }
 };
 
 struct Percentiles {
@@ -84,6 +92,9 @@ class Ledger {
   [[nodiscard]] const TrackingTotals& tracking() const { return tracking_; }
   [[nodiscard]] const TorqueExtremes& torques() const { return torques_; }
   [[nodiscard]] const WorkloadStats& workload() const { return workload_; }
+  /// Per step: sum over the wheels of the squared usage (Fx^2 + Fy^2) / (mu Fz)^2, TWUO's own cost (eq. 43's
+  /// Omega term); the statistic seed 001's Tables V and VII fit (their maxima 2.47, 3.31 exceed one wheel's 1).
+  [[nodiscard]] const WorkloadStats& workload_sum_sq() const { return workload_sum_sq_; }
   /// Steps in which a solver ran (those in solve_time_us()).
   [[nodiscard]] std::uint64_t solved_steps() const { return solved_steps_; }
   [[nodiscard]] std::uint64_t steps() const { return steps_; }
@@ -100,6 +111,7 @@ class Ledger {
   TrackingTotals tracking_;
   TorqueExtremes torques_;
   WorkloadStats workload_;
+  WorkloadStats workload_sum_sq_;
   std::uint64_t steps_ = 0;
   std::uint64_t solved_steps_ = 0;
   std::uint64_t status_counts_[32] = {};

@@ -62,6 +62,8 @@ nlohmann::json make_summary(const SummaryMeta& meta, const Ledger& ledger) {
       {"longitudinal", e.slip_long_j}, {"lateral", e.slip_lat_j}, {"total", e.slip_long_j + e.slip_lat_j}};
   const WorkloadStats& wl = ledger.workload();
   j["tire_workload_usage"] = {{"mean", wl.mean}, {"max", wl.max}, {"variance", wl.variance()}};
+  const WorkloadStats& wq = ledger.workload_sum_sq();
+  j["tire_workload_sum_sq"] = {{"mean", wq.mean}, {"max", wq.max}, {"variance", wq.variance()}};
   j["allocator_status_steps"] = {{"input_rejected", ledger.status_count(alloc_status::kInputRejected)},
                                  {"saturated", ledger.status_count(alloc_status::kSaturated)},
                                  {"fallback", ledger.status_count(alloc_status::kFallback)},
