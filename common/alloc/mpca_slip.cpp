@@ -7,6 +7,7 @@
 #include "alloc/even.hpp"
 #include "alloc/mpca_slip_reference.hpp"
 #include "seed001/barrier.hpp"
+#include "seed001/demand_limit.hpp"
 
 namespace ev4wd {
 
@@ -132,6 +133,30 @@ void MpcaSlipStrategy::initialise_horizon(double t, const X& x0) {
   solver_.set_stacked_input(t, stacked);
 }
 
+void MpcaSlipStrategy::project_horizon(double t, const PerWheel<bool>& same_sign) {
+  // Into the strictly feasible interior of this sample's eq. 27 box, and on a side flagged `same_sign` into the
+  // splits whose front and rear torques share the sign of the side sum (front torque between 0 and the offset;
+  // that interval always meets the box, which holds a zero-torque wheel on each side).
+  const seed001::MpcaSlipBounds& b = solver_.problem().bounds();
+  MpcaCgmres::Stacked u = solver_.stacked_input();
+  for (int k = 0; k < 2; ++k) {
+    double lo = b.ut_min_nm[k];
+    double hi = b.ut_max_nm[k];
+    if (same_sign[static_cast<std::size_t>(k)]) {
+      const double o = b.offset_nm[k];
+      lo = std::max(lo, std::min(0.0, o));
+      hi = std::min(hi, std::max(0.0, o));
+    }
+    const double margin = std::max(params_.problem.init_offset_nm, 1e-3 * (hi - lo));
+    for (int i = 0; i < kMpcaHorizonSteps; ++i) {
+      double& v = u[2 * i + k];
+      v = lo + margin < hi - margin ? std::clamp(std::isfinite(v) ? v : 0.5 * (lo + hi), lo + margin, hi - margin)
+                                    : 0.5 * (lo + hi);
+    }
+  }
+  solver_.set_stacked_input(t, u);
+}
+
 double MpcaSlipStrategy::horizon_cost(double t, const X& x0, const MpcaCgmres::Stacked& u) const {
   const seed001::MpcaSlipProblem& pr = solver_.problem();
   const double dtau = solver_.horizon_at(t) / kMpcaHorizonSteps;
@@ -145,7 +170,8 @@ double MpcaSlipStrategy::horizon_cost(double t, const X& x0, const MpcaCgmres::S
   return j;
 }
 
-void MpcaSlipStrategy::finish(const AllocationInput& in, const PerWheel<double>& torque_nm, AllocationOutput& out) {
+void MpcaSlipStrategy::finish(const AllocationInput& in, const PerWheel<double>& torque_nm, bool limited,
+                              AllocationOutput& out) {
   PerWheel<double> t = torque_nm;
   for (std::size_t w = 0; w < kWheels; ++w) {
     const double clamped = std::clamp(t[w], cmd_min_nm_[w], cmd_max_nm_[w]);
@@ -159,7 +185,7 @@ void MpcaSlipStrategy::finish(const AllocationInput& in, const PerWheel<double>&
   const Eigen::Vector2d achieved = eff_.apply(t);
   out.fx_unallocated_n = in.fx_demand_n - achieved[0];
   out.mz_unallocated_nm = in.mz_demand_nm - achieved[1];
-  if (std::abs(out.fx_unallocated_n) > 1e-6 || std::abs(out.mz_unallocated_nm) > 1e-6) {
+  if (limited || std::abs(out.fx_unallocated_n) > 1e-6 || std::abs(out.mz_unallocated_nm) > 1e-6) {
     out.status |= alloc_status::kSaturated;
   }
 }
@@ -167,6 +193,22 @@ void MpcaSlipStrategy::finish(const AllocationInput& in, const PerWheel<double>&
 AllocationOutput MpcaSlipStrategy::allocate_checked(const AllocationInput& in) noexcept {
   AllocationOutput out;
   adhesion_box(in, cmd_min_nm_, cmd_max_nm_);
+  const seed001::MpcaSlipParams& pp = params_.problem;
+  // The demand the boxes can give, the yaw moment first (seed001/demand_limit.hpp); lost wheels give nothing.
+  PerWheel<double> live_lo = cmd_min_nm_;
+  PerWheel<double> live_hi = cmd_max_nm_;
+  for (std::size_t w = 0; w < kWheels; ++w) {
+    if (!in.wheels[w].alive) {
+      live_lo[w] = live_hi[w] = 0.0;
+    }
+  }
+  const seed001::LimitedDemand demand = seed001::limit_demand_yaw_first(
+      in.fx_demand_n * pp.wheel_radius_m, in.mz_demand_nm, live_lo, live_hi, pp.wheel_radius_m, pp.track_m);
+  if (demand.limited) {
+    ++stats_.limited_steps;
+  }
+  const double fx_n = demand.total_torque_nm / pp.wheel_radius_m;
+  const double mz_nm = demand.yaw_moment_nm;
 
   // Tire slip estimator (eqs. 15-18) on the motor feedback, every control step.
   seed001::SlipEstimatorInput ei;
@@ -206,18 +248,17 @@ AllocationOutput MpcaSlipStrategy::allocate_checked(const AllocationInput& in) n
       limits[w] = TorqueLimits{cmd_max_nm_[w], cmd_min_nm_[w]};
       alive[w] = in.wheels[w].alive;
     }
-    const SplitResult split = redistributed_pseudo_inverse(eff_, in.fx_demand_n, in.mz_demand_nm, limits, alive);
+    const SplitResult split = redistributed_pseudo_inverse(eff_, fx_n, mz_nm, limits, alive);
     out.status |= alloc_status::kLowSpeedFallback | (all_alive ? 0U : alloc_status::kFallback);
     initialised_ = false;
     have_previous_sample_ = false;
     next_sample_step_ = in.step;
     ++stats_.low_speed_steps;
-    finish(in, split.torque_nm, out);
+    finish(in, split.torque_nm, demand.limited, out);
     return out;
   }
 
-  const seed001::MpcaSlipParams& pp = params_.problem;
-  const double total_torque_nm = in.fx_demand_n * pp.wheel_radius_m;
+  const double total_torque_nm = demand.total_torque_nm;
   if (in.step >= next_sample_step_) {
     // One MPC sample (dt = 10 ms).
     const auto t0 = std::chrono::steady_clock::now();
@@ -237,6 +278,8 @@ AllocationOutput MpcaSlipStrategy::allocate_checked(const AllocationInput& in) n
       // torque of the last 1 ms step: that already carries the eq. 25 follow-up of the demand since the sample,
       // which would make l_2 pin the front torques and leave every demand change to the rear pair.
       d.torque_prev_nm[w] = have_previous_sample_ ? torque_at_sample_nm_[w] : in.wheels[w].torque_nm;
+      d.drive_max_nm[w] = in.wheels[w].limits.max_nm;
+      d.drive_min_nm[w] = in.wheels[w].limits.min_nm;
       omega_prev_[w] = in.wheels[w].omega_rad_s;
       vx_centre_prev_[w] = e.vx_centre_m_s;
       x0[static_cast<int>(w)] = e.slip;
@@ -244,34 +287,58 @@ AllocationOutput MpcaSlipStrategy::allocate_checked(const AllocationInput& in) n
     }
     d.mu = in.mu;
     d.total_torque_nm = total_torque_nm;
-    d.yaw_moment_nm = in.mz_demand_nm;
+    d.yaw_moment_nm = mz_nm;
+    // l_2 of eq. 21 smooths the optimiser's own choices; it must not keep a split with opposite signs on one side
+    // (front driving, rear braking: slip power on both) that a constraint or eq. 25's follow-up of the demand
+    // between samples forced. Such a reference is replaced by the nearest split of the same side sum whose
+    // torques share its sign (the front torque clamped between 0 and the sum); the horizon follows below.
+    PerWheel<bool> repaired{};
+    for (std::size_t j = 0; j < 2; ++j) {
+      const double pf = d.torque_prev_nm[j];
+      const double pr = d.torque_prev_nm[j + 2];
+      if (pf * pr < -params_.split_tolerance_nm * params_.split_tolerance_nm &&
+          std::min(std::abs(pf), std::abs(pr)) > params_.split_tolerance_nm) {
+        const double sum = pf + pr;
+        d.torque_prev_nm[j] = std::clamp(pf, std::min(0.0, sum), std::max(0.0, sum));
+        d.torque_prev_nm[j + 2] = sum - d.torque_prev_nm[j];
+        repaired[j] = true;
+        ++stats_.split_repairs;
+      }
+    }
     seed001::MpcaSlipProblem& problem = solver_.problem();
     problem.set_data(d);
     const double t = in.t_s;
     bool reinit = false;
-    sample_.box_collapsed = problem.bounds().widened;
-    if (problem.bounds().widened) {
-      // The demand is beyond the friction circle: no interior to optimise in; the collapsed box's KKT point.
+    const seed001::MpcaSlipBounds& bnd = problem.bounds();
+    const double width = std::min(bnd.ut_max_nm[0] - bnd.ut_min_nm[0], bnd.ut_max_nm[1] - bnd.ut_min_nm[1]);
+    const bool collapsed = bnd.widened || !(width >= params_.min_optimised_box_nm);
+    sample_.box_collapsed = collapsed;
+    if (collapsed) {
+      // At the friction limit (the demand already limited to what the boxes give, yaw moment first): a side's
+      // free torque is pinned to within min_optimised_box_nm, no interior worth a barrier. The single-step KKT
+      // point (Table II: exact for this separable problem, clamped into the box) is applied, and the horizon
+      // restarts from a fresh KKT start once the box opens again.
       initialise_horizon(t, x0);
-      initialised_ = false;  // re-initialise once the box opens again
+      initialised_ = false;
       ++stats_.collapsed_boxes;
       sample_.cgmres_status = CgmresStatus::kNotInitialised;
-    } else if (mode_ == Mode::kIpopt) {
-      if (!initialised_ || !horizon_feasible()) {
-        initialise_horizon(t, x0);
-        reinit = started_;  // the first start is not a re-initialisation
-        initialised_ = true;
-        started_ = true;
-      }
     } else {
-      if (!initialised_ || !horizon_feasible()) {
-        // Log barriers need a strictly feasible start: the domain moved past the warm start (or the box was
-        // collapsed, or the speed was too low, at the last sample).
-        reinit = started_;
+      if (!initialised_) {
+        // No optimised horizon to continue (first start, after a collapsed box or the low-speed fallback).
+        reinit = started_;  // the first start is not a re-initialisation
         initialise_horizon(t, x0);
         initialised_ = true;
         started_ = true;
+      } else if (!horizon_feasible() || repaired[0] || repaired[1]) {
+        // The box moved past the warm start (mu, loads, lateral forces changed), or l_2's reference was
+        // repaired: the horizon is projected into the interior (into the same-sign splits on a repaired side)
+        // and continued. Log barriers need a strictly feasible start; the projection gives one without
+        // discarding the horizon.
+        project_horizon(t, repaired);
+        ++stats_.warm_start_projections;
       }
+    }
+    if (!collapsed && mode_ != Mode::kIpopt) {  // (kIpopt: the reference below solves the sample)
       const seed001::CgmresInfo info = solver_.update(t, x0);
       sample_.cgmres_status = info.status;
       sample_.step_scale = info.step_scale;
@@ -287,7 +354,7 @@ AllocationOutput MpcaSlipStrategy::allocate_checked(const AllocationInput& in) n
     }
     out.solve_time_us = elapsed_us(t0);
     out.solved = true;
-    if (reference_ && !problem.bounds().widened) {
+    if (reference_ && !collapsed) {
       MpcaCgmres::Stacked u_ref = solver_.stacked_input();
       const auto t1 = std::chrono::steady_clock::now();
       const MpcaReferenceResult rr = reference_->solve(solver_, t, x0, u_ref);
@@ -336,11 +403,22 @@ AllocationOutput MpcaSlipStrategy::allocate_checked(const AllocationInput& in) n
     next_sample_step_ = in.step + static_cast<std::uint64_t>(steps_per_sample_);
   }
 
-  // Eq. 25 with the held free torques and the present demand.
-  const double yaw = pp.wheel_radius_m * in.mz_demand_nm / pp.track_m;
+  // Eq. 25 with the held free torques and the present (limited) demand. Between samples the demand moves; the
+  // held free torque is kept inside this step's eq. 27 box (the nearest point), so that T3, T4 stay inside
+  // eq. 24 and the reachable demand is met exactly rather than clipped by the final clamp.
+  const double yaw = pp.wheel_radius_m * mz_nm / pp.track_m;
   const double half = 0.5 * total_torque_nm;
-  const PerWheel<double> torque{u_hold_[0], u_hold_[1], half - yaw - u_hold_[0], half + yaw - u_hold_[1]};
-  finish(in, torque, out);
+  const double offset[2] = {half - yaw, half + yaw};
+  PerWheel<double> torque{};
+  for (std::size_t j = 0; j < 2; ++j) {
+    const seed001::SideBox sb =
+        seed001::side_box(cmd_min_nm_[j], cmd_max_nm_[j], cmd_min_nm_[j + 2], cmd_max_nm_[j + 2], offset[j]);
+    const double u = sb.lo <= sb.hi ? std::clamp(u_hold_[static_cast<Eigen::Index>(j)], sb.lo, sb.hi)
+                                    : u_hold_[static_cast<Eigen::Index>(j)];
+    torque[j] = u;
+    torque[j + 2] = offset[j] - u;
+  }
+  finish(in, torque, demand.limited, out);
   if (sample_pending_) {
     for (std::size_t w = 0; w < kWheels; ++w) {
       torque_at_sample_nm_[w] = out.torque_planned_nm[w];
@@ -361,6 +439,9 @@ std::vector<std::pair<std::string, double>> MpcaSlipStrategy::diagnostics() cons
       {"reduced_steps", static_cast<double>(s.reduced_steps)},
       {"low_speed_steps", static_cast<double>(s.low_speed_steps)},
       {"friction_circle_violations", static_cast<double>(s.friction_violations)},
+      {"warm_start_projections", static_cast<double>(s.warm_start_projections)},
+      {"split_repairs", static_cast<double>(s.split_repairs)},
+      {"demand_limited_steps", static_cast<double>(s.limited_steps)},
   };
   if (mode_ != Mode::kCgmres) {
     d.emplace_back("reference_samples", static_cast<double>(s.reference_samples));

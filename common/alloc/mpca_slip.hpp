@@ -12,10 +12,18 @@
 //     demand, so the demand is met at 1 kHz;
 //   - every command is clamped into the eq. 24 friction-circle box (margin eta) and the motor limits; what that
 //     clamp removes is reported as unallocated Fx / Mz (kSaturated).
-// Hard cases: when the barrier's domain shrinks past the warm start (mu drops, loads move, limits cross) or
-// C/GMRES returns a non-finite / infeasible step, the horizon is re-initialised from the KKT point (clamped into
-// the interior) and kReinitialised is set; an empty box (demand beyond the limits) is not optimised: the KKT point
-// of the collapsed box is used (kSaturated). Below min_speed_m_s = 2 m/s or a wheel below 5 rad/s (slip ratios
+// At the friction limit (seed001/demand_limit.hpp, docs/results-seed001.md "mpca-slip at the friction limit"):
+//   - a demand (T_tot, dM) beyond what the eq. 24 boxes can give is first limited to the nearest reachable one,
+//     the yaw moment first (the allocator's degraded-mode priority): kSaturated, the rest reported unallocated;
+//     the limited demand is what eq. 25 and the MPC then meet exactly (the eq. 27 box is never empty);
+//   - a side whose eq. 27 box is narrower than min_optimised_box_nm is pinned: the single-step KKT point is
+//     applied (collapsed_boxes) and the horizon restarts from the KKT start when the box opens (re-initialisation);
+//   - when the box moves past the warm start (mu drops, loads move) the horizon is projected into the interior
+//     and continued (warm_start_projections), not re-initialised; re-initialisation (kReinitialised, counted) is
+//     only for a missing horizon (after a collapse or the low-speed fallback) or a failed / non-finite update;
+//   - l_2's reference T_i(t0 - dt) never holds an opposite-sign split on one side (split_repairs);
+//   - between samples the held free torque is kept inside the present eq. 27 box, so no command leaves eq. 24. Below
+//   min_speed_m_s = 2 m/s or a wheel below 5 rad/s (slip ratios
 // ill-defined near standstill) the strategy falls back to the redistributed pseudo-inverse split (kLowSpeedFallback)
 // and re-initialises when speed returns. Non-finite input holds the last safe command (kInputRejected). No output is
 // ever NaN. The horizon prediction of eq. 9 uses an exponential Euler step of the slip relaxation (stable at any
@@ -54,6 +62,11 @@ struct MpcaSlipStrategyParams {
   /// stable for any rate (forward Euler needed < 2); above 5 rad/s even the estimator's largest stiffness (1e6 N)
   /// stays below it, so it only catches non-finite or absurd estimates.
   double max_rate_dtau = 1000.0;
+  /// At the friction limit: a side whose eq. 27 box is narrower than this (N m) has its free torque pinned; the
+  /// sample applies the single-step KKT point instead of a barrier optimisation (counted as collapsed_boxes).
+  double min_optimised_box_nm = 1.0;
+  /// l_2's reference on a side counts as an opposite-sign split when both torques exceed this and differ in sign.
+  double split_tolerance_nm = 1.0;
 };
 
 /// Per-sample diagnostics of the last MPC sample (for tests and the results tool).
@@ -106,7 +119,10 @@ class MpcaSlipStrategy final : public AllocationStrategy {
     std::uint64_t collapsed_boxes = 0;
     std::uint64_t reduced_steps = 0;
     std::uint64_t low_speed_steps = 0;
-    std::uint64_t friction_violations = 0;  ///< commands outside the eq. 24 box (must stay 0)
+    std::uint64_t friction_violations = 0;     ///< commands outside the eq. 24 box (must stay 0)
+    std::uint64_t warm_start_projections = 0;  ///< samples whose warm start was projected into the box
+    std::uint64_t split_repairs = 0;           ///< sides whose opposite-sign l_2 reference was repaired
+    std::uint64_t limited_steps = 0;           ///< steps whose demand was beyond the boxes (limited, Mz first)
     std::uint64_t reference_samples = 0;
     std::uint64_t reference_failures = 0;
     double gap_sum_nm = 0.0;  ///< sum over samples of max_j |u~_j - u~_j*|
@@ -119,11 +135,12 @@ class MpcaSlipStrategy final : public AllocationStrategy {
   };
 
   void initialise_horizon(double t, const seed001::MpcaSlipProblem::X& x0);
+  void project_horizon(double t, const PerWheel<bool>& same_sign);
   [[nodiscard]] bool horizon_feasible() const;
   [[nodiscard]] double horizon_cost(double t, const seed001::MpcaSlipProblem::X& x0,
                                     const MpcaCgmres::Stacked& u) const;
   void adhesion_box(const AllocationInput& in, PerWheel<double>& lo, PerWheel<double>& hi) const;
-  void finish(const AllocationInput& in, const PerWheel<double>& torque_nm, AllocationOutput& out);
+  void finish(const AllocationInput& in, const PerWheel<double>& torque_nm, bool limited, AllocationOutput& out);
 
   Mode mode_;
   MpcaSlipStrategyParams params_;

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "alloc/even.hpp"
+#include "seed001/demand_limit.hpp"
 
 namespace ev4wd {
 
@@ -29,6 +30,7 @@ void TwuoStrategy::on_reset() {
   warm_x_.setZero();
   qp_failures_ = 0;
   friction_violations_ = 0;
+  limited_steps_ = 0;
 }
 
 AllocationOutput TwuoStrategy::allocate_checked(const AllocationInput& in) noexcept {
@@ -47,11 +49,19 @@ AllocationOutput TwuoStrategy::allocate_checked(const AllocationInput& in) noexc
       lo[w] = hi[w] = 0.0;
     }
   }
+  // A demand beyond what the box can give is first limited to the nearest reachable one, the yaw moment first
+  // (the allocator's degraded-mode priority, seed001/demand_limit.hpp); eq. 43's v is the limited demand, so
+  // Psi's compromise between T_tot and dM never trades the yaw moment for force at the limit.
+  const seed001::LimitedDemand demand = seed001::limit_demand_yaw_first(
+      in.fx_demand_n * wheel_radius_m_, in.mz_demand_nm, lo, hi, wheel_radius_m_, track_m_);
+  if (demand.limited) {
+    ++limited_steps_;
+  }
   // Eq. 43 as 0.5 u'Hu + f'u: H = 2 (Omega + chi' Psi chi), f = -2 chi' Psi v.
   const double psi_t = params_.psi_scale / std::pow(4.0 * params_.torque_max_nm, 2);
   const double psi_m = params_.psi_scale / std::pow(params_.yaw_moment_scale_nm, 2);
   const Eigen::Vector2d psi(psi_t, psi_m);
-  const Eigen::Vector2d v(in.fx_demand_n * wheel_radius_m_, in.mz_demand_nm);
+  const Eigen::Vector2d v(demand.total_torque_nm, demand.yaw_moment_nm);
   Eigen::Matrix4d h = 2.0 * chi_.transpose() * psi.asDiagonal() * chi_;
   for (int i = 0; i < 4; ++i) {
     const auto w = static_cast<std::size_t>(i);
@@ -89,7 +99,9 @@ AllocationOutput TwuoStrategy::allocate_checked(const AllocationInput& in) noexc
       limits[w] = TorqueLimits{hi[w], lo[w]};
       alive[w] = in.wheels[w].alive;
     }
-    t = redistributed_pseudo_inverse(eff_, in.fx_demand_n, in.mz_demand_nm, limits, alive).torque_nm;
+    t = redistributed_pseudo_inverse(eff_, demand.total_torque_nm / wheel_radius_m_, demand.yaw_moment_nm, limits,
+                                     alive)
+            .torque_nm;
     out.status |= alloc_status::kFallback;
     have_warm_ = false;
   }
@@ -105,7 +117,8 @@ AllocationOutput TwuoStrategy::allocate_checked(const AllocationInput& in) noexc
   const Eigen::Vector2d achieved = eff_.apply(t);
   out.fx_unallocated_n = in.fx_demand_n - achieved[0];
   out.mz_unallocated_nm = in.mz_demand_nm - achieved[1];
-  if (std::abs(out.fx_unallocated_n) > 1.0 || std::abs(out.mz_unallocated_nm) > 1.0) {
+  // Saturated: the demand is beyond the box, or eq. 43's soft tracking left more than 1 N / 1 N m of it.
+  if (demand.limited || std::abs(out.fx_unallocated_n) > 1.0 || std::abs(out.mz_unallocated_nm) > 1.0) {
     out.status |= alloc_status::kSaturated;
   }
   return out;
@@ -113,7 +126,8 @@ AllocationOutput TwuoStrategy::allocate_checked(const AllocationInput& in) noexc
 
 std::vector<std::pair<std::string, double>> TwuoStrategy::diagnostics() const {
   return {{"qp_failures", static_cast<double>(qp_failures_)},
-          {"friction_circle_violations", static_cast<double>(friction_violations_)}};
+          {"friction_circle_violations", static_cast<double>(friction_violations_)},
+          {"demand_limited_steps", static_cast<double>(limited_steps_)}};
 }
 
 }  // namespace ev4wd

@@ -5,7 +5,8 @@
 //   psi_scale / (4 T_max)^2 and psi_scale / dM_max^2, see TwuoParams), u_min, u_max the friction-circle box of eq. 24
 //   (same margin eta as mpca-slip) within the motor limits.
 // Solved at every control step by our dense QP solver (common/solver/qp.hpp; the paper used fmincon SQP), warm
-// started from the previous solution. What the bounds and the penalty leave unallocated is reported.
+// started from the previous solution. A demand beyond the box is first limited to the nearest reachable one, the yaw
+// moment first (seed001/demand_limit.hpp), and flagged kSaturated; what is left unallocated is reported.
 #pragma once
 
 #include "alloc/effectiveness.hpp"
@@ -43,6 +44,7 @@ class TwuoStrategy final : public AllocationStrategy {
   bool have_warm_ = false;
   std::uint64_t qp_failures_ = 0;
   std::uint64_t friction_violations_ = 0;
+  std::uint64_t limited_steps_ = 0;
 };
 
 }  // namespace ev4wd
