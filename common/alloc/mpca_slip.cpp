@@ -36,7 +36,8 @@ MpcaSlipStrategyParams MpcaSlipStrategy::default_params(const StrategyContext& c
   p.cgmres.sample_time_s = 0.01;
   p.cgmres.kmax = 4;
   // Options (ev4wd-sim --option KEY=VALUE): for diagnostics and ablations only; the defaults are Table III.
-  check_options(ctx, name_of(mode), {"mpca.kmax", "mpca.r_scale", "mpca.q_scale", "mpca.zeta"});
+  check_options(ctx, name_of(mode), {"mpca.kmax", "mpca.r_scale", "mpca.q_scale", "mpca.zeta", "mpca.min_box_nm"});
+  p.min_optimised_box_nm = option_or(ctx, "mpca.min_box_nm", p.min_optimised_box_nm);
   p.cgmres.kmax = static_cast<int>(option_or(ctx, "mpca.kmax", p.cgmres.kmax));
   p.cgmres.zeta_1_s = option_or(ctx, "mpca.zeta", p.cgmres.zeta_1_s);
   const double r_scale = option_or(ctx, "mpca.r_scale", 1.0);
@@ -278,8 +279,6 @@ AllocationOutput MpcaSlipStrategy::allocate_checked(const AllocationInput& in) n
       // torque of the last 1 ms step: that already carries the eq. 25 follow-up of the demand since the sample,
       // which would make l_2 pin the front torques and leave every demand change to the rear pair.
       d.torque_prev_nm[w] = have_previous_sample_ ? torque_at_sample_nm_[w] : in.wheels[w].torque_nm;
-      d.drive_max_nm[w] = in.wheels[w].limits.max_nm;
-      d.drive_min_nm[w] = in.wheels[w].limits.min_nm;
       omega_prev_[w] = in.wheels[w].omega_rad_s;
       vx_centre_prev_[w] = e.vx_centre_m_s;
       x0[static_cast<int>(w)] = e.slip;
@@ -413,8 +412,10 @@ AllocationOutput MpcaSlipStrategy::allocate_checked(const AllocationInput& in) n
   for (std::size_t j = 0; j < 2; ++j) {
     const seed001::SideBox sb =
         seed001::side_box(cmd_min_nm_[j], cmd_max_nm_[j], cmd_min_nm_[j + 2], cmd_max_nm_[j + 2], offset[j]);
-    const double u = sb.lo <= sb.hi ? std::clamp(u_hold_[static_cast<Eigen::Index>(j)], sb.lo, sb.hi)
-                                    : u_hold_[static_cast<Eigen::Index>(j)];
+    // A side at its limit has lo == hi up to rounding (the limited demand puts the side sum on the boxes' sum):
+    // then the single point (lo > hi by rounding must not fall back to the unclamped held torque).
+    const double u =
+        sb.lo <= sb.hi ? std::clamp(u_hold_[static_cast<Eigen::Index>(j)], sb.lo, sb.hi) : 0.5 * (sb.lo + sb.hi);
     torque[j] = u;
     torque[j + 2] = offset[j] - u;
   }

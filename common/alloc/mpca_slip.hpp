@@ -22,7 +22,9 @@
 //     and continued (warm_start_projections), not re-initialised; re-initialisation (kReinitialised, counted) is
 //     only for a missing horizon (after a collapse or the low-speed fallback) or a failed / non-finite update;
 //   - l_2's reference T_i(t0 - dt) never holds an opposite-sign split on one side (split_repairs);
-//   - between samples the held free torque is kept inside the present eq. 27 box, so no command leaves eq. 24. Below
+//   - the MPC's eq. 24 box is the paper's (adhesion and T_max); the drives' own limits at the present speed enter
+//     the command box: at every step the free torque is kept inside the present eq. 27 box of the command box
+//     (nearest point), so no command leaves eq. 24 or the drive's limits and the limited demand is met exactly. Below
 //   min_speed_m_s = 2 m/s or a wheel below 5 rad/s (slip ratios
 // ill-defined near standstill) the strategy falls back to the redistributed pseudo-inverse split (kLowSpeedFallback)
 // and re-initialises when speed returns. Non-finite input holds the last safe command (kInputRejected). No output is

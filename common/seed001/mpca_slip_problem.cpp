@@ -18,8 +18,8 @@ void MpcaSlipProblem::set_data(const MpcaSlipData& data) {
     const double arg =
         p.friction_margin * data.mu * data.mu * fz * fz - data.lateral_force_n[i] * data.lateral_force_n[i];
     const double adhesion_nm = p.wheel_radius_m * std::sqrt(std::max(arg, 0.0));
-    b.u_max_nm[i] = std::max(0.0, std::min({p.torque_max_nm, adhesion_nm, data.drive_max_nm[i]}));
-    b.u_min_nm[i] = std::min(0.0, std::max({p.torque_min_nm, -adhesion_nm, data.drive_min_nm[i]}));
+    b.u_max_nm[i] = std::min(p.torque_max_nm, adhesion_nm);
+    b.u_min_nm[i] = std::max(p.torque_min_nm, -adhesion_nm);
     const double w = data.omega_rad_s[i];
     const double w_floored = std::abs(w) < p.min_wheel_speed_rad_s ? std::copysign(p.min_wheel_speed_rad_s, w) : w;
     inv_omega_[i] = 1.0 / w_floored;

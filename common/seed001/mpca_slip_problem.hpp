@@ -10,9 +10,8 @@
 //     l = sum_i q_i (v_xi kappa_i)^2 ((T_i - J dw_i/dt) / R)^2 + sum_i r_i (T_i - T_i(t0 - dt))^2
 //         - rho [ln(-h_1(u~_1)) + ln(-h_2(u~_2))]
 //   torque limits (eq. 24): u_max,i = min(T_max, R sqrt(eta mu^2 Fz_i^2 - Fy_i^2)), u_min,i = max(T_min, -...),
-//     the root taken as 0 when its argument is negative, within the drive's own limits at the present speed; (eq. 27)
-//     the box of u~ that keeps T_3, T_4 in theirs; (eq. 28) h_j = (u~_j - c_j)^2 - r_j^2 <= 0. No terminal cost
-//     (Section 3.4.2).
+//     the root taken as 0 when its argument is negative; (eq. 27) the box of u~ that keeps T_3, T_4 in theirs;
+//     (eq. 28) h_j = (u~_j - c_j)^2 - r_j^2 <= 0. No terminal cost (Section 3.4.2).
 //   Hamiltonian H = l + lambda' f (eq. 30): hx is eq. 31, hu is eq. 36 (with the barrier's gradient).
 //   Prediction (eq. 32): seed 001 steps eq. 9 by forward Euler over dtau = dt = 10 ms. Its linearised slip
 //   relaxation rate s_i = -df_i/dkappa_i ~ r_w C_xi (1 + 2 kappa_i) / (J w_i) grows as 1 / w_i (~85 1/s at
@@ -69,10 +68,6 @@ struct MpcaSlipData {
   double total_torque_nm = 0.0;           ///< T_tot
   double yaw_moment_nm = 0.0;             ///< dM
   PerWheel<double> slip_linearisation{};  ///< kappa_i at which the prediction's relaxation rate is taken (measured)
-  /// The drives' own limits at the present speed (eq. 24 takes the tighter of them and the adhesion limit).
-  PerWheel<double> drive_max_nm{kNoLimit, kNoLimit, kNoLimit, kNoLimit};
-  PerWheel<double> drive_min_nm{-kNoLimit, -kNoLimit, -kNoLimit, -kNoLimit};
-  static constexpr double kNoLimit = 1e30;
 };
 
 /// Bounds of eqs. 24 and 27.

@@ -318,7 +318,11 @@ TEST(MpcaSlipStrategy, RunsTheMpcAtTownSpeedsInsideTheFrictionCircle) {
       max_omega = std::max(max_omega, r.omega_rad_s[w]);
     }
     fallback_steps += (r.alloc_status & alloc_status::kLowSpeedFallback) != 0U ? 1 : 0;
-    if (strategy.last_sample().sampled && strategy.last_sample().cgmres_status != seed001::CgmresStatus::kOk) ++not_ok;
+    // Samples at the friction or drive limit (a collapsed eq. 27 box) are not optimised (docs/results-seed001.md).
+    if (strategy.last_sample().sampled && !strategy.last_sample().box_collapsed &&
+        strategy.last_sample().cgmres_status != seed001::CgmresStatus::kOk) {
+      ++not_ok;
+    }
     max_y = std::max(max_y, r.y_m);
   });
   std::printf("town lane change: w %.1f-%.1f rad/s, y_max %.2f m\n", min_omega, max_omega, max_y);

@@ -33,6 +33,8 @@ MAX_SIDESLIP_RAD = math.radians(10.0)
 MAX_FINAL_LANE_ERROR_M = 1.0
 MAX_FINAL_HEADING_RAD = 0.15
 BAR_PCT = 0.1  # mpca-slip never more than 0.1 % worse than twuo in total tire slip energy
+# Beyond the sweep (not a bar): shorter lane changes on mu 0.45, from both profiles' start speeds.
+BEYOND = [(0.45, v0, length) for v0 in (62.0, 68.0) for length in (31.0, 27.0, 24.0, 20.0, 17.0)]
 
 
 def point_yaml(path, name, mu, start_kmh, length_m):
@@ -43,7 +45,7 @@ def point_yaml(path, name, mu, start_kmh, length_m):
                 "name: %s\nvehicle: vehicle-b\nduration_s: %g\nmu: %g\n"
                 "speed: {time_s: [0.0, %g], speed_kmh: [%g, 80.0]}\n"
                 "path:\n  preview_time_s: %g\n  transitions:\n"
-                "    - {x_start_m: %.12g, length_m: %g, to_offset_m: 3.5}\n"
+                "    - {x_start_m: %.17g, length_m: %g, to_offset_m: 3.5}\n"
                 "upper_controller: lqr-dyc\n" % (name, DURATION_S, mu, RAMP_S, start_kmh, PREVIEW_S, x0, length_m))
 
 
@@ -100,6 +102,15 @@ def main():
                 points.append(p)
                 for s in STRATEGIES:
                     jobs.append((p, s, path, os.path.join(args.work, name, s)))
+    beyond = []
+    for mu, v0, length in BEYOND:
+        name = "slc-beyond-mu%g-%gkmh-%gm" % (mu, v0, length)
+        path = os.path.join(args.work, name + ".yaml")
+        point_yaml(path, name, mu, v0, length)
+        p = {"mu": mu, "start_kmh": v0, "length_m": length, "name": name}
+        beyond.append(p)
+        for s in STRATEGIES:
+            jobs.append((p, s, path, os.path.join(args.work, name, s)))
     with concurrent.futures.ThreadPoolExecutor(max_workers=max(1, args.jobs)) as ex:
         futures = {ex.submit(run, sim, path, s, out): (p, s) for p, s, path, out in jobs}
         for fu in concurrent.futures.as_completed(futures):
@@ -187,6 +198,24 @@ def main():
         met, worst, only, lt, n = verdict[tag]
         L("| %g | %d | %d | %d | %s | %s |" % (mu, n, lt, only, "n/a" if worst is None else "%.3f %%" % worst,
                                                "met" if met else "NOT met"))
+    L("")
+    L("## Beyond the sweep (not a bar): shorter lane changes on mu 0.45")
+    L("")
+    L("The same maneuver shape from 62 and 68 km/h with the lane change shortened to 17-31 m (31 m from 62 km/h is "
+      "slc-paper-high-mu's path on the low-mu road). Every point run is listed.")
+    L("")
+    L("| start km/h | length m | TWUO total J | MPCA total J | reduction total | TWUO lost | MPCA lost | max sideslip deg "
+      "TWUO / MPCA | final lane error m TWUO / MPCA | MPCA re-init / collapsed |")
+    L("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    for p in beyond:
+        t, m = p["twuo"], p["mpca-slip"]
+        ts, ms = t["stability"], m["stability"]
+        L("| %g | %g | %.1f | %.1f | %.3f %% | %s | %s | %.2f / %.2f | %.2f / %.2f | %s / %s |" % (
+            p["start_kmh"], p["length_m"], t["tire_slip_energy_j"]["total"], m["tire_slip_energy_j"]["total"],
+            pct(t["tire_slip_energy_j"]["total"], m["tire_slip_energy_j"]["total"]), "yes" if ts["lost"] else "no",
+            "yes" if ms["lost"] else "no", math.degrees(ts["max_sideslip_rad"]), math.degrees(ms["max_sideslip_rad"]),
+            ts["final_lane_error_m"], ms["final_lane_error_m"], diag(m, "reinitialisations"),
+            diag(m, "collapsed_boxes")))
     with open(args.report, "w") as f:
         f.write("\n".join(lines) + "\n")
     print("wrote", args.report)
