@@ -18,7 +18,10 @@ import subprocess
 import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-SCENARIOS = [("lanechange-80-high-mu", 0.85, "high"), ("lanechange-80-low-mu", 0.45, "low")]
+# (scenario, mu, tag for files, which of the paper's roads it is compared with)
+SCENARIOS = [("lanechange-80-high-mu", 0.85, "high", "high"), ("lanechange-80-low-mu", 0.45, "low", "low"),
+             ("slc-paper-high-mu", 0.85, "paper-high", "high"), ("slc-paper-low-mu", 0.45, "paper-low", "low")]
+CALIBRATED = ("paper-high", "paper-low")
 STRATEGIES = ["twuo", "mpca-slip", "mpca-slip-ipopt", "mpca-slip-shadow", "even"]
 TRACED = {"twuo", "mpca-slip"}
 LABEL = {"twuo": "TWUO (QP)", "mpca-slip": "MPCA, C/GMRES", "mpca-slip-ipopt": "MPCA, Ipopt (converged)",
@@ -30,6 +33,10 @@ PAPER_ENERGY = {  # (longitudinal, lateral, total) J
     "low": {"twuo": (773.18, 5906.66, 6679.84), "mpca": (636.79, 5829.67, 6466.46), "red": (17.64, 1.30, 3.19)},
 }
 PAPER_WORKLOAD_MEAN = {"high": (0.2962, 0.2935), "low": (0.7058, 0.6908)}  # (TWUO, MPCA)
+# Tables V and VII in full, (mean, max, variance): the statistic they fit is the per-step sum over the wheels of the
+# squared usage (summary tire_workload_sum_sq; a single wheel's usage cannot reach 2.47).
+PAPER_WORKLOAD = {"high": {"twuo": (0.2962, 2.4737, 0.4300), "mpca": (0.2935, 2.4892, 0.4205)},
+                  "low": {"twuo": (0.7058, 3.3136, 1.2954), "mpca": (0.6908, 3.3230, 1.2678)}}
 BAR_REDUCTION = {"high": 2.34, "low": 3.19}
 ETA = 0.85          # friction margin of eq. 24 (Table III)
 R_W = 0.308         # vehicle B
@@ -180,6 +187,62 @@ def trace_stats(rows):
     return mz, ay
 
 
+# Combined slip of the plant's tire (common/model/tire.hpp, TireParams defaults, used by vehicle-b): the lateral
+# force's weighting by longitudinal slip G_yk and the slip-induced side force S_vyk (PAC2002, s = -kappa).
+TIRE_Y = {"r_by1": 7.1433, "r_by2": 9.1916, "r_by3": -0.027856, "r_cy1": 1.0719, "r_ey1": -0.27572,
+          "r_hy1": 5.7448e-6, "r_vy1": -0.027825, "r_vy4": 12.12, "r_vy5": 1.9, "r_vy6": -10.704, "p_dy1": 1.0489}
+
+
+def combined_y(kappa, alpha, fz, mu):
+    """(G_yk, S_vyk / (mu p_dy1 Fz)) of the plant's tire at (kappa, alpha)."""
+    t = TIRE_Y
+    sl = -kappa
+
+    def weight(b, c, e, x):
+        bx = b * x
+        return math.cos(c * math.atan(bx - e * (bx - math.atan(bx))))
+    byk = t["r_by1"] * math.cos(math.atan(t["r_by2"] * (alpha - t["r_by3"])))
+    gy = weight(byk, t["r_cy1"], t["r_ey1"], sl + t["r_hy1"]) / weight(byk, t["r_cy1"], t["r_ey1"], t["r_hy1"])
+    svyk = t["r_vy1"] * math.cos(math.atan(t["r_vy4"] * alpha)) * math.sin(t["r_vy5"] * math.atan(t["r_vy6"] * sl))
+    return gy, svyk
+
+
+def lateral_study(rows, mu, dt):
+    """Per axle from a trace: lateral slip energy sum |Fy vx tan(alpha)| dt (J), rms kappa, mean |Fx| / Fz, and the
+    lateral-slip-power-weighted mean of the combined-slip loss 1 - G_yk and of the slip-induced side force
+    |S_vyk| / (mu Fz) relative to |Fy| / (mu Fz)."""
+    out = {}
+    for axle, wheels in (("front", ("fl", "fr")), ("rear", ("rl", "rr"))):
+        e = k2 = fx = n = wl = wg = ws = 0.0
+        for r in rows:
+            for w in wheels:
+                fy, a, kap, fz = r["fy_n_" + w], r["alpha_rad_" + w], r["kappa_" + w], r["fz_n_" + w]
+                pw = abs(fy * r["vx_m_s"] * math.tan(a))
+                e += pw * dt
+                k2 += kap * kap
+                fx += abs(r["fx_n_" + w]) / max(fz, 1.0)
+                n += 1
+                gy, sv = combined_y(kap, a, fz, mu)
+                wl += pw
+                wg += pw * (1.0 - gy)
+                ws += pw * abs(sv) * mu * 1.0489 * fz / max(abs(fy), 1.0)
+        out[axle] = {"energy_j": e, "kappa_rms": math.sqrt(k2 / n), "fx_over_fz": fx / n,
+                     "gy_loss": wg / wl if wl else 0.0, "svyk_rel": ws / wl if wl else 0.0}
+    return out
+
+
+def kappa_for_gy_loss(loss, alpha):
+    """The longitudinal slip at which the tire's G_yk falls by `loss` at side slip alpha (bisection)."""
+    lo, hi = 0.0, 0.5
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if 1.0 - combined_y(mid, alpha, 1.0, 1.0)[0] < loss:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
 def pct(a, b):
     return 100.0 * (a - b) / a if a else float("nan")
 
@@ -193,7 +256,7 @@ def main():
     img = os.path.join(ROOT, "docs", "img")
     os.makedirs(img, exist_ok=True)
     res, figs, lines = {}, {}, []
-    for scenario, mu, tag in SCENARIOS:
+    for scenario, mu, tag, _ in SCENARIOS:
         res[tag] = {}
         traces = {}
         for s in STRATEGIES:
@@ -204,6 +267,9 @@ def main():
         res[tag]["ablation"] = run(sim, scenario, ABLATION[0], os.path.join(args.work, scenario, "ablation-r"),
                                    ABLATION[1])
         figs[tag] = plots(args.work, img, tag, mu, traces)
+        res[tag]["lateral_study"] = {s: lateral_study(traces[s], mu, 0.01) for s in TRACED}
+        res[tag]["alpha_p95"] = sorted(abs(r["alpha_rad_" + w]) for r in traces["twuo"]
+                                       for w in ("fl", "fr", "rl", "rr"))[int(0.95 * 4 * len(traces["twuo"]))]
         bound_path = os.path.join(args.work, scenario, "bound.json")
         subprocess.run([os.path.join(args.build, "bin", "ev4wd-optref"), "bound", "--scenario", scenario, "--out",
                         bound_path], check=True, capture_output=True)
@@ -264,20 +330,23 @@ def main():
     L("Generated by `python3 tools/results/seed001.py` (after building `build/`) from `ev4wd-sim` runs; do not edit by "
       "hand. Plant: ev4wd's vehicle B (our planar vehicle model with PAC2002 tires and PMSM drives, docs/physics.md; not CarSim), "
       "maneuvers `lanechange-80-high-mu` (mu 0.85) and `lanechange-80-low-mu` (mu 0.45): 3.5 m single lane change at "
-      "80 km/h, driver with 0.8 s preview, seed 001's LQR direct-yaw-moment controller as upper level. "
+      "80 km/h, driver with 0.8 s preview, seed 001's LQR direct-yaw-moment controller as upper level; and the "
+      "profiles calibrated to the paper's severity, `slc-paper-high-mu` (mu 0.85: 62 -> 80 km/h over 4 s, then "
+      "3.5 m over 31 m, preview 0.3 s, 9 s) and `slc-paper-low-mu` (mu 0.45: 68 -> 80 km/h, 38.5 m), see "
+      "\"Calibrated profiles\" below. "
       "Strategies: `twuo` (eq. 43 by our dense QP solver at 1 kHz), `mpca-slip` (eqs. 19-29, C/GMRES kmax 4, Np 6, "
       "dt 10 ms, Table III weights), `mpca-slip-ipopt` (the same MPC problem solved to convergence by Ipopt at every "
       "sample and applied), `mpca-slip-shadow` (C/GMRES applied, Ipopt solved alongside for the step-by-step gap), "
       "`even` (static split, for scale). The paper's digits are beside ours; the plants differ, so they need not "
       "agree.")
     L("")
-    for scenario, mu, tag in SCENARIOS:
+    for scenario, mu, tag, paper in SCENARIOS:
         r = res[tag]
-        pe = PAPER_ENERGY[tag]
+        pe = PAPER_ENERGY[paper]
         tw = r["twuo"]["tire_slip_energy_j"]
         L(f"## {scenario} (mu {mu})")
         L("")
-        L(f"### Tire slip energy (eqs. 44-45), J (Table {'IV' if tag == 'high' else 'VI'})")
+        L(f"### Tire slip energy (eqs. 44-45), J (Table {'IV' if paper == 'high' else 'VI'})")
         L("")
         L("| method | longitudinal | lateral | total | reduction vs TWUO (long / lat / total) |")
         L("| --- | --- | --- | --- | --- |")
@@ -306,14 +375,25 @@ def main():
             L("| %s | %.3f | %.2f |" % (LABEL[s], r[s]["energy_kj"], 100.0 * (r[s]["energy_kj"] - bk) / bk))
         L("")
         L(f"### Tire workload usage sqrt(Fx^2 + Fy^2) / (mu Fz), all wheels and steps (Table "
-          f"{'V' if tag == 'high' else 'VII'})")
+          f"{'V' if paper == 'high' else 'VII'}'s name; its values fit the next table)")
         L("")
         L("| method | mean | max | variance |")
         L("| --- | --- | --- | --- |")
         for s in ("twuo", "mpca-slip", "mpca-slip-ipopt", "even"):
             w = r[s]["tire_workload_usage"]
             L("| %s | %.4f | %.4f | %.3g |" % (LABEL[s], w["mean"], w["max"], w["variance"]))
-        L("| paper: TWUO / MPCA (mean) | %.4f / %.4f | | |" % PAPER_WORKLOAD_MEAN[tag])
+        L("| paper: TWUO / MPCA (mean) | %.4f / %.4f | | |" % PAPER_WORKLOAD_MEAN[paper])
+        L("")
+        L(f"### Per step, the sum over the four wheels of the squared usage (the statistic Table "
+          f"{'V' if paper == 'high' else 'VII'} fits: TWUO's own cost)")
+        L("")
+        L("| method | mean | max | variance |")
+        L("| --- | --- | --- | --- |")
+        for s in ("twuo", "mpca-slip", "mpca-slip-ipopt", "even"):
+            w = r[s]["tire_workload_sum_sq"]
+            L("| %s | %.4f | %.4f | %.4f |" % (LABEL[s], w["mean"], w["max"], w["variance"]))
+        L("| paper: TWUO | %.4f | %.4f | %.4f |" % PAPER_WORKLOAD[paper]["twuo"])
+        L("| paper: MPCA | %.4f | %.4f | %.4f |" % PAPER_WORKLOAD[paper]["mpca"])
         L("")
         L("### Yaw-rate tracking (against eq. 12's reference) and allocation status")
         L("")
@@ -365,14 +445,14 @@ def main():
 
     L("## Bars")
     L("")
-    L("| bar | lanechange-80-high-mu | lanechange-80-low-mu |")
-    L("| --- | --- | --- |")
+    L("| bar | " + " | ".join(sc for sc, _, _, _ in SCENARIOS) + " |")
+    L("| --- |" + " --- |" * len(SCENARIOS))
     row_e, row_t, row_y, row_f = [], [], [], []
-    for _, _, tag in SCENARIOS:
+    for _, _, tag, paper in SCENARIOS:
         r = res[tag]
         red = pct(r["twuo"]["tire_slip_energy_j"]["total"], r["mpca-slip"]["tire_slip_energy_j"]["total"])
-        row_e.append("%.3f %% (need >= %.2f %%): %s" % (red, BAR_REDUCTION[tag],
-                                                         "met" if red >= BAR_REDUCTION[tag] else "NOT met"))
+        row_e.append("%.3f %% (need >= %.2f %%): %s" % (red, BAR_REDUCTION[paper],
+                                                         "met" if red >= BAR_REDUCTION[paper] else "NOT met"))
         st = r["mpca-slip"]["solve_time_us"]["mean"]
         row_t.append("%.2f us: %s" % (st, "met" if st <= 50.0 else "NOT met"))
         ym, yt = r["mpca-slip"]["tracking_sse"]["yaw_rate"], r["twuo"]["tracking_sse"]["yaw_rate"]
@@ -382,10 +462,10 @@ def main():
             am, at, "met" if am <= at else "NOT met, %+.1f %%" % (100.0 * (am - at) / at)))
         v = r["mpca-slip"]["strategy_diagnostics"]["friction_circle_violations"]
         row_f.append("%d violations: %s" % (v, "met" if v == 0 else "NOT met"))
-    L("| total tire slip energy below TWUO | %s | %s |" % tuple(row_e))
-    L("| solve_time_us mean <= 50 | %s | %s |" % tuple(row_t))
-    L("| yaw-rate tracking no worse than TWUO | %s | %s |" % tuple(row_y))
-    L("| friction circle never violated by a command | %s | %s |" % tuple(row_f))
+    L("| total tire slip energy below TWUO by the paper's reduction | %s |" % " | ".join(row_e))
+    L("| solve_time_us mean <= 50 | %s |" % " | ".join(row_t))
+    L("| yaw-rate tracking no worse than TWUO | %s |" % " | ".join(row_y))
+    L("| friction circle never violated by a command | %s |" % " | ".join(row_f))
     L("")
     hi = res["high"]
     share = [100.0 * res[t]["twuo"]["tire_slip_energy_j"]["longitudinal"] / res[t]["twuo"]["tire_slip_energy_j"]["total"]
@@ -433,6 +513,105 @@ def main():
       "samples) made l_2 pin the front torques and left every yaw-moment change to the rear pair. Measured with that "
       "version (commit e8fb3f3, not regenerated by this script), mu 0.85: longitudinal 33.76 J against TWUO's "
       "30.45 J and the even split's 32.48 J.")
+    L("")
+    L("## Calibrated profiles: the paper's severity on our plant")
+    L("")
+    L("Our `lanechange-80-*` run is about ten times milder than the paper's (TWUO %.0f / %.0f J longitudinal / "
+      "lateral against the paper's 1267 / 6741 J at mu 0.85). `slc-paper-high-mu` and `slc-paper-low-mu` are single "
+      "lane changes chosen so that TWUO on our plant reproduces the paper's published TWUO figures: the "
+      "longitudinal and lateral slip energies (Tables IV, VI) and Tables V / VII's workload statistics. Those "
+      "statistics (maxima 2.47 and 3.31) cannot be one wheel's sqrt(Fx^2 + Fy^2) / (mu Fz), which stays below "
+      "about 1 (our maxima below); they fit the per-step sum over the four wheels of the squared usage, TWUO's own "
+      "cost (summary `tire_workload_sum_sq`), and both are reported above. The shape: a speed ramp to 80 km/h over "
+      "4 s (the paper's longitudinal energy needs a drive force well above the drag of a constant-speed run), then "
+      "the 3.5 m lane change, driver preview 0.3 s (the 0.8 s driver rounds the path off). Derivation: "
+      "`tools/results/seed001_calibrate.py` (docs/results-seed001-calibration.md) runs TWUO alone over a grid of "
+      "start speed, length and preview and scores each point against the paper's five TWUO figures; MPCA is never "
+      "run there, its reduction is an outcome. TWUO against the paper here:" % (
+          res["high"]["twuo"]["tire_slip_energy_j"]["longitudinal"],
+          res["high"]["twuo"]["tire_slip_energy_j"]["lateral"]))
+    L("")
+    L("| scenario | TWUO long / lat / total J (paper) | sum-sq mean / max / variance (paper) | single-wheel usage max "
+      "| MPCA reduction long / lat / total (paper) |")
+    L("| --- | --- | --- | --- | --- |")
+    for sc, _, tag, paper in SCENARIOS:
+        if tag not in CALIBRATED:
+            continue
+        tw, mp = res[tag]["twuo"]["tire_slip_energy_j"], res[tag]["mpca-slip"]["tire_slip_energy_j"]
+        wq = res[tag]["twuo"]["tire_workload_sum_sq"]
+        pe, pw = PAPER_ENERGY[paper], PAPER_WORKLOAD[paper]["twuo"]
+        L("| %s | %.0f / %.0f / %.0f (%.0f / %.0f / %.0f) | %.3f / %.2f / %.2f (%.3f / %.2f / %.2f) | %.3f | "
+          "%.2f %% / %.3f %% / %.2f %% (%.2f %% / %.2f %% / %.2f %%) |" % (
+              sc, tw["longitudinal"], tw["lateral"], tw["total"], pe["twuo"][0], pe["twuo"][1], pe["twuo"][2],
+              wq["mean"], wq["max"], wq["variance"], pw[0], pw[1], pw[2],
+              res[tag]["twuo"]["tire_workload_usage"]["max"], pct(tw["longitudinal"], mp["longitudinal"]),
+              pct(tw["lateral"], mp["lateral"]), pct(tw["total"], mp["total"]), pe["red"][0], pe["red"][1],
+              pe["red"][2]))
+    L("")
+    L("At the paper's severity the longitudinal share under TWUO is %.1f %% / %.1f %% (paper 15.8 %% / 11.6 %%) and "
+      "MPCA's total reduction rises to the share times the longitudinal reduction, as on the milder runs; it stays "
+      "below the paper's because the lateral term does not move (next section). The low-mu profile works at the "
+      "friction limit (demand limited in %d of 9000 TWUO steps): how mpca-slip is made to hold there, and a 5 x 5 "
+      "sweep around both profiles, is in docs/results-seed001-sweep.md (`tools/results/seed001_sweep.py`)." % (
+          100.0 * res["paper-high"]["twuo"]["tire_slip_energy_j"]["longitudinal"] /
+          res["paper-high"]["twuo"]["tire_slip_energy_j"]["total"],
+          100.0 * res["paper-low"]["twuo"]["tire_slip_energy_j"]["longitudinal"] /
+          res["paper-low"]["twuo"]["tire_slip_energy_j"]["total"],
+          res["paper-low"]["twuo"]["allocator_status_steps"]["saturated"]))
+    L("")
+    L("## Why the lateral term does not move on our plant")
+    L("")
+    L("The paper's MPCA lowers the lateral slip energy by 0.92 %% / 1.30 %%; ours changes it by %s. Allocation can "
+      "only reach the lateral term through the tires' combined slip: the side forces each axle needs are set by the "
+      "path and the yaw moment (the same for every allocator), and a tire's lateral slip for a given side force "
+      "grows only if its longitudinal slip reduces its lateral grip (PAC2002's G_yk, common/model/tire.hpp) or adds "
+      "a slip-induced side force (S_vyk). From the traces (100 Hz) of the calibrated profiles, per axle: lateral "
+      "slip energy sum |Fy vx tan(alpha)| dt, rms longitudinal slip, mean |Fx| / Fz, and, weighted by the lateral "
+      "slip power, the combined-slip loss 1 - G_yk and |S_vyk| relative to |Fy|:" % " / ".join(
+          "%.3f %%" % pct(res[t]["twuo"]["tire_slip_energy_j"]["lateral"],
+                          res[t]["mpca-slip"]["tire_slip_energy_j"]["lateral"]) for t in CALIBRATED))
+    L("")
+    L("| scenario | method | axle | lateral slip energy J | rms kappa | mean abs Fx / Fz | 1 - G_yk | abs S_vyk / Fy |")
+    L("| --- | --- | --- | --- | --- | --- | --- | --- |")
+    for sc, _, tag, _ in SCENARIOS:
+        if tag not in CALIBRATED:
+            continue
+        for s in ("twuo", "mpca-slip"):
+            for axle in ("front", "rear"):
+                a = res[tag]["lateral_study"][s][axle]
+                L("| %s | %s | %s | %.0f | %.4f | %.4f | %.2e | %.2e |" % (
+                    sc, LABEL[s], axle, a["energy_j"], a["kappa_rms"], a["fx_over_fz"], a["gy_loss"],
+                    a["svyk_rel"]))
+    L("")
+    need = {t: kappa_for_gy_loss(0.013, res[t]["alpha_p95"]) for t in CALIBRATED}
+    ls = {t: res[t]["lateral_study"] for t in CALIBRATED}
+    dg = max(abs(ls[t]["mpca-slip"][a]["gy_loss"] - ls[t]["twuo"][a]["gy_loss"]) for t in CALIBRATED
+             for a in ("front", "rear"))
+    dv = max(abs(ls[t]["mpca-slip"][a]["svyk_rel"] - ls[t]["twuo"][a]["svyk_rel"]) for t in CALIBRATED
+             for a in ("front", "rear"))
+    L("Reading: MPCA moves drive torque from the front axle to the rear (mean |Fx| / Fz above), so the front "
+      "tires' longitudinal slip falls and the rear's rises; the lateral slip energy changes by %s on the front "
+      "axle and %s on the rear (TWUO -> MPCA, high / low mu). The combined-slip terms through which an allocator "
+      "acts on the lateral term are small at these slips (1 - G_yk at most %.1e, |S_vyk| at most %.1e of the side "
+      "force), and what the allocation changes is their difference between TWUO and MPCA: at most %.1e (G_yk) and "
+      "%.1e (S_vyk), which bounds the lateral change at about 0.1 %%, the size measured. For G_yk alone to give "
+      "the paper's 1.3 %%, the tires would need a longitudinal slip of about %.3f / %.3f (at the 95th-percentile "
+      "side slip of these runs, %.3f / %.3f rad), against rms slips of at most %.4f / %.4f here: our tires "
+      "(PAC2002, CommonRoad's ADAMS set) are stiff longitudinally (C_x = 22.3 Fz) and the drive forces these "
+      "maneuvers need stay far from that. A plant in which the allocation changes the lateral term by a percent "
+      "would need much larger longitudinal slips (a softer or different tire, or hard traction or braking during "
+      "the cornering); we did not change the plant to reach the paper's number." % (
+          " / ".join("%+.2f %%" % (100.0 * (ls[t]["mpca-slip"]["front"]["energy_j"] -
+                                            ls[t]["twuo"]["front"]["energy_j"]) / ls[t]["twuo"]["front"]["energy_j"])
+                     for t in CALIBRATED),
+          " / ".join("%+.2f %%" % (100.0 * (ls[t]["mpca-slip"]["rear"]["energy_j"] -
+                                            ls[t]["twuo"]["rear"]["energy_j"]) / ls[t]["twuo"]["rear"]["energy_j"])
+                     for t in CALIBRATED),
+          max(ls[t][s][a]["gy_loss"] for t in CALIBRATED for s in TRACED for a in ("front", "rear")),
+          max(ls[t][s][a]["svyk_rel"] for t in CALIBRATED for s in TRACED for a in ("front", "rear")), dg, dv,
+          need["paper-high"], need["paper-low"], res["paper-high"]["alpha_p95"], res["paper-low"]["alpha_p95"],
+          max(ls["paper-high"][s][a]["kappa_rms"] for s in TRACED for a in ("front", "rear")),
+          max(ls["paper-low"][s][a]["kappa_rms"] for s in TRACED for a in ("front", "rear"))))
     L("")
     L("## Beyond the seed's scenarios: harder maneuvers (not bars)")
     L("")
@@ -531,15 +710,16 @@ def main():
       "(tests/seed001/test_mpca_strategy.cpp).")
     with open(os.path.join(ROOT, "docs", "results-seed001.md"), "w") as f:
         f.write("\n".join(lines) + "\n")
-    block = ["`tools/results/seed001.py` (seed 001, vehicle-b, lane change at 80 km/h, LQR upper level): tire slip "
+    block = ["`tools/results/seed001.py` (seed 001, vehicle-b, lane change at 80 km/h, LQR upper level; "
+             "`slc-paper-*`: profiles calibrated on the paper's TWUO figures): tire slip "
              "energy of `mpca-slip` (C/GMRES) against `twuo`:", "",
              "| scenario | twuo J | mpca-slip J | reduction (paper) | longitudinal reduction (paper) | C/GMRES mean us |",
              "| --- | --- | --- | --- | --- | --- |"]
-    for scenario, _, tag in SCENARIOS:
+    for scenario, _, tag, paper in SCENARIOS:
         t, m = res[tag]["twuo"]["tire_slip_energy_j"], res[tag]["mpca-slip"]["tire_slip_energy_j"]
         block.append("| %s | %.2f | %.2f | %.2f %% (%.2f %%) | %.1f %% (%.1f %%) | %.2f |" % (
-            scenario, t["total"], m["total"], pct(t["total"], m["total"]), PAPER_ENERGY[tag]["red"][2],
-            pct(t["longitudinal"], m["longitudinal"]), PAPER_ENERGY[tag]["red"][0],
+            scenario, t["total"], m["total"], pct(t["total"], m["total"]), PAPER_ENERGY[paper]["red"][2],
+            pct(t["longitudinal"], m["longitudinal"]), PAPER_ENERGY[paper]["red"][0],
             res[tag]["mpca-slip"]["solve_time_us"]["mean"]))
     block += ["", "Beyond the bars, on the ISO 3888-1 double lane change at 80 km/h: %s; over a sweep of the single lane "
               "change's length (30-100 m, both mu) the largest total reduction is %.2f %%." % (
@@ -548,7 +728,9 @@ def main():
                             for sc, _ in HARDER),
                   max(pct(p["twuo"]["tire_slip_energy_j"]["total"], p["mpca-slip"]["tire_slip_energy_j"]["total"])
                       for p in sweep)),
-              "", "Details, figures and why the total misses the paper's reduction: docs/results-seed001.md."]
+              "", "Details, figures, the calibration and why the total misses the paper's reduction: "
+              "docs/results-seed001.md; mpca-slip at the friction limit (5 x 5 sweeps around the calibrated "
+              "profiles): docs/results-seed001-sweep.md."]
     readme = os.path.join(ROOT, "README.md")
     with open(readme) as f:
         text = f.read()

@@ -131,6 +131,33 @@ def main():
       "while TWUO keeps it, none where mpca-slip is more than %g %% worse than TWUO." % (
           math.degrees(MAX_SIDESLIP_RAD), MAX_FINAL_LANE_ERROR_M, MAX_FINAL_HEADING_RAD, BAR_PCT))
     L("")
+    L("## What mpca-slip does at the friction limit")
+    L("")
+    L("common/alloc/mpca_slip.hpp (and twuo for the first point):")
+    L("")
+    L("- A demand (T_tot = R Fx, dM) beyond what the eq. 24 boxes can give is limited to the nearest reachable one, "
+      "the yaw moment first (seed001/demand_limit.hpp: the side-torque difference is clamped to what the boxes "
+      "allow, then the side sum to what is left): flagged `saturated`, the rest reported as unallocated Fx / Mz. "
+      "The eq. 27 box is then never empty and the limited demand is met exactly. twuo feeds the same limited "
+      "demand to its eq. 43 (its Psi compromise no longer trades yaw moment for force at the limit).")
+    L("- A side whose eq. 27 box is narrower than 1 N m (its free torque pinned) is not optimised: the single-step "
+      "KKT point of Table II is applied (`collapsed_boxes`), and the horizon restarts from the KKT start when the "
+      "box opens (`reinitialisations`, `kReinitialised`). A warm start the moving box has left behind is projected "
+      "into the interior and continued (`warm_start_projections`), not thrown away; re-initialisation is only for "
+      "a missing horizon or a failed C/GMRES update.")
+    L("- l_2's reference T_i(t0 - dt) never holds a split with opposite signs on one side (front driving, rear "
+      "braking): such a reference, left by a limit or by eq. 25's follow-up between samples, is replaced by the "
+      "nearest same-sign split with the same side sum (`split_repairs`), and the horizon is projected into the "
+      "same-sign splits.")
+    L("- At every 1 ms step the held free torque is kept inside that step's eq. 27 box (with the drives' own limits), "
+      "so no command leaves eq. 24; a side at its limit takes its single point. Before that last rule, a rounding "
+      "of 1e-13 N m on a degenerate box let the unclamped held torque through, and a 1e-11 m change of a maneuver's "
+      "start moved a run's slip energy by 21 %.")
+    L("")
+    L("Before these rules (the parent commit of the change, this script with `--build` on a build of it): mu 0.85 "
+      "worst reduction 0.777 %, mu 0.45 worst -3.320 % (20 of 25 points worse than TWUO by more than 0.1 %, up "
+      "to 17 re-initialisations a run): bar not met.")
+    L("")
     verdict = {}
     for scenario, tag, mu, v0, length in PROFILES:
         sel = [p for p in points if p["tag"] == tag]
