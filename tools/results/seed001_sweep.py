@@ -201,7 +201,7 @@ def main():
         L("")
         png = "seed001-sweep-%s-mu.png" % tag
         labels = "".join(
-            'set label "%s" at %g,%g center font ",9"\n' % (
+            'set label "%s" at %g,%g center front font ",9"\n' % (
                 ("%.2f" % p["reduction"]) + ("\\nMPCA lost" if p["mpca-slip"]["stability"]["lost"] else "") +
                 ("\\nTWUO lost" if p["twuo"]["stability"]["lost"] else ""), p["start_kmh"], p["length_m"])
             for p in sel)
