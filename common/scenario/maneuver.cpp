@@ -199,7 +199,10 @@ Maneuver double_lane_change_80(double mu, std::string name) {
   // third lane offset 3.5 m. The driver follows the centre line: straight through section 1, a half-cosine
   // transition over section 2, straight through section 3, back over section 4, straight through section 5.
   // Entered after 2 s at 80 km/h with the reference speed held, like seed 001's single lane change; 9 s in all.
-  // A harder test than lanechange-80 for the seed 001 comparison, not a seed's own maneuver.
+  // Driver preview 0.5 s: the 0.8 s of seed 001's lane change cuts the course (its path left the cone lanes of
+  // sections 1, 3 and 5 by 0.05 / 0.14 / 0.23 m at 80 km/h on mu 0.85); 0.5 s stays inside them on both roads
+  // (test DoubleLaneChange.*, tests/seed001/test_dlc_gates.cpp). A harder test than lanechange-80 for the seed 001
+  // comparison, not a seed's own maneuver.
   const double v = 80.0 / 3.6;
   const double x0 = 2.0 * v;
   Maneuver m;
@@ -214,7 +217,7 @@ Maneuver double_lane_change_80(double mu, std::string name) {
   p.transitions.push_back(LaneTransition{x0 + 15.0, 30.0, 3.5});
   p.transitions.push_back(LaneTransition{x0 + 15.0 + 30.0 + 25.0, 25.0, 0.0});
   m.path = p;
-  m.preview_time_s = 0.8;
+  m.preview_time_s = 0.5;
   m.upper_controller = UpperController::kLqrDyc;
   return m;
 }
@@ -585,6 +588,32 @@ Maneuver load_maneuver(std::string_view name_or_file) {
   std::stringstream ss;
   ss << f.rdbuf();
   return is_yaml ? parse_maneuver_yaml(ss.str(), n) : parse_drive_cycle_csv(ss.str(), n);
+}
+
+std::vector<ConeLane> iso3888_1_cone_lanes(double x_entry_m, double vehicle_width_m) {
+  const double w = vehicle_width_m;
+  return {ConeLane{x_entry_m, x_entry_m + 15.0, 0.0, 1.1 * w + 0.25},
+          ConeLane{x_entry_m + 45.0, x_entry_m + 70.0, 3.5, 1.2 * w + 0.25},
+          ConeLane{x_entry_m + 95.0, x_entry_m + 110.0, 0.0, 1.3 * w + 0.25}};
+}
+
+double cone_lane_excess_m(const std::vector<ConeLane>& lanes, double x_m, double y_m, double yaw_rad, double front_m,
+                          double rear_m, double width_m) {
+  double excess = -std::numeric_limits<double>::infinity();
+  const double c = std::cos(yaw_rad);
+  const double s = std::sin(yaw_rad);
+  for (const double lx : {front_m, -rear_m}) {
+    for (const double ly : {0.5 * width_m, -0.5 * width_m}) {
+      const double cx = x_m + lx * c - ly * s;
+      const double cy = y_m + lx * s + ly * c;
+      for (const ConeLane& lane : lanes) {
+        if (cx >= lane.x_start_m && cx <= lane.x_end_m) {
+          excess = std::max(excess, std::abs(cy - lane.centre_y_m) - 0.5 * lane.width_m);
+        }
+      }
+    }
+  }
+  return excess;
 }
 
 }  // namespace ev4wd

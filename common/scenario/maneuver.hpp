@@ -92,4 +92,25 @@ Maneuver parse_maneuver_yaml(std::string_view text, std::string_view source);
 /// The NEDC urban cycle (ECE-15), 0-195 s breakpoints, as in reference nedc-ece15.csv.
 Maneuver nedc_maneuver();
 
+/// A lane marked by cones: for x in [x_start_m, x_end_m] the vehicle's footprint must stay within
+/// |y - centre_y_m| <= width_m / 2.
+struct ConeLane {
+  double x_start_m = 0.0;
+  double x_end_m = 0.0;
+  double centre_y_m = 0.0;
+  double width_m = 0.0;
+};
+
+/// The cone lanes of the ISO 3888-1 double lane change (reference parameters.md) entered at x_entry_m, for a
+/// vehicle of width w: section 1 (15 m, width 1.1 w + 0.25 m, centred on y = 0), section 3 (from 45 m to 70 m,
+/// 1.2 w + 0.25 m, centred on the 3.5 m offset, as the built-in's centre line), section 5 (from 95 m to 110 m,
+/// 1.3 w + 0.25 m, on y = 0). Sections 2 and 4 have no cones.
+std::vector<ConeLane> iso3888_1_cone_lanes(double x_entry_m, double vehicle_width_m);
+
+/// How far (m) the vehicle's footprint is outside the cone lanes at the pose (x, y, yaw): the rectangle from
+/// rear_m behind to front_m ahead of (x, y) and width_m wide, its four corners checked against the lane whose
+/// x range holds them. Negative: inside, by that margin; -inf when no corner is in a lane.
+double cone_lane_excess_m(const std::vector<ConeLane>& lanes, double x_m, double y_m, double yaw_rad, double front_m,
+                          double rear_m, double width_m);
+
 }  // namespace ev4wd

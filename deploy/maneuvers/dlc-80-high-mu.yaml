@@ -11,7 +11,7 @@ speed:
   time_s: [0.0]
   speed_kmh: [80.0]
 path:
-  preview_time_s: 0.8
+  preview_time_s: 0.5
   transitions:
     - {x_start_m: 59.444444444444444, length_m: 30.0, to_offset_m: 3.5}   # section 2
     - {x_start_m: 114.44444444444444, length_m: 25.0, to_offset_m: 0.0}   # section 4

@@ -10,5 +10,6 @@ target_link_libraries(test_seed001 PRIVATE ev4wd_seed001 ev4wd_test_alloc_counte
 ev4wd_add_gtest(test_seed001_sim
   test_mpca_strategy.cpp
   test_friction_limit.cpp
+  test_dlc_gates.cpp
 )
 target_link_libraries(test_seed001_sim PRIVATE ev4wd_sim ev4wd_alloc ev4wd_params ev4wd_test_alloc_counter)

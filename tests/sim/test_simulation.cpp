@@ -80,7 +80,9 @@ TEST(Simulation, DoubleLaneChangeIsDrivenThroughTheCourseWithinFriction) {
       ay_max = std::max(ay_max, std::abs(r.vx_m_s * r.yaw_rate_rad_s));
     });
     EXPECT_GT(y3_min, 2.9) << name;
-    EXPECT_LT(y3_max, 3.7) << name;
+    // Within section 3's cone lane for the centre of gravity (3.5 +- 0.31 m for vehicle-b's footprint; the
+    // footprint itself: tests/seed001/test_dlc_gates.cpp).
+    EXPECT_LT(y3_max, 3.8) << name;
     EXPECT_LT(y5_max, 0.9) << name;
     EXPECT_LT(std::abs(sim.vehicle_state().y_m), 0.1) << name;
     EXPECT_LT(std::abs(sim.vehicle_state().yaw_rad), 0.02) << name;
