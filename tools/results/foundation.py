@@ -15,7 +15,7 @@ import tempfile
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 SCENARIOS = ["nedc", "accel-lanechange-decel", "lanechange-80-high-mu", "lanechange-80-low-mu", "dlc-80-high-mu",
-             "dlc-80-low-mu"]
+             "dlc-80-low-mu", "slc-paper-high-mu", "slc-paper-low-mu"]
 
 
 def run_sim(sim, scenario, strategy, out, extra=()):
