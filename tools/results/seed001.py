@@ -340,10 +340,12 @@ def main():
         dlc_speeds.append((v, cone_excess(read_trace(os.path.join(out, "trace.csv")), x0v)))
     dlc_png = "seed001-dlc-path.png"
     cones = os.path.join(args.work, "dlc-cones.dat")
-    with open(cones, "w") as f:
+    corridor = os.path.join(args.work, "dlc-corridor.dat")
+    with open(cones, "w") as f, open(corridor, "w") as g:
         for a, b, yc, w in cone_lanes(2.0 * 80.0 / 3.6):
             for side in (-1.0, 1.0):
                 f.write("%g %g\n%g %g\n\n" % (a, yc + side * 0.5 * w, b, yc + side * 0.5 * w))
+                g.write("%g %g\n%g %g\n\n" % (a, yc + side * 0.5 * (w - WIDTH), b, yc + side * 0.5 * (w - WIDTH)))
     centre = os.path.join(args.work, "dlc-centre.dat")
     with open(centre, "w") as f:
         x0 = 2.0 * 80.0 / 3.6
@@ -359,12 +361,14 @@ def main():
                 y = 0.0
             f.write("%g %g\n" % (x, y))
     gnuplot('set terminal pngcairo size 1000,500 font ",10"\nset grid\nset key top right inside\n'
-            'set xlabel "X (m)"\nset ylabel "Y (m)"\nset xrange [30:200]\nset yrange [-0.5:4.5]\n'
+            'set xlabel "X (m)"\nset ylabel "Y (m)"\nset xrange [30:200]\nset yrange [-1.6:5.0]\n'
             f'set output "{os.path.join(img, dlc_png)}"\n'
             'set title "ISO 3888-1 double lane change at 80 km/h: path driven (driver model, 0.5 s preview), '
             'centre of gravity"\n'
             f'plot "{centre}" u 1:2 w l dt 2 lc "black" t "course centre line (dlc-80-*)", '
             f'"{cones}" u 1:2 w l lw 2 lc "orange" t "cone lanes (ISO 3888-1, vehicle width %.2f m)", ' % WIDTH +
+            f'"{corridor}" u 1:2 w l dt 3 lc "orange" t "where the centre of gravity keeps the footprint inside '
+            '(heading 0)", ' +
             ", ".join(
                 f'"{os.path.join(args.work, sc, s + "-path.dat")}" u 1:2 w l t "{sc} {s}"'
                 for sc, _ in HARDER for s in ("twuo", "mpca-slip")) + "\n")
