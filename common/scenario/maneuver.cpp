@@ -170,12 +170,39 @@ Maneuver lanechange_80(double mu, std::string name) {
   return m;
 }
 
+Maneuver slc_paper(double mu, double start_kmh, double length_m, std::string name) {
+  // Seed 001's single lane change at the paper's severity, calibrated on our plant (vehicle-b, LQR upper level)
+  // against the paper's published TWUO figures only (Tables IV-VII: TWUO's longitudinal / lateral slip energy and
+  // the per-step sum over the wheels of squared workload usage): a speed ramp from start_kmh to 80 km/h over 4 s,
+  // then a 3.5 m lane change over length_m starting where the reference profile is at 4 s, driver preview 0.3 s,
+  // 9 s in all. Derivation and the calibration's numbers: docs/results-seed001.md ("Calibrated profiles").
+  // MPCA's reduction against TWUO is an outcome of these runs, never a calibration target.
+  const double ramp_s = 4.0;
+  Maneuver m;
+  m.name = std::move(name);
+  m.description = "seed 001 at the paper's severity: " + std::to_string(static_cast<int>(start_kmh)) +
+                  " -> 80 km/h in 4 s, lane change 3.5 m over " + std::to_string(length_m).substr(0, 4) + " m, mu " +
+                  std::to_string(mu).substr(0, 4);
+  m.default_vehicle = "vehicle-b";
+  m.duration_s = 9.0;
+  m.initial_speed_m_s = start_kmh / 3.6;
+  m.mu = mu;
+  m.speed_m_s = PiecewiseLinear({0.0, ramp_s}, {start_kmh / 3.6, 80.0 / 3.6});
+  m.path = LanePath::single(m.speed_m_s.integral(0.0, ramp_s), length_m, 3.5);
+  m.preview_time_s = 0.3;
+  m.upper_controller = UpperController::kLqrDyc;
+  return m;
+}
+
 Maneuver double_lane_change_80(double mu, std::string name) {
   // ISO 3888-1 double lane change course (reference parameters.md): sections of 15 / 30 / 25 / 25 / 15 m, the
   // third lane offset 3.5 m. The driver follows the centre line: straight through section 1, a half-cosine
   // transition over section 2, straight through section 3, back over section 4, straight through section 5.
   // Entered after 2 s at 80 km/h with the reference speed held, like seed 001's single lane change; 9 s in all.
-  // A harder test than lanechange-80 for the seed 001 comparison, not a seed's own maneuver.
+  // Driver preview 0.5 s: the 0.8 s of seed 001's lane change cuts the course (its path left the cone lanes of
+  // sections 1, 3 and 5 by 0.05 / 0.14 / 0.23 m at 80 km/h on mu 0.85); 0.5 s stays inside them on both roads
+  // (test DoubleLaneChange.*, tests/seed001/test_dlc_gates.cpp). A harder test than lanechange-80 for the seed 001
+  // comparison, not a seed's own maneuver.
   const double v = 80.0 / 3.6;
   const double x0 = 2.0 * v;
   Maneuver m;
@@ -190,7 +217,7 @@ Maneuver double_lane_change_80(double mu, std::string name) {
   p.transitions.push_back(LaneTransition{x0 + 15.0, 30.0, 3.5});
   p.transitions.push_back(LaneTransition{x0 + 15.0 + 30.0 + 25.0, 25.0, 0.0});
   m.path = p;
-  m.preview_time_s = 0.8;
+  m.preview_time_s = 0.5;
   m.upper_controller = UpperController::kLqrDyc;
   return m;
 }
@@ -213,8 +240,8 @@ std::vector<std::string> split_csv_line(const std::string& line) {
 }  // namespace
 
 std::vector<std::string> builtin_maneuver_names() {
-  return {"nedc",           "wltc-class3b", "accel-lanechange-decel", "lanechange-80-high-mu", "lanechange-80-low-mu",
-          "dlc-80-high-mu", "dlc-80-low-mu"};
+  return {"nedc",           "wltc-class3b",  "accel-lanechange-decel", "lanechange-80-high-mu", "lanechange-80-low-mu",
+          "dlc-80-high-mu", "dlc-80-low-mu", "slc-paper-high-mu",      "slc-paper-low-mu"};
 }
 
 namespace builtin_cycles {
@@ -555,6 +582,12 @@ Maneuver load_maneuver(std::string_view name_or_file) {
   if (n == "dlc-80-low-mu") {
     return double_lane_change_80(0.45, n);
   }
+  if (n == "slc-paper-high-mu") {
+    return slc_paper(0.85, 62.0, 31.0, n);
+  }
+  if (n == "slc-paper-low-mu") {
+    return slc_paper(0.45, 68.0, 38.5, n);
+  }
   const bool is_yaml = n.ends_with(".yaml") || n.ends_with(".yml");
   const bool looks_like_file = n.find('/') != std::string::npos || n.ends_with(".csv") || is_yaml;
   if (!looks_like_file) {
@@ -572,6 +605,32 @@ Maneuver load_maneuver(std::string_view name_or_file) {
   std::stringstream ss;
   ss << f.rdbuf();
   return is_yaml ? parse_maneuver_yaml(ss.str(), n) : parse_drive_cycle_csv(ss.str(), n);
+}
+
+std::vector<ConeLane> iso3888_1_cone_lanes(double x_entry_m, double vehicle_width_m) {
+  const double w = vehicle_width_m;
+  return {ConeLane{x_entry_m, x_entry_m + 15.0, 0.0, 1.1 * w + 0.25},
+          ConeLane{x_entry_m + 45.0, x_entry_m + 70.0, 3.5, 1.2 * w + 0.25},
+          ConeLane{x_entry_m + 95.0, x_entry_m + 110.0, 0.0, 1.3 * w + 0.25}};
+}
+
+double cone_lane_excess_m(const std::vector<ConeLane>& lanes, double x_m, double y_m, double yaw_rad, double front_m,
+                          double rear_m, double width_m) {
+  double excess = -std::numeric_limits<double>::infinity();
+  const double c = std::cos(yaw_rad);
+  const double s = std::sin(yaw_rad);
+  for (const double lx : {front_m, -rear_m}) {
+    for (const double ly : {0.5 * width_m, -0.5 * width_m}) {
+      const double cx = x_m + lx * c - ly * s;
+      const double cy = y_m + lx * s + ly * c;
+      for (const ConeLane& lane : lanes) {
+        if (cx >= lane.x_start_m && cx <= lane.x_end_m) {
+          excess = std::max(excess, std::abs(cy - lane.centre_y_m) - 0.5 * lane.width_m);
+        }
+      }
+    }
+  }
+  return excess;
 }
 
 }  // namespace ev4wd
