@@ -27,24 +27,6 @@ struct Recorded {
   std::vector<ev4wd::qp::Problem> qps;
 };
 
-/// A window [t0, t1] of a drive cycle as a maneuver of its own, entered at the cycle's speed at t0.
-ev4wd::Maneuver window(const ev4wd::Maneuver& cycle, double t0_s, double t1_s) {
-  std::vector<double> t;
-  std::vector<double> v;
-  for (std::size_t i = 0; i < cycle.speed_m_s.xs().size(); ++i) {
-    const double x = cycle.speed_m_s.xs()[i];
-    if (x >= t0_s && x <= t1_s) {
-      t.push_back(x - t0_s);
-      v.push_back(cycle.speed_m_s.ys()[i]);
-    }
-  }
-  ev4wd::Maneuver m = cycle;
-  m.speed_m_s = ev4wd::PiecewiseLinear(t, v);
-  m.duration_s = t.back();
-  m.initial_speed_m_s = v.front();
-  return m;
-}
-
 /// The inputs mpc-motor saw in closed-loop runs of the WLTC's saturated stretches.
 const std::vector<AllocationInput>& wltc_saturated_inputs() {
   static const std::vector<AllocationInput> inputs = [] {
@@ -52,7 +34,7 @@ const std::vector<AllocationInput>& wltc_saturated_inputs() {
     const ev4wd::Maneuver wltc = ev4wd::load_maneuver("wltc-class3b");
     for (const auto& [t0, t1] : {std::pair{600.0, 616.0}, std::pair{790.0, 800.0}, std::pair{1535.0, 1545.0}}) {
       ev4wd::SimConfig cfg;
-      cfg.maneuver = window(wltc, t0, t1);
+      cfg.maneuver = ev4wd::drive_cycle_window(wltc, t0, t1);
       cfg.vehicle = ev4wd::vehicle_a();
       cfg.strategy = "mpc-motor";
       ev4wd::Simulation sim(cfg);

@@ -272,7 +272,13 @@ void MpcMotorStrategy::build(const AllocationInput& in) {
           cq = std::sin(t);
           bound = i_max * std::cos(kPi / sides);
         }
-        problem_.a.row(r).noalias() = cd * gamma_.row(sd) + cq * gamma_.row(sq);
+        // Motor j's current at step h depends on motor j's inputs of steps 0..h only: only those entries of the
+        // row are written (the rest stay zero from construction).
+        for (Eigen::Index i = 0; i <= h; ++i) {
+          const Eigen::Index col = idx(i, j, 0);
+          problem_.a.block<1, 2>(r, col).noalias() =
+              cd * gamma_.block<1, 2>(sd, col) + cq * gamma_.block<1, 2>(sq, col);
+        }
         const double offset = cd * d_(sd) + cq * d_(sq);
         problem_.l(r) = alive ? -bound - offset : -qp::kInf;
         problem_.u(r) = alive ? bound - offset : qp::kInf;
@@ -304,7 +310,10 @@ void MpcMotorStrategy::build(const AllocationInput& in) {
           t_lo = std::max(t_lo, -t_adh);
           t_hi = std::min(t_hi, t_adh);
         }
-        problem_.a.row(ra) = torque_.row(trow);
+        for (Eigen::Index i = 0; i <= h; ++i) {
+          const Eigen::Index col = idx(i, j, 0);
+          problem_.a.block<1, 2>(ra, col) = torque_.block<1, 2>(trow, col);
+        }
         problem_.l(ra) = alive ? std::min(t_lo, t_hi) - t0_(trow) : -qp::kInf;
         problem_.u(ra) = alive ? t_hi - t0_(trow) : qp::kInf;
       }

@@ -248,6 +248,28 @@ namespace builtin_cycles {
 extern const std::string_view kWltcClass3bCsv;  // builtin_cycles.cpp, from data/wltc-class3b.csv
 }  // namespace builtin_cycles
 
+Maneuver drive_cycle_window(const Maneuver& cycle, double t0_s, double t1_s) {
+  std::vector<double> t;
+  std::vector<double> v;
+  for (std::size_t i = 0; i < cycle.speed_m_s.xs().size(); ++i) {
+    const double x = cycle.speed_m_s.xs()[i];
+    if (x >= t0_s && x <= t1_s) {
+      t.push_back(x - t0_s);
+      v.push_back(cycle.speed_m_s.ys()[i]);
+    }
+  }
+  if (t.size() < 2) {
+    throw std::invalid_argument(cycle.name + ": fewer than two breakpoints in " + std::to_string(t0_s) + " .. " +
+                                std::to_string(t1_s) + " s");
+  }
+  Maneuver m = cycle;
+  m.name = cycle.name + "@" + std::to_string(t0_s) + "-" + std::to_string(t1_s);
+  m.speed_m_s = PiecewiseLinear(t, v);
+  m.duration_s = t.back();
+  m.initial_speed_m_s = v.front();
+  return m;
+}
+
 Maneuver wltc_class3b_maneuver() {
   // WLTC class 3b (UN GTR No. 15 / UN R154): the regulation's 1 Hz table (data/wltc-class3b.csv), driven as a
   // drive-cycle file is, linear between the samples.

@@ -94,6 +94,11 @@ Maneuver nedc_maneuver();
 /// The WLTC class 3b drive cycle (built-in `wltc-class3b`).
 Maneuver wltc_class3b_maneuver();
 
+/// The stretch [t0_s, t1_s] of a drive cycle's speed profile as a maneuver of its own, starting at the cycle's
+/// speed at t0_s (its breakpoints inside the stretch, shifted by t0_s). Throws std::invalid_argument if fewer than two
+/// breakpoints fall inside. For studying and testing the hard parts of a long cycle.
+Maneuver drive_cycle_window(const Maneuver& cycle, double t0_s, double t1_s);
+
 /// A lane marked by cones: for x in [x_start_m, x_end_m] the vehicle's footprint must stay within
 /// |y - centre_y_m| <= width_m / 2.
 struct ConeLane {

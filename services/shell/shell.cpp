@@ -21,7 +21,7 @@ ServiceShell::ServiceShell(std::string name, ev4wd_ServiceRole role, std::vector
       run_reader_(participant_, run_topic_),
       run_id_(o.run_id) {}
 
-std::string security_identity(ev4wd_ServiceRole role, const std::vector<std::uint16_t>& indices) {
+std::string role_name(ev4wd_ServiceRole role) {
   switch (role) {
     case ev4wd_ROLE_PLANT:
       return "plant";
@@ -30,11 +30,18 @@ std::string security_identity(ev4wd_ServiceRole role, const std::vector<std::uin
     case ev4wd_ROLE_ALLOCATOR:
       return "allocator";
     case ev4wd_ROLE_WHEEL:
-      return indices.size() == 1 && indices[0] < kWheels ? "wheel-" + std::string(kWheelNames[indices[0]]) : "wheels";
+      return "wheel";
     case ev4wd_ROLE_TOOL:
-      return "recorder";
+      return "tool";
   }
-  return "unknown";
+  return "role " + std::to_string(static_cast<int>(role));
+}
+
+std::string security_identity(ev4wd_ServiceRole role, const std::vector<std::uint16_t>& indices) {
+  if (role == ev4wd_ROLE_WHEEL) {
+    return indices.size() == 1 && indices[0] < kWheels ? "wheel-" + std::string(kWheelNames[indices[0]]) : "wheels";
+  }
+  return role == ev4wd_ROLE_TOOL ? "recorder" : role_name(role);
 }
 
 namespace {

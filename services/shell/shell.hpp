@@ -52,6 +52,9 @@ class RateLimitedLog {
   std::uint64_t suppressed_ = 0;
 };
 
+/// The name of a ServiceStatus role: "plant", "motion", "allocator", "wheel", "tool" ("role N" if unknown).
+std::string role_name(ev4wd_ServiceRole role);
+
 /// The DDS Security identity (deploy/security/make-pki role) of a service: "plant", "motion", "allocator",
 /// "recorder" (the tool role), "wheel-fl" for a process hosting one wheel, "wheels" for one hosting several.
 std::string security_identity(ev4wd_ServiceRole role, const std::vector<std::uint16_t>& indices);

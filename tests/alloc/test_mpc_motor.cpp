@@ -156,25 +156,6 @@ TEST(MpcMotor, PolygonAndAdhesionOptionsKeepTheVoltageInsideTheCircle) {
   }
 }
 
-/// A window [t0, t1] of a drive cycle as a maneuver of its own, entered at the cycle's speed at t0.
-Maneuver window(const Maneuver& cycle, double t0_s, double t1_s) {
-  std::vector<double> t;
-  std::vector<double> v;
-  for (std::size_t i = 0; i < cycle.speed_m_s.xs().size(); ++i) {
-    const double x = cycle.speed_m_s.xs()[i];
-    if (x >= t0_s && x <= t1_s) {
-      t.push_back(x - t0_s);
-      v.push_back(cycle.speed_m_s.ys()[i]);
-    }
-  }
-  Maneuver m = cycle;
-  m.name = cycle.name + " " + std::to_string(t0_s) + "-" + std::to_string(t1_s);
-  m.speed_m_s = PiecewiseLinear(t, v);
-  m.duration_s = t.back();
-  m.initial_speed_m_s = v.front();
-  return m;
-}
-
 double max_planned_current_a(const MpcMotorStrategy& s) {
   const Eigen::VectorXd i = s.planned_currents();
   double peak = 0.0;
@@ -259,7 +240,7 @@ TEST(MpcMotor, OnTheWltcsHardestStretchesNoWheelExceedsItsCurrentAndSaturationIs
   const double i_max = vehicle_a().drives[0].motor.i_max_a;
   for (const auto& [t0, t1] : {std::pair{600.0, 616.0}, std::pair{790.0, 800.0}, std::pair{1535.0, 1545.0}}) {
     SCOPED_TRACE(std::to_string(t0));
-    const WindowRun r = run_window(window(wltc, t0, t1), {});
+    const WindowRun r = run_window(drive_cycle_window(wltc, t0, t1), {});
     EXPECT_EQ(r.over_current, 0U);
     EXPECT_LE(r.planned_peak_a, i_max * (1.0 + 1e-9));
     EXPECT_LE(r.d_axis_excess_a, 2.0);  // A: the polygon's edges and the current transients

@@ -39,6 +39,18 @@ TEST(Wltc, Class3bIsTheRegulationsTraceOf23266MetresUpTo131KmH) {
   EXPECT_FALSE(m.path.has_value());
 }
 
+TEST(Wltc, AWindowIsTheCyclesStretchFromItsSpeedThere) {
+  const Maneuver wltc = load_maneuver("wltc-class3b");
+  const Maneuver w = drive_cycle_window(wltc, 790.0, 800.0);
+  EXPECT_DOUBLE_EQ(w.duration_s, 10.0);
+  EXPECT_DOUBLE_EQ(w.initial_speed_m_s, wltc.speed_m_s.value(790.0));
+  for (double t = 0.0; t <= 10.0; t += 0.25) {
+    EXPECT_NEAR(w.speed_m_s.value(t), wltc.speed_m_s.value(790.0 + t), 1e-12) << t;
+  }
+  EXPECT_NEAR(w.speed_m_s.integral(0.0, 10.0), wltc.speed_m_s.integral(790.0, 800.0), 1e-9);
+  EXPECT_THROW((void)drive_cycle_window(wltc, 790.2, 790.8), std::invalid_argument);
+}
+
 TEST(Maneuvers, EveryBuiltInLoadsWithItsDefaultVehicle) {
   for (const std::string& name : builtin_maneuver_names()) {
     const Maneuver m = load_maneuver(name);

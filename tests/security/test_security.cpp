@@ -126,17 +126,6 @@ TEST(WheelStatePartitions, AWriterSpeaksForTheWheelsItNamesOnly) {
 // ---------------------------------------------------------------------------------------------------------------
 // A secured lockstep run reproduces ev4wd-sim (as the plain one does: tests/services/test_lockstep_equality.cpp).
 
-void flatten(const nlohmann::json& j, const std::string& prefix, std::map<std::string, nlohmann::json>& out) {
-  for (auto it = j.begin(); it != j.end(); ++it) {
-    const std::string k = prefix.empty() ? it.key() : prefix + "." + it.key();
-    if (it->is_object()) {
-      flatten(*it, k, out);
-    } else {
-      out[k] = *it;
-    }
-  }
-}
-
 void secured_lockstep_reproduces_the_simulator(const std::string& strategy, bool hosted) {
   const std::string dir = temp_dir("secured-" + strategy + (hosted ? "-hosted" : ""));
   const std::string duration = "2";

@@ -8,6 +8,7 @@
 #include "alloc/effectiveness.hpp"
 #include "alloc/mpca_slip.hpp"
 #include "alloc/twuo.hpp"
+#include "cruise_input.hpp"
 #include "params/presets.hpp"
 #include "seed001/demand_limit.hpp"
 #include "sim/simulation.hpp"
@@ -48,18 +49,7 @@ double diagnostic(const AllocationStrategy& s, const std::string& key) {
 
 /// A steady 80 km/h input (vehicle B, straight road) for direct allocate() calls.
 AllocationInput straight_input(const VehicleParams& v, double mu, double fx_n, double mz_nm) {
-  AllocationInput in;
-  in.vx_m_s = 80.0 / 3.6;
-  in.mu = mu;
-  in.fx_demand_n = fx_n;
-  in.mz_demand_nm = mz_nm;
-  for (std::size_t w = 0; w < kWheels; ++w) {
-    in.fz_n[w] = v.static_load_n(w);
-    in.wheels[w].omega_rad_s = in.vx_m_s / v.wheel_radius_m * 1.001;
-    in.wheels[w].torque_nm = 0.25 * fx_n * v.wheel_radius_m;
-    in.wheels[w].limits = TorqueLimits{540.0, -540.0};
-  }
-  return in;
+  return test_inputs::cruise_input(v, mu, 0.0, fx_n, mz_nm);
 }
 
 /// Eq. 24's box per wheel for a straight-road input (no lateral force).

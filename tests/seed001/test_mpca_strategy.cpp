@@ -8,6 +8,7 @@
 #include "alloc/mpca_slip.hpp"
 #include "alloc/twuo.hpp"
 #include "alloc_counter.hpp"
+#include "cruise_input.hpp"
 #include "model/tire.hpp"
 #include "params/presets.hpp"
 #include "sim/simulation.hpp"
@@ -28,22 +29,7 @@ SimConfig config(const std::string& scenario, const std::string& strategy) {
   return c;
 }
 
-/// A steady 80 km/h input for direct allocate() calls (vehicle B, straight or cornering).
-AllocationInput cruise_input(const VehicleParams& v, double mu, double fy_n, double fx_n, double mz_nm) {
-  AllocationInput in;
-  in.vx_m_s = 80.0 / 3.6;
-  in.mu = mu;
-  in.fx_demand_n = fx_n;
-  in.mz_demand_nm = mz_nm;
-  for (std::size_t w = 0; w < kWheels; ++w) {
-    in.fz_n[w] = v.static_load_n(w);
-    in.fy_n[w] = fy_n * in.fz_n[w] / (0.25 * v.mass_kg * kGravity_m_s2);
-    in.wheels[w].omega_rad_s = in.vx_m_s / v.wheel_radius_m * 1.001;
-    in.wheels[w].torque_nm = 0.25 * fx_n * v.wheel_radius_m;
-    in.wheels[w].limits = TorqueLimits{540.0, -540.0};
-  }
-  return in;
-}
+using test_inputs::cruise_input;
 
 bool finite_output(const AllocationOutput& o) {
   bool ok = std::isfinite(o.fx_unallocated_n) && std::isfinite(o.mz_unallocated_nm) && std::isfinite(o.solve_time_us);

@@ -130,6 +130,18 @@ inline nlohmann::json read_json(const std::string& path) {
   return j;
 }
 
+/// The leaves of a JSON object by dotted key ("losses_kj.copper"), for comparing two summaries key by key.
+inline void flatten(const nlohmann::json& j, const std::string& prefix, std::map<std::string, nlohmann::json>& out) {
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    const std::string k = prefix.empty() ? it.key() : prefix + "." + it.key();
+    if (it->is_object()) {
+      flatten(*it, k, out);
+    } else {
+      out[k] = *it;
+    }
+  }
+}
+
 inline std::string temp_dir(const std::string& name) {
   const std::string d =
       (std::filesystem::temp_directory_path() / ("ev4wd-test-" + std::to_string(getpid()) + "-" + name)).string();

@@ -20,17 +20,6 @@ bool timing_key(const std::string& k) {
          k.rfind("launcher", 0) == 0 || k.rfind("recorder", 0) == 0;
 }
 
-void flatten(const nlohmann::json& j, const std::string& prefix, std::map<std::string, nlohmann::json>& out) {
-  for (auto it = j.begin(); it != j.end(); ++it) {
-    const std::string k = prefix.empty() ? it.key() : prefix + "." + it.key();
-    if (it->is_object()) {
-      flatten(*it, k, out);
-    } else {
-      out[k] = *it;
-    }
-  }
-}
-
 void expect_same_summary(const nlohmann::json& sim, const nlohmann::json& up) {
   std::map<std::string, nlohmann::json> a, b;
   flatten(sim, "", a);

@@ -29,6 +29,12 @@ void add_common(CLI::App& app, CommonOptions& o) {
       ->capture_default_str();
 }
 
+void add_discovery_wait(CLI::App& app, double& wait_s) {
+  app.add_option("--wait", wait_s, "seconds to listen to discovery before listing")
+      ->check(CLI::Range(0.0, 3600.0))
+      ->capture_default_str();
+}
+
 std::optional<int> parse(CLI::App& app, int argc, char** argv) {
   try {
     app.parse(argc, argv);

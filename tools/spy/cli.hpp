@@ -29,6 +29,8 @@ struct CommonOptions {
 
 /// Adds the common options to a subcommand's parser.
 void add_common(CLI::App& app, CommonOptions& o);
+/// Adds --wait S: how long a listing subcommand (ps, ls) listens to discovery before it lists.
+void add_discovery_wait(CLI::App& app, double& wait_s);
 
 /// Parses; returns nullopt to go on, or the exit code (0 for --help, 2 for a bad command line, message printed).
 std::optional<int> parse(CLI::App& app, int argc, char** argv);

@@ -15,9 +15,7 @@ int run_ls(int argc, char** argv) {
   CommonOptions common;
   add_common(app, common);
   double wait_s = 3.0;
-  app.add_option("--wait", wait_s, "seconds to listen to discovery before listing")
-      ->check(CLI::Range(0.0, 3600.0))
-      ->capture_default_str();
+  add_discovery_wait(app, wait_s);
   if (const auto rc = parse(app, argc, argv)) {
     return *rc;
   }

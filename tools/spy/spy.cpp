@@ -9,6 +9,7 @@
 
 #include "alloc/strategy.hpp"
 #include "control/wheel_unit.hpp"
+#include "shell/shell.hpp"
 
 namespace ev4wd::spy {
 
@@ -169,19 +170,7 @@ std::string join_names(const std::vector<std::string>& names, std::string_view n
 }
 
 std::string role_name(ev4wd_ServiceRole role) {
-  switch (role) {
-    case ev4wd_ROLE_PLANT:
-      return "plant";
-    case ev4wd_ROLE_MOTION:
-      return "motion";
-    case ev4wd_ROLE_ALLOCATOR:
-      return "allocator";
-    case ev4wd_ROLE_WHEEL:
-      return "wheel";
-    case ev4wd_ROLE_TOOL:
-      return "tool";
-  }
-  return fmt::format("role {}", static_cast<int>(role));
+  return svc::role_name(role);
 }
 
 std::string state_name(ev4wd_ServiceState state) {
