@@ -214,6 +214,21 @@ def main():
                           f"every constraint ({sd.get('shifted_plans_applied', 0):.0f} steps), else by static-qp + FOC ({sd.get('static_fallbacks', 0):.0f} steps).",
                           f"The bound's {bound.get('saturated', 0)} saturated blocks are solved at the cut demand (docs/optref.md), so the",
                           "gap compares both strategies with the least energy of giving what the drives can give.", ""]
+        # Every other built-in scenario (vehicle-b, seed 001's maneuvers): mpc-motor against static-qp on energy.
+        listed = subprocess.run([sim, "--list"], check=True, capture_output=True, text=True).stdout
+        others = [s for line in listed.splitlines() if line.startswith("scenarios:")
+                  for s in line.split(":", 1)[1].split() if s not in SCENARIOS]
+        lines += ["## Every other built-in scenario", "",
+                  "mpc-motor against static-qp on the remaining built-ins (their default vehicles, `--no-trace`):", "",
+                  "| scenario | static-qp kJ | mpc-motor kJ | reduction | saturated steps (static-qp / mpc-motor) | QP fallbacks | max vx error km/h (static-qp / mpc-motor) |",
+                  "| --- | --- | --- | --- | --- | --- | --- |"]
+        for sc in others:
+            b = run(sim, sc, "static-qp", os.path.join(tmp, "other", sc, "static-qp"), ["--no-trace"])
+            m = run(sim, sc, "mpc-motor", os.path.join(tmp, "other", sc, "mpc-motor"), ["--no-trace"])
+            lines.append(f"| {sc} | {b['energy_kj']:.3f} | {m['energy_kj']:.3f} | {100 * (b['energy_kj'] - m['energy_kj']) / b['energy_kj']:.2f} % "
+                         f"| {b['allocator_status_steps']['saturated']} / {m['allocator_status_steps']['saturated']} | {m['allocator_status_steps']['fallback']} "
+                         f"| {b['tracking_max_abs']['vx_kmh']:.3f} / {m['tracking_max_abs']['vx_kmh']:.3f} |")
+        lines.append("")
         if not args.no_sweep:
             lines += [f"## Horizon sweep on {args.sweep_scenario} (cf. seed 000 Fig. 16)", "",
                       "| H | energy (kJ) | vx SSE | yaw-rate SSE | solve mean (us) | p99 (us) | max (us) | fallbacks |",
