@@ -45,6 +45,25 @@ std::optional<int> parse(CLI::App& app, int argc, char** argv) {
   return std::nullopt;
 }
 
+int run_listing(int argc, char** argv, const char* title, const char* tool,
+                const std::function<int(Session&, Discovery&)>& list) {
+  CLI::App app{title};
+  CommonOptions common;
+  add_common(app, common);
+  double wait_s = 3.0;
+  add_discovery_wait(app, wait_s);
+  if (const auto rc = parse(app, argc, argv)) {
+    return *rc;
+  }
+  return guarded([&] {
+    Session session(common, tool);
+    dds::ShutdownSignal shutdown;
+    Discovery d(session.participant());
+    d.settle(wait_s);
+    return list(session, d);
+  });
+}
+
 namespace {
 
 Filters make_filters(const CommonOptions& o) {

@@ -6,6 +6,7 @@
 #include <CLI/CLI.hpp>
 
 #include <fstream>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <ostream>
@@ -74,6 +75,11 @@ int guarded(F&& body) {
     return 1;
   }
 }
+
+/// A listing subcommand (ps, ls): the common options and --wait, the session, discovery listened to for --wait
+/// seconds, then `list` under guarded(); returns the exit code.
+int run_listing(int argc, char** argv, const char* title, const char* tool,
+                const std::function<int(Session&, Discovery&)>& list);
 
 /// Seconds on the steady clock since the first call.
 double elapsed_s();

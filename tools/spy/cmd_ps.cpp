@@ -9,64 +9,55 @@
 namespace ev4wd::spy {
 
 int run_ps(int argc, char** argv) {
-  CLI::App app{"ev4wd-spy ps: participants with host, PID, process, vendor, their writers and readers"};
-  CommonOptions common;
-  add_common(app, common);
-  double wait_s = 3.0;
-  add_discovery_wait(app, wait_s);
-  if (const auto rc = parse(app, argc, argv)) {
-    return *rc;
-  }
-  return guarded([&] {
-    Session session(common, "ev4wd-spy-ps");
-    dds::ShutdownSignal shutdown;
-    Discovery d(session.participant());
-    d.settle(wait_s);
-    const bool filtered = !common.topic.empty() || !common.type.empty();
-    nlohmann::json list = nlohmann::json::array();
-    for (const auto& [guid, p] : d.participants()) {
-      if (!p.alive) {
-        continue;
-      }
-      nlohmann::json j = p.json();
-      j["writers"] = nlohmann::json::array();
-      j["readers"] = nlohmann::json::array();
-      for (const auto& [eg, e] : d.endpoints()) {
-        if (e.alive && e.participant_guid == guid && session.filters().match(e.topic, e.type)) {
-          nlohmann::json ej = e.json();
-          ej["qos_line"] = qos_line(e.qos.get(), e.writer);
-          j[e.writer ? "writers" : "readers"].push_back(ej);
+  return run_listing(
+      argc, argv, "ev4wd-spy ps: participants with host, PID, process, vendor, their writers and readers",
+      "ev4wd-spy-ps", [](Session& session, Discovery& d) {
+        const CommonOptions& common = session.options();
+        const bool filtered = !common.topic.empty() || !common.type.empty();
+        nlohmann::json list = nlohmann::json::array();
+        for (const auto& [guid, p] : d.participants()) {
+          if (!p.alive) {
+            continue;
+          }
+          nlohmann::json j = p.json();
+          j["writers"] = nlohmann::json::array();
+          j["readers"] = nlohmann::json::array();
+          for (const auto& [eg, e] : d.endpoints()) {
+            if (e.alive && e.participant_guid == guid && session.filters().match(e.topic, e.type)) {
+              nlohmann::json ej = e.json();
+              ej["qos_line"] = qos_line(e.qos.get(), e.writer);
+              j[e.writer ? "writers" : "readers"].push_back(ej);
+            }
+          }
+          if (filtered && j["writers"].empty() && j["readers"].empty()) {
+            continue;
+          }
+          list.push_back(j);
         }
-      }
-      if (filtered && j["writers"].empty() && j["readers"].empty()) {
-        continue;
-      }
-      list.push_back(j);
-    }
-    if (common.json) {
-      session.json_line({{"participants", list}, {"domain", common.domain}, {"self", d.self_guid()}});
-      return 0;
-    }
-    session.line(fmt::format("{:<36} {:>8} {:<16} {:<20} {:<20} {:>3} {:>3}  {}", "participant", "pid", "host",
-                             "process", "vendor", "w", "r", "name"));
-    for (const auto& j : list) {
-      session.line(fmt::format(
-          "{:<36} {:>8} {:<16} {:<20} {:<20} {:>3} {:>3}  {}{}", j["guid"].get<std::string>(),
-          j["pid"].get<std::int64_t>() < 0 ? std::string("-") : std::to_string(j["pid"].get<std::int64_t>()),
-          j["host"].get<std::string>(), j["process"].get<std::string>(), j["vendor"].get<std::string>(),
-          j["writers"].size(), j["readers"].size(), j["name"].get<std::string>(),
-          j["self"].get<bool>() ? " (this spy)" : ""));
-      for (const char* kind : {"writers", "readers"}) {
-        for (const auto& e : j[kind]) {
-          session.line(fmt::format("    {} {:<32} {:<32} {}{}", kind[0] == 'w' ? "W" : "R",
-                                   e["topic"].get<std::string>(), e["type"].get<std::string>(),
-                                   e["qos_line"].get<std::string>(),
-                                   e["typeinfo"].get<bool>() ? "" : " (no type information)"));
+        if (common.json) {
+          session.json_line({{"participants", list}, {"domain", common.domain}, {"self", d.self_guid()}});
+          return 0;
         }
-      }
-    }
-    return 0;
-  });
+        session.line(fmt::format("{:<36} {:>8} {:<16} {:<20} {:<20} {:>3} {:>3}  {}", "participant", "pid", "host",
+                                 "process", "vendor", "w", "r", "name"));
+        for (const auto& j : list) {
+          session.line(fmt::format(
+              "{:<36} {:>8} {:<16} {:<20} {:<20} {:>3} {:>3}  {}{}", j["guid"].get<std::string>(),
+              j["pid"].get<std::int64_t>() < 0 ? std::string("-") : std::to_string(j["pid"].get<std::int64_t>()),
+              j["host"].get<std::string>(), j["process"].get<std::string>(), j["vendor"].get<std::string>(),
+              j["writers"].size(), j["readers"].size(), j["name"].get<std::string>(),
+              j["self"].get<bool>() ? " (this spy)" : ""));
+          for (const char* kind : {"writers", "readers"}) {
+            for (const auto& e : j[kind]) {
+              session.line(fmt::format("    {} {:<32} {:<32} {}{}", kind[0] == 'w' ? "W" : "R",
+                                       e["topic"].get<std::string>(), e["type"].get<std::string>(),
+                                       e["qos_line"].get<std::string>(),
+                                       e["typeinfo"].get<bool>() ? "" : " (no type information)"));
+            }
+          }
+        }
+        return 0;
+      });
 }
 
 }  // namespace ev4wd::spy
