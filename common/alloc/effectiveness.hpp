@@ -5,7 +5,6 @@
 #include <Eigen/Core>
 
 #include "alloc/strategy.hpp"
-#include "control/attainable.hpp"
 
 namespace ev4wd {
 

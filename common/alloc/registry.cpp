@@ -3,7 +3,6 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "alloc/effectiveness.hpp"
 #include "alloc/even.hpp"
 #include "alloc/map_opt.hpp"
 #include "alloc/mpc_motor.hpp"
@@ -11,6 +10,7 @@
 #include "alloc/static_qp.hpp"
 #include "alloc/strategy.hpp"
 #include "alloc/twuo.hpp"
+#include "control/attainable.hpp"
 
 namespace ev4wd {
 namespace {

@@ -1,44 +1,29 @@
 #include "control/attainable.hpp"
 
 #include <algorithm>
-#include <cmath>
+
+#include "seed001/demand_limit.hpp"
 
 namespace ev4wd {
 
 AttainableDemand attainable_demand(double wheel_radius_m, double track_m, double fx_n, double mz_nm,
                                    const PerWheel<TorqueLimits>& limits, const PerWheel<bool>& alive) {
-  const double inv_r = 1.0 / wheel_radius_m;
-  const double k = track_m / (2.0 * wheel_radius_m);
-  double l_min = 0.0;
-  double l_max = 0.0;
-  double r_min = 0.0;
-  double r_max = 0.0;
+  // Eq. 7 and seed 001's eqs. 22 / 25 are the same geometry: T_tot = R Fx is the sum of the side sums and the yaw
+  // moment their difference, so the one clamp (yaw moment first) serves both papers.
+  PerWheel<double> lo{};
+  PerWheel<double> hi{};
   for (std::size_t w = 0; w < kWheels; ++w) {
-    if (!alive[w]) {
-      continue;
+    if (alive[w]) {  // a lost wheel's box is {0}
+      lo[w] = std::min(limits[w].min_nm, limits[w].max_nm);
+      hi[w] = std::max(limits[w].min_nm, limits[w].max_nm);
     }
-    const bool left = is_left(w);  // -k in eq. 7's Mz row
-    (left ? l_min : r_min) += std::min(limits[w].min_nm, limits[w].max_nm);
-    (left ? l_max : r_max) += std::max(limits[w].min_nm, limits[w].max_nm);
   }
+  const seed001::LimitedDemand d = seed001::limit_demand_yaw_first(fx_n * wheel_radius_m, mz_nm, lo, hi, wheel_radius_m,
+                                                                   track_m, kAttainableToleranceNm);
   AttainableDemand a;
-  a.mz_min_nm = k * (r_min - l_max);
-  a.mz_max_nm = k * (r_max - l_min);
-  a.mz_nm = std::clamp(mz_nm, a.mz_min_nm, a.mz_max_nm);
-  const double diff = a.mz_nm / k;  // R - L
-  const double lo = std::max(l_min, r_min - diff);
-  const double hi = std::max(lo, std::min(l_max, r_max - diff));
-  a.fx_min_n = (2.0 * lo + diff) * inv_r;
-  a.fx_max_n = (2.0 * hi + diff) * inv_r;
-  a.fx_n = std::clamp(fx_n, a.fx_min_n, a.fx_max_n);
-  const auto beyond = [](double demand, double attained) {
-    return std::abs(demand - attained) > 1e-6 + 1e-9 * std::abs(demand);
-  };
-  a.saturated = beyond(fx_n, a.fx_n) || beyond(mz_nm, a.mz_nm);
-  if (!a.saturated) {
-    a.fx_n = fx_n;
-    a.mz_nm = mz_nm;
-  }
+  a.saturated = d.limited;
+  a.fx_n = d.limited ? d.total_torque_nm / wheel_radius_m : fx_n;
+  a.mz_nm = d.yaw_moment_nm;
   return a;
 }
 

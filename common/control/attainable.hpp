@@ -14,17 +14,16 @@ namespace ev4wd {
 struct AttainableDemand {
   double fx_n = 0.0;
   double mz_nm = 0.0;
-  bool saturated = false;  ///< the demand was outside the attainable set (beyond 1e-6 + 1e-9 |demand|)
-  double fx_min_n = 0.0;   ///< Fx range at the chosen Mz
-  double fx_max_n = 0.0;
-  double mz_min_nm = 0.0;  ///< Mz range of the alive wheels
-  double mz_max_nm = 0.0;
+  bool saturated = false;  ///< the demand was outside the attainable set (beyond kAttainableToleranceNm)
 };
+
+/// How far, in side-sum torque, a demand may lie outside the attainable set before it counts as saturated.
+inline constexpr double kAttainableToleranceNm = 1e-6;
 
 /// Seed 000 eq. 7 makes Fx = (L + R) / R_w and Mz = k (R - L) with L = T_fl + T_rl, R = T_fr + T_rr, k = d / 2R_w:
 /// the attainable set of the torque boxes is the parallelogram image of [L_min, L_max] x [R_min, R_max] (a lost
 /// wheel's box is {0}). Mz is clamped into its range first, then Fx into its range at that Mz. A demand inside the
-/// set is returned unchanged, bit for bit.
+/// set is returned unchanged, bit for bit. The clamp is seed 001's (seed001/demand_limit.hpp), one for both papers.
 [[nodiscard]] AttainableDemand attainable_demand(double wheel_radius_m, double track_m, double fx_n, double mz_nm,
                                                  const PerWheel<TorqueLimits>& limits, const PerWheel<bool>& alive);
 

@@ -8,6 +8,7 @@
 
 #include "alloc/effectiveness.hpp"
 #include "alloc/strategy.hpp"
+#include "control/attainable.hpp"
 #include "params/presets.hpp"
 
 namespace ev4wd {
@@ -31,13 +32,10 @@ PerWheel<TorqueLimits> limits(double nm = kLimitNm) {
 constexpr PerWheel<bool> kAllAlive{true, true, true, true};
 
 TEST(AttainableDemand, ADemandInsideTheLimitsIsReturnedBitForBit) {
-  const WheelEffectiveness eff(kRadiusM, kTrackM);
   const AttainableDemand a = attainable_demand(kRadiusM, kTrackM, 812.345678, -123.456789, limits(), kAllAlive);
   EXPECT_FALSE(a.saturated);
   EXPECT_EQ(a.fx_n, 812.345678);
   EXPECT_EQ(a.mz_nm, -123.456789);
-  EXPECT_LE(a.fx_min_n, a.fx_n);
-  EXPECT_GE(a.fx_max_n, a.fx_n);
 }
 
 TEST(AttainableDemand, ForceBeyondTheLimitsIsCutToWhatTheWheelsGiveAtTheDemandedMoment) {
@@ -54,7 +52,6 @@ TEST(AttainableDemand, ForceBeyondTheLimitsIsCutToWhatTheWheelsGiveAtTheDemanded
 
 TEST(AttainableDemand, TheYawMomentIsKeptBeforeTheForce) {
   // Full force and a large moment cannot both be had: the moment is kept whole, the force gives way.
-  const WheelEffectiveness eff(kRadiusM, kTrackM);
   const AttainableDemand a = attainable_demand(kRadiusM, kTrackM, kFxMaxN, 0.5 * kMzMaxNm, limits(), kAllAlive);
   EXPECT_TRUE(a.saturated);
   EXPECT_DOUBLE_EQ(a.mz_nm, 0.5 * kMzMaxNm);
@@ -64,12 +61,11 @@ TEST(AttainableDemand, TheYawMomentIsKeptBeforeTheForce) {
   EXPECT_TRUE(b.saturated);
   EXPECT_NEAR(b.mz_nm, kMzMaxNm, 1e-9);
   EXPECT_NEAR(b.fx_n, 0.0, 1e-9);
-  EXPECT_NEAR(b.mz_max_nm, kMzMaxNm, 1e-9);
-  EXPECT_NEAR(b.mz_min_nm, -kMzMaxNm, 1e-9);
+  const AttainableDemand c = attainable_demand(kRadiusM, kTrackM, 300.0, -3.0 * kMzMaxNm, limits(), kAllAlive);
+  EXPECT_NEAR(c.mz_nm, -kMzMaxNm, 1e-9);
 }
 
 TEST(AttainableDemand, ALostWheelGivesNothing) {
-  const WheelEffectiveness eff(kRadiusM, kTrackM);
   PerWheel<bool> alive = kAllAlive;
   alive[0] = false;  // fl
   const AttainableDemand a = attainable_demand(kRadiusM, kTrackM, 2000.0, 0.0, limits(), alive);
@@ -106,7 +102,6 @@ TEST(Saturation, EveryStrategyFlagsADemandBeyondTheDrivesAndReportsWhatItCouldNo
   for (std::size_t j = 0; j < kWheels; ++j) {
     lim[j] = probe.wheels[j].limits;
   }
-  const WheelEffectiveness eff(v.wheel_radius_m, v.track_m);
   const double mz = 150.0;
   const AttainableDemand best = attainable_demand(v.wheel_radius_m, v.track_m, 1e5, mz, lim, kAllAlive);
   for (const std::string& name : strategy_names()) {
