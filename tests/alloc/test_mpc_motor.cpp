@@ -191,6 +191,39 @@ TEST(MpcMotor, NoPlannedCurrentLeavesTheDrivesCircleUnderSaturation) {
   }
 }
 
+TEST(MpcMotor, AQpOutOfIterationsIsAnsweredByThePreviousPlanWhenItStillMeetsEveryConstraint) {
+  // An iteration budget too small for a sudden full braking demand: the solve stops at the cap (kMaxIterations),
+  // and the plan of the step before, shifted, still meets every constraint of this step, so it is applied
+  // (kInaccurate, voltage commands) instead of the static split (UnsolvableQpFallsBackToTheStaticSplitWithAStatus:
+  // no plan to shift).
+  StrategyContext ctx{vehicle_a(), 1e-3};
+  ctx.options["mpc.max_qp_iterations"] = 2;
+  MpcMotorStrategy s(ctx);
+  AllocationOutput out;
+  for (int k = 0; k < 20; ++k) {
+    out = s.allocate(cruise(300.0, 0.0));
+  }
+  ASSERT_EQ(out.status & alloc_status::kFallback, 0U) << "the light demand solves within the budget";
+  out = s.allocate(cruise(-20000.0, 0.0));
+  EXPECT_EQ(out.status & alloc_status::kFallback, 0U);
+  EXPECT_NE(out.status & alloc_status::kInaccurate, 0U);
+  for (const WheelCommandIn& c : out.commands) {
+    EXPECT_EQ(c.mode, WheelMode::kVoltage);
+  }
+  const auto diag = s.diagnostics();
+  const auto value = [&](const std::string& key) {
+    for (const auto& [k, v] : diag) {
+      if (k == key) {
+        return v;
+      }
+    }
+    return -1.0;
+  };
+  EXPECT_EQ(value("qp_iteration_caps"), 1.0);
+  EXPECT_EQ(value("shifted_plans_applied"), 1.0);
+  EXPECT_EQ(value("static_fallbacks"), 0.0);
+}
+
 struct WindowRun {
   double planned_peak_a = 0.0;
   double d_axis_excess_a = 0.0;  ///< largest i_d beyond the most-torque-per-ampere share (eq. 12)
