@@ -196,6 +196,8 @@ def main():
             plot_maneuver(tmp, sc, img_dir)
             if sc == "wltc-class3b":
                 sd = m["strategy_diagnostics"]
+                sb = run(sim, sc, "mpc-motor", os.path.join(tmp, sc, "mpc-motor-boxes"),
+                         ["--option", "mpc.current_polygon_sides=0", "--option", "mpc.drive_torque_limits=0", "--no-trace"])
                 lines += ["### Saturation on the WLTC", "",
                           f"vehicle-a cannot follow the WLTC class 3b everywhere: in its hardest accelerations and brakings the",
                           f"demand is beyond what the four drives give ({m['allocator_status_steps']['saturated']} of {m['steps']} steps with mpc-motor,",
@@ -205,10 +207,12 @@ def main():
                           "drive's circle (an inscribed octagon with a vertex on eq. 12's most-torque-per-ampere direction) and every",
                           f"torque inside the drive's limits: {m['wheel_health_wheel_steps']['over_current']} wheel-steps over the current limit; the inverter cut",
                           f"{m['wheel_health_wheel_steps']['current_limited']} of its {4 * m['steps']} commands for current (the MPC's simplified eq. 12 model",
-                          "against the exact circuit, near the limit). Seed 000's eq. 17 boxes (`mpc.current_polygon_sides=0`) allow",
-                          "sqrt 2 i_max in their corners; with the demand beyond the drives that is what the MPC used (i_d of about",
-                          "+70 A beside i_q of -70 A in hard regenerative braking, 680,291 wheel-steps over the limit and +7.4 % energy",
-                          "before this change).",
+                          "against the exact circuit, near the limit). Seed 000's eq. 17 boxes without the torque rows",
+                          "(`--option mpc.current_polygon_sides=0 --option mpc.drive_torque_limits=0`, the same run otherwise) allow",
+                          "sqrt 2 i_max in their corners: behind the shared guard's cut of the demand they gave",
+                          f"{sb['energy_kj']:.1f} kJ with {sb['wheel_health_wheel_steps']['over_current']} wheel-steps over the current limit and",
+                          f"{sb['wheel_health_wheel_steps']['current_limited']} commands the inverter cut for current; only the polygon keeps the plan inside",
+                          "the circle whatever the demand (test `MpcMotor.NoPlannedCurrentLeavesTheDrivesCircleUnderSaturation`).",
                           f"The QP failed in {sd.get('qp_failures', 0):.0f} steps (iteration cap reached {sd.get('qp_iteration_caps', 0):.0f} times, most iterations in a step",
                           f"{sd.get('qp_max_iterations_seen', 0):.0f} of the budget of 200); a failed QP is answered by the previous plan shifted when it meets",
                           f"every constraint ({sd.get('shifted_plans_applied', 0):.0f} steps), else by static-qp + FOC ({sd.get('static_fallbacks', 0):.0f} steps).",
