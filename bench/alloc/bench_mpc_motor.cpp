@@ -201,7 +201,7 @@ void BM_IpoptSameQp(benchmark::State& state) {
   for (auto _ : state) {
     const ev4wd::qp::Problem& p = rec.qps[k++ % rec.qps.size()];
     const auto t0 = std::chrono::steady_clock::now();
-    const auto r = ev4wd::qp::testing::solve_with_ipopt(p, 1e-8);
+    auto r = ev4wd::qp::testing::solve_with_ipopt(p, 1e-8);  // non-const: DoNotOptimize(const T&) is deprecated
     const auto t1 = std::chrono::steady_clock::now();
     benchmark::DoNotOptimize(r);
     us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());

@@ -72,7 +72,7 @@ void BM_MpcaCgmresUpdate(benchmark::State& state) {
     data.yaw_moment_nm = 600.0 * std::sin(0.5 * t);
     const auto t0 = std::chrono::steady_clock::now();
     solver.problem().set_data(data);
-    const CgmresInfo info = solver.update(t, x);
+    CgmresInfo info = solver.update(t, x);  // non-const: Benchmark 1.9 deprecates DoNotOptimize(const T&)
     const auto t1 = std::chrono::steady_clock::now();
     benchmark::DoNotOptimize(info);
     if (info.status != CgmresStatus::kOk) failures += 1.0;
