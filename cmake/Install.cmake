@@ -3,7 +3,9 @@
 #   /opt/ev4wd/share/ev4wd/       example maneuvers
 #   /etc/ev4wd/                   default configuration (conffiles in the package): service.toml, lockstep.toml,
 #                                 cyclonedds.xml (= single-host.xml), cyclonedds/*.xml, params/*.yaml, roudi.toml
-#   /lib/systemd/system/          every unit in deploy/systemd (Debian 12's system unit directory)
+#   UNITDIR/                      every unit in deploy/systemd: the release's system unit directory, as its
+#                                 systemd.pc names it (/lib/systemd/system on Debian 12, /usr/lib/systemd/system on
+#                                 Debian 13, whose merged /usr makes /lib an alias a package must not ship into)
 #   /var/log/ev4wd, /var/lib/ev4wd  logs and state (the package gives them to the ev4wd system user)
 # `cmake --install build` installs there (DESTDIR=... for a staging root); `cpack --config build/CPackConfig.cmake`
 # (or the `package` target) builds build/ev4wd_VERSION_ARCH.deb.
@@ -12,7 +14,16 @@
 # /usr/local there): the units name these paths. `DESTDIR=ROOT cmake --install build` stages them under ROOT.
 set(EV4WD_INSTALL_PREFIX "/opt/ev4wd" CACHE PATH "Install prefix (the systemd units run /opt/ev4wd/bin)")
 set(EV4WD_INSTALL_SYSCONFDIR "/etc/ev4wd" CACHE PATH "Default configuration (the systemd units read /etc/ev4wd)")
-set(EV4WD_INSTALL_UNITDIR "/lib/systemd/system" CACHE PATH "systemd system unit directory")
+find_package(PkgConfig QUIET)
+set(ev4wd_release_unitdir "")
+if(PkgConfig_FOUND)
+  pkg_get_variable(ev4wd_release_unitdir systemd systemdsystemunitdir)
+endif()
+if(ev4wd_release_unitdir STREQUAL "")
+  set(ev4wd_release_unitdir "/lib/systemd/system")
+  message(STATUS "ev4wd: no systemd.pc (Debian 13: systemd-dev); units go to ${ev4wd_release_unitdir}")
+endif()
+set(EV4WD_INSTALL_UNITDIR "${ev4wd_release_unitdir}" CACHE PATH "systemd system unit directory")
 set(EV4WD_INSTALL_LOGDIR "/var/log/ev4wd" CACHE PATH "Log directory of the services")
 set(EV4WD_INSTALL_STATEDIR "/var/lib/ev4wd" CACHE PATH "State directory (the recorder's output)")
 if(NOT EV4WD_INSTALL_PREFIX STREQUAL "/opt/ev4wd" OR NOT EV4WD_INSTALL_SYSCONFDIR STREQUAL "/etc/ev4wd")
@@ -104,6 +115,18 @@ set(CPACK_PACKAGE_DESCRIPTION
     "spy, the simulator and tools in /opt/ev4wd/bin; systemd units (ev4wd.target); default configuration in "
     "/etc/ev4wd.")
 set(CPACK_PACKAGING_INSTALL_PREFIX "/")
+# Built for the release it is built on: its Depends are that release's library packages (shlibdeps; Debian 13
+# renamed many for 64-bit time), so the Debian revision names the release (ev4wd_0.1.0-1+deb12_amd64.deb).
+set(ev4wd_debian_release "")
+if(EXISTS /etc/os-release)
+  file(STRINGS /etc/os-release ev4wd_os_id REGEX "^ID=")
+  file(STRINGS /etc/os-release ev4wd_os_version REGEX "^VERSION_ID=")
+  string(REGEX REPLACE "^VERSION_ID=\"?([0-9]+)\"?$" "\\1" ev4wd_os_version "${ev4wd_os_version}")
+  if(ev4wd_os_id STREQUAL "ID=debian" AND ev4wd_os_version MATCHES "^[0-9]+$")
+    set(ev4wd_debian_release "+deb${ev4wd_os_version}")
+  endif()
+endif()
+set(CPACK_DEBIAN_PACKAGE_RELEASE "1${ev4wd_debian_release}")
 set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
 set(CPACK_DEBIAN_PACKAGE_SECTION "misc")
 set(CPACK_DEBIAN_PACKAGE_PRIORITY "optional")

@@ -174,14 +174,31 @@ def run(argv, timeout, **kw):
     return subprocess.run(argv, timeout=timeout, capture_output=True, text=True, **kw)
 
 
-def copy_systemd_units(root):
+def unit_dir(build):
+    """The system unit directory this build installs into (cmake/Install.cmake: the release's, from its systemd.pc;
+    /lib/systemd/system on Debian 12, /usr/lib/systemd/system on Debian 13, whose systemd no longer reads /lib)."""
+    cache = os.path.join(build, "CMakeCache.txt")
+    with open(cache, encoding="utf-8") as f:
+        for line in f:
+            if line.startswith("EV4WD_INSTALL_UNITDIR:"):
+                return line.split("=", 1)[1].strip()
+    fail(f"{cache}: no EV4WD_INSTALL_UNITDIR (configure the build with cmake/Install.cmake)")
+    return ""
+
+
+def in_unit_dir(root, units):
+    """`units` (the absolute unit directory) inside the staging root `root`."""
+    return os.path.join(root, units.lstrip("/"))
+
+
+def copy_systemd_units(root, units):
     """The host's systemd units (sysinit.target, multi-user.target, ...) into the staging root's unit
-    directory, without replacing ours: systemd-analyze --root loads every dependency from the root, which is then a
-    system with systemd and the installed tree."""
-    host = "/lib/systemd/system"
+    directory `units`, without replacing ours: systemd-analyze --root loads every dependency from the root, which is
+    then a system with systemd and the installed tree."""
+    host = units
     if not os.path.exists(os.path.join(host, "sysinit.target")):
         fail(f"{host}/sysinit.target missing: the Debian package systemd is needed (tools/dev installs it)")
-    dest = os.path.join(root, "lib/systemd/system")
+    dest = in_unit_dir(root, units)
     os.makedirs(dest, exist_ok=True)
     for name in os.listdir(host):
         src = os.path.join(host, name)
@@ -231,11 +248,12 @@ def unit_names(unit_dir, wheels=("fl", "fr", "rl", "rr")):
     return names
 
 
-def verify_units(root, names):
-    """systemd-analyze verify of the named units with `root` as the filesystem root; returns (rc, output)."""
+def verify_units(root, names, units):
+    """systemd-analyze verify of the named units (in the unit directory `units`) with `root` as the filesystem root;
+    returns (rc, output)."""
     if shutil.which("systemd-analyze") is None:
         fail("systemd-analyze not found: the Debian package systemd is needed (tools/dev installs it)")
-    r = run(["systemd-analyze", "verify", "--root=" + root] + ["/lib/systemd/system/" + n for n in names], 120)
+    r = run(["systemd-analyze", "verify", "--root=" + root] + [os.path.join(units, n) for n in names], 120)
     return r.returncode, (r.stdout + r.stderr).strip()
 
 

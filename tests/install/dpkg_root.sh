@@ -5,10 +5,11 @@
 # installed there too, so the package's Depends are checked for real, and what dpkg and the scripts write lands in
 # the upper layers, never on the host).
 #
-#   dpkg_root.sh DEB WORKDIR
+#   dpkg_root.sh DEB WORKDIR UNITDIR    (UNITDIR: the release's system unit directory the package installs into)
 set -euo pipefail
 deb=$1
 work=$2
+unitdir=$3
 r=$work/root
 
 fail() {
@@ -60,11 +61,11 @@ echo "dpkg: $n conffiles registered"
 
 # The installed units verify in the root (the host's systemd units are in it through the /usr overlay).
 units=()
-for f in "$r"/lib/systemd/system/ev4wd*; do
+for f in "$r$unitdir"/ev4wd*; do
   n=$(basename "$f")
   case "$n" in
-    *@.service) for w in fl fr rl rr; do units+=("/lib/systemd/system/${n/@./@$w.}"); done ;;
-    *) units+=("/lib/systemd/system/$n") ;;
+    *@.service) for w in fl fr rl rr; do units+=("$unitdir/${n/@./@$w.}"); done ;;
+    *) units+=("$unitdir/$n") ;;
   esac
 done
 out=$(systemd-analyze verify --root="$r" "${units[@]}" 2>&1) || fail "systemd-analyze verify: $out"

@@ -19,14 +19,24 @@ import tempfile
 
 sys.dont_write_bytecode = True  # nothing written into the source tree
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from common import (SKIP, check, copy_systemd_units, finish_temp, log, provide_host_commands, run,  # noqa: E402
-                    unit_names, verify_units)
+from common import (SKIP, check, copy_systemd_units, finish_temp, in_unit_dir, log,  # noqa: E402
+                    provide_host_commands, run, unit_dir, unit_names, verify_units)
 
 EXECUTABLES = ("ev4wd-allocator", "ev4wd-motion", "ev4wd-plant", "ev4wd-recorder", "ev4wd-wheel", "ev4wd-launch",
                "ev4wd-spy", "ev4wd-sim", "ev4wd-effmap", "ev4wd-optref", "ev4wd-make-pki")
 
 
-def dpkg_root(deb, tmp):
+def debian_release():
+    """'+debNN' for the Debian release this runs on (/etc/os-release VERSION_ID), '' elsewhere."""
+    fields = {}
+    with open("/etc/os-release", encoding="utf-8") as f:
+        for line in f:
+            key, _, value = line.strip().partition("=")
+            fields[key] = value.strip('"')
+    return f"+deb{fields['VERSION_ID']}" if fields.get("ID") == "debian" and fields.get("VERSION_ID") else ""
+
+
+def dpkg_root(deb, tmp, units_dir):
     if os.geteuid() != 0:
         print("SKIP: dpkg into a throwaway root needs root (chroot, mounts)", flush=True)
         sys.exit(SKIP)
@@ -38,7 +48,8 @@ def dpkg_root(deb, tmp):
               flush=True)
         sys.exit(SKIP)
     script = os.path.join(os.path.dirname(os.path.abspath(__file__)), "dpkg_root.sh")
-    r = run(["unshare", "-m", "--propagation", "private", "bash", script, deb, os.path.join(tmp, "dpkg")], 300)
+    r = run(["unshare", "-m", "--propagation", "private", "bash", script, deb, os.path.join(tmp, "dpkg"), units_dir],
+            300)
     print(r.stdout + r.stderr, flush=True)
     if r.returncode == SKIP:
         sys.exit(SKIP)  # the script said which step this machine does not permit
@@ -47,6 +58,7 @@ def dpkg_root(deb, tmp):
 
 def main():
     build, source = os.path.abspath(sys.argv[1]), os.path.abspath(sys.argv[2])
+    units_dir = unit_dir(build)
     tmp = tempfile.mkdtemp(prefix="ev4wd-deb-")
     ok = False
     try:
@@ -57,15 +69,20 @@ def main():
         deb = debs[0]
         if "--dpkg-root" in sys.argv:
             try:
-                dpkg_root(deb, tmp)
+                dpkg_root(deb, tmp, units_dir)
             except SystemExit as e:
                 ok = e.code == SKIP  # nothing to inspect after a skip
                 raise
             ok = True
             return
         arch = run(["dpkg", "--print-architecture"], 30).stdout.strip()
-        check(os.path.basename(deb).startswith("ev4wd_") and os.path.basename(deb).endswith(f"_{arch}.deb"),
-              f"package file name {os.path.basename(deb)}: expected ev4wd_VERSION_{arch}.deb")
+        # Built for the release it is built on (its Depends are that release's library packages, from shlibdeps):
+        # the Debian revision names it, 1+deb12 on Debian 12, 1+deb13 on Debian 13.
+        release = debian_release()
+        with open(os.path.join(source, "CMakeLists.txt"), encoding="utf-8") as f:
+            version = re.search(r"project\(ev4wd VERSION (\S+)", f.read()).group(1) + "-1" + release
+        expected = f"ev4wd_{version}_{arch}.deb"
+        check(os.path.basename(deb) == expected, f"package file name {os.path.basename(deb)}: expected {expected}")
 
         # Control fields.
         info = run(["dpkg-deb", "-f", deb], 30)
@@ -73,8 +90,6 @@ def main():
         fields = dict(re.findall(r"^(\S+): (.*)$", info.stdout, re.M))
         check(fields.get("Package") == "ev4wd", f"Package: {fields.get('Package')}")
         check(fields.get("Architecture") == arch, f"Architecture: {fields.get('Architecture')}")
-        with open(os.path.join(source, "CMakeLists.txt"), encoding="utf-8") as f:
-            version = re.search(r"project\(ev4wd VERSION (\S+)", f.read()).group(1)
         check(fields.get("Version") == version, f"Version: {fields.get('Version')}, project {version}")
         depends = [d.strip().split(" ")[0] for d in fields.get("Depends", "").split(",")]
         for needed in ("adduser", "systemd", "libstdc++6", "libc6"):
@@ -97,7 +112,7 @@ def main():
             check(p in entries and entries[p][0].startswith("-rwx"), f"{p} missing or not executable")
         units = sorted(os.listdir(os.path.join(source, "deploy/systemd")))
         for n in units:
-            check("/lib/systemd/system/" + n in entries, f"unit {n} not in the package")
+            check(os.path.join(units_dir, n) in entries, f"unit {n} not in the package (in {units_dir})")
         for p in ("/etc/ev4wd/service.toml", "/etc/ev4wd/lockstep.toml", "/etc/ev4wd/cyclonedds.xml",
                   "/etc/ev4wd/cyclonedds/multi-host.xml", "/etc/ev4wd/params/vehicle-a.yaml", "/var/log/ev4wd",
                   "/var/lib/ev4wd"):
@@ -130,11 +145,11 @@ def main():
         root = os.path.join(tmp, "root")
         r = run(["dpkg-deb", "-x", deb, root], 60)
         check(r.returncode == 0, f"dpkg-deb -x: {r.stderr}")
-        copy_systemd_units(root)
-        for prog in provide_host_commands(root, os.path.join(root, "lib/systemd/system")):
+        copy_systemd_units(root, units_dir)
+        for prog in provide_host_commands(root, in_unit_dir(root, units_dir)):
             log(f"{prog}: from this host into the root (another package's program that a unit runs)")
-        names = unit_names(os.path.join(root, "lib/systemd/system"))
-        rc, text = verify_units(root, names)
+        names = unit_names(in_unit_dir(root, units_dir))
+        rc, text = verify_units(root, names, units_dir)
         check(rc == 0 and text == "", f"systemd-analyze verify --root={root}: rc {rc}\n{text}")
         log(f"extracted package: {len(names)} units verify with it as root")
         ok = True

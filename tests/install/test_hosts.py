@@ -19,7 +19,8 @@ import tempfile
 
 sys.dont_write_bytecode = True  # nothing written into the source tree
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from common import finish_temp, check, copy_systemd_units, log, run, unit_names, verify_units  # noqa: E402
+from common import (finish_temp, check, copy_systemd_units, in_unit_dir, log, run, unit_dir, unit_names,  # noqa: E402
+                    verify_units)
 
 WHEELS = [f"ev4wd-wheel@{w}.service" for w in ("fl", "fr", "rl", "rr")]
 HOSTS = {
@@ -40,6 +41,7 @@ def systemctl(root, *args):
 
 def main():
     build, source = os.path.abspath(sys.argv[1]), os.path.abspath(sys.argv[2])
+    units_dir = unit_dir(build)
     tmp = tempfile.mkdtemp(prefix="ev4wd-hosts-")
     ok = False
     try:
@@ -48,8 +50,8 @@ def main():
             root = os.path.join(tmp, host)
             r = run(["cmake", "--install", build], 300, env=dict(os.environ, DESTDIR=root))
             check(r.returncode == 0, f"cmake --install: {r.stderr}")
-            copy_systemd_units(root)
-            installed = set(unit_names(os.path.join(root, "lib/systemd/system")))
+            copy_systemd_units(root, units_dir)
+            installed = set(unit_names(in_unit_dir(root, units_dir)))
             check(set(ALL) <= installed, f"units of the hosts not installed: {sorted(set(ALL) - installed)}")
             etc = os.path.join(root, "etc/ev4wd")
             shutil.copyfile(os.path.join(etc, "cyclonedds/multi-host.xml"), os.path.join(etc, "cyclonedds.xml"))
@@ -63,7 +65,7 @@ def main():
             with open(probe, "w", encoding="utf-8") as f:
                 f.write("[Service]\nEv4wdProbeKey=1\n")
             for unit in ALL:
-                rc, text = verify_units(root, [unit])
+                rc, text = verify_units(root, [unit], units_dir)
                 check("probe.conf" in text and "Ev4wdProbeKey" in text,
                       f"{host}: {unit} does not read ev4wd-.service.d/: {text}")
             os.remove(probe)
@@ -77,7 +79,7 @@ def main():
             check(states["ev4wd.target"] == "enabled", f"{host}: ev4wd.target {states['ev4wd.target']}")
             check(os.path.islink(os.path.join(root, "etc/systemd/system/multi-user.target.wants/ev4wd.target")),
                   f"{host}: ev4wd.target not wanted by multi-user.target")
-            rc, text = verify_units(root, ["ev4wd.target"] + units)
+            rc, text = verify_units(root, ["ev4wd.target"] + units, units_dir)
             check(rc == 0 and text == "", f"{host}: systemd-analyze verify: rc {rc}\n{text}")
             log(f"{host}: the drop-in reaches all {len(ALL)} units; {', '.join(units)} and ev4wd.target verify; "
                 f"{len(others)} others masked; ev4wd.target enabled")

@@ -25,8 +25,8 @@ import tempfile
 sys.dont_write_bytecode = True  # nothing written into the source tree
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from common import (Processes, check, copy_systemd_units, environment, fail, finish_temp, in_root, log,  # noqa
-                    private_domain, provide_host_commands, read_json, read_unit, run, same_summary, split_command,
-                    unit_names, unit_values, verify_units)
+                    in_unit_dir, private_domain, provide_host_commands, read_json, read_unit, run, same_summary,
+                    split_command, unit_dir, unit_names, unit_values, verify_units)
 
 SCENARIO = "accel-lanechange-decel"
 STRATEGY = "static-qp"
@@ -68,6 +68,7 @@ def service_commands(unit_dir):
 
 def main():
     build, source = os.path.abspath(sys.argv[1]), os.path.abspath(sys.argv[2])
+    units = unit_dir(build)
     tmp = tempfile.mkdtemp(prefix="ev4wd-install-")
     root = os.path.join(tmp, "root")
     procs = Processes()
@@ -80,16 +81,17 @@ def main():
         for exe in EXECUTABLES:
             p = os.path.join(root, "opt/ev4wd/bin", exe)
             check(os.access(p, os.X_OK), f"{p} not installed (or not executable)")
-        unit_dir = os.path.join(root, "lib/systemd/system")
+        installed_units = in_unit_dir(root, units)
         for n in os.listdir(os.path.join(source, "deploy/systemd")):
-            check(os.path.isfile(os.path.join(unit_dir, n)), f"deploy/systemd/{n} not installed in {unit_dir}")
+            check(os.path.isfile(os.path.join(installed_units, n)),
+                  f"deploy/systemd/{n} not installed in {installed_units}")
         for d in ("var/log/ev4wd", "var/lib/ev4wd"):
             check(os.path.isdir(os.path.join(root, d)), f"/{d} not installed")
         # The control services are started below with a run's options added; another unit (a daemon the services
         # use, e.g. a shared-memory broker) is verified but not started by this test: its command line takes none
         # of those options, and a second instance of a host-wide daemon would disturb the host's.
         commands = []
-        for name, argv, uenv in service_commands(unit_dir):
+        for name, argv, uenv in service_commands(installed_units):
             if os.path.basename(argv[0]) in SERVICES:
                 commands.append((name, argv, uenv))
             else:
@@ -112,16 +114,16 @@ def main():
                     check(os.path.exists(root + m.group(1)), f"{name}: {m.group(1)} is not installed")
 
         # 2. systemd-analyze verify with the installed tree as root
-        copy_systemd_units(root)
-        for prog in provide_host_commands(root, os.path.join(root, "lib/systemd/system")):
+        copy_systemd_units(root, units)
+        for prog in provide_host_commands(root, installed_units):
             log(f"{prog}: from this host into the root (another package's program that a unit runs)")
-        names = unit_names(unit_dir)
-        rc, text = verify_units(root, names)
+        names = unit_names(installed_units)
+        rc, text = verify_units(root, names, units)
         check(rc == 0 and text == "", f"systemd-analyze verify --root={root} {' '.join(names)}: rc {rc}\n{text}")
         log(f"systemd-analyze verify --root: {len(names)} units verify")
         plant = os.path.join(root, "opt/ev4wd/bin/ev4wd-plant")
         os.rename(plant, plant + ".away")
-        rc, text = verify_units(root, ["ev4wd-plant.service"])
+        rc, text = verify_units(root, ["ev4wd-plant.service"], units)
         os.rename(plant + ".away", plant)
         check(rc != 0 and "/opt/ev4wd/bin/ev4wd-plant" in text,
               f"verify did not notice a missing ExecStart binary (rc {rc}): {text}")
