@@ -11,6 +11,7 @@ usage: test_deb.py BUILD_DIR SOURCE_DIR [--dpkg-root]
 
 import glob
 import os
+import platform
 import re
 import subprocess
 import sys
@@ -28,11 +29,7 @@ EXECUTABLES = ("ev4wd-allocator", "ev4wd-motion", "ev4wd-plant", "ev4wd-recorder
 
 def debian_release():
     """'+debNN' for the Debian release this runs on (/etc/os-release VERSION_ID), '' elsewhere."""
-    fields = {}
-    with open("/etc/os-release", encoding="utf-8") as f:
-        for line in f:
-            key, _, value = line.strip().partition("=")
-            fields[key] = value.strip('"')
+    fields = platform.freedesktop_os_release()
     return f"+deb{fields['VERSION_ID']}" if fields.get("ID") == "debian" and fields.get("VERSION_ID") else ""
 
 
