@@ -7,7 +7,7 @@ Physics and energy keys are compared; the machine's keys (wall time, solve times
 figure "agrees to the printed precision" when the two values round to the same 6 significant digits (the docs print
 at most 6); the table gives the largest relative difference of each run either way.
 
-usage: tools/results/releases.py run --build build --out out/releases/deb12
+usage: tools/results/releases.py run --build build --out out/releases/deb12 [--reuse]
        tools/results/releases.py compare out/releases/deb12 out/releases/deb13 [--doc docs/releases.md]
 """
 import argparse
@@ -26,7 +26,7 @@ STRATEGIES = ["even", "static-qp", "mpc-motor", "mpc-total", "twuo", "mpca-slip"
 IPOPT_STRATEGY = "mpca-slip-ipopt"
 IPOPT_SCENARIOS = ["lanechange-80-high-mu", "slc-paper-low-mu"]
 # ev4wd-optref's loss-minimising allocation (Ipopt): speed m/s, Fx N, Mz N m.
-POINTS = [(13.9, 500.0, 300.0), (27.8, 1500.0, -400.0), (5.0, -800.0, 150.0)]
+POINTS = [(13.9, 500.0, 300.0), (27.8, 800.0, -300.0), (5.0, -800.0, 150.0)]
 PACKAGES = ["libc6", "libstdc++6", "coinor-libipopt-dev", "cyclonedds-dev", "libeigen3-dev", "libspdlog-dev"]
 SIGNIFICANT = 6
 
@@ -74,13 +74,14 @@ def cmd_run(args):
     runs = [(sc, st) for st in STRATEGIES for sc in SCENARIOS] + [(sc, IPOPT_STRATEGY) for sc in IPOPT_SCENARIOS]
     for sc, st in runs:
         out = os.path.join(args.out, f"{sc}-{st}")
-        subprocess.run([sim, "--scenario", sc, "--strategy", st, "--out", out, "--no-trace", "--log-level", "warn"],
-                       check=True)
+        if not (args.reuse and os.path.exists(os.path.join(out, "summary.json"))):
+            subprocess.run([sim, "--scenario", sc, "--strategy", st, "--out", out, "--no-trace", "--log-level",
+                            "warn"], check=True)
         with open(os.path.join(out, "summary.json"), encoding="utf-8") as f:
             results[f"sim {sc} {st}"] = json.load(f)
         print(f"{sc} {st}: {results[f'sim {sc} {st}'].get('energy_kj')} kJ", flush=True)
     for speed, fx, mz in POINTS:
-        r = subprocess.run([optref, "point", "--speed", str(speed), "--fx", str(fx), "--mz", str(mz)], check=True,
+        r = subprocess.run([optref, "point", f"--speed={speed}", f"--fx={fx}", f"--mz={mz}"], check=True,
                            capture_output=True, text=True)
         results[f"optref point {speed} {fx} {mz}"] = json.loads(r.stdout)
     manifest = {"release": release(), "packages": package_versions(), "results": results}
@@ -166,6 +167,7 @@ def main():
     r = sub.add_parser("run")
     r.add_argument("--build", default=os.path.join(ROOT, "build"))
     r.add_argument("--out", required=True)
+    r.add_argument("--reuse", action="store_true", help="keep the runs whose folder already holds a summary.json")
     c = sub.add_parser("compare")
     c.add_argument("a")
     c.add_argument("b")
