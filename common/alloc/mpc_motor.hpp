@@ -52,6 +52,16 @@ struct MpcMotorParams {
   bool friction_circle = false;
   double friction_margin = 0.85;  ///< eta of eq. 24
   int max_qp_iterations = 200;
+  /// Wall-clock budget of one QP solve (qp::Settings::max_time_us); a solve that spends it is answered like one out
+  /// of iterations (the shifted previous plan if it meets every constraint, else static-qp) and counted
+  /// (qp_time_limits). 0: none, the answer depends on the data only (the default; lockstep runs need that).
+  double qp_time_budget_us = 0.0;
+  /// The QP's warm-start active set: 1 the previous QP's as it was (default), 0 shifted by one step like the plan.
+  int warm_active_set = 1;
+  /// Keep what is bitwise unchanged from the last step: a motor's condensed maps and rows when its w_e and alive
+  /// flag are, mpc-motor's Hessian when all are and the demand's saturation flag is, and the Cholesky factor of an
+  /// unchanged QP Hessian. Exact (the same numbers); 0 rebuilds everything every step (the reference).
+  bool reuse_unchanged = true;
 
   /// From StrategyContext options "mpc.*"; throws std::invalid_argument on bad values.
   static MpcMotorParams from_options(const StrategyContext& ctx);
@@ -59,6 +69,18 @@ struct MpcMotorParams {
   /// option keys (read by itself), and the defaults come from `defaults`.
   static MpcMotorParams from_options(const StrategyContext& ctx, std::string_view strategy,
                                      const std::vector<std::string>& extra_keys, const MpcMotorParams& defaults);
+};
+
+/// Where the last step's wall time went (MpcMotorStrategy::set_profiling), in microseconds.
+struct MpcStepProfile {
+  double prediction_us = 0.0;   ///< discretisation (eq. 13), condensed maps, free response, outputs (eq. 7)
+  double cost_us = 0.0;         ///< H and f of eq. 15, and a derived strategy's added terms
+  double constraints_us = 0.0;  ///< bounds and rows (eqs. 16-17, current polygon, torque rows)
+  double warm_start_us = 0.0;   ///< the shifted plan and the warm-start active sets
+  double solve_us = 0.0;        ///< qp::Solver::solve, split in solver
+  double output_us = 0.0;       ///< commands, planned torques, limit flags, or the fallback
+  bool maps_reused = false;     ///< every motor's maps were kept (MpcMotorParams::reuse_unchanged)
+  qp::PhaseTimes solver;        ///< the solve's own phases
 };
 
 /// mpc-motor's prediction, constraints, warm start and fallbacks; a strategy built on it (mpc-total) adds terms to
@@ -76,6 +98,10 @@ class MpcMotorStrategy : public AllocationStrategy {
   [[nodiscard]] std::vector<std::pair<std::string, double>> diagnostics() const override;
 
   [[nodiscard]] const MpcMotorParams& params() const { return params_; }
+  /// Record where each step's time goes (a few clock reads per step), read by profile(); re-sets up the solver (it
+  /// allocates: not inside the loop).
+  void set_profiling(bool on);
+  [[nodiscard]] const MpcStepProfile& profile() const { return profile_; }
   /// The QP of the last allocate() (for recording, replay and tests).
   [[nodiscard]] const qp::Problem& last_problem() const { return problem_; }
   [[nodiscard]] const qp::Solver& solver() const { return solver_; }
@@ -105,7 +131,11 @@ class MpcMotorStrategy : public AllocationStrategy {
   [[nodiscard]] double power_weight() const { return (1.0 - params_.a) / params_.power_scale_w; }
 
  private:
-  void build(const AllocationInput& in);
+  /// The condensed prediction of this step (eqs. 12-13, 7); false if every motor's maps were kept.
+  bool predict(const AllocationInput& in);
+  void build_cost(const AllocationInput& in, bool maps_rebuilt);
+  void build_constraints(const AllocationInput& in);
+  [[nodiscard]] qp::Settings solver_settings() const;
   [[nodiscard]] Eigen::Index rows_per_step() const;
   [[nodiscard]] Eigen::Index current_rows_per_motor() const;
   [[nodiscard]] bool meets_constraints(const Eigen::VectorXd& x);
@@ -136,15 +166,28 @@ class MpcMotorStrategy : public AllocationStrategy {
   std::vector<qp::ActiveState> warm_bounds_;
   std::vector<qp::ActiveState> warm_rows_;
   Eigen::Matrix<double, 8, 1> last_u_;
-  bool have_last_ = false;         ///< plan_ holds a plan to shift into the warm start
-  bool last_solve_ok_ = false;     ///< the solver's active sets belong to plan_
-  PerWheel<double> anchor_rad_{};  ///< direction of most torque per ampere (eq. 12) of each motor, this step
-  Eigen::VectorXd ax_;             ///< A x of a candidate plan (feasibility check)
-  Eigen::VectorXd plan_;           ///< the solution applied last (optimal or shifted)
+  bool have_last_ = false;            ///< plan_ holds a plan to shift into the warm start
+  bool last_solve_ok_ = false;        ///< the solver's active sets belong to plan_
+  PerWheel<double> anchor_rad_{};     ///< direction of most torque per ampere (eq. 12) of each motor, this step
+  PerWheel<PmsmDiscreteModel> dm_{};  ///< each motor's discrete model (eq. 13) at cached_w_e_
+  PerWheel<double> cached_w_e_{};
+  PerWheel<bool> cached_alive_{};
+  PerWheel<bool> motor_cached_{};  ///< the maps of motor j belong to (cached_w_e_, cached_alive_)
+  PerWheel<bool> rebuilt_{};       ///< motor j's maps were rebuilt this step
+  std::vector<double> face_d_;     ///< current polygon face normals of motor j at [rows per motor * j + s]
+  std::vector<double> face_q_;
+  Eigen::MatrixXd h_motor_;  ///< mpc-motor's Hessian (before add_cost_terms)
+  bool h_motor_valid_ = false;
+  bool h_motor_saturated_ = false;
+  bool profiling_ = false;
+  MpcStepProfile profile_;
+  Eigen::VectorXd ax_;    ///< A x of a candidate plan (feasibility check)
+  Eigen::VectorXd plan_;  ///< the solution applied last (optimal or shifted)
   std::uint64_t qp_failures_ = 0;
   std::uint64_t shifted_plans_ = 0;
   std::uint64_t static_fallbacks_ = 0;
   std::uint64_t iteration_caps_ = 0;
+  std::uint64_t time_limits_ = 0;
   int max_iterations_seen_ = 0;
   std::unique_ptr<qp::QpRecorder> recorder_;
 };

@@ -21,6 +21,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 
 #include "solver/qp_recorder.hpp"
 
@@ -67,6 +68,8 @@ Error Solver::setup(Eigen::Index n, Eigen::Index m, const Settings& settings) {
   const auto nu = static_cast<std::size_t>(n);
   const auto mu = static_cast<std::size_t>(m);
   l_.setZero(n, n);
+  h_factored_.setZero(n, n);
+  factor_valid_ = false;
   v_.setZero(n, n);
   r_.setZero(n, n);
   active_.assign(nu + 1, -1);
@@ -188,8 +191,16 @@ Error Solver::check(const Problem& p, const WarmStart& w) const {
   return Error::kOk;
 }
 
-// Left-looking Cholesky H = L L' into the lower triangle of l_ (the strict upper triangle keeps H's values).
+// Left-looking Cholesky H = L L' into the lower triangle of l_ (the strict upper triangle keeps H's values). With
+// Settings::reuse_factorisation, an H bitwise equal to the last factorised one keeps its factor.
 bool Solver::factorise(const Problem& p) {
+  const auto bytes = static_cast<std::size_t>(n_ * n_) * sizeof(double);
+  if (settings_.reuse_factorisation && factor_valid_ && std::memcmp(h_factored_.data(), p.h.data(), bytes) == 0) {
+    factor_reused_ = true;
+    return true;
+  }
+  factor_reused_ = false;
+  factor_valid_ = false;
   l_ = p.h;
   const double max_diag = p.h.diagonal().maxCoeff();
   if (!(max_diag > 0.0)) return false;
@@ -203,7 +214,15 @@ bool Solver::factorise(const Problem& p) {
     l_(c, c) = lcc;
     l_.col(c).tail(below - 1) /= lcc;
   }
+  if (settings_.reuse_factorisation) {
+    h_factored_ = p.h;
+    factor_valid_ = true;
+  }
   return true;
+}
+
+bool Solver::out_of_time() const {
+  return settings_.max_time_us > 0.0 && std::chrono::steady_clock::now() >= deadline_;
 }
 
 // 1 / ||a_i||, computed on first use in a solve (most rows are never violated) and cached; 1 for a zero row.
@@ -350,7 +369,7 @@ void Solver::add_warm_set(const Problem& p) {
         worst = i;
       }
     }
-    if (worst < 0 || iterations_ >= settings_.max_iterations) return;
+    if (worst < 0 || iterations_ >= settings_.max_iterations || out_of_time()) return;
     ++iterations_;
     drop_from_factorisation(worst);
   }
@@ -392,6 +411,7 @@ Status Solver::dual_iterations(const Problem& p) {
     double s_p = slack(p, p_id);
     for (;;) {
       if (iterations_ >= settings_.max_iterations) return Status::kMaxIterations;
+      if (out_of_time()) return Status::kTimeLimit;
       const double norm2 = project_normal(p, p_id);
       const double rho2 = w_.squaredNorm();
       const bool full_possible = q_ < n_ && rho2 > tol_rank2 * norm2;
@@ -471,20 +491,49 @@ void Solver::finish(const Problem& p, Status status, bool ax_is_current) {
   info_.objective = objective;
   info_.max_violation = violation;
   info_.dual_residual = dual_residual;
+  info_.factorisation_reused = factor_reused_;
 }
 
 Error Solver::solve(const Problem& p, const WarmStart& w) {
+  using Clock = std::chrono::steady_clock;
   if (!set_up_) return Error::kNotSetUp;
+  const Clock::time_point t_start = Clock::now();
+  if (settings_.max_time_us > 0.0) {
+    deadline_ = t_start + std::chrono::duration_cast<Clock::duration>(
+                              std::chrono::duration<double, std::micro>(settings_.max_time_us));
+  }
+  const bool timed = settings_.time_phases;
+  const auto since = [](Clock::time_point& t) {
+    const Clock::time_point now = Clock::now();
+    const double us = std::chrono::duration<double, std::micro>(now - t).count();
+    t = now;
+    return us;
+  };
+  Clock::time_point t = t_start;
+  PhaseTimes phases;
   if (const Error e = check(p, w); e != Error::kOk) return e;
+  if (timed) phases.check_us = since(t);
   if (!factorise(p)) return Error::kNotPositiveDefinite;
+  if (timed) phases.factorise_us = since(t);
   inv_row_norm_.setConstant(-1.0);
   collect_warm_start(p, w);
   q_ = 0;
   iterations_ = 0;
   std::fill(is_active_.begin(), is_active_.end(), 0);
   add_warm_set(p);
-  const Status status = iterations_ >= settings_.max_iterations ? Status::kMaxIterations : dual_iterations(p);
+  if (timed) phases.warm_set_us = since(t);
+  Status status = Status::kSolved;
+  if (iterations_ >= settings_.max_iterations) {
+    status = Status::kMaxIterations;
+  } else if (out_of_time()) {
+    status = Status::kTimeLimit;
+  } else {
+    status = dual_iterations(p);
+  }
+  if (timed) phases.iterations_us = since(t);
   finish(p, status, status == Status::kSolved);
+  if (timed) phases.finish_us = since(t);
+  info_.phases = phases;
   if (recorder_ != nullptr) {
     WarmStart copy;
     if (warm_has_x_) copy.x = &warm_x_copy_;

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <chrono>
 #include <vector>
 
 #include "solver/qp_types.hpp"
@@ -46,6 +47,7 @@ class Solver {
   double project_normal(const Problem& p, int id);
   Error check(const Problem& p, const WarmStart& w) const;
   bool factorise(const Problem& p);
+  [[nodiscard]] bool out_of_time() const;
   double inv_row_norm(const Problem& p, Eigen::Index i);
   void collect_warm_start(const Problem& p, const WarmStart& w);
   void add_warm_set(const Problem& p);
@@ -66,6 +68,10 @@ class Solver {
   // L^-1 N = V R with V (n x q, orthonormal columns) and R (q x q upper triangular). Their J1 is L^-T V; J2 is
   // never formed (J2 J2' = H^-1 - J1 J1'), so an add costs two triangular solves and O(nq), not O(n^2) rotations.
   Eigen::MatrixXd l_;
+  Eigen::MatrixXd h_factored_;  // the H that l_ factorises (Settings::reuse_factorisation)
+  bool factor_valid_ = false;
+  bool factor_reused_ = false;
+  std::chrono::steady_clock::time_point deadline_{};  // Settings::max_time_us, this solve
   Eigen::MatrixXd v_;
   Eigen::MatrixXd r_;
   Eigen::Index q_ = 0;              // active set size

@@ -50,12 +50,15 @@ std::string_view to_string(Status status) {
       return "infeasible";
     case Status::kMaxIterations:
       return "max_iterations";
+    case Status::kTimeLimit:
+      return "time_limit";
   }
   return "unknown";
 }
 
 bool status_from_string(std::string_view text, Status* status) {
-  for (Status s : {Status::kSolved, Status::kInaccurate, Status::kInfeasible, Status::kMaxIterations}) {
+  for (Status s :
+       {Status::kSolved, Status::kInaccurate, Status::kInfeasible, Status::kMaxIterations, Status::kTimeLimit}) {
     if (to_string(s) == text) {
       *status = s;
       return true;
@@ -68,7 +71,8 @@ Error validate(const Settings& s) {
   const bool ok = s.max_iterations > 0 && s.tol_primal > 0.0 && std::isfinite(s.tol_primal) && s.tol_dual > 0.0 &&
                   std::isfinite(s.tol_dual) && s.tol_rank > 0.0 && s.tol_rank < 1.0 && s.tol_pd > 0.0 &&
                   s.tol_pd < 1.0 && s.tol_symmetry >= 0.0 && std::isfinite(s.tol_symmetry) &&
-                  s.warm_start_active_tol >= 0.0 && std::isfinite(s.warm_start_active_tol);
+                  s.warm_start_active_tol >= 0.0 && std::isfinite(s.warm_start_active_tol) && s.max_time_us >= 0.0 &&
+                  std::isfinite(s.max_time_us);
   return ok ? Error::kOk : Error::kInvalidSettings;
 }
 

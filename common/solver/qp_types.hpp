@@ -63,6 +63,15 @@ struct Settings {
   double warm_start_active_tol = 1e-7;
   /// Check that the data are finite, symmetric and the bounds ordered on every solve (O(n^2 + mn)).
   bool check_data = true;
+  /// Wall-clock budget of one solve in microseconds, checked before every active-set change; when it is spent the
+  /// solve ends with Status::kTimeLimit (x is the last iterate, not feasible). 0: no budget (deterministic). >= 0.
+  double max_time_us = 0.0;
+  /// Keep the Cholesky factor of H when the next solve's H is bitwise equal to the last factorised one (one O(n^2)
+  /// comparison, usually decided by the first entries; the factor and the answer are exactly those of a
+  /// refactorisation).
+  bool reuse_factorisation = true;
+  /// Fill Info::phases (a few clock reads per solve; for profiling).
+  bool time_phases = false;
 };
 
 /// Why setup() or solve() refused to run. Never thrown.
@@ -84,6 +93,16 @@ enum class Status : std::int8_t {
   kInaccurate,     ///< optimal active set found, but the stationarity residual exceeds tol_dual
   kInfeasible,     ///< the constraints are contradictory (x is the last iterate)
   kMaxIterations,  ///< max_iterations reached (x is the last iterate, not feasible)
+  kTimeLimit,      ///< Settings::max_time_us spent (x is the last iterate, not feasible)
+};
+
+/// Where a solve's wall time went, in microseconds (Settings::time_phases; zero otherwise).
+struct PhaseTimes {
+  double check_us = 0.0;       ///< data checks (Settings::check_data)
+  double factorise_us = 0.0;   ///< Cholesky of H (0 when the factor was reused)
+  double warm_set_us = 0.0;    ///< adding the warm-start active set, first equality solution and its drops
+  double iterations_us = 0.0;  ///< the dual iterations (including the final primal feasibility scan)
+  double finish_us = 0.0;      ///< duals, objective, KKT residual and violation of the answer
 };
 
 /// Primal-dual solution. KKT: Hx + f + A'y + z = 0 with y_i >= 0 at an active upper side, <= 0 at an active lower
@@ -98,11 +117,13 @@ struct Solution {
 
 struct Info {
   Status status = Status::kSolved;
-  int iterations = 0;          ///< active-set changes (adds + drops)
-  int active_constraints = 0;  ///< size of the final active set
-  double objective = 0.0;      ///< 0.5 x'Hx + f'x at the returned x
-  double max_violation = 0.0;  ///< max absolute bound / row violation at x (data units)
-  double dual_residual = 0.0;  ///< ||Hx + f + A'y + z||_inf
+  int iterations = 0;                 ///< active-set changes (adds + drops)
+  int active_constraints = 0;         ///< size of the final active set
+  double objective = 0.0;             ///< 0.5 x'Hx + f'x at the returned x
+  double max_violation = 0.0;         ///< max absolute bound / row violation at x (data units)
+  double dual_residual = 0.0;         ///< ||Hx + f + A'y + z||_inf
+  bool factorisation_reused = false;  ///< H was bitwise the last factorised one (Settings::reuse_factorisation)
+  PhaseTimes phases;                  ///< Settings::time_phases
 };
 
 [[nodiscard]] std::string_view to_string(Error error);
