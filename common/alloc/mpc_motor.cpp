@@ -43,7 +43,7 @@ MpcMotorParams MpcMotorParams::from_options(const StrategyContext& ctx, std::str
                                 "mpc.max_qp_iterations",
                                 "mpc.qp_time_budget_us",
                                 "mpc.warm_active_set",
-                                "mpc.reuse_unchanged"};
+                                "mpc.incremental"};
   keys.insert(keys.end(), extra_keys.begin(), extra_keys.end());
   check_options(ctx, strategy, keys);
   MpcMotorParams p = defaults;
@@ -64,7 +64,7 @@ MpcMotorParams MpcMotorParams::from_options(const StrategyContext& ctx, std::str
   p.max_qp_iterations = static_cast<int>(option_or(ctx, "mpc.max_qp_iterations", p.max_qp_iterations));
   p.qp_time_budget_us = option_or(ctx, "mpc.qp_time_budget_us", p.qp_time_budget_us);
   p.warm_active_set = static_cast<int>(option_or(ctx, "mpc.warm_active_set", p.warm_active_set));
-  p.reuse_unchanged = option_or(ctx, "mpc.reuse_unchanged", p.reuse_unchanged ? 1.0 : 0.0) != 0.0;
+  p.incremental = option_or(ctx, "mpc.incremental", p.incremental ? 1.0 : 0.0) != 0.0;
   if (p.horizon < 1 || p.horizon > 30) {
     throw std::invalid_argument("mpc.horizon must be in 1..30");
   }
@@ -141,6 +141,7 @@ MpcMotorStrategy::MpcMotorStrategy(const StrategyContext& ctx, const MpcMotorPar
   face_d_.assign(static_cast<std::size_t>(crows) * kWheels, 0.0);
   face_q_.assign(static_cast<std::size_t>(crows) * kWheels, 0.0);
   h_motor_ = Eigen::MatrixXd::Zero(n_, n_);
+  psi_t_ = Eigen::MatrixXd::Zero(n_, 2 * h);
   gamma_ = Eigen::MatrixXd::Zero(n_, n_);
   d_ = Eigen::VectorXd::Zero(n_);
   psi_ = Eigen::MatrixXd::Zero(2 * h, n_);
@@ -173,7 +174,7 @@ qp::Settings MpcMotorStrategy::solver_settings() const {
   // result is checked for finiteness below instead.
   s.check_data = false;
   s.max_time_us = params_.qp_time_budget_us;
-  s.reuse_factorisation = params_.reuse_unchanged;
+  s.reuse_factorisation = params_.incremental;
   s.time_phases = profiling_;
   return s;
 }
@@ -272,14 +273,14 @@ bool MpcMotorStrategy::predict(const AllocationInput& in) {
     const bool alive = in.wheels[j].alive;
     // The maps gamma, torque and e_mean of motor j depend on (w_e, alive) only: with both bitwise those of the last
     // step they are exactly the maps already there (standstill, a wheel at a constant speed).
-    const bool same = params_.reuse_unchanged && motor_cached_[j] && w_e == cached_w_e_[j] && alive == cached_alive_[j];
+    const bool same = params_.incremental && motor_cached_[j] && w_e == cached_w_e_[j] && alive == cached_alive_[j];
     rebuilt_[j] = !same;
     if (!same) {
       any_rebuilt = true;
       dm_[j] = models_[j].discretise(w_e, ts);  // eq. 13
       cached_w_e_[j] = w_e;
       cached_alive_[j] = alive;
-      motor_cached_[j] = params_.reuse_unchanged;
+      motor_cached_[j] = params_.incremental;
     }
     const PmsmDiscreteModel& dm = dm_[j];
     if (!same) {
@@ -324,6 +325,7 @@ bool MpcMotorStrategy::predict(const AllocationInput& in) {
   for (Eigen::Index h = 0; h < hz; ++h) {
     if (any_rebuilt) {
       psi_.middleRows<2>(2 * h).noalias() = eff_ * torque_.middleRows<4>(4 * h);
+      psi_t_.middleCols<2>(2 * h) = psi_.middleRows<2>(2 * h).transpose();
     }
     y0_.segment<2>(2 * h) = eff_ * t0_.segment<4>(4 * h);
   }
@@ -350,13 +352,17 @@ void MpcMotorStrategy::build_cost(const AllocationInput& in, bool maps_rebuilt) 
     wres_(2 * h) = y0_(2 * h) - in.fx_demand_n;
     wres_(2 * h + 1) = y0_(2 * h + 1) - in.mz_demand_nm;
   }
-  if (new_h) {
+  if (new_h && params_.incremental) {
+    structured_hessian(wf, wm, wp);
+  } else if (new_h) {
     hm.noalias() = psi_.transpose() * wpsi_;
     // Power: 1.5 U' (E U + e0)  ->  H += 1.5 wp (E + E'), f += 1.5 wp e0.
     hm.noalias() += (1.5 * wp) * e_mean_;
     hm.noalias() += (1.5 * wp) * e_mean_.transpose();
     hm += rate_;
-    h_motor_valid_ = params_.reuse_unchanged;
+  }
+  if (new_h) {
+    h_motor_valid_ = params_.incremental;
     h_motor_saturated_ = in.demand_saturated;
   }
   problem_.h = hm;
@@ -364,6 +370,41 @@ void MpcMotorStrategy::build_cost(const AllocationInput& in, bool maps_rebuilt) 
   f.noalias() += (1.5 * wp) * e0_;
   f.head<kInputs>() -= 2.0 * params_.input_rate_weight * last_u_;
   add_cost_terms(in);
+}
+
+// The Hessian of eq. 15 from its structure, lower triangle first and then mirrored: the outputs of step h depend on
+// the inputs of steps 0..h only (tracking: rank-2 updates of the leading 8 (h + 1) columns), the mean currents of
+// motor j on motor j's inputs of earlier steps only (power: the 2 x 2 blocks of E + E'), and the input-rate term
+// is constant. About a quarter of the dense product's work; the same H to rounding.
+void MpcMotorStrategy::structured_hessian(double wf, double wm, double wp) {
+  const Eigen::Index hz = params_.horizon;
+  Eigen::MatrixXd& hm = h_motor_;
+  hm.triangularView<Eigen::Lower>() = rate_;
+  for (Eigen::Index h = 0; h < hz; ++h) {
+    const Eigen::Index k = kInputs * (h + 1);
+    const auto pf = psi_t_.col(2 * h);
+    const auto pm = psi_t_.col(2 * h + 1);
+    for (Eigen::Index c = 0; c < k; ++c) {
+      const double a = 2.0 * wf * pf(c);
+      const double b = 2.0 * wm * pm(c);
+      hm.col(c).segment(c, k - c) += a * pf.segment(c, k - c) + b * pm.segment(c, k - c);
+    }
+  }
+  const double cp = 1.5 * wp;
+  for (std::size_t j = 0; j < kWheels; ++j) {
+    for (Eigen::Index hs = 0; hs < hz; ++hs) {
+      const Eigen::Index row = idx(hs, j, 0);
+      for (Eigen::Index i = 0; i < hs; ++i) {
+        const Eigen::Index col = idx(i, j, 0);
+        hm.block<2, 2>(row, col) += cp * e_mean_.block<2, 2>(row, col);
+      }
+      const Eigen::Matrix2d eb = e_mean_.block<2, 2>(row, row);
+      hm(row, row) += cp * 2.0 * eb(0, 0);
+      hm(row + 1, row) += cp * (eb(1, 0) + eb(0, 1));
+      hm(row + 1, row + 1) += cp * 2.0 * eb(1, 1);
+    }
+  }
+  hm.triangularView<Eigen::StrictlyUpper>() = hm.transpose();
 }
 
 void MpcMotorStrategy::build_constraints(const AllocationInput& in) {

@@ -58,10 +58,11 @@ struct MpcMotorParams {
   double qp_time_budget_us = 0.0;
   /// The QP's warm-start active set: 1 the previous QP's as it was (default), 0 shifted by one step like the plan.
   int warm_active_set = 1;
-  /// Keep what is bitwise unchanged from the last step: a motor's condensed maps and rows when its w_e and alive
-  /// flag are, mpc-motor's Hessian when all are and the demand's saturation flag is, and the Cholesky factor of an
-  /// unchanged QP Hessian. Exact (the same numbers); 0 rebuilds everything every step (the reference).
-  bool reuse_unchanged = true;
+  /// Build the QP incrementally: keep what is bitwise unchanged from the last step (a motor's condensed maps and
+  /// rows when its w_e and alive flag are; mpc-motor's Hessian when all are and the demand's saturation flag is; the
+  /// Cholesky factor of an unchanged QP Hessian) and assemble the Hessian from its structure (triangular, per motor).
+  /// The same QP to rounding. 0: the reference path, every map and product rebuilt densely every step.
+  bool incremental = true;
 
   /// From StrategyContext options "mpc.*"; throws std::invalid_argument on bad values.
   static MpcMotorParams from_options(const StrategyContext& ctx);
@@ -79,7 +80,7 @@ struct MpcStepProfile {
   double warm_start_us = 0.0;   ///< the shifted plan and the warm-start active sets
   double solve_us = 0.0;        ///< qp::Solver::solve, split in solver
   double output_us = 0.0;       ///< commands, planned torques, limit flags, or the fallback
-  bool maps_reused = false;     ///< every motor's maps were kept (MpcMotorParams::reuse_unchanged)
+  bool maps_reused = false;     ///< every motor's maps were kept (MpcMotorParams::incremental)
   qp::PhaseTimes solver;        ///< the solve's own phases
 };
 
@@ -134,6 +135,7 @@ class MpcMotorStrategy : public AllocationStrategy {
   /// The condensed prediction of this step (eqs. 12-13, 7); false if every motor's maps were kept.
   bool predict(const AllocationInput& in);
   void build_cost(const AllocationInput& in, bool maps_rebuilt);
+  void structured_hessian(double wf, double wm, double wp);
   void build_constraints(const AllocationInput& in);
   [[nodiscard]] qp::Settings solver_settings() const;
   [[nodiscard]] Eigen::Index rows_per_step() const;
@@ -177,6 +179,7 @@ class MpcMotorStrategy : public AllocationStrategy {
   std::vector<double> face_d_;     ///< current polygon face normals of motor j at [rows per motor * j + s]
   std::vector<double> face_q_;
   Eigen::MatrixXd h_motor_;  ///< mpc-motor's Hessian (before add_cost_terms)
+  Eigen::MatrixXd psi_t_;    ///< psi_ transposed (8H x 2H), contiguous columns for the structured Hessian
   bool h_motor_valid_ = false;
   bool h_motor_saturated_ = false;
   bool profiling_ = false;

@@ -201,6 +201,64 @@ TEST(QpIterationCap, MaxIterationsIsHonoured) {
   EXPECT_EQ(s.info().iterations, 3);
 }
 
+TEST(QpTimeLimit, ASpentTimeBudgetEndsTheSolveWithItsStatus) {
+  std::mt19937_64 rng(3);
+  const Problem p = testing::random_qp(rng, 40, 100);
+  Solver full;
+  ASSERT_EQ(full.setup(40, 100), Error::kOk);
+  ASSERT_EQ(full.solve(p), Error::kOk);
+  ASSERT_GT(full.info().iterations, 3);
+  // A budget of a nanosecond is spent before the first active-set change can be made.
+  Settings budget;
+  budget.max_time_us = 1e-3;
+  Solver s;
+  ASSERT_EQ(s.setup(40, 100, budget), Error::kOk);
+  ASSERT_EQ(s.solve(p), Error::kOk);
+  EXPECT_EQ(s.info().status, Status::kTimeLimit);
+  EXPECT_LT(s.info().iterations, full.info().iterations);
+  EXPECT_TRUE(s.solution().x.allFinite());
+  // A budget far beyond the solve's need gives the answer without one.
+  budget.max_time_us = 1e7;
+  ASSERT_EQ(s.setup(40, 100, budget), Error::kOk);
+  ASSERT_EQ(s.solve(p), Error::kOk);
+  EXPECT_EQ(s.info().status, Status::kSolved);
+  EXPECT_EQ(s.solution().x, full.solution().x);
+  Settings bad;
+  bad.max_time_us = -1.0;
+  EXPECT_EQ(s.setup(40, 100, bad), Error::kInvalidSettings);
+  EXPECT_EQ(to_string(Status::kTimeLimit), "time_limit");
+}
+
+TEST(QpFactorisationReuse, AnUnchangedHessianKeepsItsFactorAndGivesTheSameAnswer) {
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> g(0.0, 1.0);
+  Problem p = testing::random_qp(rng, 30, 60);
+  Settings no_reuse;
+  no_reuse.reuse_factorisation = false;
+  Solver reuse;
+  Solver fresh;
+  ASSERT_EQ(reuse.setup(30, 60), Error::kOk);
+  ASSERT_EQ(fresh.setup(30, 60, no_reuse), Error::kOk);
+  for (int step = 0; step < 20; ++step) {
+    SCOPED_TRACE(::testing::Message() << "step " << step);
+    // New cost and bounds every step, a new Hessian every fifth.
+    for (Eigen::Index k = 0; k < 30; ++k) p.f(k) += 0.3 * g(rng);
+    p.u.array() += 0.05;
+    const bool new_h = step % 5 == 0;
+    if (new_h) p.h += 0.05 * Eigen::MatrixXd::Identity(30, 30);
+    ASSERT_EQ(reuse.solve(p, reuse.warm_start_from_last()), Error::kOk);
+    ASSERT_EQ(fresh.solve(p, fresh.warm_start_from_last()), Error::kOk);
+    EXPECT_EQ(reuse.info().factorisation_reused, step > 0 && !new_h);
+    EXPECT_FALSE(fresh.info().factorisation_reused);
+    EXPECT_EQ(reuse.info().status, fresh.info().status);
+    EXPECT_EQ(reuse.solution().x, fresh.solution().x);  // bitwise: the kept factor is the one a refactorisation gives
+    EXPECT_EQ(reuse.info().iterations, fresh.info().iterations);
+  }
+  // A Hessian that stops being positive definite is refactorised (and refused), not served from the kept factor.
+  p.h(0, 0) = -1.0;
+  EXPECT_EQ(reuse.solve(p), Error::kNotPositiveDefinite);
+}
+
 TEST(QpWarmStart, WarmStartGivesTheColdAnswer) {
   std::mt19937_64 rng(5);
   std::normal_distribution<double> g(0.0, 1.0);
