@@ -258,8 +258,10 @@ struct PhaseSums {
   double total = 0.0;
   std::array<double, 11> phase{};  // prediction, cost, constraints, warm, solve, output; check, chol, warm set, it, fin
   double iterations = 0.0;
-  void add(const ev4wd::MpcStepProfile& p, double wall, int it) {
+  double active = 0.0;
+  void add(const ev4wd::MpcStepProfile& p, double wall, int it, int act) {
     ++steps;
+    active += act;
     total += wall;
     iterations += it;
     const std::array<double, 11> v{
@@ -346,8 +348,11 @@ void profile_source(const char* label, const std::vector<AllocationInput>& input
       kind = kActive;
     }
     for (std::size_t p = 0; p < 2; ++p) {
-      sums[p][kind].add(mpc[p]->profile(), wall[p].back(), out[p].iterations);
-      if (mpc[1]->profile().maps_reused) sums[p][kKept].add(mpc[p]->profile(), wall[p].back(), out[p].iterations);
+      const int act = mpc[p]->solver().info().active_constraints;
+      sums[p][kind].add(mpc[p]->profile(), wall[p].back(), out[p].iterations, act);
+      if (mpc[1]->profile().maps_reused) {
+        sums[p][kKept].add(mpc[p]->profile(), wall[p].back(), out[p].iterations, act);
+      }
     }
   }
   std::printf("\n### %s (%zu steps), %s\n\n", label, inputs.size(), total ? "mpc-total" : "mpc-motor");
@@ -366,7 +371,8 @@ void profile_source(const char* label, const std::vector<AllocationInput>& input
   std::printf(
       "| kind | path | steps | step | prediction | cost | constraints | warm start | solve (check / Cholesky / warm "
       "set "
-      "/ iterations / finish) | output | QP iterations |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
+      "/ iterations / finish) | output | QP iterations | active set "
+      "|\n|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (std::size_t kd = 0; kd < kKinds; ++kd) {
     for (std::size_t p = 0; p < 2; ++p) {
       const PhaseSums& ps = sums[p][kd];
@@ -375,10 +381,10 @@ void profile_source(const char* label, const std::vector<AllocationInput>& input
       const auto& ph = ps.phase;
       std::printf(
           "| %s | %s | %zu | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f (%.2f / %.2f / %.2f / %.2f / %.2f) | %.2f | "
-          "%.2f |\n",
+          "%.2f | %.1f |\n",
           std::string(kKindNames[kd]).c_str(), p == 0 ? "reference" : "default", ps.steps, ps.total / n, ph[0] / n,
           ph[1] / n, ph[2] / n, ph[3] / n, ph[4] / n, ph[6] / n, ph[7] / n, ph[8] / n, ph[9] / n, ph[10] / n, ph[5] / n,
-          ps.iterations / n);
+          ps.iterations / n, ps.active / n);
     }
   }
   std::fflush(stdout);

@@ -188,8 +188,15 @@ void MpcTotalStrategy::add_cost_terms(const AllocationInput& in) {
     }
     // wp [ sum_h dq_h |X_h|^2 + 1.5 dp_h u_h . Xbar_h ] with X = G U + g0 (step ends), Xbar = E U + e0 (means):
     //   H += wp (2 G' Dq G + 1.5 (Dp E + E' Dp)),  f += wp (2 G' Dq g0 + 1.5 Dp e0).
+    // The blocks are 2H x 2H (12 x 12 at H = 6): a coefficient-wise product (no packing) in the incremental step.
+    const bool lazy = params().incremental;
     tmp_.noalias() = dq_.asDiagonal() * gj_;
-    hj_.noalias() = (2.0 * wp) * gj_.transpose() * tmp_;
+    if (lazy) {
+      hj_.noalias() = gj_.transpose().lazyProduct(tmp_);
+      hj_ *= 2.0 * wp;
+    } else {
+      hj_.noalias() = (2.0 * wp) * gj_.transpose() * tmp_;
+    }
     tmp_.noalias() = dp_.asDiagonal() * ej_;
     hj_.noalias() += (1.5 * wp) * tmp_;
     hj_.noalias() += (1.5 * wp) * tmp_.transpose();
@@ -201,7 +208,12 @@ void MpcTotalStrategy::add_cost_terms(const AllocationInput& in) {
       // The tire carries T - tau, tau = J a / R accelerating the wheel: c (T - tau)^2 = c T^2 - 2 c tau T + const.
       const double c = slip_coefficient(in, j);
       const double lin = in.vx_m_s / r - in.wheels[j].omega_rad_s - 2.0 * c * wheel_torque_nm(in, j);
-      hj_.noalias() += (2.0 * wp * c) * tj_.transpose() * tj_;
+      if (lazy) {
+        tmp_.noalias() = tj_.transpose().lazyProduct(tj_);
+        hj_ += (2.0 * wp * c) * tmp_;
+      } else {
+        hj_.noalias() += (2.0 * wp * c) * tj_.transpose() * tj_;
+      }
       lin_ = (2.0 * c) * t0j_;
       lin_.array() += lin;
       fj_.noalias() += wp * tj_.transpose() * lin_;

@@ -72,6 +72,8 @@ Error Solver::setup(Eigen::Index n, Eigen::Index m, const Settings& settings) {
   factor_valid_ = false;
   v_.setZero(n, n);
   r_.setZero(n, n);
+  wn_.setZero(n, n);
+  wn_ids_.assign(nu, -1);
   active_.assign(nu + 1, -1);
   active_is_eq_.assign(nu + 1, 0);
   is_active_.assign(2 * (nu + mu), 0);
@@ -121,10 +123,8 @@ double Solver::rhs(const Problem& p, int id) const {
   return upper ? -bound : bound;
 }
 
-// w = L^-1 np for the signed normal np of constraint id, split into d = V' w (the part in the span of the active
-// normals) and w <- w - V d (classical Gram-Schmidt, repeated once when it cancelled more than half of the norm).
-// Returns ||L^-1 np||^2 (so that ||w||^2 / that is the relative rank test).
-double Solver::project_normal(const Problem& p, int id) {
+// w = L^-1 np for the signed normal np of constraint id.
+void Solver::load_normal(const Problem& p, int id) {
   const Eigen::Index k = id / 2;
   const double sign = (id & 1) ? -1.0 : 1.0;
   if (k < n_) {
@@ -137,6 +137,12 @@ double Solver::project_normal(const Problem& p, int id) {
     w_ = sign * p.a.row(k - n_).transpose();
     l_.triangularView<Eigen::Lower>().solveInPlace(w_);
   }
+}
+
+// Splits w = L^-1 np into d = V' w (the part in the span of the active normals) and w <- w - V d (classical
+// Gram-Schmidt, repeated once when it cancelled more than half of the norm). Returns ||L^-1 np||^2 (so that
+// ||w||^2 / that is the relative rank test).
+double Solver::orthogonalise() {
   const double norm2 = w_.squaredNorm();
   if (q_ == 0) return norm2;
   const auto v1 = v_.leftCols(q_);
@@ -148,6 +154,11 @@ double Solver::project_normal(const Problem& p, int id) {
     w_.noalias() -= v1 * tmp_q_.head(q_);
   }
   return norm2;
+}
+
+double Solver::project_normal(const Problem& p, int id) {
+  load_normal(p, id);
+  return orthogonalise();
 }
 
 Error Solver::check(const Problem& p, const WarmStart& w) const {
@@ -191,17 +202,23 @@ Error Solver::check(const Problem& p, const WarmStart& w) const {
   return Error::kOk;
 }
 
-// Left-looking Cholesky H = L L' into the lower triangle of l_ (the strict upper triangle keeps H's values). With
-// Settings::reuse_factorisation, an H bitwise equal to the last factorised one keeps its factor.
+// Left-looking Cholesky H = L L' into the lower triangle of l_ (only the lower triangles of H and l_ are read). With
+// Settings::reuse_factorisation, an H whose lower triangle is bitwise the last factorised one keeps its factor.
 bool Solver::factorise(const Problem& p) {
-  const auto bytes = static_cast<std::size_t>(n_ * n_) * sizeof(double);
-  if (settings_.reuse_factorisation && factor_valid_ && std::memcmp(h_factored_.data(), p.h.data(), bytes) == 0) {
-    factor_reused_ = true;
-    return true;
+  if (settings_.reuse_factorisation && factor_valid_) {
+    bool same = true;
+    for (Eigen::Index c = 0; c < n_ && same; ++c) {
+      const auto bytes = static_cast<std::size_t>(n_ - c) * sizeof(double);
+      same = std::memcmp(&h_factored_(c, c), &p.h(c, c), bytes) == 0;
+    }
+    if (same) {
+      factor_reused_ = true;
+      return true;
+    }
   }
   factor_reused_ = false;
   factor_valid_ = false;
-  l_ = p.h;
+  l_.triangularView<Eigen::Lower>() = p.h;
   const double max_diag = p.h.diagonal().maxCoeff();
   if (!(max_diag > 0.0)) return false;
   const double min_pivot = settings_.tol_pd * max_diag;
@@ -215,7 +232,7 @@ bool Solver::factorise(const Problem& p) {
     l_.col(c).tail(below - 1) /= lcc;
   }
   if (settings_.reuse_factorisation) {
-    h_factored_ = p.h;
+    h_factored_.triangularView<Eigen::Lower>() = p.h;
     factor_valid_ = true;
   }
   return true;
@@ -355,10 +372,35 @@ void Solver::add_warm_set(const Problem& p) {
   for (Eigen::Index k = 0; k < n_ + m_; ++k) {
     if (is_equality(p, k)) try_add(static_cast<int>(2 * k), true);
   }
+  // The warm guesses' L^-1 np in blocks of up to n, by one triangular solve with many right-hand sides each (the
+  // same numbers to rounding as one solve per normal, a few times faster), then added one by one as above.
+  Eigen::Index cnt = 0;
+  const auto add_block = [&]() {
+    if (cnt == 0) return;
+    l_.triangularView<Eigen::Lower>().solveInPlace(wn_.leftCols(cnt));
+    for (Eigen::Index c = 0; c < cnt && q_ < n_; ++c) {
+      w_ = wn_.col(c);
+      const double norm2 = orthogonalise();
+      const double rho2 = w_.squaredNorm();
+      if (rho2 > tol_rank2 * norm2) add_to_factorisation(wn_ids_[static_cast<std::size_t>(c)], false, std::sqrt(rho2));
+    }
+    cnt = 0;
+  };
   for (Eigen::Index i = 0; i < warm_count_; ++i) {
     const int id = warm_ids_[static_cast<std::size_t>(i)];
-    if (!is_active_[static_cast<std::size_t>(id)] && !is_active_[static_cast<std::size_t>(id ^ 1)]) try_add(id, false);
+    if (is_active_[static_cast<std::size_t>(id)] || is_active_[static_cast<std::size_t>(id ^ 1)]) continue;
+    const Eigen::Index k = id / 2;
+    const double sign = (id & 1) ? -1.0 : 1.0;
+    if (k < n_) {
+      wn_.col(cnt).setZero();
+      wn_(k, cnt) = sign;
+    } else {
+      wn_.col(cnt) = sign * p.a.row(k - n_).transpose();
+    }
+    wn_ids_[static_cast<std::size_t>(cnt)] = id;
+    if (++cnt == n_) add_block();
   }
+  add_block();
   for (;;) {
     equality_solution(p);
     Eigen::Index worst = -1;

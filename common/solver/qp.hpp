@@ -45,6 +45,8 @@ class Solver {
   [[nodiscard]] double slack(const Problem& p, int id) const;
   [[nodiscard]] double rhs(const Problem& p, int id) const;
   double project_normal(const Problem& p, int id);
+  void load_normal(const Problem& p, int id);
+  double orthogonalise();
   Error check(const Problem& p, const WarmStart& w) const;
   bool factorise(const Problem& p);
   [[nodiscard]] bool out_of_time() const;
@@ -89,6 +91,8 @@ class Solver {
   Eigen::VectorXd ax_;            // A x
   Eigen::VectorXd inv_row_norm_;  // 1 / ||a_i|| (1 for a zero row), -1 until first needed in a solve
   std::vector<int> warm_ids_;     // warm-start guess, copied before anything is written
+  Eigen::MatrixXd wn_;            // L^-1 np of up to n warm-start normals
+  std::vector<int> wn_ids_;       // their ids
   Eigen::Index warm_count_ = 0;
 
   Solution solution_;
