@@ -357,15 +357,29 @@ void profile_source(const char* label, const std::vector<AllocationInput>& input
   }
   std::printf("\n### %s (%zu steps), %s\n\n", label, inputs.size(), total ? "mpc-total" : "mpc-motor");
   std::printf(
-      "| path | mean | p50 | p99 | max | CPU max | QP iterations mean / p99 / max |\n|---|---|---|---|---|---|---|\n");
+      "| path | mean | p50 | p99 | max | CPU p99.9 / max | steps > 100 us (of them CPU < half the wall time) | QP "
+      "iterations mean / p99 / max |\n|---|---|---|---|---|---|---|---|\n");
   std::array<Stats, 2> w{stats(wall[0]), stats(wall[1])};
   for (std::size_t p = 0; p < 2; ++p) {
     const Stats c = stats(cpu[p]);
     const Stats it = stats(its[p]);
-    std::printf("| %s | %.2f | %.2f | %.2f | %.1f | %.1f | %.2f / %.0f / %.0f |\n", p == 0 ? "reference" : "default",
-                w[p].mean, w[p].p50, w[p].p99, w[p].max, c.max, it.mean, it.p99, it.max);
+    std::vector<double> sorted = cpu[p];
+    std::sort(sorted.begin(), sorted.end());
+    const double c999 =
+        sorted[std::min(sorted.size() - 1, static_cast<std::size_t>(0.999 * static_cast<double>(sorted.size())))];
+    std::size_t slow = 0;
+    std::size_t stalled = 0;
+    for (std::size_t k = 0; k < wall[p].size(); ++k) {
+      if (wall[p][k] > 100.0) {
+        ++slow;
+        stalled += cpu[p][k] < 0.5 * wall[p][k] ? 1U : 0U;
+      }
+    }
+    std::printf("| %s | %.2f | %.2f | %.2f | %.1f | %.1f / %.1f | %zu (%zu) | %.2f / %.0f / %.0f |\n",
+                p == 0 ? "reference" : "default", w[p].mean, w[p].p50, w[p].p99, w[p].max, c999, c.max, slow, stalled,
+                it.mean, it.p99, it.max);
   }
-  std::printf("| reference / default | %.2fx | %.2fx | %.2fx | | | |\n", w[0].mean / w[1].mean, w[0].p50 / w[1].p50,
+  std::printf("| reference / default | %.2fx | %.2fx | %.2fx | | | | |\n", w[0].mean / w[1].mean, w[0].p50 / w[1].p50,
               w[0].p99 / w[1].p99);
   std::printf("\nlargest planned-torque difference between the paths: %.3g N m\n\n", max_torque_gap);
   std::printf(

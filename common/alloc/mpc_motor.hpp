@@ -15,9 +15,16 @@
 // at the present speed on every predicted torque; as options the voltage circle as an inscribed polygon and
 // adhesion-based torque limits. A demand beyond the drive limits reaches the MPC already reduced (Mz first) by
 // the shared guard (AllocationStrategy::allocate), so the tracking term never asks for more than the drives give.
-// The first voltages go straight to the inverters (no FOC). When the QP fails (infeasible, iteration cap), the
-// previous plan shifted by one step is applied if it meets every constraint of this step (kInaccurate); otherwise
-// static-qp + FOC (kFallback). The dual active-set solver has no primal-feasible iterate to return before it ends.
+// The first voltages go straight to the inverters (no FOC). When the QP fails (infeasible, iteration cap, time
+// budget), the previous plan shifted by one step is applied if it meets every constraint of this step (kInaccurate);
+// otherwise static-qp + FOC (kFallback). The dual active-set solver has no primal-feasible iterate to return before
+// it ends.
+// The step is built incrementally (MpcMotorParams::incremental): a motor's condensed maps and rows are kept while
+// its w_e is bitwise unchanged, mpc-motor's Hessian and its factor likewise, so what is kept is exact (error zero).
+// They are not kept over a speed tolerance: eq. 13's A = exp(F Ts) turns by Ts dw_e per step for a change dw_e, so
+// a frozen map moves the predicted currents by about H Ts dw_e |i| (1e-5 A at dw_e = 1e-3 rad/s, 200 A) and the
+// answer with them, beyond the 1e-6 relative energy the cycles are held to; the per-step rebuild is cheap instead
+// (docs/qp-solver.md, "The MPC step").
 #pragma once
 
 #include <vector>
