@@ -21,10 +21,11 @@
 // it ends.
 // The step is built incrementally (MpcMotorParams::incremental): a motor's condensed maps and rows are kept while
 // its w_e is bitwise unchanged, mpc-motor's Hessian and its factor likewise, so what is kept is exact (error zero).
-// They are not kept over a speed tolerance: eq. 13's A = exp(F Ts) turns by Ts dw_e per step for a change dw_e, so
-// a frozen map moves the predicted currents by about H Ts dw_e |i| (1e-5 A at dw_e = 1e-3 rad/s, 200 A) and the
-// answer with them, beyond the 1e-6 relative energy the cycles are held to; the per-step rebuild is cheap instead
-// (docs/qp-solver.md, "The MPC step").
+// They are not kept over a speed tolerance: eq. 13's A = exp(F Ts) turns by Ts dw_e for a change dw_e, so a map
+// frozen over dw_e moves the predicted currents by up to H Ts dw_e |i|: at 1 m/s^2 w_e changes by about 0.01 rad/s
+// per step, 1.2e-5 A at 200 A after one step, 1e-7 of the current, and the error grows with every step kept, against
+// the 1e-6 relative energy per cycle the answers are held to. The per-step rebuild is cheap instead (about 4 us of a
+// step; docs/qp-solver.md, "The MPC step").
 #pragma once
 
 #include <vector>
