@@ -7,7 +7,8 @@
 // BM_MpcTotalAgainstMotor runs mpc-motor and mpc-total (alloc/mpc_total.hpp) in the same run on the same inputs:
 // those mpc-total saw in closed loop on accel-lanechange-decel with vehicle-a-inv (inverter losses on), and on the
 // WLTC's saturated stretches; the ratio of the two is the cost of the total-loss terms and the friction circle.
-// --profile: the step profile instead of the benchmarks (run_profile() below; docs/qp-solver.md, "The MPC step").
+// --profile[=wltc|nedc]: the step profile instead of the benchmarks (run_profile() below; docs/qp-solver.md, "The MPC
+// step").
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -404,18 +405,28 @@ void profile_source(const char* label, const std::vector<AllocationInput>& input
   std::fflush(stdout);
 }
 
-int run_profile() {
+/// `only`: empty for every source, else "wltc" (the WLTC windows, both strategies) or "nedc".
+int run_profile(std::string_view only) {
   const ev4wd::StrategyContext a{ev4wd::vehicle_a(), 1e-3};
   const ev4wd::StrategyContext a_inv{ev4wd::vehicle_a_inv(), 1e-3};
   std::vector<AllocationInput> wltc;
-  for (const auto& [t0, t1] : {std::pair{600.0, 616.0}, std::pair{790.0, 800.0}, std::pair{965.0, 975.0},
-                               std::pair{1395.0, 1405.0}, std::pair{1535.0, 1545.0}}) {
-    const std::vector<AllocationInput> w = every_step("wltc-class3b", ev4wd::vehicle_a(), "mpc-motor", t0, t1);
-    wltc.insert(wltc.end(), w.begin(), w.end());
+  if (only != "nedc") {
+    for (const auto& [t0, t1] : {std::pair{600.0, 616.0}, std::pair{790.0, 800.0}, std::pair{965.0, 975.0},
+                                 std::pair{1395.0, 1405.0}, std::pair{1535.0, 1545.0}}) {
+      const std::vector<AllocationInput> w = every_step("wltc-class3b", ev4wd::vehicle_a(), "mpc-motor", t0, t1);
+      wltc.insert(wltc.end(), w.begin(), w.end());
+    }
+    profile_source("WLTC class 3b, t 600-616, 790-800, 965-975, 1395-1405, 1535-1545 s, vehicle-a", wltc, a, false);
   }
-  profile_source("WLTC class 3b, t 600-616, 790-800, 965-975, 1395-1405, 1535-1545 s, vehicle-a", wltc, a, false);
+  if (only == "wltc") {
+    profile_source("WLTC windows as above, vehicle-a-inv parameters", wltc, a_inv, true);
+    return 0;
+  }
   const std::vector<AllocationInput> nedc = every_step("nedc", ev4wd::vehicle_a(), "mpc-motor", 0.0, 0.0);
   profile_source("NEDC, vehicle-a", nedc, a, false);
+  if (only == "nedc") {
+    return 0;
+  }
   const std::vector<AllocationInput> alc =
       every_step("accel-lanechange-decel", ev4wd::vehicle_a(), "mpc-motor", 0.0, 0.0);
   profile_source("accel-lanechange-decel, vehicle-a", alc, a, false);
@@ -430,8 +441,12 @@ int run_profile() {
 
 int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
-    if (std::string_view(argv[i]) == "--profile") {
-      return run_profile();
+    const std::string_view arg(argv[i]);
+    if (arg == "--profile") {
+      return run_profile("");
+    }
+    if (arg.starts_with("--profile=")) {
+      return run_profile(arg.substr(10));
     }
   }
   benchmark::Initialize(&argc, argv);
