@@ -61,6 +61,7 @@ MpcTotalStrategy::MpcTotalStrategy(const StrategyContext& ctx, const MpcMotorPar
   lin_ = Eigen::VectorXd::Zero(h);
   prev_ = Eigen::VectorXd::Zero(8 * h);
   ibar_ = Eigen::VectorXd::Zero(2 * h);
+  row_ = Eigen::VectorXd::Zero(2 * h);
 }
 
 AllocationOutput MpcTotalStrategy::allocate_checked(const AllocationInput& in) noexcept {
@@ -188,13 +189,17 @@ void MpcTotalStrategy::add_cost_terms(const AllocationInput& in) {
     }
     // wp [ sum_h dq_h |X_h|^2 + 1.5 dp_h u_h . Xbar_h ] with X = G U + g0 (step ends), Xbar = E U + e0 (means):
     //   H += wp (2 G' Dq G + 1.5 (Dp E + E' Dp)),  f += wp (2 G' Dq g0 + 1.5 Dp e0).
-    // The blocks are 2H x 2H (12 x 12 at H = 6): a coefficient-wise product (no packing) in the incremental step.
-    const bool lazy = params().incremental;
-    tmp_.noalias() = dq_.asDiagonal() * gj_;
-    if (lazy) {
-      hj_.noalias() = gj_.transpose().lazyProduct(tmp_);
-      hj_ *= 2.0 * wp;
+    // The incremental step uses the structure: the currents and torque at the end of step h depend on the inputs of
+    // steps 0..h only, so 2 G' Dq G and 2 c Tj' Tj are sums of rank-1 updates of their leading 2 (h + 1) columns
+    // (about 40 % of the dense products' work; the same terms to rounding).
+    const bool structured = params().incremental;
+    if (structured) {
+      hj_.setZero();
+      for (Eigen::Index a = 0; a < 2 * hz; ++a) {
+        add_rank_one(gj_, a, 2 * (a / 2 + 1), 2.0 * wp * dq_(a));
+      }
     } else {
+      tmp_.noalias() = dq_.asDiagonal() * gj_;
       hj_.noalias() = (2.0 * wp) * gj_.transpose() * tmp_;
     }
     tmp_.noalias() = dp_.asDiagonal() * ej_;
@@ -208,9 +213,10 @@ void MpcTotalStrategy::add_cost_terms(const AllocationInput& in) {
       // The tire carries T - tau, tau = J a / R accelerating the wheel: c (T - tau)^2 = c T^2 - 2 c tau T + const.
       const double c = slip_coefficient(in, j);
       const double lin = in.vx_m_s / r - in.wheels[j].omega_rad_s - 2.0 * c * wheel_torque_nm(in, j);
-      if (lazy) {
-        tmp_.noalias() = tj_.transpose().lazyProduct(tj_);
-        hj_ += (2.0 * wp * c) * tmp_;
+      if (structured) {
+        for (Eigen::Index h = 0; h < hz; ++h) {
+          add_rank_one(tj_, h, 2 * (h + 1), 2.0 * wp * c);
+        }
       } else {
         hj_.noalias() += (2.0 * wp * c) * tj_.transpose() * tj_;
       }
@@ -225,6 +231,13 @@ void MpcTotalStrategy::add_cost_terms(const AllocationInput& in) {
         qp.h(ca, cols_[static_cast<std::size_t>(b)]) += hj_(a, b);
       }
     }
+  }
+}
+
+void MpcTotalStrategy::add_rank_one(const Eigen::MatrixXd& m, Eigen::Index row, Eigen::Index k, double weight) {
+  row_ = m.row(row).transpose();
+  for (Eigen::Index c = 0; c < k; ++c) {
+    hj_.col(c).head(k) += (weight * row_(c)) * row_.head(k);
   }
 }
 

@@ -102,6 +102,9 @@ class MpcTotalStrategy final : public MpcMotorStrategy {
   Eigen::VectorXd lin_;
   Eigen::VectorXd prev_;  ///< the shifted previous plan
   Eigen::VectorXd ibar_;
+  Eigen::VectorXd row_;  ///< one row of a per-motor map, contiguous
+  /// hj_'s leading k x k block += weight m_row' m_row for row `row` of m (zero beyond its first k entries).
+  void add_rank_one(const Eigen::MatrixXd& m, Eigen::Index row, Eigen::Index k, double weight);
 };
 
 }  // namespace ev4wd
