@@ -7,8 +7,8 @@
 // BM_MpcTotalAgainstMotor runs mpc-motor and mpc-total (alloc/mpc_total.hpp) in the same run on the same inputs:
 // those mpc-total saw in closed loop on accel-lanechange-decel with vehicle-a-inv (inverter losses on), and on the
 // WLTC's saturated stretches; the ratio of the two is the cost of the total-loss terms and the friction circle.
-// --profile[=wltc|nedc]: the step profile instead of the benchmarks (run_profile() below; docs/qp-solver.md, "The MPC
-// step").
+// --profile[=wltc|nedc|total]: the step profile instead of the benchmarks (run_profile() below; docs/qp-solver.md, "The
+// MPC step").
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -405,7 +405,8 @@ void profile_source(const char* label, const std::vector<AllocationInput>& input
   std::fflush(stdout);
 }
 
-/// `only`: empty for every source, else "wltc" (the WLTC windows, both strategies) or "nedc".
+/// `only`: empty for every source, else "wltc" (the WLTC windows, both strategies), "nedc" (mpc-motor) or "total"
+/// (mpc-total's two sources).
 int run_profile(std::string_view only) {
   const ev4wd::StrategyContext a{ev4wd::vehicle_a(), 1e-3};
   const ev4wd::StrategyContext a_inv{ev4wd::vehicle_a_inv(), 1e-3};
@@ -416,7 +417,16 @@ int run_profile(std::string_view only) {
       const std::vector<AllocationInput> w = every_step("wltc-class3b", ev4wd::vehicle_a(), "mpc-motor", t0, t1);
       wltc.insert(wltc.end(), w.begin(), w.end());
     }
-    profile_source("WLTC class 3b, t 600-616, 790-800, 965-975, 1395-1405, 1535-1545 s, vehicle-a", wltc, a, false);
+    if (only != "total") {
+      profile_source("WLTC class 3b, t 600-616, 790-800, 965-975, 1395-1405, 1535-1545 s, vehicle-a", wltc, a, false);
+    }
+  }
+  if (only == "total") {
+    const std::vector<AllocationInput> alc_inv =
+        every_step("accel-lanechange-decel", ev4wd::vehicle_a_inv(), "mpc-total", 0.0, 0.0);
+    profile_source("accel-lanechange-decel, vehicle-a-inv", alc_inv, a_inv, true);
+    profile_source("WLTC windows as above, vehicle-a-inv parameters", wltc, a_inv, true);
+    return 0;
   }
   if (only == "wltc") {
     profile_source("WLTC windows as above, vehicle-a-inv parameters", wltc, a_inv, true);
