@@ -21,6 +21,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 
 #include "solver/qp_recorder.hpp"
 
@@ -67,8 +68,12 @@ Error Solver::setup(Eigen::Index n, Eigen::Index m, const Settings& settings) {
   const auto nu = static_cast<std::size_t>(n);
   const auto mu = static_cast<std::size_t>(m);
   l_.setZero(n, n);
+  h_factored_.setZero(n, n);
+  factor_valid_ = false;
   v_.setZero(n, n);
   r_.setZero(n, n);
+  wn_.setZero(n, n);
+  wn_ids_.assign(nu, -1);
   active_.assign(nu + 1, -1);
   active_is_eq_.assign(nu + 1, 0);
   is_active_.assign(2 * (nu + mu), 0);
@@ -118,10 +123,8 @@ double Solver::rhs(const Problem& p, int id) const {
   return upper ? -bound : bound;
 }
 
-// w = L^-1 np for the signed normal np of constraint id, split into d = V' w (the part in the span of the active
-// normals) and w <- w - V d (classical Gram-Schmidt, repeated once when it cancelled more than half of the norm).
-// Returns ||L^-1 np||^2 (so that ||w||^2 / that is the relative rank test).
-double Solver::project_normal(const Problem& p, int id) {
+// w = L^-1 np for the signed normal np of constraint id.
+void Solver::load_normal(const Problem& p, int id) {
   const Eigen::Index k = id / 2;
   const double sign = (id & 1) ? -1.0 : 1.0;
   if (k < n_) {
@@ -134,6 +137,12 @@ double Solver::project_normal(const Problem& p, int id) {
     w_ = sign * p.a.row(k - n_).transpose();
     l_.triangularView<Eigen::Lower>().solveInPlace(w_);
   }
+}
+
+// Splits w = L^-1 np into d = V' w (the part in the span of the active normals) and w <- w - V d (classical
+// Gram-Schmidt, repeated once when it cancelled more than half of the norm). Returns ||L^-1 np||^2 (so that
+// ||w||^2 / that is the relative rank test).
+double Solver::orthogonalise() {
   const double norm2 = w_.squaredNorm();
   if (q_ == 0) return norm2;
   const auto v1 = v_.leftCols(q_);
@@ -145,6 +154,11 @@ double Solver::project_normal(const Problem& p, int id) {
     w_.noalias() -= v1 * tmp_q_.head(q_);
   }
   return norm2;
+}
+
+double Solver::project_normal(const Problem& p, int id) {
+  load_normal(p, id);
+  return orthogonalise();
 }
 
 Error Solver::check(const Problem& p, const WarmStart& w) const {
@@ -188,9 +202,23 @@ Error Solver::check(const Problem& p, const WarmStart& w) const {
   return Error::kOk;
 }
 
-// Left-looking Cholesky H = L L' into the lower triangle of l_ (the strict upper triangle keeps H's values).
+// Left-looking Cholesky H = L L' into the lower triangle of l_ (only the lower triangles of H and l_ are read). With
+// Settings::reuse_factorisation, an H whose lower triangle is bitwise the last factorised one keeps its factor.
 bool Solver::factorise(const Problem& p) {
-  l_ = p.h;
+  if (settings_.reuse_factorisation && factor_valid_) {
+    bool same = true;
+    for (Eigen::Index c = 0; c < n_ && same; ++c) {
+      const auto bytes = static_cast<std::size_t>(n_ - c) * sizeof(double);
+      same = std::memcmp(&h_factored_(c, c), &p.h(c, c), bytes) == 0;
+    }
+    if (same) {
+      factor_reused_ = true;
+      return true;
+    }
+  }
+  factor_reused_ = false;
+  factor_valid_ = false;
+  l_.triangularView<Eigen::Lower>() = p.h;
   const double max_diag = p.h.diagonal().maxCoeff();
   if (!(max_diag > 0.0)) return false;
   const double min_pivot = settings_.tol_pd * max_diag;
@@ -203,7 +231,15 @@ bool Solver::factorise(const Problem& p) {
     l_(c, c) = lcc;
     l_.col(c).tail(below - 1) /= lcc;
   }
+  if (settings_.reuse_factorisation) {
+    h_factored_.triangularView<Eigen::Lower>() = p.h;
+    factor_valid_ = true;
+  }
   return true;
+}
+
+bool Solver::out_of_time() const {
+  return settings_.max_time_us > 0.0 && std::chrono::steady_clock::now() >= deadline_;
 }
 
 // 1 / ||a_i||, computed on first use in a solve (most rows are never violated) and cached; 1 for a zero row.
@@ -336,10 +372,35 @@ void Solver::add_warm_set(const Problem& p) {
   for (Eigen::Index k = 0; k < n_ + m_; ++k) {
     if (is_equality(p, k)) try_add(static_cast<int>(2 * k), true);
   }
+  // The warm guesses' L^-1 np in blocks of up to n, by one triangular solve with many right-hand sides each (the
+  // same numbers to rounding as one solve per normal, a few times faster), then added one by one as above.
+  Eigen::Index cnt = 0;
+  const auto add_block = [&]() {
+    if (cnt == 0) return;
+    l_.triangularView<Eigen::Lower>().solveInPlace(wn_.leftCols(cnt));
+    for (Eigen::Index c = 0; c < cnt && q_ < n_; ++c) {
+      w_ = wn_.col(c);
+      const double norm2 = orthogonalise();
+      const double rho2 = w_.squaredNorm();
+      if (rho2 > tol_rank2 * norm2) add_to_factorisation(wn_ids_[static_cast<std::size_t>(c)], false, std::sqrt(rho2));
+    }
+    cnt = 0;
+  };
   for (Eigen::Index i = 0; i < warm_count_; ++i) {
     const int id = warm_ids_[static_cast<std::size_t>(i)];
-    if (!is_active_[static_cast<std::size_t>(id)] && !is_active_[static_cast<std::size_t>(id ^ 1)]) try_add(id, false);
+    if (is_active_[static_cast<std::size_t>(id)] || is_active_[static_cast<std::size_t>(id ^ 1)]) continue;
+    const Eigen::Index k = id / 2;
+    const double sign = (id & 1) ? -1.0 : 1.0;
+    if (k < n_) {
+      wn_.col(cnt).setZero();
+      wn_(k, cnt) = sign;
+    } else {
+      wn_.col(cnt) = sign * p.a.row(k - n_).transpose();
+    }
+    wn_ids_[static_cast<std::size_t>(cnt)] = id;
+    if (++cnt == n_) add_block();
   }
+  add_block();
   for (;;) {
     equality_solution(p);
     Eigen::Index worst = -1;
@@ -350,7 +411,7 @@ void Solver::add_warm_set(const Problem& p) {
         worst = i;
       }
     }
-    if (worst < 0 || iterations_ >= settings_.max_iterations) return;
+    if (worst < 0 || iterations_ >= settings_.max_iterations || out_of_time()) return;
     ++iterations_;
     drop_from_factorisation(worst);
   }
@@ -392,6 +453,7 @@ Status Solver::dual_iterations(const Problem& p) {
     double s_p = slack(p, p_id);
     for (;;) {
       if (iterations_ >= settings_.max_iterations) return Status::kMaxIterations;
+      if (out_of_time()) return Status::kTimeLimit;
       const double norm2 = project_normal(p, p_id);
       const double rho2 = w_.squaredNorm();
       const bool full_possible = q_ < n_ && rho2 > tol_rank2 * norm2;
@@ -471,20 +533,49 @@ void Solver::finish(const Problem& p, Status status, bool ax_is_current) {
   info_.objective = objective;
   info_.max_violation = violation;
   info_.dual_residual = dual_residual;
+  info_.factorisation_reused = factor_reused_;
 }
 
 Error Solver::solve(const Problem& p, const WarmStart& w) {
+  using Clock = std::chrono::steady_clock;
   if (!set_up_) return Error::kNotSetUp;
+  const Clock::time_point t_start = Clock::now();
+  if (settings_.max_time_us > 0.0) {
+    deadline_ = t_start + std::chrono::duration_cast<Clock::duration>(
+                              std::chrono::duration<double, std::micro>(settings_.max_time_us));
+  }
+  const bool timed = settings_.time_phases;
+  const auto since = [](Clock::time_point& t) {
+    const Clock::time_point now = Clock::now();
+    const double us = std::chrono::duration<double, std::micro>(now - t).count();
+    t = now;
+    return us;
+  };
+  Clock::time_point t = t_start;
+  PhaseTimes phases;
   if (const Error e = check(p, w); e != Error::kOk) return e;
+  if (timed) phases.check_us = since(t);
   if (!factorise(p)) return Error::kNotPositiveDefinite;
+  if (timed) phases.factorise_us = since(t);
   inv_row_norm_.setConstant(-1.0);
   collect_warm_start(p, w);
   q_ = 0;
   iterations_ = 0;
   std::fill(is_active_.begin(), is_active_.end(), 0);
   add_warm_set(p);
-  const Status status = iterations_ >= settings_.max_iterations ? Status::kMaxIterations : dual_iterations(p);
+  if (timed) phases.warm_set_us = since(t);
+  Status status = Status::kSolved;
+  if (iterations_ >= settings_.max_iterations) {
+    status = Status::kMaxIterations;
+  } else if (out_of_time()) {
+    status = Status::kTimeLimit;
+  } else {
+    status = dual_iterations(p);
+  }
+  if (timed) phases.iterations_us = since(t);
   finish(p, status, status == Status::kSolved);
+  if (timed) phases.finish_us = since(t);
+  info_.phases = phases;
   if (recorder_ != nullptr) {
     WarmStart copy;
     if (warm_has_x_) copy.x = &warm_x_copy_;
