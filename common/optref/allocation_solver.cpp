@@ -500,7 +500,7 @@ DerivativeCheckReport AllocationSolver::check_derivatives(const AllocationProble
   app->Options()->SetStringValue("derivative_test", "second-order");
   app->Options()->SetNumericValue("derivative_test_tol", tolerance);
   // Forward differences with step h = perturbation * max(1, |x_i|): their rounding error is about eps |g| / h. Ipopt
-  // 3.14.17 (Debian 13) measures an entry's error relative to |finite difference| (3.14.10, Debian 12: to
+  // 3.14.17 (Debian 13) measures an entry's error relative to |finite difference| (3.11.9, Debian 12: to
   // max(|finite difference|, 1)), so a small true entry of a large row (the reluctance torque's d(Fx)/d(i_d) of
   // about 1e-4 in a row of order 1e2 N) showed a 1.5e-3 error at Ipopt's default 1e-8: rounding, not a wrong
   // derivative. At 1e-6 rounding is 1e-2 of that, and truncation (|g''| h / 2 for these smooth rows) stays far below
