@@ -24,12 +24,17 @@ WheelStepOutput WheelUnit::step(WheelUnitState& state, const WheelCommandIn& cmd
     c = WheelCommandIn{};  // safe state
   }
   if (c.mode != WheelMode::kSafe) {
-    state.safe_torque_nm = state.torque_mean_nm;  // the ramp starts from wherever the wheel is
+    // The ramp starts from wherever the wheel is, with a slope that ends it within safe_ramp_time_s.
+    state.safe_torque_nm = state.torque_mean_nm;
+    state.safe_slope_nm_s = params_.safe_ramp_rate_nm_s;
+    if (params_.safe_ramp_time_s > 0.0 && std::isfinite(state.torque_mean_nm)) {
+      state.safe_slope_nm_s = std::max(state.safe_slope_nm_s, std::abs(state.torque_mean_nm) / params_.safe_ramp_time_s);
+    }
   }
   double torque_ref = c.torque_nm;
   if (c.mode == WheelMode::kSafe) {
     out.health |= wheel_health::kSafeState;
-    const double dt = params_.safe_ramp_rate_nm_s * ts_s;
+    const double dt = std::max(state.safe_slope_nm_s, params_.safe_ramp_rate_nm_s) * ts_s;
     state.safe_torque_nm = std::clamp(0.0, state.safe_torque_nm - dt, state.safe_torque_nm + dt);
     torque_ref = state.safe_torque_nm;
   }

@@ -42,9 +42,14 @@ inline constexpr unsigned kDeratePercentShift = 16;
 inline constexpr std::uint32_t kDeratePercentMask = 0xFFU << kDeratePercentShift;
 }  // namespace wheel_health
 
+/// The safe-state ramp brings the torque reference to zero within `safe_ramp_time_s` from any torque (the torque
+/// follows through the current loop, FocParams::approach_fraction a period): its slope is the larger of
+/// `safe_ramp_rate_nm_s` and |torque at its start| / `safe_ramp_time_s` (why these values: docs/faults.md, "The
+/// safe-state ramp"). A non-positive time leaves the fixed slope alone.
 struct WheelUnitParams {
   FocParams foc;
-  double safe_ramp_rate_nm_s = 2000.0;  ///< torque slope of the safe-state ramp
+  double safe_ramp_rate_nm_s = 2000.0;  ///< least torque slope of the safe-state ramp
+  double safe_ramp_time_s = 0.003;      ///< the ramp's longest duration, from any torque
 };
 
 struct WheelUnitState {
@@ -54,6 +59,7 @@ struct WheelUnitState {
   double i_q_meas_a = 0.0;
   double torque_mean_nm = 0.0;  ///< mean torque of the last step
   double safe_torque_nm = 0.0;  ///< present value of the safe-state ramp
+  double safe_slope_nm_s = 0.0;  ///< its slope, fixed when it starts (WheelUnitParams)
   std::uint64_t rejected_commands = 0;
   std::uint64_t limited_commands = 0;  ///< commands that had to be limited (torque, voltage or current)
 };

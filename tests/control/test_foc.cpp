@@ -87,6 +87,54 @@ TEST(WheelUnit, NonFiniteCommandIsRejectedAndTheWheelRampsToZero) {
   EXPECT_NEAR(st.torque_mean_nm, 0.0, 0.5);
 }
 
+TEST(WheelUnit, TheSafeRampEndsWithinItsTimeFromAnyTorque) {
+  // From the drive's peak torque, from a cruise torque and from regeneration, the ramp's reference comes down
+  // linearly and is zero after safe_ramp_time_s (3 steps of 1 ms). The torque follows through the current loop,
+  // which removes approach_fraction of the remaining error a period (its pole 1 - approach_fraction): from any
+  // start it is below 0.5 N m within the ramp plus the loop's settling from the start torque, and stays there.
+  const VehicleParams v = vehicle_a();
+  const WheelUnitParams params{};
+  const WheelUnit unit(v.drives[0], params);
+  const double omega = 30.0;
+  const TorqueLimits lim = unit.circuit().torque_limits(omega);
+  const double ts = 1e-3;
+  const double ramp_steps = params.safe_ramp_time_s / ts;
+  const double pole = 1.0 - params.foc.approach_fraction;
+  for (const double t0 : {0.98 * lim.max_nm, 15.0, 0.98 * lim.min_nm}) {
+    WheelUnitState st;
+    for (int k = 0; k < 200; ++k) {
+      (void)unit.step(st, WheelCommandIn{WheelMode::kTorque, t0, 0.0, 0.0}, omega, ts);
+    }
+    ASSERT_NEAR(st.torque_mean_nm, t0, 0.01 * std::abs(t0) + 0.5);
+    const double start = st.torque_mean_nm;
+    const int settle = static_cast<int>(std::ceil(std::log(0.5 / std::abs(start)) / std::log(pole)));
+    const int bound = static_cast<int>(std::ceil(ramp_steps - 1e-9)) + settle;
+    int below_at = -1;
+    for (int k = 0; k < bound + 20; ++k) {
+      const WheelStepOutput o = unit.step(st, WheelCommandIn{WheelMode::kSafe, 0.0, 0.0, 0.0}, omega, ts);
+      EXPECT_TRUE(o.health & wheel_health::kSafeState);
+      EXPECT_NEAR(st.safe_torque_nm, start * std::max(0.0, 1.0 - (k + 1) / ramp_steps), 1e-9 * std::abs(start))
+          << "step " << k << " of the ramp from " << start << " N m";
+      if (below_at < 0 && std::abs(st.torque_mean_nm) < 0.5) {
+        below_at = k + 1;
+      }
+      if (below_at >= 0) {
+        EXPECT_LT(std::abs(st.torque_mean_nm), 0.5) << "step " << k << ": it stays at zero";
+      }
+    }
+    EXPECT_GE(below_at, 1);
+    EXPECT_LE(below_at, bound) << "from " << start << " N m: below 0.5 N m after " << below_at << " steps";
+  }
+  // A small torque ramps at the least slope (safe_ramp_rate_nm_s), not faster.
+  WheelUnitState st;
+  for (int k = 0; k < 200; ++k) {
+    (void)unit.step(st, WheelCommandIn{WheelMode::kTorque, 4.0, 0.0, 0.0}, omega, ts);
+  }
+  const double small = st.torque_mean_nm;
+  (void)unit.step(st, WheelCommandIn{WheelMode::kSafe, 0.0, 0.0, 0.0}, omega, ts);
+  EXPECT_NEAR(st.safe_torque_nm, small - params.safe_ramp_rate_nm_s * ts, 1e-9);
+}
+
 TEST(WheelUnit, VoltageModeKeepsTheVoltageInTheCircle) {
   const VehicleParams v = vehicle_a();
   const WheelUnit unit(v.drives[0], WheelUnitParams{});

@@ -123,7 +123,7 @@ TEST(WheelService, GoesSafeWithoutFreshCommandsAndDropsBadOnes) {
   EXPECT_EQ(last.health & wheel_health::kCommandStale, 0U);
   EXPECT_EQ(last.rejected_samples, 3U);
 
-  // Phase 2: silence. Within the timeout (5 periods) plus the ramp (30 Nm at 2000 Nm/s = 15 ms) it is at zero.
+  // Phase 2: silence. Within the timeout (5 periods), the ramp (3 ms) and the current loop's settling it is at zero.
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
   bool saw_stale = false;
   while (rig.ws_reader.take_one(s) == 1) {
