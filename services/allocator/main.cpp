@@ -306,8 +306,14 @@ class AllocatorShell {
     dds::DataListener::detach(md_reader_);
   }
 
-  void run_realtime(const ev4wd_RunControl& start) {
-    apply_realtime(o_);
+  void run_realtime(const ev4wd_RunControl& start, RealtimeReport& report) {
+    report.add_hop("state_to_allocator", &budget_.state_to_allocator);
+    report.add_hop("allocator_to_solve", &budget_.allocator_to_solve);
+    report.add_hop("solve", &budget_.solve);
+    report.add_hop("solve_to_command", &budget_.solve_to_command);
+    report.add_hop("command_write", &budget_.command_write);
+    report.add_hop("allocator_wait", &budget_.allocator_wait);
+    report.add_hop("wake_late", &budget_.wake_late);
     dds::WaitSet ws(shell_.participant());
     dds::ReadCondition cond(ws_reader_, DDS_ANY_STATE);
     ws.attach(cond, 1);
@@ -321,7 +327,8 @@ class AllocatorShell {
       spdlog::warn("joined the real-time run in progress at step {}", k0);
     }
     for (std::uint64_t k = k0; k < steps_; ++k) {
-      timer.sleep_until_tick(k);
+      budget_.wake_late.add_ns(timer.sleep_until_tick(k));
+      const int64_t woken_ns = now_ns();
       if ((k & 127U) == 0 && shell_.stop_requested()) {
         break;
       }
@@ -346,6 +353,7 @@ class AllocatorShell {
         }
         ws.wait(triggered, left);
       }
+      budget_.allocator_wait.add_ns(now_ns() - woken_ns);
       k_ = k;
       const int64_t now = now_ns();
       const std::uint32_t live = wheels_alive();
@@ -377,6 +385,8 @@ class AllocatorShell {
       }
       k_ = k + 1;
     }
+    report.stop();
+    report.add_count("allocator_incomplete_ticks", incomplete);
     spdlog::info(
         "real time: {} ticks with wheel states incomplete after {:.0f} us; {} ticks with every wheel stale "
         "(stall: the previous wheel set kept)",
@@ -502,7 +512,12 @@ class AllocatorShell {
       } else if (realtime || s.step >= k_) {
         ws_[s.wheel] = s;
         have_ws_[s.wheel] = true;
-        staleness_.mark(s.wheel, now_ns(), s.step);
+        const int64_t t = now_ns();
+        staleness_.mark(s.wheel, t, s.step);
+        if (realtime) {
+          budget_.state_to_allocator.add_ns(t - s.stamp_ns);
+          budget_.last_state_taken_ns = t;
+        }
       }
     }
   }
@@ -548,7 +563,13 @@ class AllocatorShell {
         }
       }
     }
+    const int64_t solve_start_ns = lockstep(o_) ? 0 : now_ns();
     AllocationOutput out = strategy_->allocate(in);
+    if (!lockstep(o_)) {
+      budget_.solve_end_ns = now_ns();
+      budget_.allocator_to_solve.add_ns(solve_start_ns - budget_.last_state_taken_ns);
+      budget_.solve.add_ns(budget_.solve_end_ns - solve_start_ns);
+    }
     if (degraded || (!lockstep(o_) && alive != 0xFU)) {
       out.status |= alloc_status::kDegraded;
     }
@@ -591,6 +612,13 @@ class AllocatorShell {
     }
     for (auto& wr : cmd_writers_) {
       wr.flush();
+    }
+    if (!lockstep(o_)) {
+      if (budget_.solve_end_ns != 0) {
+        budget_.solve_to_command.add_ns(stamp - budget_.solve_end_ns);
+        budget_.solve_end_ns = 0;
+      }
+      budget_.command_write.add_ns(now_ns() - stamp);
     }
     ev4wd_AllocatorStatus st{};
     st.step = k_;
@@ -670,6 +698,19 @@ class AllocatorShell {
   PerWheel<bool> ramping_{};
   PerWheel<double> ramp_{1.0, 1.0, 1.0, 1.0};
   RateLimitedLog log_;
+  /// Real time: the allocator's part of the loop budget (docs/summary-json.md, realtime.loop_budget); stamps on
+  /// CLOCK_MONOTONIC, as the wheels' WheelState.stamp_ns.
+  struct Budget {
+    rt::LatencyHistogram state_to_allocator;  ///< WheelState written (its stamp_ns) -> taken here, every state
+    rt::LatencyHistogram allocator_to_solve;  ///< the tick's last WheelState taken -> solve start
+    rt::LatencyHistogram solve;               ///< strategy_->allocate
+    rt::LatencyHistogram solve_to_command;    ///< solve end -> WheelCommand stamp_ns (before the first write)
+    rt::LatencyHistogram command_write;       ///< the four WheelCommands written and flushed
+    rt::LatencyHistogram allocator_wait;      ///< woken -> the tick's inputs complete (or the wait given up)
+    rt::LatencyHistogram wake_late;           ///< tick due -> woken
+    int64_t last_state_taken_ns = 0;
+    int64_t solve_end_ns = 0;
+  } budget_;
 };
 
 }  // namespace

@@ -51,8 +51,8 @@ class MotionShell {
   }
   void stop_listening() { dds::DataListener::detach(vs_reader_); }
 
-  void run_realtime(const ev4wd_RunControl& start) {
-    apply_realtime(o_);
+  void run_realtime(const ev4wd_RunControl& start, RealtimeReport& report) {
+    report.add_hop("wake_late", &wake_late_);
     const PeriodicTimer timer(start.stamp_ns, static_cast<int64_t>(std::llround(cfg_.ts_s * 1e9)),
                               static_cast<int64_t>(o_.phase_us * 1e3));
     std::uint64_t misses = 0;
@@ -63,7 +63,9 @@ class MotionShell {
       spdlog::warn("joined the real-time run in progress at step {}", k0);
     }
     for (std::uint64_t k = k0; k < steps_; ++k) {
-      if (timer.sleep_until_tick(k) > timer.period_ns()) {
+      const int64_t late_ns = timer.sleep_until_tick(k);
+      wake_late_.add_ns(late_ns);
+      if (late_ns > timer.period_ns()) {
         ++misses;
       }
       if ((k & 127U) == 0 && shell_.stop_requested()) {
@@ -102,6 +104,7 @@ class MotionShell {
       }
       k_ = k + 1;
     }
+    report.stop();
     spdlog::info(
         "real time: {} late ticks (> 1 period); speed reference governed in {} steps, largest offset {:.3f} m/s",
         misses, governed_steps_, max_offset_m_s_);
@@ -173,6 +176,7 @@ class MotionShell {
   bool have_state_ = false;
   std::uint64_t rejected_ = 0;
   RateLimitedLog log_;
+  rt::LatencyHistogram wake_late_;  ///< real time: how late each tick's wake-up was
 };
 
 }  // namespace

@@ -110,8 +110,8 @@ class PlantShell {
     dds::DataListener::detach(ws_reader_);
   }
 
-  void run_realtime(const ev4wd_RunControl& start) {
-    apply_realtime(o_);
+  void run_realtime(const ev4wd_RunControl& start, RealtimeReport& report) {
+    report.add_hop("wake_late", &wake_late_);
     const PeriodicTimer timer(start.stamp_ns, static_cast<int64_t>(std::llround(cfg_.ts_s * 1e9)),
                               static_cast<int64_t>(o_.phase_us * 1e3));
     period_ns_ = timer.period_ns();
@@ -129,6 +129,7 @@ class PlantShell {
     std::uint64_t misses = 0;
     for (std::uint64_t k = 0; k < steps_; ++k) {
       const int64_t late_ns = timer.sleep_until_tick(k);
+      wake_late_.add_ns(late_ns);
       if (late_ns > timer.period_ns()) {
         ++misses;
       }
@@ -140,6 +141,7 @@ class PlantShell {
       drop_lost_wheels(k);
       advance();
     }
+    report.stop();
     spdlog::info("real time: {} steps, {} late ticks (> 1 period); {} wheel-steps at zero torque (wheel lost)", step(),
                  misses, lost_wheel_steps_);
   }
@@ -343,6 +345,7 @@ class PlantShell {
   PerWheel<std::uint64_t> torque_clamped_{};
   std::uint64_t rejected_ = 0;
   RateLimitedLog log_;
+  rt::LatencyHistogram wake_late_;  ///< real time: how late each tick's wake-up was
 };
 
 }  // namespace

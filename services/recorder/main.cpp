@@ -14,6 +14,7 @@
 #include <mutex>
 
 #include "params/presets.hpp"
+#include "shell/realtime.hpp"
 #include "shell/shell.hpp"
 #include "sim/record_assembler.hpp"
 #include "sim/summary.hpp"
@@ -337,6 +338,8 @@ int main(int argc, char** argv) {
       return dds::ShutdownSignal::requested() ? 0 : 1;
     }
     shell.publish(ev4wd_SERVICE_RUNNING, 0);
+    RealtimeReport report;
+    report.start(RealtimeGrant{});  // off the control loop: the recorder asks for no real-time class
     rec.start();
     {
       Heartbeat beat(
@@ -347,6 +350,10 @@ int main(int argc, char** argv) {
       });
     }
     rec.stop_listening();
+    report.stop();
+    if (!lockstep(o)) {
+      report.write(o.rt_report_file, "recorder");
+    }
     const bool complete = rec.finish();
     // Real time has latest-sample semantics: a step that a service skipped is reported (loudly, in the summary)
     // but is not a recorder failure. In lockstep every step must be complete.

@@ -90,6 +90,9 @@ void add_common_options(CLI::App& app, ServiceOptions& o) {
                  "a warning if no RouDi answers within 2 s or DDS Security is on; docs/dds.md, \"Transport\")")
       ->check(CLI::IsMember({"udp", "shm"}))
       ->capture_default_str();
+  app.add_option("--rt-report-file", o.rt_report_file,
+                 "real time: write what scheduling was asked and granted, the page faults and context switches of "
+                 "the run and the service's part of the loop budget (JSON) at the end");
   app.add_option("--phase-us", o.phase_us, "real time: tick offset within the control period, us")
       ->check(CLI::Range(0.0, 999.0));
 }

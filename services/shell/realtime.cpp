@@ -1,43 +1,210 @@
 #include "shell/realtime.hpp"
 
+#include <dirent.h>
+#include <malloc.h>
 #include <pthread.h>
 #include <sched.h>
 #include <spdlog/spdlog.h>
+#include <sys/mman.h>
+#include <sys/resource.h>
+#include <unistd.h>
 
-#include <algorithm>
 #include <cerrno>
-#include <cmath>
 #include <cstring>
 #include <ctime>
-#include <numeric>
+#include <fstream>
 
 #include "shell/shell.hpp"
+#include "sim/summary.hpp"
 
 namespace ev4wd::svc {
 
-void apply_realtime(const ServiceOptions& o) {
+namespace {
+
+/// Touches `bytes` of the calling thread's stack (below this frame), so that the loop never faults a stack page in.
+[[gnu::noinline]] std::size_t prefault_stack(std::size_t bytes) {
+  volatile unsigned char buf[kPrefaultStackBytes];
+  const std::size_t n = bytes < sizeof(buf) ? bytes : sizeof(buf);
+  for (std::size_t i = 0; i < n; i += 4096) {
+    buf[i] = 0;
+  }
+  return n;
+}
+
+}  // namespace
+
+RealtimeGrant apply_realtime(const ServiceOptions& o) {
+  RealtimeGrant g;
+  g.priority_asked = o.rt_priority;
+  g.cpu_asked = o.cpu;
   if (o.rt_priority > 0) {
     sched_param sp{};
     sp.sched_priority = o.rt_priority;
     const int rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp);
+    g.fifo_granted = rc == 0;
     if (rc == 0) {
       spdlog::info("SCHED_FIFO priority {} granted", o.rt_priority);
     } else {
-      spdlog::warn("SCHED_FIFO priority {} refused ({}): running with normal scheduling", o.rt_priority,
-                   std::strerror(rc));
+      g.fifo_error = std::strerror(rc);
+      spdlog::warn("SCHED_FIFO priority {} refused ({}): running with normal scheduling", o.rt_priority, g.fifo_error);
     }
+    // Locked memory: no page of the process is paged out, and every future mapping is faulted in when it is made
+    // (not when the loop first touches it). Freed heap stays with the process.
+    g.memory_lock_asked = true;
+    if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
+      g.memory_locked = true;
+      mallopt(M_TRIM_THRESHOLD, -1);
+      mallopt(M_MMAP_MAX, 0);
+      spdlog::info("memory locked (mlockall)");
+    } else {
+      g.memory_lock_error = std::strerror(errno);
+      spdlog::warn("mlockall refused ({}): memory not locked, the loop may page-fault", g.memory_lock_error);
+    }
+    g.prefaulted_stack_bytes = prefault_stack(kPrefaultStackBytes);
   }
   if (o.cpu >= 0) {
     cpu_set_t set;
     CPU_ZERO(&set);
     CPU_SET(static_cast<unsigned>(o.cpu), &set);
     const int rc = pthread_setaffinity_np(pthread_self(), sizeof(set), &set);
+    g.cpu_granted = rc == 0;
     if (rc == 0) {
       spdlog::info("pinned to CPU {}", o.cpu);
     } else {
-      spdlog::warn("CPU affinity {} refused ({})", o.cpu, std::strerror(rc));
+      g.cpu_error = std::strerror(rc);
+      spdlog::warn("CPU affinity {} refused ({})", o.cpu, g.cpu_error);
     }
   }
+  return g;
+}
+
+namespace {
+ResourceUsage usage(int who) {
+  rusage r{};
+  getrusage(who, &r);
+  return {r.ru_minflt, r.ru_majflt, r.ru_nivcsw, r.ru_nvcsw};
+}
+}  // namespace
+
+ResourceUsage ResourceUsage::process() {
+  return usage(RUSAGE_SELF);
+}
+ResourceUsage ResourceUsage::thread() {
+  return usage(RUSAGE_THREAD);
+}
+
+nlohmann::json to_json(const ResourceUsage& u) {
+  return {{"minor_faults", u.minor_faults},
+          {"major_faults", u.major_faults},
+          {"involuntary_context_switches", u.involuntary_switches},
+          {"voluntary_context_switches", u.voluntary_switches}};
+}
+
+std::string policy_name(int policy) {
+  switch (policy) {
+    case SCHED_OTHER:
+      return "SCHED_OTHER";
+    case SCHED_FIFO:
+      return "SCHED_FIFO";
+    case SCHED_RR:
+      return "SCHED_RR";
+    case SCHED_BATCH:
+      return "SCHED_BATCH";
+    case SCHED_IDLE:
+      return "SCHED_IDLE";
+    default:
+      return "policy " + std::to_string(policy);
+  }
+}
+
+nlohmann::json thread_scheduling() {
+  nlohmann::json out = nlohmann::json::array();
+  DIR* d = opendir("/proc/self/task");
+  if (d == nullptr) {
+    return out;
+  }
+  while (const dirent* e = readdir(d)) {
+    if (e->d_name[0] == '.') {
+      continue;
+    }
+    const pid_t tid = static_cast<pid_t>(std::atoi(e->d_name));
+    std::string name;
+    std::ifstream(std::string("/proc/self/task/") + e->d_name + "/comm") >> name;
+    sched_param sp{};
+    const int policy = sched_getscheduler(tid);
+    sched_getparam(tid, &sp);
+    out.push_back({{"name", name}, {"tid", tid}, {"policy", policy_name(policy)}, {"priority", sp.sched_priority}});
+  }
+  closedir(d);
+  return out;
+}
+
+void RealtimeReport::start(const RealtimeGrant& grant) {
+  grant_ = grant;
+  process_start_ = ResourceUsage::process();
+  thread_start_ = ResourceUsage::thread();
+}
+
+void RealtimeReport::stop() {
+  process_run_ = ResourceUsage::process() - process_start_;
+  thread_run_ = ResourceUsage::thread() - thread_start_;
+  stopped_ = true;
+}
+
+void RealtimeReport::write(const std::string& path, const std::string& service) const {
+  if (path.empty()) {
+    return;
+  }
+  nlohmann::json j;
+  j["service"] = service;
+  const RealtimeGrant& g = grant_;
+  nlohmann::json s;
+  s["asked"] = {{"policy", g.priority_asked > 0 ? "SCHED_FIFO" : "SCHED_OTHER"},
+                {"priority", g.priority_asked},
+                {"cpu", g.cpu_asked >= 0 ? nlohmann::json(g.cpu_asked) : nlohmann::json(nullptr)},
+                {"memory_lock", g.memory_lock_asked}};
+  // What the kernel has for the loop's thread at the end of the run (read back, not assumed).
+  int policy = 0;
+  sched_param sp{};
+  pthread_getschedparam(pthread_self(), &policy, &sp);
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  nlohmann::json cpus = nlohmann::json::array();
+  if (pthread_getaffinity_np(pthread_self(), sizeof(set), &set) == 0) {
+    for (int c = 0; c < CPU_SETSIZE; ++c) {
+      if (CPU_ISSET(c, &set)) {
+        cpus.push_back(c);
+      }
+    }
+  }
+  s["granted"] = {{"policy", policy_name(policy)},
+                  {"priority", sp.sched_priority},
+                  {"cpus", cpus},
+                  {"memory_lock", g.memory_locked}};
+  nlohmann::json refused = nlohmann::json::array();
+  if (g.priority_asked > 0 && !g.fifo_granted) {
+    refused.push_back(fmt::format("SCHED_FIFO {}: {}", g.priority_asked, g.fifo_error));
+  }
+  if (g.cpu_asked >= 0 && !g.cpu_granted) {
+    refused.push_back(fmt::format("CPU {}: {}", g.cpu_asked, g.cpu_error));
+  }
+  if (g.memory_lock_asked && !g.memory_locked) {
+    refused.push_back(fmt::format("mlockall: {}", g.memory_lock_error));
+  }
+  s["refused"] = refused;
+  s["prefaulted_stack_bytes"] = g.prefaulted_stack_bytes;
+  s["threads"] = thread_scheduling();
+  j["scheduling"] = s;
+  j["resources"] = {{"loop", stopped_ ? to_json(process_run_) : nlohmann::json(nullptr)},
+                    {"loop_thread", stopped_ ? to_json(thread_run_) : nlohmann::json(nullptr)},
+                    {"before_loop", to_json(process_start_)}};
+  nlohmann::json hops = nlohmann::json::object();
+  for (const auto& [name, h] : hops_) {
+    hops[name] = rt::to_json(*h, /*buckets=*/true);
+  }
+  j["loop_budget"] = hops;
+  j["counts"] = counts_;
+  write_json_file(path, j);
 }
 
 int64_t PeriodicTimer::sleep_until_tick(std::uint64_t k) const {
@@ -48,26 +215,6 @@ int64_t PeriodicTimer::sleep_until_tick(std::uint64_t k) const {
   while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
   }
   return now_ns() - due;
-}
-
-LatencyStats::Summary LatencyStats::summary() const {
-  Summary s;
-  s.n = count_;
-  if (samples_.empty()) {
-    return s;
-  }
-  std::vector<double> v = samples_;
-  std::sort(v.begin(), v.end());
-  auto at = [&](double q) {
-    const auto i = static_cast<std::size_t>(std::ceil(q * static_cast<double>(v.size()))) - 1;
-    return v[std::min(i, v.size() - 1)];
-  };
-  s.p50 = at(0.5);
-  s.p99 = at(0.99);
-  s.p999 = at(0.999);
-  s.max = v.back();
-  s.mean = std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
-  return s;
 }
 
 }  // namespace ev4wd::svc

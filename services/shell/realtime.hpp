@@ -1,18 +1,85 @@
-// Real-time clock helpers: SCHED_FIFO and CPU affinity when permitted (unprivileged otherwise), an absolute
-// periodic timer on CLOCK_MONOTONIC shared by every service (same epoch from RUN_START), and latency statistics.
+// Real-time clock helpers: SCHED_FIFO, CPU affinity and locked memory when permitted (unprivileged otherwise), an
+// absolute periodic timer on CLOCK_MONOTONIC shared by every service (same epoch from RUN_START), latency
+// statistics, and the per-service real-time report (what scheduling was asked and granted, page faults and context
+// switches of the run, the service's part of the loop budget) that the launcher merges into summary.json.
 #pragma once
 
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
+#include "rt/latency_histogram.hpp"
 #include "shell/options.hpp"
 
 namespace ev4wd::svc {
 
-/// Applies SCHED_FIFO (o.rt_priority > 0) and affinity (o.cpu >= 0) to the calling thread; logs what was
-/// granted and what was refused. Never fails the service.
-void apply_realtime(const ServiceOptions& o);
+/// What apply_realtime asked for and what it got; a refusal is recorded (and logged), never a failure.
+struct RealtimeGrant {
+  int priority_asked = 0;  ///< SCHED_FIFO priority asked (0: none, SCHED_OTHER)
+  bool fifo_granted = false;
+  std::string fifo_error;
+  int cpu_asked = -1;
+  bool cpu_granted = false;
+  std::string cpu_error;
+  bool memory_lock_asked = false;  ///< mlockall(MCL_CURRENT | MCL_FUTURE): with --rt-priority
+  bool memory_locked = false;
+  std::string memory_lock_error;
+  std::size_t prefaulted_stack_bytes = 0;  ///< of the calling thread's stack, touched after the lock
+};
+
+/// Applies SCHED_FIFO (o.rt_priority > 0) and affinity (o.cpu >= 0) to the calling thread; with a priority also
+/// locks the process's memory (current and future mappings), keeps freed heap mapped (no trimming, no mmap'd
+/// chunks: no page fault on the next allocation of the same size) and pre-faults kPrefaultStackBytes of the
+/// calling thread's stack. Logs and returns what was granted and what was refused. Never fails the service.
+RealtimeGrant apply_realtime(const ServiceOptions& o);
+inline constexpr std::size_t kPrefaultStackBytes = 256 * 1024;
+
+/// getrusage counters (one process or one thread).
+struct ResourceUsage {
+  std::int64_t minor_faults = 0;
+  std::int64_t major_faults = 0;
+  std::int64_t involuntary_switches = 0;
+  std::int64_t voluntary_switches = 0;
+  static ResourceUsage process();
+  static ResourceUsage thread();  ///< the calling thread
+  ResourceUsage operator-(const ResourceUsage& start) const {
+    return {minor_faults - start.minor_faults, major_faults - start.major_faults,
+            involuntary_switches - start.involuntary_switches, voluntary_switches - start.voluntary_switches};
+  }
+};
+nlohmann::json to_json(const ResourceUsage& u);
+
+/// A service's run from the real-time report's point of view: the grant, the usage at the start of the loop and at
+/// its end (process and the loop's thread), and the service's loop-budget histograms (named; may be none).
+class RealtimeReport {
+ public:
+  /// At the start of the loop, on the loop's thread, after apply_realtime.
+  void start(const RealtimeGrant& grant);
+  /// At the end of the loop, on the loop's thread.
+  void stop();
+  /// A loop-budget hop this service measures (the histogram must outlive write()).
+  void add_hop(std::string name, const rt::LatencyHistogram* h) { hops_.emplace_back(std::move(name), h); }
+  /// A count the budget carries beside the hops (e.g. ticks the allocator stopped waiting for its inputs).
+  void add_count(std::string name, std::uint64_t n) { counts_[std::move(name)] = n; }
+  /// {"service", "scheduling": {asked, granted, refused, prefaulted_stack_bytes, threads}, "resources": {loop,
+  /// loop_thread, before_loop}, "loop_budget": {hop: histogram (with buckets)}, "counts"} to `path` (nothing if
+  /// empty).
+  void write(const std::string& path, const std::string& service) const;
+
+ private:
+  RealtimeGrant grant_;
+  ResourceUsage process_start_, thread_start_, process_run_, thread_run_;
+  bool stopped_ = false;
+  std::vector<std::pair<std::string, const rt::LatencyHistogram*>> hops_;
+  nlohmann::json counts_ = nlohmann::json::object();
+};
+
+/// Every thread of this process (the service's own and Cyclone DDS's: recv, dq.user, tev, gc, lease, ...) with
+/// the scheduling policy and priority the kernel has for it now: [{"name", "tid", "policy", "priority"}, ...].
+nlohmann::json thread_scheduling();
+/// "SCHED_OTHER", "SCHED_FIFO", "SCHED_RR", "SCHED_BATCH", "SCHED_IDLE" or "policy N".
+std::string policy_name(int policy);
 
 /// Tick k is due at epoch_ns + k * period_ns + phase_ns.
 class PeriodicTimer {
@@ -38,27 +105,18 @@ class PeriodicTimer {
   int64_t phase_ns_;
 };
 
-/// Samples reserved up front (no allocation in the loop while below capacity; further samples are counted only).
+/// Latency samples in a fixed-size histogram (rt::LatencyHistogram: no allocation, any run length; quantiles to
+/// the microsecond below 1 ms).
 class LatencyStats {
  public:
-  explicit LatencyStats(std::size_t capacity) { samples_.reserve(capacity); }
-  void add(double us) {
-    ++count_;
-    if (samples_.size() < samples_.capacity()) {
-      samples_.push_back(us);
-    }
-  }
-  [[nodiscard]] std::uint64_t count() const { return count_; }
-  /// "p50 / p99 / max" etc. (sorts a copy; at exit).
-  struct Summary {
-    std::uint64_t n = 0;
-    double p50 = 0.0, p99 = 0.0, p999 = 0.0, max = 0.0, mean = 0.0;
-  };
-  [[nodiscard]] Summary summary() const;
+  void add(double us) { h_.add_us(us); }
+  [[nodiscard]] std::uint64_t count() const { return h_.count(); }
+  using Summary = rt::LatencyHistogram::Summary;
+  [[nodiscard]] Summary summary() const { return h_.summary(); }
+  [[nodiscard]] const rt::LatencyHistogram& histogram() const { return h_; }
 
  private:
-  std::vector<double> samples_;
-  std::uint64_t count_ = 0;
+  rt::LatencyHistogram h_;
 };
 
 }  // namespace ev4wd::svc

@@ -20,6 +20,7 @@
 #include "dds/all.hpp"
 #include "model/vehicle.hpp"
 #include "shell/options.hpp"
+#include "shell/realtime.hpp"
 
 namespace ev4wd::svc {
 
@@ -190,7 +191,8 @@ enum class RunOutcome { kNotStarted, kStopped, kComplete };
 
 /// The run protocol every stepping service shares: wait at the start barrier, announce RUNNING, then run the
 /// service's lockstep loop (listener-driven; heartbeat while waiting) or its real-time loop. `Service` provides
-/// matched(), start_lockstep(), done(), step(), stop_listening() and run_realtime(const ev4wd_RunControl&).
+/// matched(), start_lockstep(), done(), step(), stop_listening() and run_realtime(const ev4wd_RunControl&,
+/// RealtimeReport&) (which calls report.stop() after its last tick and may add its loop-budget hops to it).
 /// A service may also provide `waiting()` (the ServiceStatus.waiting_for bits of its next lockstep step) and
 /// `pending()` (what discovery still lacks, for the start-up log).
 template <typename Service>
@@ -220,8 +222,14 @@ RunOutcome run_steps(ServiceShell& shell, Service& service, const ServiceOptions
       complete = shell.wait_until([&] { return service.done(); });
       service.stop_listening();
     } else {
-      service.run_realtime(start);
+      // The loop's thread gets its real-time class here (after the heartbeat thread was started: that one stays
+      // SCHED_OTHER); the service registers its loop-budget histograms, starts the report at its first tick and
+      // stops it after its last (resources: the loop's page faults and context switches).
+      RealtimeReport report;
+      report.start(apply_realtime(o));
+      service.run_realtime(start, report);
       complete = service.done();
+      report.write(o.rt_report_file, shell.name());
     }
   }
   return complete ? RunOutcome::kComplete : RunOutcome::kStopped;

@@ -108,7 +108,7 @@ struct HostedWheel {
   std::uint32_t deadline_misses = 0;
   std::uint32_t rejected = 0;
   std::uint64_t stale_steps = 0;
-  LatencyStats latency{200'000};
+  LatencyStats latency;
   WheelFault fault{};            // the self-reported fault in force (none unless the fault signal came)
   double stuck_torque_nm = 0.0;  // kTorqueStuck: the mean torque of the step before the fault struck
 
@@ -306,8 +306,12 @@ class WheelShell {
     }
   }
 
-  void run_realtime(const ev4wd_RunControl& start) {
-    apply_realtime(o_);
+  void run_realtime(const ev4wd_RunControl& start, RealtimeReport& report) {
+    report.add_hop("command_to_wheel", &budget_.command_to_wheel);
+    report.add_hop("command_to_apply", &budget_.command_to_apply);
+    report.add_hop("state_to_command", &budget_.state_to_command);
+    report.add_hop("state_to_apply", &budget_.state_to_apply);
+    report.add_hop("wake_late", &budget_.wake_late);
     // Commands are taken by listener (attached at construction), so their arrival (and the loop latency) is seen
     // when it happens.
     const PeriodicTimer timer(start.stamp_ns, static_cast<int64_t>(std::llround(cfg_.ts_s * 1e9)),
@@ -318,7 +322,9 @@ class WheelShell {
     }
     std::uint64_t late_ticks = 0;
     for (std::uint64_t k = k0; k < steps_; ++k) {
-      if (timer.sleep_until_tick(k) > timer.period_ns()) {
+      const int64_t late_ns = timer.sleep_until_tick(k);
+      budget_.wake_late.add_ns(late_ns);
+      if (late_ns > timer.period_ns()) {
         ++late_ticks;
       }
       if ((k & 127U) == 0 && shell_.stop_requested()) {
@@ -334,6 +340,13 @@ class WheelShell {
         const bool fresh = h->have_cmd && now - h->cmd_arrival_ns <= timeout_periods_ * timer.period_ns();
         std::uint32_t extra_health = 0;
         ev4wd_WheelCommand c = h->cmd;
+        if (fresh && !h->cmd_applied) {
+          // the loop budget's last stamp: this command is applied now (its first tick)
+          budget_.command_to_apply.add_ns(now - h->cmd_arrival_ns);
+          if (c.state_stamp_ns != 0) {
+            budget_.state_to_apply.add_ns(now - c.state_stamp_ns);
+          }
+        }
         h->cmd_applied = true;
         if (!fresh) {
           c.mode = ev4wd_MODE_SAFE;
@@ -348,6 +361,7 @@ class WheelShell {
         h->state_writer->flush();
       }
     }
+    report.stop();
     detach_commands();
     for (const auto& h : wheels_) {
       const LatencyStats::Summary s = h->latency.summary();
@@ -471,6 +485,10 @@ class WheelShell {
           h->have_cmd = true;
           h->cmd_applied = false;
           h->cmd_arrival_ns = now;
+          self->budget_.command_to_wheel.add_ns(now - c.stamp_ns);
+          if (c.state_stamp_ns != 0) {
+            self->budget_.state_to_command.add_ns(now - c.state_stamp_ns);  // every command, however late
+          }
           // A command computed from this wheel's last state (a stamp of 0: none yet, e.g. a command sent before the
           // first state, which would otherwise match the initial 0 and count the uptime as a latency).
           if (c.state_stamp_ns != 0 && c.state_stamp_ns == h->last_state_stamp_ns) {
@@ -619,6 +637,17 @@ class WheelShell {
   std::uint32_t accepted_modes_ = 0x7U;
   bool joined_late_ = false;  ///< lockstep: this process appeared in a run in progress (a FAULT)
   RateLimitedLog log_;
+  /// Real time: the wheel's part of the loop budget (docs/summary-json.md, realtime.loop_budget), every hosted
+  /// wheel in one histogram per hop. Stamps: the WheelState's stamp_ns (written), the WheelCommand's stamp_ns
+  /// (written by the allocator) and state_stamp_ns (the state it was computed from), its arrival here (taken by
+  /// the listener) and the tick that applies it; CLOCK_MONOTONIC in every process.
+  struct Budget {
+    rt::LatencyHistogram command_to_wheel;  ///< WheelCommand written -> taken here
+    rt::LatencyHistogram command_to_apply;  ///< taken -> applied by a tick
+    rt::LatencyHistogram state_to_command;  ///< WheelState written -> the command computed from it taken here
+    rt::LatencyHistogram state_to_apply;    ///< WheelState written -> that command applied
+    rt::LatencyHistogram wake_late;         ///< tick due -> woken
+  } budget_;
 };
 
 }  // namespace

@@ -25,6 +25,7 @@
 #include <set>
 #include <thread>
 
+#include "rt/loop_budget.hpp"
 #include "shell/shell.hpp"
 #include "sim/summary.hpp"
 
@@ -576,7 +577,7 @@ int main(int argc, char** argv) {
   // no statistics).
   for (const auto& entry : fs::directory_iterator(logs)) {
     const std::string n = entry.path().filename().string();
-    if (n.rfind("rt-wheel-", 0) == 0 || n.rfind("allocator-", 0) == 0) {
+    if (n.rfind("rt-wheel-", 0) == 0 || n.rfind("rt-report-", 0) == 0 || n.rfind("allocator-", 0) == 0) {
       fs::remove(entry.path());
     }
   }
@@ -686,6 +687,9 @@ int main(int argc, char** argv) {
     }
     if (!lock && o.rt_priority > 0) {
       a.insert(a.end(), {"--rt-priority", std::to_string(o.rt_priority)});
+    }
+    if (!lock) {
+      a.insert(a.end(), {"--rt-report-file", logs + "/rt-report-" + name + ".json"});
     }
     return a;
   };
@@ -1223,6 +1227,21 @@ int main(int argc, char** argv) {
         if (!losses.is_null()) {
           rt["allocator_wheels"] = losses;
         }
+        // Every service's real-time report (scheduling asked and granted, page faults and context switches of the
+        // loop, its part of the loop budget): merged, one histogram per hop over every process that measures it.
+        std::vector<nlohmann::json> reports;
+        for (const auto& entry : fs::directory_iterator(logs)) {
+          if (entry.path().filename().string().rfind("rt-report-", 0) == 0) {
+            std::ifstream f(entry.path());
+            reports.push_back(nlohmann::json::parse(f));
+          }
+        }
+        std::sort(reports.begin(), reports.end(),
+                  [](const nlohmann::json& a, const nlohmann::json& b) { return a["service"] < b["service"]; });
+        const nlohmann::json merged = ::ev4wd::rt::merge_realtime_reports(reports);
+        rt["scheduling"] = merged["scheduling"];
+        rt["resources"] = merged["resources"];
+        rt["loop_budget"] = merged["loop_budget"];
         j["realtime"] = rt;
         if (n_steps > 0) {
           spdlog::info(
