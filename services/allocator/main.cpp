@@ -178,8 +178,14 @@ class WheelLossLog {
 
 class AllocatorShell {
  public:
-  AllocatorShell(const ServiceOptions& o, ServiceShell& shell, double input_wait_us, DegradedPolicy policy)
+  /// Real time: what starts a tick. kTimer: the tick's timer, then a wait for the tick's four WheelStates;
+  /// kStates: the fourth WheelState itself (a waitset; no timer).
+  enum class Wake { kTimer, kStates };
+
+  AllocatorShell(const ServiceOptions& o, ServiceShell& shell, double input_wait_us, DegradedPolicy policy,
+                 Wake wake = Wake::kTimer)
       : o_(o),
+        wake_(wake),
         shell_(shell),
         cfg_(make_sim_config(o)),
         strategy_(make_strategy(cfg_.strategy,
@@ -327,7 +333,11 @@ class AllocatorShell {
       spdlog::warn("joined the real-time run in progress at step {}", k0);
     }
     for (std::uint64_t k = k0; k < steps_; ++k) {
-      budget_.wake_late.add_ns(timer.sleep_until_tick(k));
+      if (wake_ == Wake::kTimer) {
+        budget_.wake_late.add_ns(timer.sleep_until_tick(k));
+      }
+      // kStates: no timer; the wait below blocks until the tick's fourth WheelState arrives (bounded as with the
+      // timer). A tick's states cannot exist before its tick, so the loop never runs ahead of the wheels.
       const int64_t woken_ns = now_ns();
       if ((k & 127U) == 0 && shell_.stop_requested()) {
         break;
@@ -352,6 +362,11 @@ class AllocatorShell {
           break;
         }
         ws.wait(triggered, left);
+      }
+      if (wake_ == Wake::kStates && now_ns() < timer.due_ns(k)) {
+        // Never ahead of the wheels' tick (when no wheel is expected, e.g. every liveliness lapsed at once, the
+        // wait above ends at once): paced by the timer then.
+        budget_.wake_late.add_ns(timer.sleep_until_tick(k));
       }
       budget_.allocator_wait.add_ns(now_ns() - woken_ns);
       k_ = k;
@@ -647,6 +662,7 @@ class AllocatorShell {
   }
 
   const ServiceOptions& o_;
+  Wake wake_;
   ServiceShell& shell_;
   SimConfig cfg_;
   std::unique_ptr<AllocationStrategy> strategy_;
@@ -735,6 +751,12 @@ int main(int argc, char** argv) {
   app.add_option("--input-wait-us", input_wait_us,
                  "real time: how long after its tick the allocator waits for the wheel states of that tick")
       ->capture_default_str();
+  std::string wake = "timer";
+  app.add_option("--wake", wake,
+                 "real time: what starts a tick: timer (the tick's timer, then a wait of up to --input-wait-us for "
+                 "the four WheelStates) or states (the fourth WheelState of the tick, through a waitset)")
+      ->check(CLI::IsMember({"timer", "states"}))
+      ->capture_default_str();
   app.add_flag("--list", list, "list strategies, then exit");
   CLI11_PARSE(app, argc, argv);
   if (list) {
@@ -745,7 +767,8 @@ int main(int argc, char** argv) {
   }
   return serve("allocator", o, [&] {
     ServiceShell shell("allocator", ev4wd_ROLE_ALLOCATOR, {0}, o);
-    AllocatorShell alloc(o, shell, input_wait_us, parse_degraded_policy(policy));
+    AllocatorShell alloc(o, shell, input_wait_us, parse_degraded_policy(policy),
+                         wake == "states" ? AllocatorShell::Wake::kStates : AllocatorShell::Wake::kTimer);
     spdlog::info("strategy {}, scenario {}, {} steps, mode {}, domain {}", o.strategy, o.scenario, alloc.steps(),
                  o.mode, o.domain_id);
     const RunOutcome run = run_steps(shell, alloc, o);

@@ -90,6 +90,15 @@ void add_common_options(CLI::App& app, ServiceOptions& o) {
                  "a warning if no RouDi answers within 2 s or DDS Security is on; docs/dds.md, \"Transport\")")
       ->check(CLI::IsMember({"udp", "shm"}))
       ->capture_default_str();
+  app.add_option("--dds-rt-priority", o.dds_rt_priority,
+                 "real time: SCHED_FIFO priority for this process's Cyclone DDS threads named by --dds-rt-threads (the "
+                 "receive and delivery threads every sample passes through; 0: leave them as Cyclone made them; "
+                 "default: --rt-priority's)")
+      ->check(CLI::Range(0, 99));
+  app.add_option("--dds-rt-threads", o.dds_rt_threads, "real time: the Cyclone DDS threads --dds-rt-priority raises")
+      ->check(CLI::IsMember({"recv", "recvUC", "recvMC", "dq.user", "dq.builtins", "tev", "gc", "lease"}))
+      ->delimiter(',')
+      ->capture_default_str();
   app.add_option("--rt-report-file", o.rt_report_file,
                  "real time: write what scheduling was asked and granted, the page faults and context switches of "
                  "the run and the service's part of the loop budget (JSON) at the end");

@@ -25,9 +25,12 @@ struct ServiceOptions {
   bool recorder = true;           ///< whether a recorder takes part (discovery expectations)
   std::string log_file;           ///< empty: console only
   std::string log_level = "info";
-  int rt_priority = 0;         ///< real time: SCHED_FIFO priority (0: do not ask)
-  int cpu = -1;                ///< real time: pin the loop thread to this CPU (-1: do not)
-  double phase_us = 0.0;       ///< real time: offset of this service's tick within the period
+  int rt_priority = 0;    ///< real time: SCHED_FIFO priority (0: do not ask)
+  int cpu = -1;           ///< real time: pin the loop thread to this CPU (-1: do not)
+  double phase_us = 0.0;  ///< real time: offset of this service's tick within the period
+  /// real time: SCHED_FIFO priority for Cyclone's threads in dds_rt_threads (0: leave them; -1: rt_priority's)
+  int dds_rt_priority = -1;
+  std::vector<std::string> dds_rt_threads{"recv", "recvUC", "recvMC", "dq.user"};  ///< Cyclone threads to raise
   std::string rt_report_file;  ///< real time: scheduling, resource usage and loop budget (JSON) at the end
   std::vector<std::string> strategy_options;  ///< KEY=VALUE, as ev4wd-sim --option
   std::string map_path;                       ///< optref map for strategies that use one (map-opt), as ev4wd-sim --map

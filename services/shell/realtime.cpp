@@ -9,6 +9,7 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <ctime>
@@ -29,6 +30,53 @@ namespace {
     buf[i] = 0;
   }
   return n;
+}
+
+/// Calls f(tid, name) for every thread of this process.
+template <typename F>
+void for_each_thread(F f) {
+  DIR* d = opendir("/proc/self/task");
+  if (d == nullptr) {
+    return;
+  }
+  while (const dirent* e = readdir(d)) {
+    if (e->d_name[0] == '.') {
+      continue;
+    }
+    std::string name;
+    std::ifstream(std::string("/proc/self/task/") + e->d_name + "/comm") >> name;
+    f(static_cast<pid_t>(std::atoi(e->d_name)), name);
+  }
+  closedir(d);
+}
+
+void raise_dds_threads(const ServiceOptions& o, int priority, RealtimeGrant& g) {
+  for_each_thread([&](pid_t tid, const std::string& name) {
+    if (std::find(o.dds_rt_threads.begin(), o.dds_rt_threads.end(), name) == o.dds_rt_threads.end()) {
+      return;
+    }
+    RealtimeGrant::DdsThread t;
+    t.name = name;
+    t.tid = tid;
+    t.priority_asked = priority;
+    sched_param sp{};
+    sp.sched_priority = priority;
+    t.granted = sched_setscheduler(tid, SCHED_FIFO, &sp) == 0;
+    if (!t.granted) {
+      t.error = std::strerror(errno);
+    }
+    g.dds_threads.push_back(t);
+  });
+  std::string granted;
+  std::string refused;
+  for (const auto& t : g.dds_threads) {
+    std::string& list = t.granted ? granted : refused;
+    list += (list.empty() ? "" : " ") + t.name;
+  }
+  if (!refused.empty()) {
+    spdlog::warn("Cyclone DDS threads SCHED_FIFO {} refused ({}): {}", priority, g.dds_threads.front().error, refused);
+  }
+  spdlog::info("Cyclone DDS threads SCHED_FIFO {}: {}", priority, granted.empty() ? "none" : granted);
 }
 
 }  // namespace
@@ -61,6 +109,12 @@ RealtimeGrant apply_realtime(const ServiceOptions& o) {
       spdlog::warn("mlockall refused ({}): memory not locked, the loop may page-fault", g.memory_lock_error);
     }
     g.prefaulted_stack_bytes = prefault_stack(kPrefaultStackBytes);
+  }
+  const int dds_priority = o.dds_rt_priority < 0 ? o.rt_priority : o.dds_rt_priority;
+  if (dds_priority > 0) {
+    g.dds_priority_asked = dds_priority;
+    g.dds_threads_asked = o.dds_rt_threads;
+    raise_dds_threads(o, dds_priority, g);
   }
   if (o.cpu >= 0) {
     cpu_set_t set;
@@ -117,25 +171,23 @@ std::string policy_name(int policy) {
   }
 }
 
-nlohmann::json thread_scheduling() {
+nlohmann::json thread_scheduling(const RealtimeGrant& grant) {
   nlohmann::json out = nlohmann::json::array();
-  DIR* d = opendir("/proc/self/task");
-  if (d == nullptr) {
-    return out;
-  }
-  while (const dirent* e = readdir(d)) {
-    if (e->d_name[0] == '.') {
-      continue;
-    }
-    const pid_t tid = static_cast<pid_t>(std::atoi(e->d_name));
-    std::string name;
-    std::ifstream(std::string("/proc/self/task/") + e->d_name + "/comm") >> name;
+  for_each_thread([&](pid_t tid, const std::string& name) {
     sched_param sp{};
     const int policy = sched_getscheduler(tid);
     sched_getparam(tid, &sp);
-    out.push_back({{"name", name}, {"tid", tid}, {"policy", policy_name(policy)}, {"priority", sp.sched_priority}});
-  }
-  closedir(d);
+    nlohmann::json t = {{"name", name}, {"tid", tid}, {"policy", policy_name(policy)}, {"priority", sp.sched_priority}};
+    for (const auto& d : grant.dds_threads) {
+      if (d.tid == tid) {
+        t["asked"] = {{"policy", "SCHED_FIFO"}, {"priority", d.priority_asked}};
+        if (!d.granted) {
+          t["refused"] = d.error;
+        }
+      }
+    }
+    out.push_back(t);
+  });
   return out;
 }
 
@@ -162,7 +214,11 @@ void RealtimeReport::write(const std::string& path, const std::string& service) 
   s["asked"] = {{"policy", g.priority_asked > 0 ? "SCHED_FIFO" : "SCHED_OTHER"},
                 {"priority", g.priority_asked},
                 {"cpu", g.cpu_asked >= 0 ? nlohmann::json(g.cpu_asked) : nlohmann::json(nullptr)},
-                {"memory_lock", g.memory_lock_asked}};
+                {"memory_lock", g.memory_lock_asked},
+                {"dds_threads", g.dds_priority_asked > 0 ? nlohmann::json{{"policy", "SCHED_FIFO"},
+                                                                          {"priority", g.dds_priority_asked},
+                                                                          {"names", g.dds_threads_asked}}
+                                                         : nlohmann::json(nullptr)}};
   // What the kernel has for the loop's thread at the end of the run (read back, not assumed).
   int policy = 0;
   sched_param sp{};
@@ -191,9 +247,14 @@ void RealtimeReport::write(const std::string& path, const std::string& service) 
   if (g.memory_lock_asked && !g.memory_locked) {
     refused.push_back(fmt::format("mlockall: {}", g.memory_lock_error));
   }
+  for (const auto& t : g.dds_threads) {
+    if (!t.granted) {
+      refused.push_back(fmt::format("Cyclone thread {} SCHED_FIFO {}: {}", t.name, t.priority_asked, t.error));
+    }
+  }
   s["refused"] = refused;
   s["prefaulted_stack_bytes"] = g.prefaulted_stack_bytes;
-  s["threads"] = thread_scheduling();
+  s["threads"] = thread_scheduling(g);
   j["scheduling"] = s;
   j["resources"] = {{"loop", stopped_ ? to_json(process_run_) : nlohmann::json(nullptr)},
                     {"loop_thread", stopped_ ? to_json(thread_run_) : nlohmann::json(nullptr)},

@@ -26,12 +26,25 @@ struct RealtimeGrant {
   bool memory_locked = false;
   std::string memory_lock_error;
   std::size_t prefaulted_stack_bytes = 0;  ///< of the calling thread's stack, touched after the lock
+  /// Cyclone DDS threads of this process raised to SCHED_FIFO (--dds-rt-priority): one entry per thread found.
+  struct DdsThread {
+    std::string name;
+    int tid = 0;
+    int priority_asked = 0;
+    bool granted = false;
+    std::string error;
+  };
+  int dds_priority_asked = 0;
+  std::vector<std::string> dds_threads_asked;  ///< the names asked for (o.dds_rt_threads)
+  std::vector<DdsThread> dds_threads;
 };
 
 /// Applies SCHED_FIFO (o.rt_priority > 0) and affinity (o.cpu >= 0) to the calling thread; with a priority also
 /// locks the process's memory (current and future mappings), keeps freed heap mapped (no trimming, no mmap'd
 /// chunks: no page fault on the next allocation of the same size) and pre-faults kPrefaultStackBytes of the
-/// calling thread's stack. Logs and returns what was granted and what was refused. Never fails the service.
+/// calling thread's stack. With o.dds_rt_priority > 0, gives Cyclone DDS's threads named in o.dds_rt_threads (this
+/// process's, found by name) SCHED_FIFO at that priority. Logs and returns what was granted and what was refused.
+/// Never fails the service.
 RealtimeGrant apply_realtime(const ServiceOptions& o);
 inline constexpr std::size_t kPrefaultStackBytes = 256 * 1024;
 
@@ -75,9 +88,10 @@ class RealtimeReport {
   nlohmann::json counts_ = nlohmann::json::object();
 };
 
-/// Every thread of this process (the service's own and Cyclone DDS's: recv, dq.user, tev, gc, lease, ...) with
-/// the scheduling policy and priority the kernel has for it now: [{"name", "tid", "policy", "priority"}, ...].
-nlohmann::json thread_scheduling();
+/// Every thread of this process (the service's own and Cyclone DDS's: recv, recvUC, dq.user, tev, gc, ...) with
+/// the scheduling policy and priority the kernel has for it now: [{"name", "tid", "policy", "priority"}, ...];
+/// a thread apply_realtime raised also carries "asked": {"policy", "priority"} and, if refused, "refused".
+nlohmann::json thread_scheduling(const RealtimeGrant& grant);
 /// "SCHED_OTHER", "SCHED_FIFO", "SCHED_RR", "SCHED_BATCH", "SCHED_IDLE" or "policy N".
 std::string policy_name(int policy);
 

@@ -405,6 +405,15 @@ int main(int argc, char** argv) {
                  "give up after S seconds of run (default: 900 lockstep, duration+60 realtime)");
   app.add_option("--stop-grace", stop_grace_s, "seconds between SIGTERM and SIGKILL")->capture_default_str();
   app.add_option("--rt-priority", o.rt_priority, "real time: SCHED_FIFO priority for the services (when permitted)");
+  app.add_option("--dds-rt-priority", o.dds_rt_priority,
+                 "real time: SCHED_FIFO priority for every service's Cyclone DDS receive and delivery threads "
+                 "(recv, recvUC, recvMC, dq.user; the recorder's stay as they are; 0: none; default: --rt-priority's)")
+      ->check(CLI::Range(0, 99));
+  std::string allocator_wake = "timer";
+  app.add_option("--allocator-wake", allocator_wake,
+                 "real time: what starts the allocator's tick: timer, or states (the fourth WheelState of the tick)")
+      ->check(CLI::IsMember({"timer", "states"}))
+      ->capture_default_str();
   app.add_option("--trace-every", trace_every, "recorder: keep one step in N in the trace")->capture_default_str();
   app.add_flag("--no-trace", no_trace, "recorder: write no trace");
   app.add_flag("--print", print, "print summary.json at the end");
@@ -688,6 +697,9 @@ int main(int argc, char** argv) {
     if (!lock && o.rt_priority > 0) {
       a.insert(a.end(), {"--rt-priority", std::to_string(o.rt_priority)});
     }
+    if (!lock && o.dds_rt_priority >= 0 && name != "recorder") {
+      a.insert(a.end(), {"--dds-rt-priority", std::to_string(o.dds_rt_priority)});
+    }
     if (!lock) {
       a.insert(a.end(), {"--rt-report-file", logs + "/rt-report-" + name + ".json"});
     }
@@ -714,7 +726,7 @@ int main(int argc, char** argv) {
   add("ev4wd-motion", "motion", lock ? std::vector<std::string>{} : std::vector<std::string>{"--phase-us", "600"});
   add("ev4wd-allocator", "allocator",
       {"--diagnostics-file", logs + "/allocator-diagnostics.json", "--wheel-losses-file",
-       logs + "/allocator-wheels.json", "--degraded-policy", degraded_policy});
+       logs + "/allocator-wheels.json", "--degraded-policy", degraded_policy, "--wake", allocator_wake});
   if (hosted) {
     add("ev4wd-wheel", "wheel-flfrrlrr", {"--wheel", "fl,fr,rl,rr", "--stats-file", logs + "/rt-wheel-flfrrlrr.json"});
     if (one_writer) {
