@@ -6,7 +6,13 @@
 #   bench/services/run_bench.sh [BUILD_DIR] [OUT_DIR]
 #   STRATEGY (default even), RT_S (default 20; the issue's bar is 60), FLOOR_S (default 10), TRANSPORTS ("udp shm"),
 #   LS_S (lockstep seconds of NEDC, default 0: all 195 s),
-#   UPDATE_DOC=1 writes the tables into docs/services.md (between the bench:services markers).
+#   PARTS (default "floor lockstep realtime"; "budget" adds the loop budget: BUDGET_S seconds (default RT_S) of
+#   NEDC in real time, 8 processes, once per variant of BUDGET_VARIANTS, interleaved, BUDGET_REPS times (default
+#   1): per hop p50 / p99 / max from summary.json realtime.loop_budget, beside the same run's floor),
+#   BUDGET_VARIANTS (";"-separated NAME=ev4wd-up options; default: the Cyclone threads left SCHED_OTHER, at the
+#   services' priority (the default), and that with the allocator woken by the tick's WheelStates),
+#   UPDATE_DOC=1 writes the tables into docs/services.md (between the bench:services markers; the loop budget
+#   between the bench:loop-budget markers).
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
 build=${1:-$here/build}
@@ -16,6 +22,11 @@ rt_s=${RT_S:-20}
 floor_s=${FLOOR_S:-10}
 ls_s=${LS_S:-0}  # lockstep duration, s (0: the whole NEDC)
 transports=${TRANSPORTS:-udp shm}
+parts=${PARTS:-floor lockstep realtime}
+budget_s=${BUDGET_S:-$rt_s}
+budget_reps=${BUDGET_REPS:-1}
+budget_variants=${BUDGET_VARIANTS:-"dds-threads-other=--dds-rt-priority 0;dds-threads-fifo=;dds-threads-fifo+wake-on-states=--allocator-wake states"}
+has() { case " $parts " in *" $1 "*) return 0;; esac; return 1; }
 mkdir -p "$out"
 export EV4WD_BUILD_DIR=$build
 report=$out/report.txt
@@ -34,7 +45,7 @@ cleanup() {
 trap cleanup EXIT
 
 # The reference: ev4wd-sim on the NEDC (every lockstep run is compared with it).
-"$build/bin/ev4wd-sim" --scenario nedc --strategy "$strategy" --duration "$ls_s" --no-trace --out "$out/sim-nedc" \
+has lockstep && "$build/bin/ev4wd-sim" --scenario nedc --strategy "$strategy" --duration "$ls_s" --no-trace --out "$out/sim-nedc" \
   > "$out/sim-nedc.log" 2>&1
 
 for tr in $transports; do
@@ -54,6 +65,7 @@ for tr in $transports; do
   #    Cyclone 0.10 never carries over shared memory), -k 1 makes the pong reader KEEP_LAST (shm-eligible); the
   #    ping process then also answers its own pings, and only the other process's pongs are counted.
   dom=$((200 + ($$ + ${#tr}) % 30))
+  if has floor; then
   la=$(load)
   CYCLONEDDS_URI=$uri ddsperf -L -k 1 -T OU -D $((floor_s + 3)) -i $dom pong > "$out/ddsperf-pong-$tr.txt" 2>&1 &
   pong=$!
@@ -74,9 +86,11 @@ print(json.dumps({"kind": "floor", "transport": tr, "windows": len(w), "one_way_
                   "one_way_max_us": max(float(m.group(8)) for m in w), "pings": sum(int(m.group(9)) for m in w),
                   "load_before": la, "load_after": lb}))
 PY
+  fi
 
   # 2. Lockstep NEDC, both deployments, compared with ev4wd-sim.
   for dep in processes hosted; do
+    has lockstep || continue
     extra=()
     [ "$dep" = hosted ] && extra=(--hosted-wheels)
     la=$(load)
@@ -96,6 +110,7 @@ PY
 
   # 3. Real time, rt_s seconds of NEDC at 1 kHz, both deployments.
   for dep in processes hosted; do
+    has realtime || continue
     extra=()
     [ "$dep" = hosted ] && extra=(--hosted-wheels)
     la=$(load)
@@ -115,6 +130,38 @@ print(json.dumps({"kind": "realtime", "transport": sys.argv[2], "used": s.get("t
 PY
     grep -h "SCHED_FIFO" "$out/realtime-$tr-$dep/logs/"*.log | head -1 | tee -a "$report" || true
   done
+
+  # 4. The loop budget: 8 processes, SCHED_FIFO 50, each variant in turn (interleaved repetitions).
+  if has budget; then
+    for rep in $(seq "$budget_reps"); do
+      IFS=';' read -ra variants <<< "$budget_variants"
+      for v in "${variants[@]}"; do
+        name=${v%%=*}
+        read -ra vopts <<< "${v#*=}"
+        dir=$out/budget-$tr-$name-$rep
+        la=$(load)
+        "$here/deploy/ev4wd-up" --mode realtime --scenario nedc --duration "$budget_s" --strategy "$strategy" --no-trace \
+          --rt-priority 50 --transport "$tr" --out "$dir" "${vopts[@]}" > "$dir.log" 2>&1 ||
+          echo "FAILED (budget $tr $name)" | tee -a "$report"
+        python3 - "$dir/summary.json" "$tr" "$name" "$rep" "${v#*=}" "$la" "$(load)" <<'PY' | tee -a "$report" >> "$results"
+import json, sys
+s = json.load(open(sys.argv[1])); j = s["realtime"]; b = j["loop_budget"]
+hops = {n: {k: b["hops"][n][k] for k in ("n", "p50", "p99", "max")} for n in b["order"]}
+hops["allocator_wait"] = {k: b["allocator_wait"][k] for k in ("n", "p50", "p99", "max")}
+res = j["resources"].values()
+print(json.dumps({"kind": "budget", "transport": sys.argv[2], "used": s.get("transport", {}).get("used"),
+                  "variant": sys.argv[3], "rep": int(sys.argv[4]), "options": sys.argv[5], "hops": hops,
+                  "loop_p50_us": j["worst_wheel_latency_us"]["p50"], "loop_p99_us": j["worst_wheel_latency_us"]["p99"],
+                  "misses": j["deadline_misses"], "miss_rate": j["deadline_miss_rate"],
+                  "incomplete_ticks": b["counts"].get("allocator_incomplete_ticks"),
+                  "loop_thread_minor_faults_max": max(r["loop_thread"]["minor_faults"] for r in res if r["loop_thread"]),
+                  "major_faults": sum(r["loop"]["major_faults"] for r in res if r["loop"]),
+                  "involuntary_switches": sum(r["loop"]["involuntary_context_switches"] for r in res if r["loop"]),
+                  "load_before": sys.argv[6], "load_after": sys.argv[7]}))
+PY
+      done
+    done
+  fi
   cleanup
   holder=""
 done
@@ -161,13 +208,54 @@ for r in (r for r in rows if r["kind"] == "realtime"):
                f"{ratio} | {r['load_before']} -> {r['load_after']} |")
 open(sys.argv[2], "w").write("\n".join(out) + "\n")
 print("\n".join(out))
+
+# The loop budget (docs/services.md, "Loop budget"): per transport, hops down, variants across.
+budget = [r for r in rows if r["kind"] == "budget"]
+if budget:
+    b = [f"Measured {day} by `bench/services/run_bench.sh` with `PARTS=\"floor budget\"` ({cpus} CPUs shared with "
+         f"other jobs; strategy `{strategy}`; 8 processes, SCHED_FIFO 50; raw: `{raw}/report.txt`, `results.jsonl`). "
+         "Per hop p50 / p99 / max in us, from summary.json `realtime.loop_budget` (one histogram over every process "
+         "that measures the hop); load average = 1 min before each run.\n"]
+    for t in dict.fromkeys(r["transport"] for r in budget):
+        runs = [r for r in budget if r["transport"] == t]
+        cols = [f"{r['variant']} #{r['rep']}" for r in runs]
+        f = floor.get(t)
+        b.append(f"**{t}**" + (f" (same-run floor, ddsperf one way: p50 {f['one_way_p50_us']:.0f} us, p99 "
+                                f"{f['one_way_p99_us']:.0f} us, load {f['load_before']})" if f else "") + ":\n")
+        b.append("| hop | " + " | ".join(cols) + " |")
+        b.append("|---|" + "---|" * len(cols))
+        for h in list(runs[0]["hops"]):
+            b.append(f"| {h} | " + " | ".join(
+                (f"{r['hops'][h]['p50']:.0f} / {r['hops'][h]['p99']:.0f} / {r['hops'][h]['max']:.0f}" if h in r["hops"] else "-")
+                for r in runs) + " |")
+        b.append("| loop latency, worst wheel p50 / p99 | " + " | ".join(f"{r['loop_p50_us']:.0f} / {r['loop_p99_us']:.0f}" for r in runs) + " |")
+        b.append("| deadline misses | " + " | ".join(f"{100 * r['miss_rate']:.2f} %" for r in runs) + " |")
+        b.append("| allocator ticks with states incomplete | " + " | ".join(str(r["incomplete_ticks"]) for r in runs) + " |")
+        b.append("| loop-thread minor faults (worst service) / major faults (all) | " + " | ".join(
+            f"{r['loop_thread_minor_faults_max']} / {r['major_faults']}" for r in runs) + " |")
+        b.append("| involuntary context switches (all services) | " + " | ".join(str(r["involuntary_switches"]) for r in runs) + " |")
+        b.append("| load before -> after | " + " | ".join(f"{r['load_before'].split()[0]} -> {r['load_after'].split()[0]}" for r in runs) + " |")
+        variants = {r["variant"]: r["options"] for r in runs}
+        b.append("\nVariants (ev4wd-up options): " + "; ".join(f"`{v}`: `{o or '(none)'}`" for v, o in variants.items()) + ".\n")
+    open(sys.argv[2].replace("tables.md", "budget.md"), "w").write("\n".join(b) + "\n")
+    print("\n".join(b))
 PY
-if [ "${UPDATE_DOC:-0}" = 1 ]; then
+if [ "${UPDATE_DOC:-0}" = 1 ] && { has lockstep || has realtime; }; then
   python3 - "$here/docs/services.md" "$out/tables.md" <<'PY'
 import sys
 doc, tables = sys.argv[1], open(sys.argv[2]).read()
 text = open(doc).read()
 a, b = "<!-- bench:services -->", "<!-- /bench:services -->"
+i, j = text.index(a), text.index(b)
+open(doc, "w").write(text[:i + len(a)] + "\n" + tables + text[j:])
+PY
+fi
+if [ "${UPDATE_DOC:-0}" = 1 ] && has budget && [ -f "$out/budget.md" ]; then
+    python3 - "$here/docs/services.md" "$out/budget.md" <<'PY'
+import sys
+doc, tables = sys.argv[1], open(sys.argv[2]).read()
+text = open(doc).read()
+a, b = "<!-- bench:loop-budget -->", "<!-- /bench:loop-budget -->"
 i, j = text.index(a), text.index(b)
 open(doc, "w").write(text[:i + len(a)] + "\n" + tables + text[j:])
 PY
