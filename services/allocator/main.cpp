@@ -343,7 +343,9 @@ class AllocatorShell {
         break;
       }
       const int64_t wait_end = timer.due_ns(k) + static_cast<int64_t>(input_wait_us_ * 1e3);
-      std::lock_guard lock(mutex_);
+      // Not held while waiting: the heartbeat thread (SCHED_OTHER) reads the step under it, and a SCHED_FIFO loop
+      // that re-locks at once would keep it out (with --wake states the launcher saw the allocator as hung).
+      std::unique_lock lock(mutex_);
       std::uint32_t have = 0;
       for (;;) {
         take_inputs(/*realtime=*/true);
@@ -361,12 +363,16 @@ class AllocatorShell {
           ++deadline_misses_;
           break;
         }
+        lock.unlock();
         ws.wait(triggered, left);
+        lock.lock();
       }
       if (wake_ == Wake::kStates && now_ns() < timer.due_ns(k)) {
         // Never ahead of the wheels' tick (when no wheel is expected, e.g. every liveliness lapsed at once, the
         // wait above ends at once): paced by the timer then.
+        lock.unlock();
         budget_.wake_late.add_ns(timer.sleep_until_tick(k));
+        lock.lock();
       }
       budget_.allocator_wait.add_ns(now_ns() - woken_ns);
       k_ = k;
