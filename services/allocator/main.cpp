@@ -588,7 +588,9 @@ class AllocatorShell {
     AllocationOutput out = strategy_->allocate(in);
     if (!lockstep(o_)) {
       budget_.solve_end_ns = now_ns();
-      budget_.allocator_to_solve.add_ns(solve_start_ns - budget_.last_state_taken_ns);
+      if (budget_.last_state_taken_ns != 0) {  // none before the first WheelState
+        budget_.allocator_to_solve.add_ns(solve_start_ns - budget_.last_state_taken_ns);
+      }
       budget_.solve.add_ns(budget_.solve_end_ns - solve_start_ns);
     }
     if (degraded || (!lockstep(o_) && alive != 0xFU)) {

@@ -100,6 +100,23 @@ TEST_P(DistributedRealtime, ShortRunCompletesAndReportsLatency) {
   }
 }
 
+// The allocator woken by the tick's fourth WheelState (--allocator-wake states): the run completes with every
+// tick allocated and no service seen as hung. At SCHED_FIFO (when granted) a loop that waited holding its mutex
+// kept the heartbeat thread out for over a second and the launcher stopped the run.
+TEST(DistributedRealtimeWake, TheAllocatorWokenByStatesAllocatesEveryTickWithoutAHang) {
+  const std::string dir = temp_dir("realtime-wake-states");
+  std::vector<std::string> argv =
+      launcher_args("realtime", "accel-lanechange-decel", "static-qp", "3", dir + "/up", "single-host.xml");
+  argv.insert(argv.end(), {"--no-trace", "--rt-priority", "50", "--allocator-wake", "states"});
+  ProcessGroup up(argv, dir + "/up.log");
+  ASSERT_EQ(up.wait(std::chrono::seconds(90)), 0) << "see " << dir;
+  const auto j = read_json(dir + "/up/summary.json");
+  EXPECT_TRUE(j["launcher"]["all_exited_cleanly"].get<bool>());
+  EXPECT_TRUE(j["launcher"]["hangs"].empty()) << j["launcher"]["hangs"].dump();
+  EXPECT_TRUE(j["launcher"]["run_fault"].is_null()) << j["launcher"]["run_fault"].dump();
+  EXPECT_EQ(j["realtime"]["loop_budget"]["allocator_wait"]["n"].get<int>(), 3000);
+}
+
 /// Runs `argv` without the privilege to ask for real-time scheduling or to lock memory: as root, under capsh with
 /// CAP_SYS_NICE and CAP_IPC_LOCK dropped; otherwise as is (an ordinary user has neither unless granted by limits).
 /// Empty if that cannot be arranged (root without capsh, or a user whose limits grant SCHED_FIFO).

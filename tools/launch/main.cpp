@@ -409,6 +409,12 @@ int main(int argc, char** argv) {
                  "real time: SCHED_FIFO priority for every service's Cyclone DDS receive and delivery threads "
                  "(recv, recvUC, recvMC, dq.user; the recorder's stay as they are; 0: none; default: --rt-priority's)")
       ->check(CLI::Range(0, 99));
+  std::vector<std::string> dds_rt_threads;
+  app.add_option("--dds-rt-threads", dds_rt_threads,
+                 "real time: the Cyclone DDS threads --dds-rt-priority raises in every service (default: recv, "
+                 "recvUC, recvMC, dq.user)")
+      ->check(CLI::IsMember({"recv", "recvUC", "recvMC", "dq.user", "dq.builtins", "tev", "gc", "lease"}))
+      ->delimiter(',');
   std::string allocator_wake = "timer";
   app.add_option("--allocator-wake", allocator_wake,
                  "real time: what starts the allocator's tick: timer, or states (the fourth WheelState of the tick)")
@@ -699,6 +705,14 @@ int main(int argc, char** argv) {
     }
     if (!lock && o.dds_rt_priority >= 0 && name != "recorder") {
       a.insert(a.end(), {"--dds-rt-priority", std::to_string(o.dds_rt_priority)});
+    }
+    if (!lock && !dds_rt_threads.empty() && name != "recorder") {
+      a.push_back("--dds-rt-threads");
+      std::string list;
+      for (const auto& t : dds_rt_threads) {
+        list += (list.empty() ? "" : ",") + t;
+      }
+      a.push_back(list);
     }
     if (!lock) {
       a.insert(a.end(), {"--rt-report-file", logs + "/rt-report-" + name + ".json"});
