@@ -9,8 +9,9 @@
 #   PARTS (default "floor lockstep realtime"; "budget" adds the loop budget: BUDGET_S seconds (default RT_S) of
 #   NEDC in real time, 8 processes, once per variant of BUDGET_VARIANTS, interleaved, BUDGET_REPS times (default
 #   1): per hop p50 / p99 / max from summary.json realtime.loop_budget, beside the same run's floor),
-#   BUDGET_VARIANTS (";"-separated NAME=ev4wd-up options; default: the Cyclone threads left SCHED_OTHER, at the
-#   services' priority (the default), and that with the allocator woken by the tick's WheelStates),
+#   BUDGET_VARIANTS (";"-separated NAME=ev4wd-up options; default: Cyclone's threads left SCHED_OTHER; only recv
+#   and dq.user raised (what Cyclone's XML can name); only recvUC and dq.user; all at the services' priority (the
+#   default); that with the allocator woken by the tick's WheelStates),
 #   UPDATE_DOC=1 writes the tables into docs/services.md (between the bench:services markers; the loop budget
 #   between the bench:loop-budget markers).
 set -euo pipefail
@@ -25,7 +26,7 @@ transports=${TRANSPORTS:-udp shm}
 parts=${PARTS:-floor lockstep realtime}
 budget_s=${BUDGET_S:-$rt_s}
 budget_reps=${BUDGET_REPS:-1}
-budget_variants=${BUDGET_VARIANTS:-"dds-threads-other=--dds-rt-priority 0;dds-threads-fifo=;dds-threads-fifo+wake-on-states=--allocator-wake states"}
+budget_variants=${BUDGET_VARIANTS:-"dds-threads-other=--dds-rt-priority 0;recv+dq.user=--dds-rt-threads recv,dq.user;recvUC+dq.user=--dds-rt-threads recvUC,dq.user;dds-threads-fifo=;dds-threads-fifo+wake-on-states=--allocator-wake states"}
 has() { case " $parts " in *" $1 "*) return 0;; esac; return 1; }
 mkdir -p "$out"
 export EV4WD_BUILD_DIR=$build
