@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdlib>
 #include <cstring>
 #include <ctime>
 #include <fstream>
@@ -30,6 +31,22 @@ namespace {
     buf[i] = 0;
   }
   return n;
+}
+
+/// Grows the heap by `bytes` and gives them back to malloc (not to the kernel: trimming is off), so that the
+/// allocations the loop makes while its writers' histories fill (Cyclone's serdata, KEEP_LAST 2000) are served from
+/// pages locked and present, not from new ones the loop would fault in.
+std::size_t prefault_heap(std::size_t bytes) {
+  auto* p = static_cast<unsigned char*>(std::malloc(bytes));
+  if (p == nullptr) {
+    return 0;
+  }
+  volatile unsigned char* v = p;
+  for (std::size_t i = 0; i < bytes; i += 4096) {
+    v[i] = 0;
+  }
+  std::free(p);
+  return bytes;
 }
 
 /// Calls f(tid, name) for every thread of this process.
@@ -81,8 +98,27 @@ void raise_dds_threads(const ServiceOptions& o, int priority, RealtimeGrant& g) 
 
 }  // namespace
 
-RealtimeGrant apply_realtime(const ServiceOptions& o) {
+RealtimeGrant lock_memory(const ServiceOptions& o) {
   RealtimeGrant g;
+  if (o.rt_priority > 0) {
+    // Locked memory: no page of the process is paged out, and every future mapping is faulted in when it is made
+    // (not when the loop first touches it). Freed heap stays with the process.
+    g.memory_lock_asked = true;
+    if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
+      g.memory_locked = true;
+      mallopt(M_TRIM_THRESHOLD, -1);
+      mallopt(M_MMAP_MAX, 0);
+      g.prefaulted_heap_bytes = prefault_heap(kPrefaultHeapBytes);
+      spdlog::info("memory locked (mlockall), {} MiB of heap pre-faulted", g.prefaulted_heap_bytes >> 20U);
+    } else {
+      g.memory_lock_error = std::strerror(errno);
+      spdlog::warn("mlockall refused ({}): memory not locked, the loop may page-fault", g.memory_lock_error);
+    }
+  }
+  return g;
+}
+
+RealtimeGrant apply_realtime(const ServiceOptions& o, RealtimeGrant g) {
   g.priority_asked = o.rt_priority;
   g.cpu_asked = o.cpu;
   if (o.rt_priority > 0) {
@@ -95,18 +131,6 @@ RealtimeGrant apply_realtime(const ServiceOptions& o) {
     } else {
       g.fifo_error = std::strerror(rc);
       spdlog::warn("SCHED_FIFO priority {} refused ({}): running with normal scheduling", o.rt_priority, g.fifo_error);
-    }
-    // Locked memory: no page of the process is paged out, and every future mapping is faulted in when it is made
-    // (not when the loop first touches it). Freed heap stays with the process.
-    g.memory_lock_asked = true;
-    if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
-      g.memory_locked = true;
-      mallopt(M_TRIM_THRESHOLD, -1);
-      mallopt(M_MMAP_MAX, 0);
-      spdlog::info("memory locked (mlockall)");
-    } else {
-      g.memory_lock_error = std::strerror(errno);
-      spdlog::warn("mlockall refused ({}): memory not locked, the loop may page-fault", g.memory_lock_error);
     }
     g.prefaulted_stack_bytes = prefault_stack(kPrefaultStackBytes);
   }
@@ -254,6 +278,7 @@ void RealtimeReport::write(const std::string& path, const std::string& service) 
   }
   s["refused"] = refused;
   s["prefaulted_stack_bytes"] = g.prefaulted_stack_bytes;
+  s["prefaulted_heap_bytes"] = g.prefaulted_heap_bytes;
   s["threads"] = thread_scheduling(g);
   j["scheduling"] = s;
   j["resources"] = {{"loop", stopped_ ? to_json(process_run_) : nlohmann::json(nullptr)},

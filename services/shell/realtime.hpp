@@ -26,6 +26,7 @@ struct RealtimeGrant {
   bool memory_locked = false;
   std::string memory_lock_error;
   std::size_t prefaulted_stack_bytes = 0;  ///< of the calling thread's stack, touched after the lock
+  std::size_t prefaulted_heap_bytes = 0;   ///< heap grown, touched and kept (main arena) after the lock
   /// Cyclone DDS threads of this process raised to SCHED_FIFO (--dds-rt-priority): one entry per thread found.
   struct DdsThread {
     std::string name;
@@ -39,14 +40,18 @@ struct RealtimeGrant {
   std::vector<DdsThread> dds_threads;
 };
 
-/// Applies SCHED_FIFO (o.rt_priority > 0) and affinity (o.cpu >= 0) to the calling thread; with a priority also
-/// locks the process's memory (current and future mappings), keeps freed heap mapped (no trimming, no mmap'd
-/// chunks: no page fault on the next allocation of the same size) and pre-faults kPrefaultStackBytes of the
-/// calling thread's stack. With o.dds_rt_priority > 0, gives Cyclone DDS's threads named in o.dds_rt_threads (this
-/// process's, found by name) SCHED_FIFO at that priority. Logs and returns what was granted and what was refused.
-/// Never fails the service.
-RealtimeGrant apply_realtime(const ServiceOptions& o);
+/// Applies SCHED_FIFO (o.rt_priority > 0) and affinity (o.cpu >= 0) to the calling thread and, with a priority,
+/// pre-faults kPrefaultStackBytes of its stack; gives Cyclone DDS's threads named in o.dds_rt_threads (this
+/// process's, found by name) SCHED_FIFO at o.dds_rt_priority (default o.rt_priority). `memory`: what lock_memory
+/// did before the start barrier. Logs and returns what was granted and what was refused. Never fails the service.
+RealtimeGrant apply_realtime(const ServiceOptions& o, RealtimeGrant memory);
+
+/// The memory part of apply_realtime, done before the start barrier (locking and pre-faulting take tens of ms,
+/// which after RUN_START would make the service join its own run late): with o.rt_priority > 0, mlockall (current
+/// and future), no heap trimming, kPrefaultHeapBytes of heap pre-faulted. Its result goes to apply_realtime.
+RealtimeGrant lock_memory(const ServiceOptions& o);
 inline constexpr std::size_t kPrefaultStackBytes = 256 * 1024;
+inline constexpr std::size_t kPrefaultHeapBytes = 32 * 1024 * 1024;
 
 /// getrusage counters (one process or one thread).
 struct ResourceUsage {

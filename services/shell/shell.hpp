@@ -198,6 +198,7 @@ enum class RunOutcome { kNotStarted, kStopped, kComplete };
 template <typename Service>
 RunOutcome run_steps(ServiceShell& shell, Service& service, const ServiceOptions& o) {
   ev4wd_RunControl start{};
+  const RealtimeGrant memory = lockstep(o) ? RealtimeGrant{} : lock_memory(o);
   std::function<std::string()> pending;
   if constexpr (requires { service.pending(); }) {
     pending = [&] { return service.pending(); };
@@ -226,7 +227,7 @@ RunOutcome run_steps(ServiceShell& shell, Service& service, const ServiceOptions
       // SCHED_OTHER); the service registers its loop-budget histograms, starts the report at its first tick and
       // stops it after its last (resources: the loop's page faults and context switches).
       RealtimeReport report;
-      report.start(apply_realtime(o));
+      report.start(apply_realtime(o, memory));
       service.run_realtime(start, report);
       complete = service.done();
       report.write(o.rt_report_file, shell.name());
