@@ -178,8 +178,14 @@ class WheelLossLog {
 
 class AllocatorShell {
  public:
-  AllocatorShell(const ServiceOptions& o, ServiceShell& shell, double input_wait_us, DegradedPolicy policy)
+  /// Real time: what starts a tick. kTimer: the tick's timer, then a wait for the tick's four WheelStates;
+  /// kStates: the fourth WheelState itself (a waitset; no timer).
+  enum class Wake { kTimer, kStates };
+
+  AllocatorShell(const ServiceOptions& o, ServiceShell& shell, double input_wait_us, DegradedPolicy policy,
+                 Wake wake = Wake::kTimer)
       : o_(o),
+        wake_(wake),
         shell_(shell),
         cfg_(make_sim_config(o)),
         strategy_(make_strategy(cfg_.strategy,
@@ -306,8 +312,14 @@ class AllocatorShell {
     dds::DataListener::detach(md_reader_);
   }
 
-  void run_realtime(const ev4wd_RunControl& start) {
-    apply_realtime(o_);
+  void run_realtime(const ev4wd_RunControl& start, RealtimeReport& report) {
+    report.add_hop("state_to_allocator", &budget_.state_to_allocator);
+    report.add_hop("allocator_to_solve", &budget_.allocator_to_solve);
+    report.add_hop("solve", &budget_.solve);
+    report.add_hop("solve_to_command", &budget_.solve_to_command);
+    report.add_hop("command_write", &budget_.command_write);
+    report.add_hop("allocator_wait", &budget_.allocator_wait);
+    report.add_hop("wake_late", &budget_.wake_late);
     dds::WaitSet ws(shell_.participant());
     dds::ReadCondition cond(ws_reader_, DDS_ANY_STATE);
     ws.attach(cond, 1);
@@ -321,12 +333,19 @@ class AllocatorShell {
       spdlog::warn("joined the real-time run in progress at step {}", k0);
     }
     for (std::uint64_t k = k0; k < steps_; ++k) {
-      timer.sleep_until_tick(k);
+      if (wake_ == Wake::kTimer) {
+        budget_.wake_late.add_ns(timer.sleep_until_tick(k));
+      }
+      // kStates: no timer; the wait below blocks until the tick's fourth WheelState arrives (bounded as with the
+      // timer). A tick's states cannot exist before its tick, so the loop never runs ahead of the wheels.
+      const int64_t woken_ns = now_ns();
       if ((k & 127U) == 0 && shell_.stop_requested()) {
         break;
       }
       const int64_t wait_end = timer.due_ns(k) + static_cast<int64_t>(input_wait_us_ * 1e3);
-      std::lock_guard lock(mutex_);
+      // Not held while waiting: the heartbeat thread (SCHED_OTHER) reads the step under it, and a SCHED_FIFO loop
+      // that re-locks at once would keep it out (with --wake states the launcher saw the allocator as hung).
+      std::unique_lock lock(mutex_);
       std::uint32_t have = 0;
       for (;;) {
         take_inputs(/*realtime=*/true);
@@ -344,8 +363,18 @@ class AllocatorShell {
           ++deadline_misses_;
           break;
         }
+        lock.unlock();
         ws.wait(triggered, left);
+        lock.lock();
       }
+      if (wake_ == Wake::kStates && now_ns() < timer.due_ns(k)) {
+        // Never ahead of the wheels' tick (when no wheel is expected, e.g. every liveliness lapsed at once, the
+        // wait above ends at once): paced by the timer then.
+        lock.unlock();
+        budget_.wake_late.add_ns(timer.sleep_until_tick(k));
+        lock.lock();
+      }
+      budget_.allocator_wait.add_ns(now_ns() - woken_ns);
       k_ = k;
       const int64_t now = now_ns();
       const std::uint32_t live = wheels_alive();
@@ -377,6 +406,8 @@ class AllocatorShell {
       }
       k_ = k + 1;
     }
+    report.stop();
+    report.add_count("allocator_incomplete_ticks", incomplete);
     spdlog::info(
         "real time: {} ticks with wheel states incomplete after {:.0f} us; {} ticks with every wheel stale "
         "(stall: the previous wheel set kept)",
@@ -502,7 +533,12 @@ class AllocatorShell {
       } else if (realtime || s.step >= k_) {
         ws_[s.wheel] = s;
         have_ws_[s.wheel] = true;
-        staleness_.mark(s.wheel, now_ns(), s.step);
+        const int64_t t = now_ns();
+        staleness_.mark(s.wheel, t, s.step);
+        if (realtime) {
+          budget_.state_to_allocator.add_ns(t - s.stamp_ns);
+          budget_.last_state_taken_ns = t;
+        }
       }
     }
   }
@@ -548,7 +584,15 @@ class AllocatorShell {
         }
       }
     }
+    const int64_t solve_start_ns = lockstep(o_) ? 0 : now_ns();
     AllocationOutput out = strategy_->allocate(in);
+    if (!lockstep(o_)) {
+      budget_.solve_end_ns = now_ns();
+      if (budget_.last_state_taken_ns != 0) {  // none before the first WheelState
+        budget_.allocator_to_solve.add_ns(solve_start_ns - budget_.last_state_taken_ns);
+      }
+      budget_.solve.add_ns(budget_.solve_end_ns - solve_start_ns);
+    }
     if (degraded || (!lockstep(o_) && alive != 0xFU)) {
       out.status |= alloc_status::kDegraded;
     }
@@ -592,6 +636,13 @@ class AllocatorShell {
     for (auto& wr : cmd_writers_) {
       wr.flush();
     }
+    if (!lockstep(o_)) {
+      if (budget_.solve_end_ns != 0) {
+        budget_.solve_to_command.add_ns(stamp - budget_.solve_end_ns);
+        budget_.solve_end_ns = 0;
+      }
+      budget_.command_write.add_ns(now_ns() - stamp);
+    }
     ev4wd_AllocatorStatus st{};
     st.step = k_;
     st.stamp_ns = stamp;
@@ -619,6 +670,7 @@ class AllocatorShell {
   }
 
   const ServiceOptions& o_;
+  Wake wake_;
   ServiceShell& shell_;
   SimConfig cfg_;
   std::unique_ptr<AllocationStrategy> strategy_;
@@ -670,6 +722,19 @@ class AllocatorShell {
   PerWheel<bool> ramping_{};
   PerWheel<double> ramp_{1.0, 1.0, 1.0, 1.0};
   RateLimitedLog log_;
+  /// Real time: the allocator's part of the loop budget (docs/summary-json.md, realtime.loop_budget); stamps on
+  /// CLOCK_MONOTONIC, as the wheels' WheelState.stamp_ns.
+  struct Budget {
+    rt::LatencyHistogram state_to_allocator;  ///< WheelState written (its stamp_ns) -> taken here, every state
+    rt::LatencyHistogram allocator_to_solve;  ///< the tick's last WheelState taken -> solve start
+    rt::LatencyHistogram solve;               ///< strategy_->allocate
+    rt::LatencyHistogram solve_to_command;    ///< solve end -> WheelCommand stamp_ns (before the first write)
+    rt::LatencyHistogram command_write;       ///< the four WheelCommands written and flushed
+    rt::LatencyHistogram allocator_wait;      ///< woken -> the tick's inputs complete (or the wait given up)
+    rt::LatencyHistogram wake_late;           ///< tick due -> woken
+    int64_t last_state_taken_ns = 0;
+    int64_t solve_end_ns = 0;
+  } budget_;
 };
 
 }  // namespace
@@ -694,6 +759,12 @@ int main(int argc, char** argv) {
   app.add_option("--input-wait-us", input_wait_us,
                  "real time: how long after its tick the allocator waits for the wheel states of that tick")
       ->capture_default_str();
+  std::string wake = "timer";
+  app.add_option("--wake", wake,
+                 "real time: what starts a tick: timer (the tick's timer, then a wait of up to --input-wait-us for "
+                 "the four WheelStates) or states (the fourth WheelState of the tick, through a waitset)")
+      ->check(CLI::IsMember({"timer", "states"}))
+      ->capture_default_str();
   app.add_flag("--list", list, "list strategies, then exit");
   CLI11_PARSE(app, argc, argv);
   if (list) {
@@ -704,7 +775,8 @@ int main(int argc, char** argv) {
   }
   return serve("allocator", o, [&] {
     ServiceShell shell("allocator", ev4wd_ROLE_ALLOCATOR, {0}, o);
-    AllocatorShell alloc(o, shell, input_wait_us, parse_degraded_policy(policy));
+    AllocatorShell alloc(o, shell, input_wait_us, parse_degraded_policy(policy),
+                         wake == "states" ? AllocatorShell::Wake::kStates : AllocatorShell::Wake::kTimer);
     spdlog::info("strategy {}, scenario {}, {} steps, mode {}, domain {}", o.strategy, o.scenario, alloc.steps(),
                  o.mode, o.domain_id);
     const RunOutcome run = run_steps(shell, alloc, o);

@@ -25,6 +25,7 @@
 #include <set>
 #include <thread>
 
+#include "rt/loop_budget.hpp"
 #include "shell/shell.hpp"
 #include "sim/summary.hpp"
 
@@ -404,6 +405,21 @@ int main(int argc, char** argv) {
                  "give up after S seconds of run (default: 900 lockstep, duration+60 realtime)");
   app.add_option("--stop-grace", stop_grace_s, "seconds between SIGTERM and SIGKILL")->capture_default_str();
   app.add_option("--rt-priority", o.rt_priority, "real time: SCHED_FIFO priority for the services (when permitted)");
+  app.add_option("--dds-rt-priority", o.dds_rt_priority,
+                 "real time: SCHED_FIFO priority for every service's Cyclone DDS receive and delivery threads "
+                 "(recv, recvUC, recvMC, dq.user; the recorder's stay as they are; 0: none; default: --rt-priority's)")
+      ->check(CLI::Range(0, 99));
+  std::vector<std::string> dds_rt_threads;
+  app.add_option("--dds-rt-threads", dds_rt_threads,
+                 "real time: the Cyclone DDS threads --dds-rt-priority raises in every service (default: recv, "
+                 "recvUC, recvMC, dq.user)")
+      ->check(CLI::IsMember({"recv", "recvUC", "recvMC", "dq.user", "dq.builtins", "tev", "gc", "lease"}))
+      ->delimiter(',');
+  std::string allocator_wake = "timer";
+  app.add_option("--allocator-wake", allocator_wake,
+                 "real time: what starts the allocator's tick: timer, or states (the fourth WheelState of the tick)")
+      ->check(CLI::IsMember({"timer", "states"}))
+      ->capture_default_str();
   app.add_option("--trace-every", trace_every, "recorder: keep one step in N in the trace")->capture_default_str();
   app.add_flag("--no-trace", no_trace, "recorder: write no trace");
   app.add_flag("--print", print, "print summary.json at the end");
@@ -576,7 +592,7 @@ int main(int argc, char** argv) {
   // no statistics).
   for (const auto& entry : fs::directory_iterator(logs)) {
     const std::string n = entry.path().filename().string();
-    if (n.rfind("rt-wheel-", 0) == 0 || n.rfind("allocator-", 0) == 0) {
+    if (n.rfind("rt-wheel-", 0) == 0 || n.rfind("rt-report-", 0) == 0 || n.rfind("allocator-", 0) == 0) {
       fs::remove(entry.path());
     }
   }
@@ -687,6 +703,20 @@ int main(int argc, char** argv) {
     if (!lock && o.rt_priority > 0) {
       a.insert(a.end(), {"--rt-priority", std::to_string(o.rt_priority)});
     }
+    if (!lock && o.dds_rt_priority >= 0 && name != "recorder") {
+      a.insert(a.end(), {"--dds-rt-priority", std::to_string(o.dds_rt_priority)});
+    }
+    if (!lock && !dds_rt_threads.empty() && name != "recorder") {
+      a.push_back("--dds-rt-threads");
+      std::string list;
+      for (const auto& t : dds_rt_threads) {
+        list += (list.empty() ? "" : ",") + t;
+      }
+      a.push_back(list);
+    }
+    if (!lock) {
+      a.insert(a.end(), {"--rt-report-file", logs + "/rt-report-" + name + ".json"});
+    }
     return a;
   };
   std::vector<Child> children;
@@ -710,7 +740,7 @@ int main(int argc, char** argv) {
   add("ev4wd-motion", "motion", lock ? std::vector<std::string>{} : std::vector<std::string>{"--phase-us", "600"});
   add("ev4wd-allocator", "allocator",
       {"--diagnostics-file", logs + "/allocator-diagnostics.json", "--wheel-losses-file",
-       logs + "/allocator-wheels.json", "--degraded-policy", degraded_policy});
+       logs + "/allocator-wheels.json", "--degraded-policy", degraded_policy, "--wake", allocator_wake});
   if (hosted) {
     add("ev4wd-wheel", "wheel-flfrrlrr", {"--wheel", "fl,fr,rl,rr", "--stats-file", logs + "/rt-wheel-flfrrlrr.json"});
     if (one_writer) {
@@ -1223,6 +1253,21 @@ int main(int argc, char** argv) {
         if (!losses.is_null()) {
           rt["allocator_wheels"] = losses;
         }
+        // Every service's real-time report (scheduling asked and granted, page faults and context switches of the
+        // loop, its part of the loop budget): merged, one histogram per hop over every process that measures it.
+        std::vector<nlohmann::json> reports;
+        for (const auto& entry : fs::directory_iterator(logs)) {
+          if (entry.path().filename().string().rfind("rt-report-", 0) == 0) {
+            std::ifstream f(entry.path());
+            reports.push_back(nlohmann::json::parse(f));
+          }
+        }
+        std::sort(reports.begin(), reports.end(),
+                  [](const nlohmann::json& a, const nlohmann::json& b) { return a["service"] < b["service"]; });
+        const nlohmann::json merged = ::ev4wd::rt::merge_realtime_reports(reports);
+        rt["scheduling"] = merged["scheduling"];
+        rt["resources"] = merged["resources"];
+        rt["loop_budget"] = merged["loop_budget"];
         j["realtime"] = rt;
         if (n_steps > 0) {
           spdlog::info(
