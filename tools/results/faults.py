@@ -325,7 +325,8 @@ def main():
     # 6. The allocator killed and hung.
     lines += ["### The allocator killed and hung", "",
               "accel-lanechange-decel, fault at 2.0 s. The wheels have no commands any more: each goes to its safe "
-              "state after its command timeout (5 periods) and ramps to zero torque (2000 N m/s); the launcher ends "
+              "state after its command timeout (5 periods) and ramps to zero torque (\"The safe-state ramp\" below); "
+              "the launcher ends "
               "the run with the reason.", "",
               "| fault | wheels at zero torque | last allocator status -> every wheel at zero torque, ms | run ended by |",
               "| --- | --- | --- | --- |"]
