@@ -28,7 +28,8 @@ WheelStepOutput WheelUnit::step(WheelUnitState& state, const WheelCommandIn& cmd
     state.safe_torque_nm = state.torque_mean_nm;
     state.safe_slope_nm_s = params_.safe_ramp_rate_nm_s;
     if (params_.safe_ramp_time_s > 0.0 && std::isfinite(state.torque_mean_nm)) {
-      state.safe_slope_nm_s = std::max(state.safe_slope_nm_s, std::abs(state.torque_mean_nm) / params_.safe_ramp_time_s);
+      state.safe_slope_nm_s =
+          std::max(state.safe_slope_nm_s, std::abs(state.torque_mean_nm) / params_.safe_ramp_time_s);
     }
   }
   double torque_ref = c.torque_nm;

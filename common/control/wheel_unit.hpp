@@ -57,8 +57,8 @@ struct WheelUnitState {
   FocState foc;
   double i_d_meas_a = 0.0;  ///< stator currents sampled at the start of the step
   double i_q_meas_a = 0.0;
-  double torque_mean_nm = 0.0;  ///< mean torque of the last step
-  double safe_torque_nm = 0.0;  ///< present value of the safe-state ramp
+  double torque_mean_nm = 0.0;   ///< mean torque of the last step
+  double safe_torque_nm = 0.0;   ///< present value of the safe-state ramp
   double safe_slope_nm_s = 0.0;  ///< its slope, fixed when it starts (WheelUnitParams)
   std::uint64_t rejected_commands = 0;
   std::uint64_t limited_commands = 0;  ///< commands that had to be limited (torque, voltage or current)

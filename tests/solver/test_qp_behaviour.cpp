@@ -185,13 +185,19 @@ TEST(QpDegenerate, ZeroRowIsHarmlessWhenSatisfied) {
   EXPECT_NEAR(s.solution().y(1), 0.5, 1e-12);  // upper side active: positive dual
 }
 
-TEST(QpIterationCap, MaxIterationsIsHonoured) {
+/// A random 40 x 100 QP that needs more than 3 active-set changes, solved in full by `full`.
+Problem needs_iterations(Solver& full) {
   std::mt19937_64 rng(3);
-  const Problem p = testing::random_qp(rng, 40, 100);
+  Problem p = testing::random_qp(rng, 40, 100);
+  EXPECT_EQ(full.setup(40, 100), Error::kOk);
+  EXPECT_EQ(full.solve(p), Error::kOk);
+  EXPECT_GT(full.info().iterations, 3);
+  return p;
+}
+
+TEST(QpIterationCap, MaxIterationsIsHonoured) {
   Solver full;
-  ASSERT_EQ(full.setup(40, 100), Error::kOk);
-  ASSERT_EQ(full.solve(p), Error::kOk);
-  ASSERT_GT(full.info().iterations, 3);
+  const Problem p = needs_iterations(full);
   Settings capped;
   capped.max_iterations = 3;
   Solver s;
@@ -202,12 +208,8 @@ TEST(QpIterationCap, MaxIterationsIsHonoured) {
 }
 
 TEST(QpTimeLimit, ASpentTimeBudgetEndsTheSolveWithItsStatus) {
-  std::mt19937_64 rng(3);
-  const Problem p = testing::random_qp(rng, 40, 100);
   Solver full;
-  ASSERT_EQ(full.setup(40, 100), Error::kOk);
-  ASSERT_EQ(full.solve(p), Error::kOk);
-  ASSERT_GT(full.info().iterations, 3);
+  const Problem p = needs_iterations(full);
   // A budget of a nanosecond is spent before the first active-set change can be made.
   Settings budget;
   budget.max_time_us = 1e-3;
