@@ -241,24 +241,21 @@ if budget:
     open(sys.argv[2].replace("tables.md", "budget.md"), "w").write("\n".join(b) + "\n")
     print("\n".join(b))
 PY
-if [ "${UPDATE_DOC:-0}" = 1 ] && { has lockstep || has realtime; }; then
-  python3 - "$here/docs/services.md" "$out/tables.md" <<'PY'
+# Replaces docs/services.md's block between <!-- bench:NAME --> and <!-- /bench:NAME --> with FILE.
+update_doc_block() {
+  python3 - "$here/docs/services.md" "$2" "$1" <<'PY'
 import sys
-doc, tables = sys.argv[1], open(sys.argv[2]).read()
+doc, tables, name = sys.argv[1], open(sys.argv[2]).read(), sys.argv[3]
 text = open(doc).read()
-a, b = "<!-- bench:services -->", "<!-- /bench:services -->"
+a, b = f"<!-- bench:{name} -->", f"<!-- /bench:{name} -->"
 i, j = text.index(a), text.index(b)
 open(doc, "w").write(text[:i + len(a)] + "\n" + tables + text[j:])
 PY
+}
+if [ "${UPDATE_DOC:-0}" = 1 ] && { has lockstep || has realtime; }; then
+  update_doc_block services "$out/tables.md"
 fi
 if [ "${UPDATE_DOC:-0}" = 1 ] && has budget && [ -f "$out/budget.md" ]; then
-    python3 - "$here/docs/services.md" "$out/budget.md" <<'PY'
-import sys
-doc, tables = sys.argv[1], open(sys.argv[2]).read()
-text = open(doc).read()
-a, b = "<!-- bench:loop-budget -->", "<!-- /bench:loop-budget -->"
-i, j = text.index(a), text.index(b)
-open(doc, "w").write(text[:i + len(a)] + "\n" + tables + text[j:])
-PY
+  update_doc_block loop-budget "$out/budget.md"
   echo "docs/services.md updated"
 fi
