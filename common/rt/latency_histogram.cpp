@@ -41,6 +41,15 @@ void LatencyHistogram::add_ns(std::int64_t ns) noexcept {
   sum_ns_ += static_cast<long double>(v);
 }
 
+void LatencyHistogram::add_interval_ns(std::int64_t from_ns, std::int64_t to_ns) noexcept {
+  std::int64_t d = 0;
+  if (__builtin_sub_overflow(to_ns, from_ns, &d)) {
+    ++rejected_;
+    return;
+  }
+  add_ns(d);
+}
+
 void LatencyHistogram::add_us(double us) noexcept {
   if (!std::isfinite(us)) {
     ++rejected_;

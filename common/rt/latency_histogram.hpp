@@ -29,6 +29,9 @@ class LatencyHistogram {
 
   /// One duration in nanoseconds (a negative one counts as 0 and is counted in negative()).
   void add_ns(std::int64_t ns) noexcept;
+  /// The time from `from_ns` to `to_ns` (stamps on one clock, e.g. one read off the wire): a difference that does
+  /// not fit an int64 (a forged or corrupt stamp) is counted in rejected() only, never computed with overflow.
+  void add_interval_ns(std::int64_t from_ns, std::int64_t to_ns) noexcept;
   /// One duration in microseconds (non-finite values are counted in rejected() only).
   void add_us(double us) noexcept;
   /// Adds another histogram's counts (e.g. the four wheels' into one).

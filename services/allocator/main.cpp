@@ -536,7 +536,7 @@ class AllocatorShell {
         const int64_t t = now_ns();
         staleness_.mark(s.wheel, t, s.step);
         if (realtime) {
-          budget_.state_to_allocator.add_ns(t - s.stamp_ns);
+          budget_.state_to_allocator.add_interval_ns(s.stamp_ns, t);
           budget_.last_state_taken_ns = t;
         }
       }

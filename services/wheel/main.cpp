@@ -344,7 +344,7 @@ class WheelShell {
           // the loop budget's last stamp: this command is applied now (its first tick)
           budget_.command_to_apply.add_ns(now - h->cmd_arrival_ns);
           if (c.state_stamp_ns != 0) {
-            budget_.state_to_apply.add_ns(now - c.state_stamp_ns);
+            budget_.state_to_apply.add_interval_ns(c.state_stamp_ns, now);
           }
         }
         h->cmd_applied = true;
@@ -485,9 +485,9 @@ class WheelShell {
           h->have_cmd = true;
           h->cmd_applied = false;
           h->cmd_arrival_ns = now;
-          self->budget_.command_to_wheel.add_ns(now - c.stamp_ns);
+          self->budget_.command_to_wheel.add_interval_ns(c.stamp_ns, now);
           if (c.state_stamp_ns != 0) {
-            self->budget_.state_to_command.add_ns(now - c.state_stamp_ns);  // every command, however late
+            self->budget_.state_to_command.add_interval_ns(c.state_stamp_ns, now);  // every command, however late
           }
           // A command computed from this wheel's last state (a stamp of 0: none yet, e.g. a command sent before the
           // first state, which would otherwise match the initial 0 and count the uptime as a latency).

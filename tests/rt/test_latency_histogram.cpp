@@ -95,6 +95,20 @@ TEST(LatencyHistogram, MeanIsExactAndNegativeAndNonFiniteAreCountedApart) {
   EXPECT_DOUBLE_EQ(h.min_us(), 0.0);
 }
 
+TEST(LatencyHistogram, AnIntervalFromAForgedStampIsRejectedNotOverflowed) {
+  // Stamps read off the wire: a writer may send any int64. The interval is taken without overflow.
+  LatencyHistogram h;
+  const std::int64_t now = 5'000'000'000;
+  h.add_interval_ns(now - 250'000, now);  // 250 us
+  h.add_interval_ns(std::numeric_limits<std::int64_t>::min(), now);
+  h.add_interval_ns(std::numeric_limits<std::int64_t>::max(), -now);
+  h.add_interval_ns(now + 1000, now);  // a stamp from the future: negative, counted as such
+  EXPECT_EQ(h.count(), 2U);
+  EXPECT_EQ(h.rejected(), 2U);
+  EXPECT_EQ(h.negative(), 1U);
+  EXPECT_DOUBLE_EQ(h.max_us(), 250.0);
+}
+
 TEST(LatencyHistogram, AnEmptyHistogramReportsZeros) {
   const LatencyHistogram h;
   const LatencyHistogram::Summary s = h.summary();
