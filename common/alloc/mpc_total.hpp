@@ -16,7 +16,8 @@
 // w_e), so without this term the shaft work T_j w_j would see today's slip as a linear price and never the slip a
 // torque causes.
 //
-// Inverter: P_inv = k1 I + k2 I^2 + (k3 + k4 I) p (inverter_loss.hpp, exact for AN2008-03's closed forms), I the
+// Inverter: P_inv = k0 + k1 I + k2 I^2 + (k3 + k4 I) p (inverter_loss.hpp: exact but for SVPWM's zero-sequence term,
+// at most 0.06 W at 70 A for vehicle-a-inv; k0, the switching energies' offsets, is a constant and left out), I the
 // stator current amplitude at the end of each predicted step (not the mean over the step: a current that flips its
 // sign every step has a mean of zero, and priced on its mean the MPC once drove such a limit cycle at standstill). I =
 // |i| is convex but not quadratic (and not smooth at 0): each step it is replaced by its quadratic majoriser at the

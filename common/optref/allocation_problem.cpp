@@ -43,7 +43,7 @@ double MotorSteadyState::total_power_w(const Vec2& x) const {
   double p = power_w(x);
   if (has_inverter_loss) {
     const double s = std::sqrt(current(x).squaredNorm() + kInverterSmoothingA * kInverterSmoothingA);
-    p += inverter.k1_w_per_a * s + inverter.k2_w_per_a2 * current(x).squaredNorm() +
+    p += inverter.k0_w + inverter.k1_w_per_a * s + inverter.k2_w_per_a2 * current(x).squaredNorm() +
          (inverter.k3 + inverter.k4_per_a * s) * power_w(x);
   }
   if (slip_coefficient != 0.0) {

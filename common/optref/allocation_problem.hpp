@@ -73,7 +73,7 @@ struct MotorSteadyState {
   double u_max_v = 0.0;
   double omega_m_rad_s = 0.0;  ///< the mechanical speed the maps were read at
   double power_max_w = 0.0;    ///< mechanical power limit (MotorParams::power_max_w), 0 = none
-  /// Inverter loss P_inv = k1 I + k2 I^2 + (k3 + k4 I) P_in (model/inverter_loss.hpp), I = |i| smoothed as
+  /// Inverter loss P_inv = k0 + k1 I + k2 I^2 + (k3 + k4 I) P_in (model/inverter_loss.hpp), I = |i| smoothed as
   /// sqrt(|i|^2 + eps^2) (kInverterSmoothingA) so that Ipopt sees a twice-differentiable function.
   InverterLossCoefficients inverter{};
   bool has_inverter_loss = false;

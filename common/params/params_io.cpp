@@ -2,6 +2,8 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <fstream>
 #include <functional>
@@ -69,6 +71,126 @@ class Reader {
   std::string source_;
 };
 
+/// The power stage's losses (model/inverter_loss.hpp) and the inverter's own numbers. Switching energies either as
+/// the datasheet's curve E(I) = a + b I + c I^2 (e_ts_* for E_on + E_off, e_rec_* for E_rec, with the current up to
+/// which the curve holds) or as the linear model scaled from one reference point (e_on_off_j, e_rec_j at
+/// ref_current_a), not both; the conduction parameters at 150 C, and optionally at 25 C with a junction temperature
+/// in between.
+void read_inverter_losses(Reader& r, const YAML::Node& node, const std::string& path, DriveParams& d) {
+  InverterLossParams& l = d.inverter.losses;
+  double e_on_off = 0.0;
+  double e_rec = 0.0;
+  double ref_current = 0.0;
+  ForwardCharacteristics cold;
+  double tj = InverterLossParams::kHotC;
+  r.numbers(node, path,
+            {{"vdc_v", {&d.inverter.vdc_v, Rule::kPositive}},
+             {"series_r_ohm", {&d.inverter.series_r_ohm, Rule::kNonNegative}},
+             {"v_ce0_v", {&l.hot.v_ce0_v, Rule::kNonNegative}},
+             {"r_ce_ohm", {&l.hot.r_ce_ohm, Rule::kNonNegative}},
+             {"v_f0_v", {&l.hot.v_f0_v, Rule::kNonNegative}},
+             {"r_f_ohm", {&l.hot.r_f_ohm, Rule::kNonNegative}},
+             {"v_ce0_25c_v", {&cold.v_ce0_v, Rule::kNonNegative}},
+             {"r_ce_25c_ohm", {&cold.r_ce_ohm, Rule::kNonNegative}},
+             {"v_f0_25c_v", {&cold.v_f0_v, Rule::kNonNegative}},
+             {"r_f_25c_ohm", {&cold.r_f_ohm, Rule::kNonNegative}},
+             {"junction_temperature_c", {&tj, Rule::kAny}},
+             {"e_on_off_j", {&e_on_off, Rule::kNonNegative}},
+             {"e_rec_j", {&e_rec, Rule::kNonNegative}},
+             {"ref_current_a", {&ref_current, Rule::kPositive}},
+             {"e_ts_a_j", {&l.igbt.a_j, Rule::kAny}},
+             {"e_ts_b_j_per_a", {&l.igbt.b_j_per_a, Rule::kAny}},
+             {"e_ts_c_j_per_a2", {&l.igbt.c_j_per_a2, Rule::kAny}},
+             {"e_rec_a_j", {&l.diode.a_j, Rule::kAny}},
+             {"e_rec_b_j_per_a", {&l.diode.b_j_per_a, Rule::kAny}},
+             {"e_rec_c_j_per_a2", {&l.diode.c_j_per_a2, Rule::kAny}},
+             {"rated_current_a", {&l.rated_current_a, Rule::kPositive}},
+             {"ref_voltage_v", {&l.ref_voltage_v, Rule::kPositive}},
+             {"voltage_exponent", {&l.voltage_exponent, Rule::kPositive}},
+             {"f_sw_hz", {&l.f_sw_hz, Rule::kNonNegative}}},
+            {"series_r_ohm",    "v_ce0_v",          "r_ce_ohm",        "v_f0_v",           "r_f_ohm",
+             "v_ce0_25c_v",     "r_ce_25c_ohm",     "v_f0_25c_v",      "r_f_25c_ohm",      "junction_temperature_c",
+             "e_on_off_j",      "e_rec_j",          "ref_current_a",   "e_ts_a_j",         "e_ts_b_j_per_a",
+             "e_ts_c_j_per_a2", "e_rec_a_j",        "e_rec_b_j_per_a", "e_rec_c_j_per_a2", "rated_current_a",
+             "ref_voltage_v",   "voltage_exponent", "f_sw_hz"});
+  const auto given = [&node](const char* key) { return static_cast<bool>(node[key]); };
+  // Conduction at two temperatures: all four 25 C numbers or none.
+  const std::array<const char*, 4> cold_keys{"v_ce0_25c_v", "r_ce_25c_ohm", "v_f0_25c_v", "r_f_25c_ohm"};
+  const auto n_cold = std::count_if(cold_keys.begin(), cold_keys.end(), given);
+  if (n_cold != 0 && n_cold != 4) {
+    for (const char* k : cold_keys) {
+      if (!given(k)) {
+        r.fail(path + "." + k,
+               "missing: the 25 C column needs all of v_ce0_25c_v, r_ce_25c_ohm, v_f0_25c_v, r_f_25c_ohm");
+      }
+    }
+  }
+  l.has_cold = n_cold == 4;
+  l.cold = cold;
+  if (given("junction_temperature_c")) {
+    if (!l.has_cold && tj != InverterLossParams::kHotC) {
+      r.fail(path + ".junction_temperature_c",
+             "the conduction parameters are given at 150 C only (add the 25 C column to use another temperature)");
+    }
+    if (tj < InverterLossParams::kColdC || tj > InverterLossParams::kHotC) {
+      r.fail(path + ".junction_temperature_c",
+             "must be in [25, 150] C, the datasheet's columns (got " + std::to_string(tj) + ")");
+    }
+  }
+  l.junction_temperature_c = tj;
+  // Switching energies: the curve or the linear model.
+  const std::array<const char*, 6> curve_keys{"e_ts_a_j",  "e_ts_b_j_per_a",  "e_ts_c_j_per_a2",
+                                              "e_rec_a_j", "e_rec_b_j_per_a", "e_rec_c_j_per_a2"};
+  const auto n_curve = std::count_if(curve_keys.begin(), curve_keys.end(), given);
+  const bool linear = given("e_on_off_j") || given("e_rec_j") || given("ref_current_a");
+  if (n_curve != 0 && linear) {
+    r.fail(path + (given("e_on_off_j") ? ".e_on_off_j"
+                   : given("e_rec_j")  ? ".e_rec_j"
+                                       : ".ref_current_a"),
+           "the switching energies are given twice: as the curve (e_ts_*, e_rec_*_j...) and as the linear model "
+           "(e_on_off_j, e_rec_j, ref_current_a); keep one");
+  }
+  if (n_curve != 0) {
+    for (const char* k : curve_keys) {
+      if (!given(k)) {
+        r.fail(path + "." + k, "missing: the switching-energy curve needs a, b and c of both devices");
+      }
+    }
+    if (!given("rated_current_a")) {
+      r.fail(path + ".rated_current_a", "missing: the current up to which the switching-energy curve holds");
+    }
+    // E(I) = a + b I + c I^2 >= 0 and non-decreasing on [0, rated]: a >= 0, b >= 0, b + 2 c rated >= 0.
+    const double rated = l.rated_current_a;
+    const std::array<std::pair<const char*, const SwitchingEnergy*>, 2> curves{
+        {{"e_ts", &l.igbt}, {"e_rec", &l.diode}}};
+    for (const auto& [name, e] : curves) {
+      if (e->a_j < 0.0) {
+        r.fail(path + "." + name + "_a_j", "must be >= 0: a switching energy at zero current below zero");
+      }
+      if (e->b_j_per_a < 0.0 || e->b_j_per_a + 2.0 * e->c_j_per_a2 * rated < 0.0) {
+        r.fail(path + "." + name + (e->b_j_per_a < 0.0 ? "_b_j_per_a" : "_c_j_per_a2"),
+               "the switching energy would fall with current below rated_current_a = " + std::to_string(rated) +
+                   " A (need b >= 0 and b + 2 c rated >= 0)");
+      }
+    }
+    if (d.motor.i_max_a > rated) {
+      r.fail(path + ".rated_current_a",
+             "below the motor's i_max_a (" + std::to_string(d.motor.i_max_a) +
+                 " A): the switching-energy curve would be used beyond the currents it holds for");
+    }
+  } else if (linear) {
+    // AN2008-03's linear scaling from the reference point: E = E_ref I / I_ref.
+    if (!given("ref_current_a")) {
+      r.fail(path + ".ref_current_a", "missing: the current of e_on_off_j and e_rec_j");
+    }
+    if (given("rated_current_a")) {
+      r.fail(path + ".rated_current_a", "only with the switching-energy curve (e_ts_*, e_rec_*)");
+    }
+    l.igbt = SwitchingEnergy{0.0, e_on_off / ref_current, 0.0};
+    l.diode = SwitchingEnergy{0.0, e_rec / ref_current, 0.0};
+  }
+}
+
 DriveParams read_drive(Reader& r, const YAML::Node& node, const std::string& path) {
   if (!node || !node.IsMap()) {
     r.fail(path, "missing section (expected motor and inverter)");
@@ -101,21 +223,7 @@ DriveParams read_drive(Reader& r, const YAML::Node& node, const std::string& pat
   if (m.ke_s == 0.0 && m.kh_s_rad_s == 0.0) {
     r.fail(path + ".motor.ke_s", "ke_s and kh_s_rad_s are both 0: the iron-loss resistance would be infinite");
   }
-  InverterLossParams& l = d.inverter.losses;
-  r.numbers(node["inverter"], path + ".inverter",
-            {{"vdc_v", {&d.inverter.vdc_v, Rule::kPositive}},
-             {"series_r_ohm", {&d.inverter.series_r_ohm, Rule::kNonNegative}},
-             {"v_ce0_v", {&l.v_ce0_v, Rule::kNonNegative}},
-             {"r_ce_ohm", {&l.r_ce_ohm, Rule::kNonNegative}},
-             {"v_f0_v", {&l.v_f0_v, Rule::kNonNegative}},
-             {"r_f_ohm", {&l.r_f_ohm, Rule::kNonNegative}},
-             {"e_on_off_j", {&l.e_on_off_j, Rule::kNonNegative}},
-             {"e_rec_j", {&l.e_rec_j, Rule::kNonNegative}},
-             {"ref_voltage_v", {&l.ref_voltage_v, Rule::kPositive}},
-             {"ref_current_a", {&l.ref_current_a, Rule::kPositive}},
-             {"f_sw_hz", {&l.f_sw_hz, Rule::kNonNegative}}},
-            {"series_r_ohm", "v_ce0_v", "r_ce_ohm", "v_f0_v", "r_f_ohm", "e_on_off_j", "e_rec_j", "ref_voltage_v",
-             "ref_current_a", "f_sw_hz"});
+  read_inverter_losses(r, node["inverter"], path + ".inverter", d);
   return d;
 }
 

@@ -22,14 +22,16 @@ VehicleParams vehicle_a() {
 InverterLossParams automotive_igbt_module_losses() {
   // deploy/params/vehicle-a-inv.yaml gives the sources of these numbers.
   InverterLossParams l;
-  l.v_ce0_v = 0.80;
-  l.r_ce_ohm = 2.0e-3;
-  l.v_f0_v = 0.85;
-  l.r_f_ohm = 1.6e-3;
-  l.e_on_off_j = 16.0e-3;
-  l.e_rec_j = 6.5e-3;
+  l.hot = {0.80, 2.0e-3, 0.85, 1.6e-3};
+  l.cold = {0.90, 1.4e-3, 1.05, 1.25e-3};
+  l.has_cold = true;
+  l.junction_temperature_c = 150.0;
+  // tools/results/inverter_switching.py: the fit to deploy/params/igbt-650v-400a-switching.csv over 10-80 A.
+  l.igbt = {4.99725e-4, 3.74962e-5, 3.1158e-9};
+  l.diode = {5.98254e-4, 3.07066e-5, -3.83832e-8};
   l.ref_voltage_v = 300.0;
-  l.ref_current_a = 400.0;
+  l.voltage_exponent = 1.0;
+  l.rated_current_a = 400.0;
   l.f_sw_hz = 10000.0;
   return l;
 }
@@ -147,14 +149,26 @@ std::string params_canonical_text(const VehicleParams& p) {
     // Only when the power stage has losses, so that the fingerprints of the lossless sets stay what they were.
     const InverterLossParams& l = d.inverter.losses;
     if (!l.lossless()) {
-      add(pre + "inv_v_ce0_v", l.v_ce0_v);
-      add(pre + "inv_r_ce_ohm", l.r_ce_ohm);
-      add(pre + "inv_v_f0_v", l.v_f0_v);
-      add(pre + "inv_r_f_ohm", l.r_f_ohm);
-      add(pre + "inv_e_on_off_j", l.e_on_off_j);
-      add(pre + "inv_e_rec_j", l.e_rec_j);
+      add(pre + "inv_v_ce0_v", l.hot.v_ce0_v);
+      add(pre + "inv_r_ce_ohm", l.hot.r_ce_ohm);
+      add(pre + "inv_v_f0_v", l.hot.v_f0_v);
+      add(pre + "inv_r_f_ohm", l.hot.r_f_ohm);
+      if (l.has_cold) {
+        add(pre + "inv_v_ce0_25c_v", l.cold.v_ce0_v);
+        add(pre + "inv_r_ce_25c_ohm", l.cold.r_ce_ohm);
+        add(pre + "inv_v_f0_25c_v", l.cold.v_f0_v);
+        add(pre + "inv_r_f_25c_ohm", l.cold.r_f_ohm);
+      }
+      add(pre + "inv_junction_temperature_c", l.junction_temperature_c);
+      add(pre + "inv_e_ts_a_j", l.igbt.a_j);
+      add(pre + "inv_e_ts_b_j_per_a", l.igbt.b_j_per_a);
+      add(pre + "inv_e_ts_c_j_per_a2", l.igbt.c_j_per_a2);
+      add(pre + "inv_e_rec_a_j", l.diode.a_j);
+      add(pre + "inv_e_rec_b_j_per_a", l.diode.b_j_per_a);
+      add(pre + "inv_e_rec_c_j_per_a2", l.diode.c_j_per_a2);
+      add(pre + "inv_rated_current_a", l.rated_current_a);
       add(pre + "inv_ref_voltage_v", l.ref_voltage_v);
-      add(pre + "inv_ref_current_a", l.ref_current_a);
+      add(pre + "inv_voltage_exponent", l.voltage_exponent);
       add(pre + "inv_f_sw_hz", l.f_sw_hz);
     }
   }

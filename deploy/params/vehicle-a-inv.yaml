@@ -9,7 +9,9 @@
 # VCE,sat = 1.45 V typical at 400 A, Tvj = 25 C. The linearisation at the operating temperature (Tvj = 150 C) and
 # the switching energies are chosen values typical of this 650 V IGBT3 class (VCE,sat about 1.6 V and VF about
 # 1.5 V at 400 A, 150 C; Eon + Eoff about 16 mJ and Erec about 6.5 mJ at 300 V, 400 A), not read off the data
-# sheet's curves: they set the scale of the loss (at 20 A peak about 53 W per drive against 72 W of copper loss).
+# sheet's curves. The switching energies are curves in current (E_rec in particular is far from linear at the
+# drive's 10-70 A), fitted to the datasheet-class points of deploy/params/igbt-650v-400a-switching.csv.
+# Modulation: SVPWM (the drives' voltage circle V_dc / sqrt 3).
 name: vehicle-a-inv
 chassis:
   mass_kg: 1110                 # seed 000 Table I
@@ -45,13 +47,26 @@ drives:
       vdc_v: 300
       series_r_ohm: 0           # voltage circle radius 173 V (vdc_v)
       v_ce0_v: 0.80             # IGBT threshold of the linearised output characteristic, Tvj 150 C (chosen, class)
-      r_ce_ohm: 0.0020          # IGBT slope: 0.80 V + 400 A * 2.0 mOhm = 1.60 V at IC nom (chosen, class)
+      r_ce_ohm: 0.0020          # IGBT slope: 0.80 V + 400 A * 2.0 mOhm = 1.60 V at IC nom, 150 C (chosen, class)
       v_f0_v: 0.85              # diode threshold, Tvj 150 C (chosen, class)
-      r_f_ohm: 0.0016           # diode slope: 0.85 V + 400 A * 1.6 mOhm = 1.49 V at IF nom (chosen, class)
-      e_on_off_j: 0.016         # IGBT Eon + Eoff per pulse at the reference point (chosen, class)
-      e_rec_j: 0.0065           # diode Erec per pulse at the reference point (chosen, class)
-      ref_voltage_v: 300        # reference point of the switching energies: VCC = 300 V ...
-      ref_current_a: 400        # ... IC = IC nom = 400 A (data sheet test conditions)
+      r_f_ohm: 0.0016           # diode slope: 0.85 V + 400 A * 1.6 mOhm = 1.49 V at IF nom, 150 C (chosen, class)
+      v_ce0_25c_v: 0.90         # the same at Tvj 25 C: 0.90 V + 400 A * 1.4 mOhm = 1.46 V, the data sheet's
+      r_ce_25c_ohm: 0.0014      #   VCE,sat = 1.45 V typical at 400 A, 25 C (threshold falls, slope rises with Tvj)
+      v_f0_25c_v: 1.05          # diode at 25 C: 1.05 V + 400 A * 1.25 mOhm = 1.55 V (chosen, class: VF falls
+      r_f_25c_ohm: 0.00125      #   with temperature at IF nom for emitter-controlled diodes)
+      junction_temperature_c: 150   # chosen: the operating temperature of the losses (no thermal model)
+      # Switching energies per pulse at 300 V, 150 C: E(I) = a + b I + c I^2, the fit by
+      # tools/results/inverter_switching.py to deploy/params/igbt-650v-400a-switching.csv (datasheet-class points)
+      # over 10-80 A, the drive's range; E_rec held non-decreasing up to rated_current_a. docs/physics.md shows it.
+      e_ts_a_j: 4.99725e-4      # IGBT E_on + E_off: offset ...
+      e_ts_b_j_per_a: 3.74962e-5    # ... slope ...
+      e_ts_c_j_per_a2: 3.1158e-9    # ... curvature
+      e_rec_a_j: 5.98254e-4     # diode E_rec: offset ...
+      e_rec_b_j_per_a: 3.07066e-5   # ... slope ...
+      e_rec_c_j_per_a2: -3.83832e-8 # ... curvature (concave: E_rec flattens at high current)
+      rated_current_a: 400      # IC nom: the curve is >= 0 and rising up to here
+      ref_voltage_v: 300        # the energies' test voltage: VCC = 300 V (data sheet test conditions)
+      voltage_exponent: 1.0     # chosen: energies linear in V_dc (AN2008-03)
       f_sw_hz: 10000            # chosen: 10 kHz PWM, usual for traction inverters
   rear:                         # low-efficiency pair: seed 000's series power resistors
     motor:
@@ -69,11 +84,24 @@ drives:
       vdc_v: 300
       series_r_ohm: 0.12        # reference parameters.md: Rs_rear = Rs + 0.12 Ohm
       v_ce0_v: 0.80             # IGBT threshold of the linearised output characteristic, Tvj 150 C (chosen, class)
-      r_ce_ohm: 0.0020          # IGBT slope: 0.80 V + 400 A * 2.0 mOhm = 1.60 V at IC nom (chosen, class)
+      r_ce_ohm: 0.0020          # IGBT slope: 0.80 V + 400 A * 2.0 mOhm = 1.60 V at IC nom, 150 C (chosen, class)
       v_f0_v: 0.85              # diode threshold, Tvj 150 C (chosen, class)
-      r_f_ohm: 0.0016           # diode slope: 0.85 V + 400 A * 1.6 mOhm = 1.49 V at IF nom (chosen, class)
-      e_on_off_j: 0.016         # IGBT Eon + Eoff per pulse at the reference point (chosen, class)
-      e_rec_j: 0.0065           # diode Erec per pulse at the reference point (chosen, class)
-      ref_voltage_v: 300        # reference point of the switching energies: VCC = 300 V ...
-      ref_current_a: 400        # ... IC = IC nom = 400 A (data sheet test conditions)
+      r_f_ohm: 0.0016           # diode slope: 0.85 V + 400 A * 1.6 mOhm = 1.49 V at IF nom, 150 C (chosen, class)
+      v_ce0_25c_v: 0.90         # the same at Tvj 25 C: 0.90 V + 400 A * 1.4 mOhm = 1.46 V, the data sheet's
+      r_ce_25c_ohm: 0.0014      #   VCE,sat = 1.45 V typical at 400 A, 25 C (threshold falls, slope rises with Tvj)
+      v_f0_25c_v: 1.05          # diode at 25 C: 1.05 V + 400 A * 1.25 mOhm = 1.55 V (chosen, class: VF falls
+      r_f_25c_ohm: 0.00125      #   with temperature at IF nom for emitter-controlled diodes)
+      junction_temperature_c: 150   # chosen: the operating temperature of the losses (no thermal model)
+      # Switching energies per pulse at 300 V, 150 C: E(I) = a + b I + c I^2, the fit by
+      # tools/results/inverter_switching.py to deploy/params/igbt-650v-400a-switching.csv (datasheet-class points)
+      # over 10-80 A, the drive's range; E_rec held non-decreasing up to rated_current_a. docs/physics.md shows it.
+      e_ts_a_j: 4.99725e-4      # IGBT E_on + E_off: offset ...
+      e_ts_b_j_per_a: 3.74962e-5    # ... slope ...
+      e_ts_c_j_per_a2: 3.1158e-9    # ... curvature
+      e_rec_a_j: 5.98254e-4     # diode E_rec: offset ...
+      e_rec_b_j_per_a: 3.07066e-5   # ... slope ...
+      e_rec_c_j_per_a2: -3.83832e-8 # ... curvature (concave: E_rec flattens at high current)
+      rated_current_a: 400      # IC nom: the curve is >= 0 and rising up to here
+      ref_voltage_v: 300        # the energies' test voltage: VCC = 300 V (data sheet test conditions)
+      voltage_exponent: 1.0     # chosen: energies linear in V_dc (AN2008-03)
       f_sw_hz: 10000            # chosen: 10 kHz PWM, usual for traction inverters

@@ -484,9 +484,11 @@ TEST(TotalLoss, ObjectiveDerivativesMatchCentralDifferences) {
                                v.rolling_coefficient * v.fz_n[0] * v.wheel_radius_m;
     const double slip =
         std::pow(tire_torque / v.wheel_radius_m, 2) * dem.speed_m_s / (v.slip_stiffness_per_n * v.fz_n[0]);
-    EXPECT_NEAR(m.total_power_w(x), op.p_in_w + op.p_inverter_w + slip, 0.01);  // 0.01 W: |i| smoothing
+    // The coefficient form leaves out SVPWM's zero-sequence term (model/inverter_loss.hpp), bounded.
+    const double zs = m.inverter.zero_sequence_bound_w(m.current(x).norm());
+    EXPECT_NEAR(m.total_power_w(x), op.p_in_w + op.p_inverter_w + slip, 0.01 + zs);  // 0.01 W: |i| smoothing
     EXPECT_NEAR(m.power_w(x), op.p_in_w, 1e-6);
-    EXPECT_NEAR(m.inverter_loss_w(x), op.p_inverter_w, 1e-6);
+    EXPECT_NEAR(m.inverter_loss_w(x), op.p_inverter_w, 1e-6 + zs);
     EXPECT_NEAR(m.slip_power_w(x), slip, 1e-6);
     const double h = 1e-4;
     for (int k = 0; k < 2; ++k) {

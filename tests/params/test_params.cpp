@@ -86,6 +86,47 @@ TEST(ParamFiles, BadValuesNameTheFileAndTheField) {
   expect_error("[1, 2", "not valid YAML");
 }
 
+TEST(ParamFiles, BadInverterLossesNameTheField) {
+  const std::string good = read_file(source_file("deploy/params/vehicle-a-inv.yaml"));
+  const std::string inv = "drives.front.inverter.";
+  // The switching-energy curve: complete, not beside the linear model, rising and non-negative up to the rating,
+  // which covers the motor's current.
+  expect_error(mutate(good, "      e_rec_b_j_per_a: 3.07066e-5", ""), inv + "e_rec_b_j_per_a: missing");
+  expect_error(mutate(good, "      rated_current_a: 400", "      rated_current_a: 400\n      e_rec_j: 0.0065"),
+               inv + "e_rec_j: the switching energies are given twice");
+  expect_error(mutate(good, "e_rec_c_j_per_a2: -3.83832e-8", "e_rec_c_j_per_a2: -1.0e-7"),
+               inv + "e_rec_c_j_per_a2: the switching energy would fall with current");
+  expect_error(mutate(good, "e_ts_a_j: 4.99725e-4", "e_ts_a_j: -1e-4"), inv + "e_ts_a_j: must be >= 0");
+  expect_error(mutate(good, "rated_current_a: 400", "rated_current_a: 50"),
+               inv + "rated_current_a: below the motor's i_max_a");
+  expect_error(mutate(good, "      rated_current_a: 400", ""), inv + "rated_current_a: missing");
+  // The temperature columns.
+  expect_error(mutate(good, "junction_temperature_c: 150", "junction_temperature_c: 175"),
+               inv + "junction_temperature_c: must be in [25, 150] C");
+  expect_error(mutate(good, "      r_f_25c_ohm: 0.00125", ""), inv + "r_f_25c_ohm: missing");
+  // The linear model alone is still read (a = c = 0).
+  std::string linear = good;
+  for (const char* key : {"e_ts_a_j", "e_ts_b_j_per_a", "e_ts_c_j_per_a2", "e_rec_a_j", "e_rec_b_j_per_a",
+                          "e_rec_c_j_per_a2", "rated_current_a"}) {
+    for (int pass = 0; pass < 2; ++pass) {  // both drives
+      const auto at = linear.find(std::string("      ") + key + ":");
+      ASSERT_NE(at, std::string::npos) << key;
+      linear.erase(at, linear.find('\n', at) + 1 - at);
+    }
+  }
+  const std::string linear_keys = "      e_on_off_j: 0.016\n      e_rec_j: 0.0065\n      ref_current_a: 400\n";
+  for (auto at = linear.find("      ref_voltage_v:"); at != std::string::npos;
+       at = linear.find("      ref_voltage_v:", at + linear_keys.size() + 1)) {
+    linear.insert(at, linear_keys);
+  }
+  const VehicleParams lin = parse_vehicle_params(linear, "linear.yaml");
+  const InverterLossParams& l = lin.drives[0].inverter.losses;
+  EXPECT_EQ(l.igbt.a_j, 0.0);
+  EXPECT_DOUBLE_EQ(l.igbt.b_j_per_a, 0.016 / 400.0);
+  EXPECT_DOUBLE_EQ(l.diode.b_j_per_a, 0.0065 / 400.0);
+  EXPECT_EQ(l.diode.c_j_per_a2, 0.0);
+}
+
 TEST(ParamFiles, MissingFileIsAClearError) {
   try {
     (void)load_vehicle_params("/nonexistent/vehicle.yaml");
