@@ -71,6 +71,7 @@ WheelStepOutput WheelUnit::step(WheelUnitState& state, const WheelCommandIn& cmd
     out.health |= wheel_health::kVoltageLimited;
   }
   out.motor = circuit().step(state.motor, out.applied.u_d_v, out.applied.u_q_v, omega_m_rad_s, ts_s);
+  state.inverter_loss_refused += out.motor.inverter_refused > 0 ? 1U : 0U;
   state.motor = out.motor.end;
   state.i_d_meas_a = out.motor.at_end.i_d_a;
   state.i_q_meas_a = out.motor.at_end.i_q_a;

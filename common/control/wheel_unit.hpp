@@ -61,7 +61,8 @@ struct WheelUnitState {
   double safe_torque_nm = 0.0;   ///< present value of the safe-state ramp
   double safe_slope_nm_s = 0.0;  ///< its slope, fixed when it starts (WheelUnitParams)
   std::uint64_t rejected_commands = 0;
-  std::uint64_t limited_commands = 0;  ///< commands that had to be limited (torque, voltage or current)
+  std::uint64_t limited_commands = 0;       ///< commands that had to be limited (torque, voltage or current)
+  std::uint64_t inverter_loss_refused = 0;  ///< steps whose inverter loss was evaluated at the SVPWM limit instead
 };
 
 struct WheelStepOutput {

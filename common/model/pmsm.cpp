@@ -62,7 +62,10 @@ PmsmOperatingPoint PmsmCircuit::evaluate(const PmsmState& x, double u_d_v, doubl
   op.p_mech_w = op.torque_nm * omega_m_rad_s;
   op.p_magnetic_w = 1.5 * (motor_.ld_h * x.i_dt_a * op.di_dt_dt + motor_.lq_h * x.i_qt_a * op.di_qt_dt);
   if (!inverter_.losses.lossless()) {
-    op.p_inverter_w = inverter_loss_dq_w(inverter_.losses, inverter_.vdc_v, op.i_d_a, op.i_q_a, u_d_v, u_q_v);
+    const InverterLossBreakdown loss =
+        inverter_loss_dq(inverter_.losses, inverter_.vdc_v, op.i_d_a, op.i_q_a, u_d_v, u_q_v);
+    op.p_inverter_w = loss.total_w();
+    op.inverter_refused = loss.refused;
   }
   return op;
 }
@@ -95,6 +98,7 @@ PmsmStepResult PmsmCircuit::step(const PmsmState& x, double u_d_v, double u_q_v,
   res.torque_mean_nm = simpson(p0.torque_nm, pm.torque_nm, p1.torque_nm) / ts_s;
   res.e_in_j = simpson(p0.p_in_w, pm.p_in_w, p1.p_in_w);
   res.e_inverter_j = simpson(p0.p_inverter_w, pm.p_inverter_w, p1.p_inverter_w);
+  res.inverter_refused = int{p0.inverter_refused} + int{pm.inverter_refused} + int{p1.inverter_refused};
   res.e_copper_j = simpson(p0.p_copper_w, pm.p_copper_w, p1.p_copper_w);
   res.e_series_j = simpson(p0.p_series_w, pm.p_series_w, p1.p_series_w);
   res.e_iron_j = simpson(p0.p_iron_w, pm.p_iron_w, p1.p_iron_w);

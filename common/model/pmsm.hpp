@@ -64,6 +64,7 @@ struct PmsmOperatingPoint {
   /// Power-stage loss (inverter_loss.hpp) at these currents and voltages: the drive draws p_in_w + p_inverter_w
   /// from the DC bus.
   double p_inverter_w = 0.0;
+  bool inverter_refused = false;  ///< the loss model refused its input (modulation beyond 2 / sqrt 3): at the limit
 };
 
 /// Result of one zero-order-hold step: end state plus energies integrated over the step (Simpson's rule on the
@@ -74,6 +75,7 @@ struct PmsmStepResult {
   double torque_mean_nm = 0.0;
   double e_in_j = 0.0;  ///< at the motor terminals (the DC bus gives e_in_j + e_inverter_j)
   double e_inverter_j = 0.0;
+  int inverter_refused = 0;  ///< of the step's three loss evaluations, those the model refused (inverter_loss.hpp)
   double e_copper_j = 0.0;
   double e_series_j = 0.0;
   double e_iron_j = 0.0;

@@ -180,7 +180,8 @@ TEST(MpcTotal, AtStandstillWithoutDemandNoCurrentFlows) {
 TEST(MpcTotal, StandingAfterABrakingDrawsNoPower) {
   // NEDC with vehicle-a-inv: the first stop (28-49 s). Priced on the mean current over each step, the inverter term
   // once let the front currents flip sign every step (+-2.9 A, a mean of zero) and the car drew 7 W per front wheel
-  // standing still; priced on the currents at the step ends, nothing flows.
+  // standing still; priced on the currents at the step ends, nothing flows: each drive draws its inverter's
+  // switching loss at zero current alone (the switching energies' offsets, model/inverter_loss.hpp).
   SimConfig c;
   c.maneuver = load_maneuver("nedc");
   c.maneuver.duration_s = 40.0;
@@ -189,17 +190,22 @@ TEST(MpcTotal, StandingAfterABrakingDrawsNoPower) {
   c.strategy = "mpc-total";
   Simulation sim(c);
   double most_w = 0.0;
+  double most_a = 0.0;
   int standing = 0;
   sim.run([&](const StepRecord& r) {
     if (r.t_s >= 32.0 && r.t_s < 40.0) {
       ++standing;
       for (std::size_t w = 0; w < kWheels; ++w) {
-        most_w = std::max(most_w, std::abs(r.p_in_w[w]));
+        const InverterParams& inv = c.vehicle.drives[w].inverter;
+        const double idle_w = inverter_loss_coefficients(inv.losses, inv.vdc_v).k0_w;
+        most_w = std::max(most_w, std::abs(r.p_in_w[w] - idle_w));
+        most_a = std::max(most_a, std::hypot(r.i_d_a[w], r.i_q_a[w]));
       }
     }
   });
   EXPECT_EQ(standing, 8000);
   EXPECT_LT(most_w, 0.5);
+  EXPECT_LT(most_a, 0.05);
 }
 
 TEST(MpcTotal, OptionsAreValidatedAndQpsCanBeDumped) {

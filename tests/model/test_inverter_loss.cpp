@@ -287,6 +287,12 @@ TEST(InverterLoss, CircuitReportsTheLossAndIntegratesItOverAStep) {
   // In steady state the step's inverter energy is the power times the step.
   const PmsmStepResult s = c.step(PmsmState{0.0, 40.0}, op.u_d_v, op.u_q_v, omega_m, 1e-3);
   EXPECT_NEAR(s.e_inverter_j, op.p_inverter_w * 1e-3, 1e-9);
+  EXPECT_EQ(s.inverter_refused, 0);
+  // Voltages beyond the circle V_dc / sqrt 3 (the wheel unit never applies them): refused and counted, finite.
+  const PmsmStepResult over = c.step(PmsmState{0.0, 40.0}, 0.0, 1.2 * 300.0 / std::sqrt(3.0), omega_m, 1e-3);
+  EXPECT_EQ(over.inverter_refused, 3);
+  EXPECT_TRUE(std::isfinite(over.e_inverter_j));
+  EXPECT_GT(over.e_inverter_j, 0.0);
   // Lossless inverter: exactly zero.
   const PmsmCircuit lossless(d.motor, InverterParams{});
   EXPECT_EQ(lossless.step(PmsmState{0.0, 40.0}, op.u_d_v, op.u_q_v, omega_m, 1e-3).e_inverter_j, 0.0);

@@ -151,7 +151,7 @@ def main():
             for r in rows:
                 f.write(f"{r['current_a']} {r['e_on_mj'] + r['e_off_mj']} {r['e_rec_mj']}\n")
         kt, kr = fits["ts"], fits["rec"]
-        gnuplot(f"""set terminal pngcairo size 1000,450
+        gnuplot(f"""set terminal pngcairo size 1000,450 noenhanced
 set output '{img}'
 set multiplot layout 1,2 title 'Switching energy per pulse, 300 V, 150 C: datasheet-class points and the model'
 set grid

@@ -62,6 +62,10 @@ def main():
     ap.add_argument("--scenarios", nargs="*", default=SCENARIOS)
     ap.add_argument("--strategies", nargs="*", default=STRATEGIES)
     ap.add_argument("--doc", default=os.path.join(ROOT, "docs", "results-total.md"))
+    ap.add_argument("--before-rev", default=None,
+                    help="a git revision whose docs/results-total.md the doc compares against (a model change)")
+    ap.add_argument("--before-what", default="the model before",
+                    help="what changed since --before-rev, in a few words, for the section's title")
     args = ap.parse_args()
     sim = os.path.join(args.build, "bin", "ev4wd-sim")
     optref = os.path.join(args.build, "bin", "ev4wd-optref")
@@ -143,6 +147,70 @@ def main():
         with open(load_path, "w") as f:
             json.dump({"start": load_start[0], "end": os.getloadavg()[0]}, f)
     write_doc(args, work, bench_rows, load(load_path))
+
+
+def tables_of(doc_text):
+    """{scenario: {strategy: {column: cell}}} from a results-total.md: each "## scenario" section's strategy table."""
+    out = {}
+    scenario = None
+    header = None
+    for line in doc_text.splitlines():
+        if line.startswith("## "):
+            scenario, header = line[3:].strip(), None
+            continue
+        if scenario is None or not line.startswith("|"):
+            continue
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if cells and cells[0] == "strategy":
+            header = cells
+        elif header and cells[0] and not cells[0].startswith("---") and len(cells) == len(header):
+            out.setdefault(scenario, {})[cells[0]] = dict(zip(header, cells))
+    return out
+
+
+def against_before(args, results):
+    """The change per scenario against the doc at args.before_rev: battery energy, the inverter's share, the bound."""
+    try:
+        old_text = subprocess.run(["git", "-C", ROOT, "show", f"{args.before_rev}:docs/results-total.md"],
+                                  capture_output=True, text=True, check=True).stdout
+    except subprocess.CalledProcessError as e:
+        sys.exit(f"--before-rev {args.before_rev}: {e.stderr.strip()}")
+    old = tables_of(old_text)
+    bound_old = {}
+    for line in old_text.splitlines():
+        if line.startswith("## "):
+            sc = line[3:].strip()
+        elif line.startswith("Bound ") and " kJ" in line:
+            bound_old[sc] = float(line.split()[1])
+    L = [f"## Against {args.before_what} ({args.before_rev})", "",
+         f"Battery energy and inverter loss of every run here against the same run in docs/results-total.md at "
+         f"{args.before_rev} (`tools/results/total.py --before-rev {args.before_rev}`), kJ.", "",
+         "| scenario | strategy | battery before | battery now | change | inverter before | inverter now |",
+         "| --- | --- | ---: | ---: | ---: | ---: | ---: |"]
+    spans = {}
+    for sc in args.scenarios:
+        bound, rows = results[sc]
+        if bound and sc in bound_old:
+            b0, b1 = bound_old[sc], bound["bound_kj"]
+            L.append(f"| {sc} | (bound) | {b0:.3f} | {b1:.3f} | {100.0 * (b1 - b0) / b0:+.2f} % | | |")
+        for st, s in rows.items():
+            o = old.get(sc, {}).get(st)
+            if not o:
+                continue
+            try:
+                e0, i0 = float(o["battery kJ"]), float(o["inverter"])
+            except (KeyError, ValueError):
+                continue
+            e1, i1 = s["energy_kj"], s["losses_kj"]["inverter"]
+            ch = 100.0 * (e1 - e0) / e0
+            spans.setdefault(sc, []).append(ch)
+            L.append(f"| {sc} | {st} | {e0:.3f} | {e1:.3f} | {ch:+.2f} % | {i0:.3f} | {i1:.3f} |")
+    L.append("")
+    if spans:
+        L.append("- Per scenario, the battery energy moved by: " + "; ".join(
+            f"{sc} {min(v):+.2f} % to {max(v):+.2f} %" for sc, v in spans.items()) + ".")
+        L.append("")
+    return L
 
 
 def fmt(x, d=3):
@@ -354,6 +422,8 @@ def write_doc(args, work, bench_rows, loadavg):
                 L.append(f"- {inputs}: mpc-total / mpc-motor = {t['mean_us'] / m['mean_us']:.2f} (mean), "
                          f"{t['p99_us'] / m['p99_us']:.2f} (p99); the goal is {'met' if ok else 'not met'}.")
         L.append("")
+    if args.before_rev:
+        L += against_before(args, results)
     if missing:
         L += ["## Not run", "", "These runs had not finished when the doc was written: " + ", ".join(missing) + ".",
               ""]
