@@ -1,6 +1,7 @@
 # Vehicle A-inv: vehicle A (vehicle-a.yaml, every chassis and motor number the same) whose four inverters have the
 # conduction and switching losses of an automotive IGBT six-pack (common/model/inverter_loss.hpp: the closed forms
-# of Infineon AN2008-03, "IGBT Power Losses Calculation Using the Data-Sheet Parameters", for sinusoidal PWM).
+# of Infineon AN2008-03, "IGBT Power Losses Calculation Using the Data-Sheet Parameters", under SVPWM, with switching
+# energies as curves in current).
 # Every number carries its source. "chosen" = not in the paper, a documented engineering choice.
 #
 # Power stage: Infineon HybridPACK 1 FS400R07A1E3 (final data sheet V3.4, 2018-08-09), an automotive-qualified
