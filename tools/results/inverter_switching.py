@@ -109,6 +109,7 @@ def main():
     ap.add_argument("--lo", type=float, default=10.0, help="lowest current of the fit, A")
     ap.add_argument("--hi", type=float, default=80.0, help="highest current of the fit, A")
     ap.add_argument("--rated", type=float, default=400.0, help="the module's rated current (I_C nom), A")
+    ap.add_argument("--f-sw", type=float, default=10000.0, help="switching frequency, Hz (vehicle-a-inv's f_sw_hz)")
     ap.add_argument("--no-doc", action="store_true", help="print only; leave docs/ alone")
     args = ap.parse_args()
     rows = read_points(POINTS)
@@ -185,7 +186,10 @@ unset multiplot
     for name, k, err, lin in lines:
         block.append(f"| {label[name]} | {k[0]:.4f} | {k[1]:.5f} | {k[2]:.3e} | {100 * err:+.2f} % | "
                      f"{100 * lin:+.1f} % | {'yes' if bound[name] else 'no (free fit)'} |")
-    block += ["", "![switching energy fit](img/inverter-switching-fit.png)"]
+    idle_w = 3.0 * args.f_sw * (fits["ts"][0] + fits["rec"][0]) * 1e-3
+    block += ["", f"The offsets are lost at every pulse: an inverter modulating at {args.f_sw / 1e3:g} kHz, 300 V "
+              f"loses 3 f_sw (a_T + a_D) = {idle_w:.1f} W at any current, also at zero.", "",
+              "![switching energy fit](img/inverter-switching-fit.png)"]
     doc = os.path.join(ROOT, "docs", "physics.md")
     with open(doc) as f:
         text = f.read()

@@ -325,7 +325,10 @@ def write_doc(args, work, bench_rows, loadavg):
     if diffs:
         R += ["- mpc-total against mpc-motor (battery energy, kJ; inverter loss as a share of mpc-total's battery "
               "energy): " + "; ".join(f"{sc} {d:+.3f} ({share:.1f} %)" for sc, d, share in diffs) + ".",
-              "  The inverter costs a few per cent of the battery energy, but it hardly moves the best split: its loss",
+              f"  The inverter costs {min(x[2] for x in diffs):.1f} to {max(x[2] for x in diffs):.1f} % of the battery "
+              "energy (part of it, the switching energies' offsets, is lost",
+              "  while the inverters modulate whatever the current: model/inverter_loss.hpp), but it hardly moves the",
+              "  best split: the rest of its loss",
               "  is almost linear in the current amplitude (k1 I, conduction thresholds and switching), and for torques of",
               "  one sign the sum of the four amplitudes is fixed by the total torque, so every split between the wheels",
               "  pays about the same. What it can change is the d-axis current (a smaller amplitude against mpc-motor's",
