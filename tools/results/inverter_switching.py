@@ -13,10 +13,11 @@ usage: tools/results/inverter_switching.py [--lo 10] [--hi 80] [--no-doc]
 """
 import argparse
 import os
-import shutil
-import subprocess
 import sys
 import tempfile
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from plotting import gnuplot  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 POINTS = os.path.join(ROOT, "deploy", "params", "igbt-650v-400a-switching.csv")
@@ -96,14 +97,6 @@ def poly(k, i):
     return k[0] + k[1] * i + k[2] * i * i
 
 
-def gnuplot(script):
-    if shutil.which("gnuplot") is None:
-        print("gnuplot not found: plot skipped", file=sys.stderr)
-        return False
-    subprocess.run(["gnuplot"], input=script, text=True, check=True)
-    return True
-
-
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--lo", type=float, default=10.0, help="lowest current of the fit, A")
@@ -152,29 +145,27 @@ def main():
             for r in rows:
                 f.write(f"{r['current_a']} {r['e_on_mj'] + r['e_off_mj']} {r['e_rec_mj']}\n")
         kt, kr = fits["ts"], fits["rec"]
+
+        def curves(points, before):
+            return (f"plot '{data}' using 1:2 with points pt 7 title 'E_on + E_off{points}', \\\n"
+                    f"     {kt[0]} + {kt[1]}*x + {kt[2]}*x*x with lines lw 2 title 'IGBT fit', \\\n"
+                    f"     {LINEAR['ts']}*x with lines dt 2 title 'linear model{before}', \\\n"
+                    f"     '{data}' using 1:3 with points pt 5 title 'E_rec{points}', \\\n"
+                    f"     {kr[0]} + {kr[1]}*x + {kr[2]}*x*x with lines lw 2 title 'diode fit', \\\n"
+                    f"     {LINEAR['rec']}*x with lines dt 2 title 'linear model{before}'")
         gnuplot(f"""set terminal pngcairo size 1000,450 noenhanced
 set output '{img}'
-set multiplot layout 1,2 title 'Switching energy per pulse, 300 V, 150 C: datasheet-class points and the model'
+set multiplot layout 1,2 title 'Switching energy per pulse, 300 V, 150 C: datasheet-class points and the model (grey: the fit range)'
 set grid
 set key top left
 set xlabel 'current (A)'
 set ylabel 'energy per pulse (mJ)'
 set object 1 rect from {args.lo},graph 0 to {args.hi},graph 1 back fc rgb '#eeeeee' fs solid noborder
 set xrange [0:420]
-plot '{data}' using 1:2 with points pt 7 title 'E_on + E_off (points)', \\
-     {kt[0]} + {kt[1]}*x + {kt[2]}*x*x with lines lw 2 title 'IGBT fit (grey: fit range)', \\
-     {LINEAR['ts']}*x with lines dt 2 title 'linear model (before)', \\
-     '{data}' using 1:3 with points pt 5 title 'E_rec (points)', \\
-     {kr[0]} + {kr[1]}*x + {kr[2]}*x*x with lines lw 2 title 'diode fit', \\
-     {LINEAR['rec']}*x with lines dt 2 title 'linear model (before)'
+{curves(" (points)", " (before)")}
 set xrange [0:{args.hi * 1.25}]
 set yrange [0:*]
-plot '{data}' using 1:2 with points pt 7 title 'E_on + E_off', \\
-     {kt[0]} + {kt[1]}*x + {kt[2]}*x*x with lines lw 2 title 'IGBT fit', \\
-     {LINEAR['ts']}*x with lines dt 2 title 'linear (before)', \\
-     '{data}' using 1:3 with points pt 5 title 'E_rec', \\
-     {kr[0]} + {kr[1]}*x + {kr[2]}*x*x with lines lw 2 title 'diode fit', \\
-     {LINEAR['rec']}*x with lines dt 2 title 'linear (before)'
+{curves("", " (before)")}
 unset multiplot
 """)
     block = ["Fit (`tools/results/inverter_switching.py`; points: `deploy/params/igbt-650v-400a-switching.csv`, "

@@ -9,10 +9,12 @@ import argparse
 import csv
 import json
 import os
-import shutil
 import subprocess
 import sys
 import tempfile
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from plotting import gnuplot  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 SCENARIOS = ["accel-lanechange-decel", "nedc", "wltc-class3b"]
@@ -63,14 +65,6 @@ def power_reduction(bench, mpc, window=1, min_power_w=1000.0):
         if pb >= min_power_w and 100.0 * red / pb > best_ratio:
             best_ratio, best_ratio_t = 100.0 * red / pb, bench["t_s"][i]
     return best_kw, best_kw_t, best_ratio, best_ratio_t
-
-
-def gnuplot(script):
-    if shutil.which("gnuplot") is None:
-        print("gnuplot not found: plots skipped", file=sys.stderr)
-        return False
-    subprocess.run(["gnuplot"], input=script, text=True, check=True)
-    return True
 
 
 def plot_maneuver(tmp, scenario, img_dir):
