@@ -46,6 +46,7 @@ include(cmake/Areas.cmake)
 enable_testing()
 include(GoogleTest)
 
+add_subdirectory(third_party)
 add_subdirectory(idl)
 add_subdirectory(common)
 add_subdirectory(services)
