@@ -9,12 +9,16 @@ add_library(ev4wd_spy STATIC
   any_reader.cpp  # a reader of any topic (type lookup, serialized samples)
   raw_type.cpp    # a reader type for writers without type information
   rate.cpp        # hz / bw
+  idl_text.cpp    # type trees as IDL text (record's omgidl schemas)
+  mcap_file.cpp   # record's MCAP file (third_party/mcap)
+  mcap_info.cpp   # info: an MCAP file's structure and summary
 )
 target_include_directories(ev4wd_spy PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(ev4wd_spy PUBLIC ev4wd_service nlohmann_json::nlohmann_json CLI11::CLI11)
+target_link_libraries(ev4wd_spy PUBLIC ev4wd_service nlohmann_json::nlohmann_json CLI11::CLI11 ev4wd::mcap)
 target_compile_definitions(ev4wd_spy PRIVATE EV4WD_DEPLOY_DIR="${PROJECT_SOURCE_DIR}/deploy")
 ev4wd_target_defaults(ev4wd_spy)
 
-add_executable(ev4wd-spy main.cpp cmd_top.cpp cmd_ps.cpp cmd_ls.cpp cmd_events.cpp cmd_echo.cpp cmd_hz.cpp cmd_bw.cpp)
+add_executable(ev4wd-spy main.cpp cmd_top.cpp cmd_ps.cpp cmd_ls.cpp cmd_events.cpp cmd_echo.cpp cmd_hz.cpp cmd_bw.cpp
+                         cmd_record.cpp cmd_info.cpp)
 target_link_libraries(ev4wd-spy PRIVATE ev4wd_spy)
 ev4wd_target_defaults(ev4wd-spy)

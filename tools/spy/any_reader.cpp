@@ -29,7 +29,7 @@ const EndpointInfo* type_source(const Discovery& d, const std::string& topic, co
 
 AnyReader::AnyReader(const dds::Participant& participant, const EndpointInfo& writer, const AnyReaderOptions& o)
     : topic_(writer.topic), type_name_(writer.type) {
-  const dds_typeinfo_t* ti = writer.typeinfo();
+  const dds_typeinfo_t* ti = o.raw ? nullptr : writer.typeinfo();
   dds_entity_t t = 0;
   if (ti == nullptr) {
     // No type information: a reader of the raw type, matched by type name; samples shown as raw CDR.
@@ -40,7 +40,8 @@ AnyReader::AnyReader(const dds::Participant& participant, const EndpointInfo& wr
                       "be created ({})",
                       topic_, type_name_, dds_strretcode(t)));
     }
-    type_error_ = "the writer offers no type information (XTypes TypeInformation)";
+    type_error_ = writer.typeinfo() == nullptr ? "the writer offers no type information (XTypes TypeInformation)"
+                                               : "read as raw CDR (the type was not resolved)";
   } else {
     const dds_return_t rc =
         dds_create_topic_descriptor(DDS_FIND_SCOPE_GLOBAL, participant.handle(), ti, o.lookup_timeout_ns, &descriptor_);
@@ -60,6 +61,10 @@ AnyReader::AnyReader(const dds::Participant& participant, const EndpointInfo& wr
   dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
   dds_qset_history(q, DDS_HISTORY_KEEP_LAST, o.depth);
   dds_qset_deadline(q, o.deadline_ns);
+  if (!o.partition.empty()) {
+    const char* names[] = {o.partition.c_str()};
+    dds_qset_partition(q, 1, names);
+  }
   const dds_entity_t r = dds_create_reader(participant.handle(), t, q, nullptr);
   dds_delete_qos(q);
   if (r < 0) {

@@ -34,6 +34,8 @@ struct AnyReaderOptions {
   dds_duration_t lookup_timeout_ns = DDS_SECS(10);
   std::int32_t depth = 1000;                  // keep-last per instance
   dds_duration_t deadline_ns = DDS_INFINITY;  // requested deadline (events: the writers' offer)
+  std::string partition;                      // the one partition to read ("": the default partition)
+  bool raw = false;                           // the raw type even where the writer offers type information
 };
 
 class AnyReader {

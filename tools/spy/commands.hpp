@@ -13,5 +13,7 @@ int run_echo(int argc, char** argv);
 int run_typeof(int argc, char** argv);
 int run_hz(int argc, char** argv);
 int run_bw(int argc, char** argv);
+int run_record(int argc, char** argv);
+int run_info(int argc, char** argv);
 
 }  // namespace ev4wd::spy

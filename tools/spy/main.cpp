@@ -7,6 +7,8 @@
 //   ev4wd-spy echo    the samples of any topic, decoded by type lookup (or raw CDR, saying why)
 //   ev4wd-spy typeof  the type of a topic, from type lookup
 //   ev4wd-spy hz, bw  rates and gaps, bytes per second, per topic
+//   ev4wd-spy record  every sample of the domain into an MCAP file (docs/recording.md)
+//   ev4wd-spy info    what an MCAP file holds
 // docs/spy.md.
 #include <cstring>
 #include <iostream>
@@ -32,6 +34,8 @@ constexpr Command kCommands[] = {
     {"typeof", ev4wd::spy::run_typeof, "the type of a topic, from its writers' type information"},
     {"hz", ev4wd::spy::run_hz, "sample rate, interval statistics and lost samples per topic"},
     {"bw", ev4wd::spy::run_bw, "bytes per second and sample sizes per topic"},
+    {"record", ev4wd::spy::run_record, "every sample of the matching topics into an MCAP file (docs/recording.md)"},
+    {"info", ev4wd::spy::run_info, "channels, schemas, message counts, start, end and rates of an MCAP file"},
 };
 
 void usage(std::ostream& o) {
