@@ -22,6 +22,7 @@
 #include "process.hpp"
 #include "qos_view.hpp"
 #include "spy.hpp"
+#include "spy_helpers.hpp"
 #include "xtypes.hpp"
 
 namespace {
@@ -343,23 +344,6 @@ TEST(Spy, ReportsAWriterIncompatibleWithItsReader) {
 
 // ---- the tool beside real runs --------------------------------------------------------------------------------
 
-std::vector<nlohmann::json> read_lines(const std::string& path) {
-  std::vector<nlohmann::json> out;
-  std::ifstream f(path);
-  for (std::string line; std::getline(f, line);) {
-    if (!line.empty()) {
-      out.push_back(nlohmann::json::parse(line));  // every line is one JSON object
-    }
-  }
-  return out;
-}
-
-std::string slurp(const std::string& path) {
-  std::stringstream s;
-  s << std::ifstream(path).rdbuf();
-  return s.str();
-}
-
 std::vector<std::string> spy_args(const std::string& out, const std::string& config, const char* interval) {
   return {bin("ev4wd-spy"),
           "--domain",
@@ -634,31 +618,6 @@ std::vector<std::string> csv_fields(const std::string& row) {
   }
   return out;
 }
-
-/// The probe on this test's private domain, started and waited for (its entities exist once it says so).
-class Probe {
- public:
-  explicit Probe(const std::string& dir) : log_(dir + "/probe.log"), group_(probe_args(), log_) {
-    EXPECT_TRUE(wait_for_log(log_, "probe ready", std::chrono::seconds(30))) << log_;
-  }
-  [[nodiscard]] pid_t pid() const { return group_.pid(); }
-  /// SIGSTOP / SIGCONT: the probe stops writing and asserting its liveliness, then goes on.
-  void pause(bool paused) const { kill(group_.pid(), paused ? SIGSTOP : SIGCONT); }
-  int stop() {
-    pause(false);
-    group_.terminate();
-    return group_.wait(std::chrono::seconds(30));
-  }
-
- private:
-  /// The probe inherits the test's environment: the same Cyclone configuration as the spy (unicast on loopback).
-  static std::vector<std::string> probe_args() {
-    setenv("CYCLONEDDS_URI", ("file://" + std::string(EV4WD_CYCLONEDDS_DIR) + "/single-host.xml").c_str(), 1);
-    return {EV4WD_PROBE, std::to_string(private_domain())};
-  }
-  std::string log_;
-  ProcessGroup group_;
-};
 
 /// Runs `ev4wd-spy SUB --domain D ARGS... --output OUT` to its end (bounded) and returns its exit code.
 int run_spy(const std::string& sub, std::vector<std::string> args, const std::string& out, const std::string& log) {

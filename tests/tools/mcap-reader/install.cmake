@@ -1,0 +1,23 @@
+# Installs the tests' MCAP reader (package.json, package-lock.json, read.js) into DEST with `npm ci`: exactly the
+# versions of the lock file, from the npm registry. Skips npm when DEST already holds this lock file's install.
+# cmake -DSRC=tests/tools/mcap-reader -DDEST=<build>/tests/tools/mcap-reader -P install.cmake
+foreach(f package.json package-lock.json read.js)
+  configure_file(${SRC}/${f} ${DEST}/${f} COPYONLY)
+endforeach()
+file(SHA256 ${SRC}/package-lock.json lock_hash)
+set(stamp ${DEST}/node_modules/.ev4wd-lock-sha256)
+if(EXISTS ${stamp})
+  file(READ ${stamp} installed_hash)
+  if(installed_hash STREQUAL lock_hash)
+    return()
+  endif()
+endif()
+find_program(NPM npm)
+if(NOT NPM)
+  message(FATAL_ERROR "npm not found: tools/dev deps installs nodejs and npm")
+endif()
+execute_process(COMMAND ${NPM} ci --no-audit --no-fund --ignore-scripts WORKING_DIRECTORY ${DEST} RESULT_VARIABLE rc)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "npm ci in ${DEST} failed (${rc})")
+endif()
+file(WRITE ${stamp} ${lock_hash})
