@@ -344,7 +344,11 @@ TEST(SpyMcap, AFullDiskEndsTheRecordingWithAValidFileAndAnErrorNamingIt) {
   ASSERT_EQ(run_info(file, dir + "/info.json"), 0) << file_text(dir + "/info.json");
   const auto info = nlohmann::json::parse(file_text(dir + "/info.json"));
   EXPECT_GT(info["messages"].get<int>(), 20);
-  EXPECT_GT(info["compression"]["zstd"]["chunks"].get<int>(), 2);
+  int chunks = 0;
+  for (const auto& [kind, k] : info["compression"].items()) {
+    chunks += k["chunks"].get<int>();  // chunks this small stay uncompressed
+  }
+  EXPECT_GT(chunks, 2);
   ReadBack r = read_with_foxglove(file, dir);
   ASSERT_EQ(r.problem, "");
   ASSERT_EQ(r.messages["probe_Readings"].size(), info["messages"].get<std::size_t>());

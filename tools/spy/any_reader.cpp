@@ -75,7 +75,8 @@ AnyReader::AnyReader(const dds::Participant& participant, const EndpointInfo& wr
     return;
   }
   try {
-    TypeResolver resolver(participant.handle(), o.lookup_timeout_ns);
+    TypeResolver own(participant.handle(), o.lookup_timeout_ns);
+    TypeResolver& resolver = o.resolver != nullptr ? *o.resolver : own;
     // dds_typeinfo_t wraps a DDS_XTypes_TypeInformation as its only member (ddsi_xt_impl.h).
     type_ = resolver.resolve(*reinterpret_cast<const DDS_XTypes_TypeInformation*>(ti));
     if (const std::string why = type_->unsupported(); !why.empty()) {

@@ -36,6 +36,7 @@ struct AnyReaderOptions {
   dds_duration_t deadline_ns = DDS_INFINITY;  // requested deadline (events: the writers' offer)
   std::string partition;                      // the one partition to read ("": the default partition)
   bool raw = false;                           // the raw type even where the writer offers type information
+  TypeResolver* resolver = nullptr;           // one shared by several readers (its cache); nullptr: a new one
 };
 
 class AnyReader {

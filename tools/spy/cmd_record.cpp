@@ -59,7 +59,11 @@ std::vector<std::string> partitions_of(const EndpointInfo& e) {
 class Recorder {
  public:
   Recorder(Session& session, RecordFile& file, const RecordOptions& o)
-      : session_(session), file_(file), options_(o), discovery_(session.participant()) {}
+      : session_(session),
+        file_(file),
+        options_(o),
+        discovery_(session.participant()),
+        resolver_(session.participant().handle(), static_cast<dds_duration_t>(o.lookup_s * 1e9)) {}
 
   /// Readers (and channels) for writers not yet recorded.
   void discover() {
@@ -113,6 +117,7 @@ class Recorder {
     ro.lookup_timeout_ns = static_cast<dds_duration_t>(options_.lookup_s * 1e9);
     ro.partition = partition;
     ro.depth = 4096;
+    ro.resolver = &resolver_;  // a type resolved once for every topic and partition of it
     Stream s;
     std::string why;
     try {
@@ -156,6 +161,7 @@ class Recorder {
   RecordFile& file_;
   RecordOptions options_;
   Discovery discovery_;
+  TypeResolver resolver_;
   std::map<std::string, Stream> streams_;  // by MCAP topic
   std::map<std::string, std::string> refused_;
   std::vector<AnyReader::Received> batch_;
@@ -182,7 +188,7 @@ void record_loop(Recorder& r, const RecordFile& file, const RecordOptions& o) {
     }
     if (now >= next_discovery) {
       r.discover();
-      next_discovery = now + std::chrono::milliseconds(100);
+      next_discovery = now + std::chrono::milliseconds(10);
     }
     const long n = r.take();
     if (n < 0) {
