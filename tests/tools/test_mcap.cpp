@@ -29,13 +29,19 @@ std::string config_path(const std::string& file) {
   return std::string(EV4WD_CYCLONEDDS_DIR) + "/" + file;
 }
 
+/// A second private domain, for what a replay writes.
+int replay_domain() {
+  return 100 + private_domain();
+}
+
 /// `ev4wd-spy record --domain D --out FILE ARGS...` started (stdout and stderr to `log`) and waited for until it
 /// is on the domain.
 std::unique_ptr<ProcessGroup> start_recorder(const std::string& file, const std::string& log,
-                                             std::vector<std::string> args, std::vector<std::string> prefix = {}) {
+                                             std::vector<std::string> args, std::vector<std::string> prefix = {},
+                                             int domain = private_domain()) {
   std::vector<std::string> a = std::move(prefix);
-  a.insert(a.end(), {bin("ev4wd-spy"), "record", "--domain", std::to_string(private_domain()), "--out", file,
-                     "--dds-config", config_path("single-host.xml")});
+  a.insert(a.end(), {bin("ev4wd-spy"), "record", "--domain", std::to_string(domain), "--out", file, "--dds-config",
+                     config_path("single-host.xml")});
   a.insert(a.end(), args.begin(), args.end());
   auto p = std::make_unique<ProcessGroup>(a, log);
   EXPECT_TRUE(wait_for_log(log, "ev4wd-spy record: recording domain", std::chrono::seconds(60))) << log;
@@ -58,11 +64,15 @@ struct ReadBack {
   std::string problem;                                          // non-empty: the reader failed (its output)
 };
 
-/// Foxglove's reader (mcap-reader/read.js) over `file`.
-ReadBack read_with_foxglove(const std::string& file, const std::string& dir) {
+/// Foxglove's reader (mcap-reader/read.js) over `file`; with `data`, every message's bytes too (base64).
+ReadBack read_with_foxglove(const std::string& file, const std::string& dir, bool data = false) {
   ReadBack r;
   const std::string out = dir + "/" + std::filesystem::path(file).filename().string() + ".jsonl";
-  ProcessGroup p({EV4WD_NODE, EV4WD_MCAP_READER, file}, out);
+  std::vector<std::string> a{EV4WD_NODE, EV4WD_MCAP_READER, file};
+  if (data) {
+    a.emplace_back("--data");
+  }
+  ProcessGroup p(a, out);
   const int rc = p.wait(std::chrono::seconds(300));
   std::ifstream f(out);
   for (std::string line; std::getline(f, line);) {
@@ -355,6 +365,56 @@ TEST(SpyMcap, AFullDiskEndsTheRecordingWithAValidFileAndAnErrorNamingIt) {
   for (const auto& msg : r.messages["probe_Readings"]) {
     expect_probe_reading(msg["value"]);
   }
+  std::filesystem::remove_all(dir);
+}
+
+// A recording of the probe replayed onto another domain at its timing, recorded there: every channel's messages,
+// byte for byte, in their order. A truncated recording is refused naming the offset.
+TEST(SpyMcap, ReplayRepublishesEveryMessageByteForByte) {
+  const std::string dir = temp_dir("mcap-replay");
+  const std::string src = dir + "/src.mcap";
+  const std::string dst = dir + "/dst.mcap";
+  {
+    Probe probe(dir);
+    auto rec = start_recorder(src, dir + "/record-src.log", {"--topic", "probe_.*", "--duration", "2"});
+    ASSERT_EQ(rec->wait(std::chrono::seconds(60)), 0) << file_text(dir + "/record-src.log");
+    EXPECT_EQ(probe.stop(), 0);
+  }
+  {
+    auto rec = start_recorder(dst, dir + "/record-dst.log", {"--topic", "probe_.*"}, {}, replay_domain());
+    ProcessGroup replay({bin("ev4wd-spy"), "replay", src, "--domain", std::to_string(replay_domain()), "--dds-config",
+                         config_path("single-host.xml"), "--wait", "10"},
+                        dir + "/replay.log");
+    ASSERT_EQ(replay.wait(std::chrono::seconds(120)), 0) << file_text(dir + "/replay.log");
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    kill(rec->pid(), SIGINT);
+    ASSERT_EQ(rec->wait(std::chrono::seconds(60)), 0) << file_text(dir + "/record-dst.log");
+  }
+  ReadBack a = read_with_foxglove(src, dir, true);
+  ReadBack b = read_with_foxglove(dst, dir, true);
+  ASSERT_EQ(a.problem, "");
+  ASSERT_EQ(b.problem, "");
+  std::size_t compared = 0;
+  for (const char* topic : {"probe_Readings", "probe_Changing", "probe_Tagged", "probe_Bare"}) {
+    const auto& x = a.messages[topic];
+    const auto& y = b.messages[topic];
+    ASSERT_FALSE(x.empty()) << topic;
+    ASSERT_EQ(y.size(), x.size()) << topic;
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      EXPECT_EQ(y[i]["data"], x[i]["data"]) << topic << " message " << i;
+      ++compared;
+    }
+  }
+  EXPECT_GT(compared, 40U);
+  const std::string cut = dir + "/cut.mcap";
+  std::filesystem::copy_file(src, cut);
+  std::filesystem::resize_file(cut, std::filesystem::file_size(src) / 2);
+  ProcessGroup refused({bin("ev4wd-spy"), "replay", cut, "--domain", std::to_string(replay_domain()), "--dds-config",
+                        config_path("single-host.xml"), "--wait", "0"},
+                       dir + "/refused.log");
+  ASSERT_EQ(refused.wait(std::chrono::seconds(60)), 1);
+  EXPECT_NE(file_text(dir + "/refused.log").find("truncated at byte offset"), std::string::npos)
+      << file_text(dir + "/refused.log");
   std::filesystem::remove_all(dir);
 }
 

@@ -19,6 +19,6 @@ target_compile_definitions(ev4wd_spy PRIVATE EV4WD_DEPLOY_DIR="${PROJECT_SOURCE_
 ev4wd_target_defaults(ev4wd_spy)
 
 add_executable(ev4wd-spy main.cpp cmd_top.cpp cmd_ps.cpp cmd_ls.cpp cmd_events.cpp cmd_echo.cpp cmd_hz.cpp cmd_bw.cpp
-                         cmd_record.cpp cmd_info.cpp)
+                         cmd_record.cpp cmd_info.cpp cmd_replay.cpp)
 target_link_libraries(ev4wd-spy PRIVATE ev4wd_spy)
 ev4wd_target_defaults(ev4wd-spy)

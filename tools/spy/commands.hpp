@@ -15,5 +15,6 @@ int run_hz(int argc, char** argv);
 int run_bw(int argc, char** argv);
 int run_record(int argc, char** argv);
 int run_info(int argc, char** argv);
+int run_replay(int argc, char** argv);
 
 }  // namespace ev4wd::spy

@@ -9,6 +9,7 @@
 //   ev4wd-spy hz, bw  rates and gaps, bytes per second, per topic
 //   ev4wd-spy record  every sample of the domain into an MCAP file (docs/recording.md)
 //   ev4wd-spy info    what an MCAP file holds
+//   ev4wd-spy replay  a recording republished onto a domain (the one subcommand that writes)
 // docs/spy.md.
 #include <cstring>
 #include <iostream>
@@ -36,6 +37,7 @@ constexpr Command kCommands[] = {
     {"bw", ev4wd::spy::run_bw, "bytes per second and sample sizes per topic"},
     {"record", ev4wd::spy::run_record, "every sample of the matching topics into an MCAP file (docs/recording.md)"},
     {"info", ev4wd::spy::run_info, "channels, schemas, message counts, start, end and rates of an MCAP file"},
+    {"replay", ev4wd::spy::run_replay, "republish a recording onto a domain, at its timing (the one that writes)"},
 };
 
 void usage(std::ostream& o) {

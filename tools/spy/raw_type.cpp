@@ -190,7 +190,8 @@ const ddsi_sertype_ops kSertypeOps = [] {
 
 }  // namespace
 
-dds_entity_t create_raw_topic(dds_entity_t participant, const std::string& topic, const std::string& type_name) {
+dds_entity_t create_raw_topic(dds_entity_t participant, const std::string& topic, const std::string& type_name,
+                              const ddsi_sertype** used) {
   auto* t = new (std::nothrow) RawSertype;
   if (t == nullptr) {
     return DDS_RETCODE_OUT_OF_RESOURCES;
@@ -199,7 +200,18 @@ dds_entity_t create_raw_topic(dds_entity_t participant, const std::string& topic
   ddsi_sertype* st = &t->c;
   // Cyclone takes the reference it is given, also when it finds an equal sertype or fails after the lookup
   // (dds_topic.c, 0.10.2): ours is freed through its ops then, never here.
-  return dds_create_topic_sertype(participant, topic.c_str(), &st, nullptr, nullptr, nullptr);
+  const dds_entity_t rc = dds_create_topic_sertype(participant, topic.c_str(), &st, nullptr, nullptr, nullptr);
+  if (used != nullptr) {
+    *used = rc < 0 ? nullptr : st;  // the sertype the topic has (an equal one found may replace ours)
+  }
+  return rc;
+}
+
+ddsi_serdata* raw_sample(const ddsi_sertype* type, std::span<const std::uint8_t> serialized) {
+  ddsrt_iovec_t iov{};
+  iov.iov_base = const_cast<std::uint8_t*>(serialized.data());  // read only (from_ser_iov copies)
+  iov.iov_len = static_cast<ddsrt_iov_len_t>(serialized.size());
+  return from_ser_iov(type, SDK_DATA, 1, &iov, serialized.size());
 }
 
 }  // namespace ev4wd::spy

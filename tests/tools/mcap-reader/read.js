@@ -5,7 +5,7 @@
 //   {"kind":"channel","id":1,"topic":...,"schema":...,"schema_encoding":...,"message_encoding":...,"metadata":{}}
 //   {"kind":"message","topic":...,"sequence":N,"log_time":"ns","publish_time":"ns","size":N,"value":{...}}
 // (no "value" on a channel without schema; "error" instead where the decoder refuses the message). 64-bit integers are printed as numbers where they are exact, else as
-// strings. Usage: node read.js FILE.mcap
+// strings. Usage: node read.js FILE.mcap [--data] (--data: each message's bytes too, "data" in base64)
 "use strict";
 
 const fs = require("node:fs/promises");
@@ -37,8 +37,9 @@ function plain(v) {
 
 async function main() {
   const path = process.argv[2];
+  const withData = process.argv.includes("--data");
   if (!path) {
-    process.stderr.write("usage: node read.js FILE.mcap\n");
+    process.stderr.write("usage: node read.js FILE.mcap [--data]\n");
     process.exit(2);
   }
   const handle = await fs.open(path, "r");
@@ -76,6 +77,9 @@ async function main() {
         publish_time: m.publishTime.toString(),
         size: m.data.byteLength,
       };
+      if (withData) {
+        line.data = Buffer.from(m.data).toString("base64");
+      }
       const d = decoders.get(m.channelId);
       if (d) {
         try {
