@@ -7,6 +7,7 @@
 
 #include <cerrno>
 #include <cstring>
+#include <vector>
 
 namespace ev4wd::spy {
 
@@ -34,30 +35,21 @@ class RecordFile::Sink final : public mcap::IWritable {
   Sink(const Sink&) = delete;
   Sink& operator=(const Sink&) = delete;
 
+  // The writer hands over records field by field (a message index entry is 16 bytes): collected here and written
+  // in large pieces, at the latest when a chunk is complete (flush) and at the end.
   void handleWrite(const std::byte* data, uint64_t size) override {
-    if (!error_.empty()) {
-      size_ += size;  // the writer's offsets stay consistent; the file is already marked incomplete
-      return;
-    }
-    uint64_t done = 0;
-    while (done < size) {
-      const ssize_t n = ::pwrite(fd_, data + done, size - done, static_cast<off_t>(size_ + done));
-      if (n < 0 && errno == EINTR) {
-        continue;
-      }
-      if (n <= 0) {
-        error_ = fmt::format("{}: write of {} bytes at byte offset {} failed ({}): the file is incomplete", path_,
-                             size - done, size_ + done, n < 0 ? std::strerror(errno) : "no progress");
-        break;
-      }
-      done += static_cast<uint64_t>(n);
-    }
+    buffer_.insert(buffer_.end(), data, data + size);
     size_ += size;
+    if (buffer_.size() >= kWriteBytes) {
+      write_buffer();
+    }
   }
+  void flush() override { write_buffer(); }
   void end() override {
     if (fd_ < 0) {
       return;
     }
+    write_buffer();
     // The reservation beyond the last record is given back; the file ends with the footer's magic.
     if (::ftruncate(fd_, static_cast<off_t>(size_)) != 0 && error_.empty()) {
       error_ = fmt::format("{}: cannot truncate to {} bytes ({})", path_, size_, std::strerror(errno));
@@ -92,7 +84,29 @@ class RecordFile::Sink final : public mcap::IWritable {
   [[nodiscard]] const std::string& error() const { return error_; }
 
  private:
+  static constexpr std::size_t kWriteBytes = 1U << 20;
+
+  void write_buffer() {
+    const uint64_t at = size_ - buffer_.size();
+    uint64_t done = 0;
+    while (error_.empty() && done < buffer_.size()) {
+      const ssize_t n = ::pwrite(fd_, buffer_.data() + done, buffer_.size() - done, static_cast<off_t>(at + done));
+      if (n < 0 && errno == EINTR) {
+        continue;
+      }
+      if (n <= 0) {
+        // The writer's offsets stay consistent (size_ counts what it handed over); the file is marked incomplete.
+        error_ = fmt::format("{}: write of {} bytes at byte offset {} failed ({}): the file is incomplete", path_,
+                             buffer_.size() - done, at + done, n < 0 ? std::strerror(errno) : "no progress");
+        break;
+      }
+      done += static_cast<uint64_t>(n);
+    }
+    buffer_.clear();
+  }
+
   std::string path_;
+  std::vector<std::byte> buffer_;
   int fd_ = -1;
   uint64_t size_ = 0;
   uint64_t reserved_ = 0;
