@@ -130,4 +130,40 @@ dds_return_t AnyReader::take(std::vector<Received>& out, std::size_t max) noexce
   return static_cast<dds_return_t>(out.size());
 }
 
+dds_return_t AnyReader::take_each(
+    const std::function<bool(std::span<const std::uint8_t>, const dds_sample_info_t&)>& each,
+    std::size_t max) noexcept {
+  static constexpr std::size_t kBatch = 64;
+  std::array<ddsi_serdata*, kBatch> sd{};
+  std::array<dds_sample_info_t, kBatch> info{};
+  std::size_t taken = 0;
+  bool go_on = true;
+  try {
+    while (go_on && taken < max) {
+      const std::size_t want = std::min(kBatch, max - taken);
+      const dds_return_t n =
+          dds_takecdr(reader_.handle(), sd.data(), static_cast<uint32_t>(want), info.data(), DDS_ANY_STATE);
+      if (n < 0) {
+        return n;
+      }
+      for (dds_return_t i = 0; i < n; ++i) {
+        ddsi_serdata* d = sd[static_cast<std::size_t>(i)];
+        if (go_on && info[static_cast<std::size_t>(i)].valid_data) {
+          scratch_.resize(ddsi_serdata_size(d));
+          ddsi_serdata_to_ser(d, 0, scratch_.size(), scratch_.data());
+          go_on = each(scratch_, info[static_cast<std::size_t>(i)]);
+          ++taken;
+        }
+        ddsi_serdata_unref(d);
+      }
+      if (static_cast<std::size_t>(n) < want) {
+        break;
+      }
+    }
+  } catch (const std::exception&) {
+    return DDS_RETCODE_OUT_OF_RESOURCES;
+  }
+  return static_cast<dds_return_t>(taken);
+}
+
 }  // namespace ev4wd::spy

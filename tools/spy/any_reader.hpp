@@ -9,7 +9,9 @@
 #include <dds/dds.h>
 
 #include <cstdint>
+#include <functional>
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -53,6 +55,10 @@ class AnyReader {
   };
   /// Takes up to `max` samples (valid data only) into `out` (cleared first). Returns their number or < 0.
   dds_return_t take(std::vector<Received>& out, std::size_t max = 256) noexcept;
+  /// As take, without a copy per sample: `each(bytes, info)` for every valid sample, the bytes in a buffer of this
+  /// reader's that the next sample reuses; `each` returns false to stop (the samples taken after it are dropped).
+  dds_return_t take_each(const std::function<bool(std::span<const std::uint8_t>, const dds_sample_info_t&)>& each,
+                         std::size_t max = 256) noexcept;
 
   [[nodiscard]] const std::string& topic() const { return topic_; }
   [[nodiscard]] const std::string& type_name() const { return type_name_; }
@@ -71,6 +77,7 @@ class AnyReader {
   dds::Entity reader_;
   std::shared_ptr<const TypeNode> type_;
   std::string type_error_;
+  std::vector<std::uint8_t> scratch_;  // take_each's buffer
 };
 
 }  // namespace ev4wd::spy

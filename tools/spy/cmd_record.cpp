@@ -86,21 +86,25 @@ class Recorder {
   /// Takes what every reader holds into the file; returns the number of samples, or -1 when the file is full.
   long take() {
     long n = 0;
+    bool full = false;
+    const std::uint64_t t = now_ns();  // the reception time of what this pass takes
     for (auto& [topic, s] : streams_) {
-      if (s.reader->take(batch_, 1024) <= 0) {
-        continue;
-      }
-      const std::uint64_t t = now_ns();
-      for (const auto& rx : batch_) {
-        const std::uint64_t publish =
-            rx.info.source_timestamp > 0 ? static_cast<std::uint64_t>(rx.info.source_timestamp) : t;
-        if (!file_.write(s.channel, s.sequence, rx.bytes, t, publish)) {
-          return -1;
+      auto write = [&](std::span<const std::uint8_t> bytes, const dds_sample_info_t& info) {
+        const std::uint64_t publish = info.source_timestamp > 0 ? static_cast<std::uint64_t>(info.source_timestamp) : t;
+        if (!file_.write(s.channel, s.sequence, bytes, t, publish)) {
+          full = true;
+          return false;
         }
         ++s.sequence;
         ++s.samples;
-        bytes_ += rx.bytes.size();
+        bytes_ += bytes.size();
         ++n;
+        return true;
+      };
+      s.reader->take_each(write, 1024);
+      if (full) {
+        samples_ += static_cast<std::uint64_t>(n);
+        return -1;
       }
     }
     samples_ += static_cast<std::uint64_t>(n);
@@ -164,7 +168,6 @@ class Recorder {
   TypeResolver resolver_;
   std::map<std::string, Stream> streams_;  // by MCAP topic
   std::map<std::string, std::string> refused_;
-  std::vector<AnyReader::Received> batch_;
   std::uint64_t samples_ = 0;
   std::uint64_t bytes_ = 0;
 };
