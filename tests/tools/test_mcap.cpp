@@ -240,6 +240,18 @@ TEST(SpyMcap, InfoRefusesATruncatedFileNamingTheOffsetAndTheRecord) {
   EXPECT_TRUE(m[2] == "Chunk" || m[2] == "MessageIndex") << said;
   EXPECT_EQ(std::stoull(m[4]), size / 2);
 
+  // The record that runs past the end starts at `offset`: in the whole file, its opcode overwritten.
+  std::filesystem::copy_file(whole, cut, std::filesystem::copy_options::overwrite_existing);
+  {
+    std::fstream f(cut, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(static_cast<std::streamoff>(offset));
+    f.put(static_cast<char>(0x7f));
+  }
+  ASSERT_EQ(run_info(cut, dir + "/bad-opcode.txt"), 1);
+  EXPECT_NE(file_text(dir + "/bad-opcode.txt")
+                .find("corrupted at byte offset " + std::to_string(offset) + ": unknown record (opcode 0x7f)"),
+            std::string::npos)
+      << file_text(dir + "/bad-opcode.txt");
   std::filesystem::copy_file(whole, cut, std::filesystem::copy_options::overwrite_existing);
   std::filesystem::resize_file(cut, size - 3);  // the closing magic cut
   ASSERT_EQ(run_info(cut, dir + "/cut3.txt"), 1);

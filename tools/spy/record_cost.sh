@@ -16,8 +16,9 @@ out=$(mktemp -d "${TMPDIR:-/tmp}/ev4wd-record-cost.XXXXXX")
 run() {  # $1: output folder
   EV4WD_BUILD_DIR="$build" "$here/deploy/ev4wd-up" --mode realtime --scenario nedc \
     --strategy static-qp --duration "$duration" --domain "$domain" --no-trace --out "$1" >"$1.log" 2>&1
+  # A run that failed (see its log) is shown as "failed" and the pair goes on.
   python3 -c 'import json,sys; s=json.load(open(sys.argv[1])); print(s["realtime"]["deadline_misses"], s["steps"])' \
-    "$1/summary.json"
+    "$1/summary.json" 2>/dev/null || echo "failed 0"
 }
 cpu_s() {  # $1: PID; utime + stime in seconds
   awk -v hz="$(getconf CLK_TCK)" '{ sub(/^.*\) /, ""); print ($12 + $13) / hz }' "/proc/$1/stat"
@@ -43,7 +44,7 @@ for p in $(seq 1 "$pairs"); do
     times+=($(( ($(date +%s%N) - s) / 1000000 )))
   done
   median=$(printf '%s\n' "${times[@]}" | sort -n | sed -n 3p)
-  python3 -c 'import sys; c,t0,t1,size,k=map(float,sys.argv[1:6]); d=t1-t0; print(f"{c:.2f} {d:.1f} {100*c/d:.2f}% {int(size)} {int(size*60/(k/1000))}")' \
+  python3 -c 'import sys; c,t0,t1,size,k=map(float,sys.argv[1:6]); d=t1-t0; per=int(size*60/(k/1000)) if k else "-"; print(f"{c:.2f} {d:.1f} {100*c/d:.2f}% {int(size)} {per}")' \
     "$c" "$t0" "$t1" "$size" "$steps" | { read -r cs d share sz per; echo "$p $m0 $m1 $steps $cs $d $share $sz $per $median"; }
 done
 echo "(runs in $out)"
