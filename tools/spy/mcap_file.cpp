@@ -249,10 +249,6 @@ void RecordFile::close() {
   }
 }
 
-bool RecordFile::valid() const {
-  return sink_->error().empty();
-}
-
 std::uint64_t RecordFile::bytes() const {
   return sink_->size();
 }

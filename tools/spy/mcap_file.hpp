@@ -60,8 +60,6 @@ class RecordFile {
 
   /// The first problem ("" none): the disk full (the file is valid up to there) or a failed write (it is not).
   [[nodiscard]] const std::string& error() const { return error_; }
-  /// Whether the file is valid despite error() (space ran out before anything was lost).
-  [[nodiscard]] bool valid() const;
   [[nodiscard]] std::uint64_t bytes() const;
   [[nodiscard]] std::uint64_t messages() const { return messages_; }
   [[nodiscard]] const std::string& path() const { return path_; }

@@ -3,7 +3,11 @@
 #include <fmt/format.h>
 #include <mcap/reader.hpp>
 
+#include <algorithm>
+#include <array>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <ctime>
 #include <memory>
 
