@@ -263,6 +263,37 @@ TEST(SpyMcap, InfoRefusesATruncatedFileNamingTheOffsetAndTheRecord) {
   std::filesystem::remove_all(dir);
 }
 
+// Bad command lines exit 2 with a message naming the option; a file that cannot be read exits 1 naming it.
+TEST(SpyMcap, BadCommandLinesAndMissingFilesAreRefused) {
+  const std::string dir = temp_dir("mcap-bad");
+  const std::string log = dir + "/out.txt";
+  const std::string domain = std::to_string(private_domain());
+  std::ofstream(dir + "/empty.mcap").close();
+  const std::vector<std::pair<std::vector<std::string>, std::string>> usage{
+      {{"record", "--domain", domain}, "--out"},
+      {{"record", "--domain", domain, "--out", dir + "/x.mcap", "--compression", "xz"}, "--compression"},
+      {{"record", "--domain", domain, "--out", dir + "/x.mcap", "--chunk-size", "10"}, "--chunk-size"},
+      {{"info"}, "FILE"},
+      {{"replay", dir + "/absent.mcap", "--domain", domain}, "absent.mcap"},
+      {{"replay", dir + "/empty.mcap", "--rate", "0"}, "--rate"},
+  };
+  for (const auto& [args, named] : usage) {
+    std::vector<std::string> a{bin("ev4wd-spy")};
+    a.insert(a.end(), args.begin(), args.end());
+    ProcessGroup p(a, log);
+    EXPECT_EQ(p.wait(std::chrono::seconds(30)), 2) << args[0] << ": " << file_text(log);
+    EXPECT_NE(file_text(log).find(named), std::string::npos) << file_text(log);
+  }
+  ASSERT_EQ(run_info(dir + "/absent.mcap", log), 1);
+  EXPECT_NE(file_text(log).find("absent.mcap: cannot open"), std::string::npos) << file_text(log);
+  {
+    ProcessGroup p({bin("ev4wd-spy"), "record", "--domain", domain, "--out", dir + "/no/such/dir/x.mcap"}, log);
+    EXPECT_EQ(p.wait(std::chrono::seconds(60)), 1);
+    EXPECT_NE(file_text(log).find("no/such/dir/x.mcap: cannot create"), std::string::npos) << file_text(log);
+  }
+  std::filesystem::remove_all(dir);
+}
+
 // ---- the foreign probe ----------------------------------------------------------------------------------------
 
 // Every probe topic is recorded; the appendable Reading (key, string, array, sequence, enum, nested final struct)
