@@ -61,16 +61,23 @@ int run_info(const std::string& file, const std::string& out, bool json = true) 
 struct ReadBack {
   std::vector<nlohmann::json> channels;                         // kind "channel"
   std::map<std::string, std::vector<nlohmann::json>> messages;  // kind "message", by topic, in file order
+  nlohmann::json read;                                          // kind "read" (with a window)
   std::string problem;                                          // non-empty: the reader failed (its output)
 };
 
-/// Foxglove's reader (mcap-reader/read.js) over `file`; with `data`, every message's bytes too (base64).
-ReadBack read_with_foxglove(const std::string& file, const std::string& dir, bool data = false) {
+/// Foxglove's reader (mcap-reader/read.js) over `file`; with `data`, every message's bytes too (base64); with a
+/// `window` (log times, ns), only the messages in it, read through the file's indexes.
+ReadBack read_with_foxglove(const std::string& file, const std::string& dir, bool data = false,
+                            std::pair<std::uint64_t, std::uint64_t> window = {0, 0}) {
   ReadBack r;
-  const std::string out = dir + "/" + std::filesystem::path(file).filename().string() + ".jsonl";
+  const std::string out =
+      dir + "/" + std::filesystem::path(file).filename().string() + (window.second > 0 ? ".window" : "") + ".jsonl";
   std::vector<std::string> a{EV4WD_NODE, EV4WD_MCAP_READER, file};
   if (data) {
     a.emplace_back("--data");
+  }
+  if (window.second > 0) {
+    a.insert(a.end(), {"--window", std::to_string(window.first), std::to_string(window.second)});
   }
   ProcessGroup p(a, out);
   const int rc = p.wait(std::chrono::seconds(300));
@@ -83,6 +90,8 @@ ReadBack read_with_foxglove(const std::string& file, const std::string& dir, boo
     }
     if (j["kind"] == "channel") {
       r.channels.push_back(std::move(j));
+    } else if (j["kind"] == "read") {
+      r.read = std::move(j);
     } else {
       r.messages[j["topic"].get<std::string>()].push_back(std::move(j));
     }
@@ -559,6 +568,29 @@ TEST(SpyMcap, LockstepRunIsRecordedAndEveryTracedStepEqualsTheTrace) {
     }
   }
   EXPECT_GT(compared, 300U * 40U);
+
+  // The indexes: the messages of a tenth of the recording, from its middle, are the ones the whole read has there,
+  // and the reader reads less than half of the file for them.
+  const auto start = info["start_ns"].get<std::uint64_t>();
+  const auto span = info["end_ns"].get<std::uint64_t>() - start;
+  const std::pair<std::uint64_t, std::uint64_t> window{start + span / 100 * 45, start + span / 100 * 55};
+  std::size_t in_window = 0;
+  for (const auto& [topic, msgs] : r.messages) {
+    for (const auto& msg : msgs) {
+      const auto t = std::stoull(msg["log_time"].get<std::string>());
+      in_window += t >= window.first && t <= window.second ? 1 : 0;
+    }
+  }
+  ReadBack part = read_with_foxglove(file, dir, false, window);
+  ASSERT_EQ(part.problem, "");
+  std::size_t got = 0;
+  for (const auto& [topic, msgs] : part.messages) {
+    got += msgs.size();
+  }
+  EXPECT_GT(in_window, 0U);
+  EXPECT_EQ(got, in_window);
+  ASSERT_TRUE(part.read.is_object());
+  EXPECT_LT(part.read["bytes"].get<double>(), 0.5 * part.read["file_bytes"].get<double>()) << part.read.dump();
   std::filesystem::remove_all(dir);
 }
 

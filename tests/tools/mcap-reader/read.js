@@ -5,7 +5,10 @@
 //   {"kind":"channel","id":1,"topic":...,"schema":...,"schema_encoding":...,"message_encoding":...,"metadata":{}}
 //   {"kind":"message","topic":...,"sequence":N,"log_time":"ns","publish_time":"ns","size":N,"value":{...}}
 // (no "value" on a channel without schema; "error" instead where the decoder refuses the message). 64-bit integers are printed as numbers where they are exact, else as
-// strings. Usage: node read.js FILE.mcap [--data] (--data: each message's bytes too, "data" in base64)
+// strings. Usage: node read.js FILE.mcap [--data] [--window FROM_NS TO_NS]
+//   --data: each message's bytes too ("data", base64);
+//   --window: only the messages whose log time is in [FROM_NS, TO_NS], through the file's indexes, and at the end
+//   {"kind":"read","bytes":N,"file_bytes":M}: how much of the file the reader read for them.
 "use strict";
 
 const fs = require("node:fs/promises");
@@ -38,14 +41,25 @@ function plain(v) {
 async function main() {
   const path = process.argv[2];
   const withData = process.argv.includes("--data");
+  const w = process.argv.indexOf("--window");
+  const window = w > 0 ? { startTime: BigInt(process.argv[w + 1]), endTime: BigInt(process.argv[w + 2]) } : {};
   if (!path) {
     process.stderr.write("usage: node read.js FILE.mcap [--data]\n");
     process.exit(2);
   }
   const handle = await fs.open(path, "r");
   try {
+    const file = new FileHandleReadable(handle);
+    let bytesRead = 0n;
+    const counting = {
+      size: () => file.size(),
+      read: (offset, length) => {
+        bytesRead += length;
+        return file.read(offset, length);
+      },
+    };
     const reader = await McapIndexedReader.Initialize({
-      readable: new FileHandleReadable(handle),
+      readable: counting,
       decompressHandlers: await loadDecompressHandlers(),
     });
     const decoders = new Map();
@@ -67,7 +81,7 @@ async function main() {
       }
     }
     process.stdout.write(out.join("\n") + "\n");
-    for await (const m of reader.readMessages()) {
+    for await (const m of reader.readMessages(window)) {
       const ch = reader.channelsById.get(m.channelId);
       const line = {
         kind: "message",
@@ -89,6 +103,10 @@ async function main() {
         }
       }
       process.stdout.write(JSON.stringify(line) + "\n");
+    }
+    if (w > 0) {
+      const fileBytes = await file.size();
+      process.stdout.write(JSON.stringify({ kind: "read", bytes: Number(bytesRead), file_bytes: Number(fileBytes) }) + "\n");
     }
   } finally {
     await handle.close();
