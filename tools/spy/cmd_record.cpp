@@ -39,7 +39,6 @@ struct Stream {
   std::unique_ptr<AnyReader> reader;
   std::uint16_t channel = 0;
   std::uint32_t sequence = 0;
-  std::uint64_t samples = 0;
 };
 
 std::uint64_t now_ns() {
@@ -96,7 +95,6 @@ class Recorder {
           return false;
         }
         ++s.sequence;
-        ++s.samples;
         bytes_ += bytes.size();
         ++n;
         return true;
