@@ -261,6 +261,45 @@ TEST(SpyMcap, InfoRefusesATruncatedFileNamingTheOffsetAndTheRecord) {
                 .find("corrupted at byte offset " + std::to_string(offset) + ": unknown record (opcode 0x7f)"),
             std::string::npos)
       << file_text(dir + "/bad-opcode.txt");
+  // A byte changed inside the second chunk: the structure is whole (info reads it), the chunk's CRC is not
+  // (info --verify and replay refuse it, naming the chunk).
+  ASSERT_GE(info["chunks"].size(), 2U);
+  const auto chunk = info["chunks"][1]["offset"].get<std::uint64_t>();
+  ASSERT_GT(info["chunks"][1]["length"].get<std::uint64_t>(), 300U);
+  std::filesystem::copy_file(whole, cut, std::filesystem::copy_options::overwrite_existing);
+  {
+    std::fstream f(cut, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekg(static_cast<std::streamoff>(chunk + 200));
+    const int b = f.get();
+    f.seekp(static_cast<std::streamoff>(chunk + 200));
+    f.put(static_cast<char>(b ^ 0xff));
+  }
+  EXPECT_EQ(run_info(cut, dir + "/flipped.json"), 0) << "the records' headers are intact";
+  {
+    ProcessGroup p({bin("ev4wd-spy"), "info", cut, "--verify"}, dir + "/flipped.txt");
+    ASSERT_EQ(p.wait(std::chrono::seconds(60)), 1);
+  }
+  EXPECT_NE(file_text(dir + "/flipped.txt")
+                .find("corrupted at byte offset " + std::to_string(chunk) +
+                      ": the Chunk record there holds records "
+                      "whose CRC is"),
+            std::string::npos)
+      << file_text(dir + "/flipped.txt");
+  {
+    ProcessGroup p({bin("ev4wd-spy"), "replay", cut, "--domain", std::to_string(private_domain()), "--dds-config",
+                    config_path("single-host.xml"), "--wait", "0"},
+                   dir + "/flipped-replay.txt");
+    ASSERT_EQ(p.wait(std::chrono::seconds(60)), 1);
+  }
+  EXPECT_NE(file_text(dir + "/flipped-replay.txt").find("corrupted at byte offset " + std::to_string(chunk)),
+            std::string::npos)
+      << file_text(dir + "/flipped-replay.txt");
+  {
+    ProcessGroup p({bin("ev4wd-spy"), "info", whole, "--verify"}, dir + "/verified.txt");
+    ASSERT_EQ(p.wait(std::chrono::seconds(60)), 0) << file_text(dir + "/verified.txt");
+  }
+  EXPECT_NE(file_text(dir + "/verified.txt").find("every chunk decompressed, its CRC checked"), std::string::npos);
+
   std::filesystem::copy_file(whole, cut, std::filesystem::copy_options::overwrite_existing);
   std::filesystem::resize_file(cut, size - 3);  // the closing magic cut
   ASSERT_EQ(run_info(cut, dir + "/cut3.txt"), 1);

@@ -13,13 +13,15 @@ int run_info(int argc, char** argv) {
   CLI::App app{"ev4wd-spy info FILE.mcap: channels, schemas, message counts, start, end, rates of a recording"};
   std::string path;
   bool json = false;
+  bool verify = false;
   app.add_option("FILE", path, "an MCAP file")->required();
   app.add_flag("--json", json, "one JSON object instead of text");
+  app.add_flag("--verify", verify, "also decompress every chunk and check its CRC (reads the whole file)");
   if (const auto rc = parse(app, argc, argv)) {
     return *rc;
   }
   try {
-    const McapSummary s = read_mcap_summary(path);
+    const McapSummary s = read_mcap_summary(path, verify);
     std::cout << (json ? s.json().dump() + "\n" : s.text());
     return 0;
   } catch (const McapFileError& e) {

@@ -2,8 +2,8 @@
 // messages as they were recorded (the serialized bytes, through the raw type: raw_type.hpp) on its DDS topic, type
 // name and partition, with the reliability, durability and history of the writer it was recorded from, at the
 // recorded timing (`--rate X` scales it, `--as-fast-as-possible` drops it). The one subcommand of the spy that
-// writes. The file's structure is checked first (mcap_info.hpp): a truncated file is refused naming the offset and
-// the record.
+// writes. The file is checked first (mcap_info.hpp, every chunk too): a truncated or corrupted file is refused
+// naming the offset and the record.
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 #include <mcap/reader.hpp>
@@ -80,7 +80,7 @@ class Replayer {
 
   /// Opens the file (checked whole first) and a writer per matching channel. Throws McapFileError.
   void open() {
-    read_mcap_summary(options_.file);  // the structure: refuses a truncated or corrupted file, naming where
+    read_mcap_summary(options_.file, true);  // refuses a truncated or corrupted file (chunks too), naming where
     file_.reset(std::fopen(options_.file.c_str(), "rb"));
     if (!file_) {
       throw McapFileError(options_.file + ": cannot open");

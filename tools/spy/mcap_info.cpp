@@ -1,6 +1,7 @@
 #include "mcap_info.hpp"
 
 #include <fmt/format.h>
+#include <mcap/crc32.hpp>
 #include <mcap/reader.hpp>
 
 #include <algorithm>
@@ -85,6 +86,46 @@ void check_structure(mcap::IReadable& in, const std::string& path, McapSummary& 
   }
 }
 
+/// Decompresses every chunk and compares the CRC of its records with the one the Chunk record holds (MCAP spec,
+/// "Chunk": 0 means none). Throws McapFileError naming the chunk's offset.
+void verify_chunks(mcap::IReadable& in, const std::string& path, const std::vector<McapChunkInfo>& chunks) {
+  mcap::BufferReader plain;
+  mcap::ZStdReader zstd;
+  mcap::LZ4Reader lz4;
+  for (const McapChunkInfo& c : chunks) {
+    mcap::Record r;
+    mcap::Chunk chunk;
+    if (!mcap::McapReader::ReadRecord(in, c.offset, &r).ok() || !mcap::McapReader::ParseChunk(r, &chunk).ok()) {
+      throw McapFileError(
+          fmt::format("{}: corrupted at byte offset {}: the Chunk record there cannot be parsed", path, c.offset));
+    }
+    mcap::ICompressedReader* d = chunk.compression == "zstd"  ? static_cast<mcap::ICompressedReader*>(&zstd)
+                                 : chunk.compression == "lz4" ? static_cast<mcap::ICompressedReader*>(&lz4)
+                                 : chunk.compression.empty()  ? static_cast<mcap::ICompressedReader*>(&plain)
+                                                              : nullptr;
+    if (d == nullptr) {
+      throw McapFileError(fmt::format("{}: at byte offset {}: the Chunk record there has compression '{}'", path,
+                                      c.offset, chunk.compression));
+    }
+    d->reset(chunk.records, chunk.compressedSize, chunk.uncompressedSize);
+    std::byte* data = nullptr;
+    if (!d->status().ok() || d->read(&data, 0, chunk.uncompressedSize) != chunk.uncompressedSize) {
+      throw McapFileError(
+          fmt::format("{}: corrupted at byte offset {}: the Chunk record there does not decompress "
+                      "({}): {}",
+                      path, c.offset, chunk.compression, d->status().message));
+    }
+    const std::uint32_t crc = mcap::internal::crc32Final(
+        mcap::internal::crc32Update(mcap::internal::CRC32_INIT, data, chunk.uncompressedSize));
+    if (chunk.uncompressedCrc != 0 && crc != chunk.uncompressedCrc) {
+      throw McapFileError(
+          fmt::format("{}: corrupted at byte offset {}: the Chunk record there holds records whose "
+                      "CRC is 0x{:08x}, the record says 0x{:08x}",
+                      path, c.offset, crc, chunk.uncompressedCrc));
+    }
+  }
+}
+
 std::string utc(std::uint64_t ns) {
   const auto secs = static_cast<std::time_t>(ns / 1000000000ULL);
   std::tm tm{};
@@ -96,7 +137,7 @@ std::string utc(std::uint64_t ns) {
 
 }  // namespace
 
-McapSummary read_mcap_summary(const std::string& path) {
+McapSummary read_mcap_summary(const std::string& path, bool verify) {
   std::unique_ptr<std::FILE, FileCloser> f(std::fopen(path.c_str(), "rb"));
   if (!f) {
     throw McapFileError(fmt::format("{}: cannot open ({})", path, std::strerror(errno)));
@@ -129,6 +170,12 @@ McapSummary read_mcap_summary(const std::string& path) {
     ++k.chunks;
     k.compressed_bytes += c.compressedSize;
     k.uncompressed_bytes += c.uncompressedSize;
+    s.chunks.push_back({c.chunkStartOffset, c.chunkLength, c.compression});
+  }
+  std::sort(s.chunks.begin(), s.chunks.end(), [](const auto& a, const auto& b) { return a.offset < b.offset; });
+  if (verify) {
+    verify_chunks(in, path, s.chunks);
+    s.verified = true;
   }
   const auto schemas = reader.schemas();
   for (const auto& [id, sc] : schemas) {
@@ -167,6 +214,10 @@ nlohmann::ordered_json McapSummary::json() const {
     comp[name.empty() ? "none" : name] = {
         {"chunks", k.chunks}, {"compressed_bytes", k.compressed_bytes}, {"uncompressed_bytes", k.uncompressed_bytes}};
   }
+  auto& cks = j["chunks"] = nlohmann::ordered_json::array();
+  for (const auto& c : chunks) {
+    cks.push_back({{"offset", c.offset}, {"length", c.length}, {"compression", c.compression}});
+  }
   auto& chs = j["channels"] = nlohmann::ordered_json::array();
   for (const auto& c : channels) {
     nlohmann::ordered_json o{{"id", c.id},
@@ -196,6 +247,7 @@ std::string McapSummary::text() const {
   std::string t = fmt::format("file:        {} ({} bytes)\nlibrary:     {}\nprofile:     {}\nmessages:    {}\n", path,
                               file_bytes, library, profile, messages);
   t += fmt::format("duration:    {:.3f} s\nstart:       {}\nend:         {}\n", d, utc(start_ns), utc(end_ns));
+  t += verified ? "verified:    every chunk decompressed, its CRC checked\n" : "";
   t += "compression:\n";
   for (const auto& [name, k] : compression) {
     const double ratio =

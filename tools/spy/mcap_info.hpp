@@ -2,7 +2,8 @@
 // compression, every channel with its schema, message count and rate, every schema, the metadata records. The
 // file's structure is checked first, record by record from the header to the footer (foxglove/mcap's reader,
 // third_party/mcap): a truncated or corrupted file is refused naming the byte offset and the record where it
-// breaks. docs/recording.md.
+// breaks; with `verify`, every chunk is also decompressed and checked against its CRC (a byte changed inside a
+// chunk is refused naming the chunk). docs/recording.md.
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -45,6 +46,12 @@ struct McapChunkStats {
   std::uint64_t uncompressed_bytes = 0;
 };
 
+struct McapChunkInfo {
+  std::uint64_t offset = 0;  // of the Chunk record
+  std::uint64_t length = 0;  // the record's, header included
+  std::string compression;
+};
+
 struct McapSummary {
   std::string path;
   std::uint64_t file_bytes = 0;
@@ -54,6 +61,8 @@ struct McapSummary {
   std::uint64_t start_ns = 0;
   std::uint64_t end_ns = 0;
   std::map<std::string, McapChunkStats> compression;  // by compression name ("" : none)
+  std::vector<McapChunkInfo> chunks;                  // in file order
+  bool verified = false;                              // every chunk decompressed and its CRC checked
   std::vector<McapChannelInfo> channels;              // by id
   std::vector<McapSchemaInfo> schemas;                // by id
   std::vector<std::pair<std::string, std::map<std::string, std::string>>> metadata;
@@ -63,7 +72,7 @@ struct McapSummary {
   [[nodiscard]] std::string text() const;
 };
 
-/// Checks the file's structure and reads its summary. Throws McapFileError.
-McapSummary read_mcap_summary(const std::string& path);
+/// Checks the file's structure (and, with `verify`, every chunk) and reads its summary. Throws McapFileError.
+McapSummary read_mcap_summary(const std::string& path, bool verify = false);
 
 }  // namespace ev4wd::spy
