@@ -6,6 +6,7 @@
 # stime from /proc, read just before SIGINT) as a share of one core over the recording's wall time, the file size
 # and its size per minute of the run (steps at 1 kHz), and the wall time of `ev4wd-spy info` on it (median of 5).
 #   tools/spy/record_cost.sh [PAIRS] [DURATION_S] [DOMAIN]   (defaults: 1 pair, 60 s, domain 178; tools/dev build)
+#   RECORD_PREFIX="nice -n 19" tools/spy/record_cost.sh 2     (the recorder started through a command, e.g. nice)
 set -euo pipefail
 here=$(cd "$(dirname "$0")/../.." && pwd)
 build=${EV4WD_BUILD_DIR:-$here/build}
@@ -26,7 +27,8 @@ cpu_s() {  # $1: PID; utime + stime in seconds
 echo "pair misses_without misses_with steps recorder_cpu_s recording_s cpu_share_of_one_core file_bytes bytes_per_run_minute info_ms_median"
 for p in $(seq 1 "$pairs"); do
   read -r m0 _ < <(run "$out/without-$p")
-  "$build/bin/ev4wd-spy" record --domain "$domain" --out "$out/run-$p.mcap" \
+  # shellcheck disable=SC2086
+  ${RECORD_PREFIX:-} "$build/bin/ev4wd-spy" record --domain "$domain" --out "$out/run-$p.mcap" \
     --dds-config "$here/deploy/cyclonedds/single-host.xml" 2>"$out/record-$p.log" &
   rec=$!
   t0=$(date +%s.%N)
