@@ -4,7 +4,8 @@
 # `ev4wd-spy record` of every topic (started 2 s before the run, SIGINT after it); prints per pair the deadline
 # misses of both runs (summary.json realtime.deadline_misses), the recorder's CPU time over the recording (utime +
 # stime from /proc, read just before SIGINT) as a share of one core over the recording's wall time, the file size
-# and its size per minute of the run (steps at 1 kHz), and the wall time of `ev4wd-spy info` on it (median of 5).
+# and its size per minute of the run (steps at 1 kHz), the wall time of `ev4wd-spy info` on it (median of 5) and
+# the messages it holds.
 #   tools/spy/record_cost.sh [PAIRS] [DURATION_S] [DOMAIN]   (defaults: 1 pair, 60 s, domain 178; tools/dev build)
 #   RECORD_PREFIX="nice -n 19" tools/spy/record_cost.sh 2     (the recorder started through a command, e.g. nice)
 set -euo pipefail
@@ -24,7 +25,7 @@ run() {  # $1: output folder
 cpu_s() {  # $1: PID; utime + stime in seconds
   awk -v hz="$(getconf CLK_TCK)" '{ sub(/^.*\) /, ""); print ($12 + $13) / hz }' "/proc/$1/stat"
 }
-echo "pair misses_without misses_with steps recorder_cpu_s recording_s cpu_share_of_one_core file_bytes bytes_per_run_minute info_ms_median"
+echo "pair misses_without misses_with steps recorder_cpu_s recording_s cpu_share_of_one_core file_bytes bytes_per_run_minute info_ms_median messages"
 for p in $(seq 1 "$pairs"); do
   read -r m0 _ < <(run "$out/without-$p")
   # shellcheck disable=SC2086
@@ -46,7 +47,8 @@ for p in $(seq 1 "$pairs"); do
     times+=($(( ($(date +%s%N) - s) / 1000000 )))
   done
   median=$(printf '%s\n' "${times[@]}" | sort -n | sed -n 3p)
+  messages=$("$build/bin/ev4wd-spy" info --json "$out/run-$p.mcap" | python3 -c 'import json,sys; print(json.load(sys.stdin)["messages"])')
   python3 -c 'import sys; c,t0,t1,size,k=map(float,sys.argv[1:6]); d=t1-t0; per=int(size*60/(k/1000)) if k else "-"; print(f"{c:.2f} {d:.1f} {100*c/d:.2f}% {int(size)} {per}")' \
-    "$c" "$t0" "$t1" "$size" "$steps" | { read -r cs d share sz per; echo "$p $m0 $m1 $steps $cs $d $share $sz $per $median"; }
+    "$c" "$t0" "$t1" "$size" "$steps" | { read -r cs d share sz per; echo "$p $m0 $m1 $steps $cs $d $share $sz $per $median $messages"; }
 done
 echo "(runs in $out)"
