@@ -29,7 +29,7 @@ const EndpointInfo* type_source(const Discovery& d, const std::string& topic, co
 
 AnyReader::AnyReader(const dds::Participant& participant, const EndpointInfo& writer, const AnyReaderOptions& o)
     : topic_(writer.topic), type_name_(writer.type) {
-  const dds_typeinfo_t* ti = writer.typeinfo();
+  const dds_typeinfo_t* ti = o.raw ? nullptr : writer.typeinfo();
   dds_entity_t t = 0;
   if (ti == nullptr) {
     // No type information: a reader of the raw type, matched by type name; samples shown as raw CDR.
@@ -40,7 +40,8 @@ AnyReader::AnyReader(const dds::Participant& participant, const EndpointInfo& wr
                       "be created ({})",
                       topic_, type_name_, dds_strretcode(t)));
     }
-    type_error_ = "the writer offers no type information (XTypes TypeInformation)";
+    type_error_ = writer.typeinfo() == nullptr ? "the writer offers no type information (XTypes TypeInformation)"
+                                               : "read as raw CDR (the type was not resolved)";
   } else {
     const dds_return_t rc =
         dds_create_topic_descriptor(DDS_FIND_SCOPE_GLOBAL, participant.handle(), ti, o.lookup_timeout_ns, &descriptor_);
@@ -60,6 +61,10 @@ AnyReader::AnyReader(const dds::Participant& participant, const EndpointInfo& wr
   dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
   dds_qset_history(q, DDS_HISTORY_KEEP_LAST, o.depth);
   dds_qset_deadline(q, o.deadline_ns);
+  if (!o.partition.empty()) {
+    const char* names[] = {o.partition.c_str()};
+    dds_qset_partition(q, 1, names);
+  }
   const dds_entity_t r = dds_create_reader(participant.handle(), t, q, nullptr);
   dds_delete_qos(q);
   if (r < 0) {
@@ -70,7 +75,8 @@ AnyReader::AnyReader(const dds::Participant& participant, const EndpointInfo& wr
     return;
   }
   try {
-    TypeResolver resolver(participant.handle(), o.lookup_timeout_ns);
+    TypeResolver own(participant.handle(), o.lookup_timeout_ns);
+    TypeResolver& resolver = o.resolver != nullptr ? *o.resolver : own;
     // dds_typeinfo_t wraps a DDS_XTypes_TypeInformation as its only member (ddsi_xt_impl.h).
     type_ = resolver.resolve(*reinterpret_cast<const DDS_XTypes_TypeInformation*>(ti));
     if (const std::string why = type_->unsupported(); !why.empty()) {
@@ -122,6 +128,42 @@ dds_return_t AnyReader::take(std::vector<Received>& out, std::size_t max) noexce
     return DDS_RETCODE_OUT_OF_RESOURCES;
   }
   return static_cast<dds_return_t>(out.size());
+}
+
+dds_return_t AnyReader::take_each(
+    const std::function<bool(std::span<const std::uint8_t>, const dds_sample_info_t&)>& each,
+    std::size_t max) noexcept {
+  static constexpr std::size_t kBatch = 64;
+  std::array<ddsi_serdata*, kBatch> sd{};
+  std::array<dds_sample_info_t, kBatch> info{};
+  std::size_t taken = 0;
+  bool go_on = true;
+  try {
+    while (go_on && taken < max) {
+      const std::size_t want = std::min(kBatch, max - taken);
+      const dds_return_t n =
+          dds_takecdr(reader_.handle(), sd.data(), static_cast<uint32_t>(want), info.data(), DDS_ANY_STATE);
+      if (n < 0) {
+        return n;
+      }
+      for (dds_return_t i = 0; i < n; ++i) {
+        ddsi_serdata* d = sd[static_cast<std::size_t>(i)];
+        if (go_on && info[static_cast<std::size_t>(i)].valid_data) {
+          scratch_.resize(ddsi_serdata_size(d));
+          ddsi_serdata_to_ser(d, 0, scratch_.size(), scratch_.data());
+          go_on = each(scratch_, info[static_cast<std::size_t>(i)]);
+          ++taken;
+        }
+        ddsi_serdata_unref(d);
+      }
+      if (static_cast<std::size_t>(n) < want) {
+        break;
+      }
+    }
+  } catch (const std::exception&) {
+    return DDS_RETCODE_OUT_OF_RESOURCES;
+  }
+  return static_cast<dds_return_t>(taken);
 }
 
 }  // namespace ev4wd::spy

@@ -9,7 +9,9 @@
 #include <dds/dds.h>
 
 #include <cstdint>
+#include <functional>
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -34,6 +36,9 @@ struct AnyReaderOptions {
   dds_duration_t lookup_timeout_ns = DDS_SECS(10);
   std::int32_t depth = 1000;                  // keep-last per instance
   dds_duration_t deadline_ns = DDS_INFINITY;  // requested deadline (events: the writers' offer)
+  std::string partition;                      // the one partition to read ("": the default partition)
+  bool raw = false;                           // the raw type even where the writer offers type information
+  TypeResolver* resolver = nullptr;           // one shared by several readers (its cache); nullptr: a new one
 };
 
 class AnyReader {
@@ -50,6 +55,10 @@ class AnyReader {
   };
   /// Takes up to `max` samples (valid data only) into `out` (cleared first). Returns their number or < 0.
   dds_return_t take(std::vector<Received>& out, std::size_t max = 256) noexcept;
+  /// As take, without a copy per sample: `each(bytes, info)` for every valid sample, the bytes in a buffer of this
+  /// reader's that the next sample reuses; `each` returns false to stop (the samples taken after it are dropped).
+  dds_return_t take_each(const std::function<bool(std::span<const std::uint8_t>, const dds_sample_info_t&)>& each,
+                         std::size_t max = 256) noexcept;
 
   [[nodiscard]] const std::string& topic() const { return topic_; }
   [[nodiscard]] const std::string& type_name() const { return type_name_; }
@@ -68,6 +77,7 @@ class AnyReader {
   dds::Entity reader_;
   std::shared_ptr<const TypeNode> type_;
   std::string type_error_;
+  std::vector<std::uint8_t> scratch_;  // take_each's buffer
 };
 
 }  // namespace ev4wd::spy
