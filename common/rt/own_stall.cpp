@@ -1,0 +1,78 @@
+#include "rt/own_stall.hpp"
+
+#include <nlohmann/json.hpp>
+
+namespace ev4wd::rt {
+
+namespace {
+
+double to_ms(std::int64_t ns) {
+  return static_cast<double>(ns) * 1e-6;
+}
+
+}  // namespace
+
+bool OwnStallTracker::tick(std::uint64_t step, std::int64_t due_ns, std::int64_t now_ns) noexcept {
+  bool ended = false;
+  if (have_tick_ && now_ns - prev_ns_ > cfg_.min_gap_ns) {
+    OwnStall s;
+    s.step_before = prev_step_;
+    s.step_resumed = step;
+    s.start_ns = prev_ns_;
+    s.end_ns = now_ns;
+    last_ = s;
+    if (count_ < kKept) {
+      stalls_[count_] = s;
+    }
+    ++count_;
+    longest_ns_ = s.gap_ns() > longest_ns_ ? s.gap_ns() : longest_ns_;
+    total_ns_ += s.gap_ns();
+    catching_up_ = true;
+    ended = true;
+  }
+  if (catching_up_ && (now_ns - due_ns < cfg_.caught_up_late_ns || now_ns - last_.end_ns > cfg_.max_catch_up_ns)) {
+    catching_up_ = false;
+    last_.caught_up_step = step;
+    last_.caught_up_ns = now_ns;
+    if (count_ <= kKept) {
+      stalls_[count_ - 1] = last_;
+    }
+  }
+  have_tick_ = true;
+  prev_step_ = step;
+  prev_ns_ = now_ns;
+  return ended;
+}
+
+bool OwnStallTracker::recovering(std::int64_t now_ns) const noexcept {
+  return catching_up_ || (count_ > 0 && now_ns - last_.caught_up_ns <= cfg_.grace_ns);
+}
+
+std::uint32_t OwnStallTracker::mask_own_lapses(std::uint32_t mask, std::int64_t now_ns) noexcept {
+  if (have_mask_ && recovering(now_ns)) {
+    return mask | before_mask_;
+  }
+  before_mask_ = mask;
+  have_mask_ = true;
+  return mask;
+}
+
+nlohmann::json OwnStallTracker::json() const {
+  nlohmann::json stalls = nlohmann::json::array();
+  const std::size_t n = count_ < kKept ? static_cast<std::size_t>(count_) : kKept;
+  for (std::size_t i = 0; i < n; ++i) {
+    const OwnStall& s = stalls_[i];
+    stalls.push_back(
+        {{"step_before", s.step_before},
+         {"step_resumed", s.step_resumed},
+         {"gap_ms", to_ms(s.gap_ns())},
+         {"caught_up_step", s.caught_up_ns != 0 ? nlohmann::json(s.caught_up_step) : nlohmann::json()},
+         {"catch_up_ms", s.caught_up_ns != 0 ? nlohmann::json(to_ms(s.caught_up_ns - s.end_ns)) : nlohmann::json()},
+         {"start_stamp_ns", s.start_ns},
+         {"end_stamp_ns", s.end_ns}});
+  }
+  return {{"count", count_},  {"longest_ms", to_ms(longest_ns_)},     {"total_ms", to_ms(total_ns_)},
+          {"stalls", stalls}, {"min_gap_ms", to_ms(cfg_.min_gap_ns)}, {"grace_ms", to_ms(cfg_.grace_ns)}};
+}
+
+}  // namespace ev4wd::rt

@@ -1,0 +1,79 @@
+// A service's own stalls: the gaps in its own loop (the process stopped, or not scheduled, for many periods), measured
+// on CLOCK_MONOTONIC from one tick's judgement to the next. While a process is stalled, its DDS threads are stalled
+// too: the liveliness leases it watches expire in its own view and its inputs look stale, although their writers
+// never stopped. What falls inside its own gap, and a short grace after it, is the service's, not its inputs':
+// OwnStallTracker says when a loop is recovering from a stall of its own and which input lapses are therefore its
+// own (mask_own_lapses), so that a consumer keeps the inputs that were alive before the stall instead of declaring
+// them lost. An input that really died during the stall is still lost once the grace is over (its writer stays not
+// alive, its samples stay stale). Fixed size, no allocation, never throws: safe in a control loop. Not thread-safe.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <nlohmann/json_fwd.hpp>
+
+namespace ev4wd::rt {
+
+struct OwnStallConfig {
+  std::int64_t period_ns = 1'000'000;          ///< the loop's period
+  std::int64_t min_gap_ns = 10'000'000;        ///< a gap between two ticks longer than this is a stall (10 periods)
+  std::int64_t grace_ns = 20'000'000;          ///< after the loop is back on time, lapses still count as its own
+  std::int64_t caught_up_late_ns = 2'000'000;  ///< a tick less late than this is back on time (the catch-up ended)
+  std::int64_t max_catch_up_ns = 50'000'000;   ///< a catch-up longer than this ends anyway (an overloaded loop)
+};
+
+/// One stall of the loop: the last tick before the gap and the first after it, and when the loop was back on time.
+struct OwnStall {
+  std::uint64_t step_before = 0;     ///< the last tick judged before the gap
+  std::uint64_t step_resumed = 0;    ///< the first tick judged after it
+  std::int64_t start_ns = 0;         ///< the judgement of step_before (CLOCK_MONOTONIC)
+  std::int64_t end_ns = 0;           ///< the judgement of step_resumed
+  std::uint64_t caught_up_step = 0;  ///< the first tick back on time (0 while catching up)
+  std::int64_t caught_up_ns = 0;
+  [[nodiscard]] std::int64_t gap_ns() const noexcept { return end_ns - start_ns; }
+};
+
+class OwnStallTracker {
+ public:
+  static constexpr std::size_t kKept = 64;  ///< the first kKept stalls are kept (count, longest: every one)
+
+  explicit OwnStallTracker(OwnStallConfig config = {}) noexcept : cfg_(config) {}
+
+  /// At every tick, right before the loop judges its inputs: the tick's step, the time it was due and now
+  /// (CLOCK_MONOTONIC). Returns true if this tick ended a stall (the first tick after the gap).
+  bool tick(std::uint64_t step, std::int64_t due_ns, std::int64_t now_ns) noexcept;
+
+  /// Inside a stall's recovery: from the first tick after the gap until grace_ns after the loop is back on time.
+  [[nodiscard]] bool recovering(std::int64_t now_ns) const noexcept;
+  /// The last stall (valid if count() > 0).
+  [[nodiscard]] const OwnStall& last() const noexcept { return last_; }
+  [[nodiscard]] std::uint64_t count() const noexcept { return count_; }
+  [[nodiscard]] std::int64_t longest_ns() const noexcept { return longest_ns_; }
+  [[nodiscard]] std::int64_t total_ns() const noexcept { return total_ns_; }
+
+  /// An input mask (bit i: input i alive or fresh) with the lapses that are this loop's own put back: outside a
+  /// recovery `mask` itself (and it is remembered); inside one, `mask` plus the inputs that were set at the last tick
+  /// before the stall (an input that was already lost before it stays lost).
+  [[nodiscard]] std::uint32_t mask_own_lapses(std::uint32_t mask, std::int64_t now_ns) noexcept;
+
+  /// {"count", "longest_ms", "total_ms", "stalls": [{"step_before", "step_resumed", "gap_ms", "caught_up_step",
+  /// "catch_up_ms", "start_stamp_ns", "end_stamp_ns"}] (the first kKept), "min_gap_ms", "grace_ms"}.
+  [[nodiscard]] nlohmann::json json() const;
+
+ private:
+  OwnStallConfig cfg_;
+  bool have_tick_ = false;
+  std::uint64_t prev_step_ = 0;
+  std::int64_t prev_ns_ = 0;
+  bool catching_up_ = false;
+  OwnStall last_{};
+  std::uint64_t count_ = 0;
+  std::int64_t longest_ns_ = 0;
+  std::int64_t total_ns_ = 0;
+  std::array<OwnStall, kKept> stalls_{};
+  std::uint32_t before_mask_ = 0;  ///< the mask at the last tick outside a recovery
+  bool have_mask_ = false;
+};
+
+}  // namespace ev4wd::rt

@@ -1,0 +1,142 @@
+// OwnStallTracker: a gap in the loop's own ticks is a stall of its own (its start and end steps, its length); while
+// the loop catches up and for a grace after it, the input lapses are its own (the inputs alive before the stall are
+// kept); after the grace an input that stayed lost is lost; short late ticks on a loaded machine are not stalls.
+#include "rt/own_stall.hpp"
+
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+namespace {
+
+using ev4wd::rt::OwnStallConfig;
+using ev4wd::rt::OwnStallTracker;
+
+constexpr std::int64_t kMs = 1'000'000;
+constexpr std::int64_t kPeriod = kMs;
+constexpr std::int64_t kEpoch = 1'000'000 * kMs;
+constexpr std::uint32_t kAll = 0xFU;
+
+std::int64_t due(std::uint64_t k) {
+  return kEpoch + static_cast<std::int64_t>(k) * kPeriod;
+}
+
+/// Ticks k0 .. k1 - 1 on time (judged 100 us after due).
+void on_time(OwnStallTracker& t, std::uint64_t k0, std::uint64_t k1) {
+  for (std::uint64_t k = k0; k < k1; ++k) {
+    t.tick(k, due(k), due(k) + 100'000);
+  }
+}
+
+TEST(OwnStall, TicksOnTimeAndLateOnesBelowTheGapAreNoStall) {
+  OwnStallTracker t;
+  on_time(t, 0, 100);
+  // a loaded machine: ticks 4 ms late (gap 5 ms), below the 10 ms gap
+  for (std::uint64_t k = 100; k < 110; ++k) {
+    EXPECT_FALSE(t.tick(k, due(k), due(k) + 4 * kMs));
+  }
+  on_time(t, 110, 200);
+  EXPECT_EQ(t.count(), 0U);
+  EXPECT_FALSE(t.recovering(due(200)));
+  EXPECT_EQ(t.mask_own_lapses(0x3U, due(200)), 0x3U) << "outside a stall a lapse is the input's";
+}
+
+TEST(OwnStall, AStoppedLoopIsOneStallWithItsStepsAndLength) {
+  OwnStallTracker t;
+  on_time(t, 0, 3000);
+  // stopped 150 ms after its judgement of tick 2999: the next tick (3000) is judged 150 ms later, then the loop
+  // races through the ticks it missed (20 us each) until it is back on time
+  const std::int64_t resume = due(2999) + 100'000 + 150 * kMs;
+  EXPECT_TRUE(t.tick(3000, due(3000), resume));
+  EXPECT_TRUE(t.recovering(resume));
+  std::uint64_t k = 3001;
+  std::int64_t now = resume;
+  while (now - due(k) >= 2 * kMs) {
+    now += 20'000;
+    EXPECT_FALSE(t.tick(k, due(k), now));
+    ++k;
+  }
+  const std::uint64_t caught_up = k;
+  t.tick(k, due(k), now + 10'000);
+  on_time(t, k + 1, 4000);
+  ASSERT_EQ(t.count(), 1U);
+  EXPECT_EQ(t.last().step_before, 2999U);
+  EXPECT_EQ(t.last().step_resumed, 3000U);
+  EXPECT_EQ(t.last().gap_ns(), 150 * kMs);
+  EXPECT_EQ(t.longest_ns(), 150 * kMs);
+  EXPECT_EQ(t.last().caught_up_step, caught_up);
+  const nlohmann::json j = t.json();
+  EXPECT_EQ(j["count"], 1);
+  EXPECT_DOUBLE_EQ(j["longest_ms"].get<double>(), 150.0);
+  ASSERT_EQ(j["stalls"].size(), 1U);
+  EXPECT_EQ(j["stalls"][0]["step_before"], 2999);
+  EXPECT_EQ(j["stalls"][0]["step_resumed"], 3000);
+  EXPECT_EQ(j["stalls"][0]["caught_up_step"], caught_up);
+}
+
+TEST(OwnStall, LapsesDuringTheCatchUpAndTheGraceAreTheLoopsOwn) {
+  OwnStallTracker t;  // grace 20 ms after the loop is back on time
+  for (std::uint64_t k = 0; k < 1000; ++k) {
+    t.tick(k, due(k), due(k) + 100'000);
+    EXPECT_EQ(t.mask_own_lapses(kAll, due(k) + 100'000), kAll);
+  }
+  // 150 ms stopped; on resume every lease expired in this process's view: nothing alive
+  const std::int64_t resume = due(999) + 150 * kMs;
+  t.tick(1000, due(1000), resume);
+  EXPECT_EQ(t.mask_own_lapses(0U, resume), kAll) << "the wheels alive before the stall are kept";
+  // caught up at once (a loop that skips to the present); the grace runs 20 ms from there
+  const std::uint64_t k1 = 1149;
+  t.tick(k1, due(k1), due(k1) + 100'000);
+  EXPECT_EQ(t.mask_own_lapses(0x1U, due(k1) + 100'000), kAll);
+  EXPECT_EQ(t.mask_own_lapses(0x7U, due(k1) + 19 * kMs), kAll) << "fl, fr, rl back; rr still inside the grace";
+  // after the grace: what is still lost is lost (rr died during the stall)
+  EXPECT_FALSE(t.recovering(due(k1) + 21 * kMs));
+  EXPECT_EQ(t.mask_own_lapses(0x7U, due(k1) + 21 * kMs), 0x7U);
+}
+
+TEST(OwnStall, AnInputLostBeforeTheStallStaysLost) {
+  OwnStallTracker t;
+  on_time(t, 0, 500);
+  EXPECT_EQ(t.mask_own_lapses(0xBU, due(499) + 100'000), 0xBU);  // rl lost before the stall
+  const std::int64_t resume = due(499) + 100 * kMs;
+  t.tick(500, due(500), resume);
+  EXPECT_EQ(t.mask_own_lapses(0U, resume), 0xBU) << "rl's loss was not this loop's";
+}
+
+TEST(OwnStall, AnOverloadedCatchUpEndsAfterItsBound) {
+  OwnStallConfig c;
+  c.max_catch_up_ns = 50 * kMs;
+  OwnStallTracker t(c);
+  on_time(t, 0, 100);
+  const std::int64_t resume = due(99) + 200 * kMs;
+  t.tick(100, due(100), resume);
+  // every tick takes 1 ms: the loop never gets back on time
+  std::int64_t now = resume;
+  std::uint64_t k = 101;
+  for (; now - resume <= 50 * kMs; ++k) {
+    now += kMs;
+    t.tick(k, due(k), now);
+    EXPECT_TRUE(t.recovering(now) || now - resume > 50 * kMs);
+  }
+  EXPECT_FALSE(t.recovering(now + c.grace_ns + kMs)) << "a dead input is still found on an overloaded machine";
+}
+
+TEST(OwnStall, StallsAreCountedBeyondTheKeptOnes) {
+  OwnStallTracker t;
+  std::int64_t now = kEpoch;
+  for (std::uint64_t k = 0; k < 2 * OwnStallTracker::kKept; ++k) {
+    now += (k % 2 == 0 ? 1 : 30) * kMs;
+    t.tick(k, now, now);
+  }
+  EXPECT_EQ(t.count(), OwnStallTracker::kKept);
+  EXPECT_EQ(t.json()["stalls"].size(), OwnStallTracker::kKept);
+  for (std::uint64_t k = 2 * OwnStallTracker::kKept; k < 4 * OwnStallTracker::kKept; ++k) {
+    now += (k % 2 == 0 ? 1 : 30) * kMs;
+    t.tick(k, now, now);
+  }
+  EXPECT_EQ(t.count(), 2 * OwnStallTracker::kKept);
+  EXPECT_EQ(t.json()["stalls"].size(), OwnStallTracker::kKept) << "the first kKept kept";
+  EXPECT_EQ(t.longest_ns(), 30 * kMs);
+}
+
+}  // namespace
