@@ -11,6 +11,7 @@ nlohmann::json merge_realtime_reports(const std::vector<nlohmann::json>& reports
   nlohmann::json out;
   out["scheduling"] = nlohmann::json::object();
   out["resources"] = nlohmann::json::object();
+  out["own_stalls"] = nlohmann::json::object();
   std::map<std::string, LatencyHistogram> hops;
   std::map<std::string, LatencyHistogram> wake_late;
   nlohmann::json counts = nlohmann::json::object();
@@ -20,6 +21,9 @@ nlohmann::json merge_realtime_reports(const std::vector<nlohmann::json>& reports
     services.push_back(service);
     out["scheduling"][service] = r.at("scheduling");
     out["resources"][service] = r.at("resources");
+    if (r.contains("own_stalls")) {
+      out["own_stalls"][service] = r.at("own_stalls");
+    }
     for (const auto& [name, h] : r.at("loop_budget").items()) {
       if (name == "wake_late") {
         wake_late[service].merge(histogram_from_json(h));

@@ -31,7 +31,8 @@ inline constexpr std::array<HopInfo, 9> kLoopHops{{
     {"command_write", "allocator", "the four WheelCommands written and flushed (inside command_to_wheel)"},
 }};
 
-/// {"scheduling": {service: ...}, "resources": {service: ...}, "loop_budget": {"hops": {name: {n, p50, p99, p999,
+/// {"scheduling": {service: ...}, "resources": {service: ...}, "own_stalls": {service: ...} (the services that
+/// track them), "loop_budget": {"hops": {name: {n, p50, p99, p999,
 /// max, mean, measured_by, from_to}}, "order": [names], "allocator_wait": {...}, "wake_late": {service: {...}},
 /// "counts": {...}, "services": [...]}} from the reports. A hop no report measured is absent from "hops" (and
 /// from "order"). Throws nlohmann::json::exception on a malformed report.

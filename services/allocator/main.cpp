@@ -57,8 +57,15 @@ class WheelLossLog {
         if (x.n_loss_events < x.loss_events.size()) {
           x.loss_events[x.n_loss_events++] = Stamp{k, now};
         }
-        spdlog::warn("wheel {} lost at step {} (WheelState writer's liveliness expired): allocating over {}",
-                     kWheelNames[w], k, wheel_list(allocated));
+        if (own_stall_over_) {
+          spdlog::warn(
+              "wheel {} lost at step {} (WheelState writer's liveliness expired, and still not back {} ticks after "
+              "this process's own stall): allocating over {}",
+              kWheelNames[w], k, own_stall_over_ticks_, wheel_list(allocated));
+        } else {
+          spdlog::warn("wheel {} lost at step {} (WheelState writer's liveliness expired): allocating over {}",
+                       kWheelNames[w], k, wheel_list(allocated));
+        }
       } else if ((prev_live_ & bit) == 0 && (live & bit) != 0) {
         spdlog::warn("wheel {} alive again at step {}", kWheelNames[w], k);
       }
@@ -75,6 +82,7 @@ class WheelLossLog {
     ++ticks_by_count_[static_cast<std::size_t>(std::popcount(allocated & 0xFU))];
     prev_live_ = live;
     prev_allocated_ = allocated;
+    own_stall_over_ = false;
     ++ticks_;
   }
 
@@ -87,6 +95,32 @@ class WheelLossLog {
     }
     spdlog::warn("wheel {} taken back into the allocation at step {} (excluded since step {}): ramping its share",
                  kWheelNames[w], k, x.excluded_since_step);
+  }
+
+  /// The first tick after a stall of this process (rt::OwnStallTracker): said in the log, with its steps.
+  void own_stall_began(const rt::OwnStall& s) {
+    own_kept_ = 0;
+    spdlog::warn(
+        "own stall: this process did not run for {:.1f} ms (steps {} to {}); what its wheels' liveliness and states "
+        "did inside it is its own: the wheels allocated before it stay allocated unless still lost after it",
+        static_cast<double>(s.gap_ns()) * 1e-6, s.step_before, s.step_resumed);
+  }
+  /// Every tick: `kept`, the wheels allocated only because their lapse is this process's own; at the end of the
+  /// recovery, which wheels that was (and the liveliness losses after it are logged by tick()).
+  void own_stall_tick(std::uint64_t k, bool recovering, std::uint32_t kept, const rt::OwnStall& s) {
+    own_kept_ |= kept;
+    for (std::size_t w = 0; w < kWheels; ++w) {
+      own_kept_ticks_[w] += ((kept >> w) & 1U) != 0 ? 1U : 0U;
+    }
+    if (was_recovering_ && !recovering) {
+      spdlog::warn(
+          "own stall over at step {} (caught up at step {}, {:.1f} ms after it resumed): wheels whose liveliness or "
+          "states lapsed inside it, kept allocated: {}",
+          k, s.caught_up_step, static_cast<double>(s.caught_up_ns - s.end_ns) * 1e-6, wheel_list(own_kept_));
+      own_stall_over_ = true;
+      own_stall_over_ticks_ = k - s.step_resumed;
+    }
+    was_recovering_ = recovering;
   }
 
   /// A tick in which every live wheel was stale at once (a stall of this process or the machine): the previous
@@ -108,7 +142,8 @@ class WheelLossLog {
                           {"alive_at_end", (prev_live_ & bit) != 0},
                           {"exclusions", x.exclusions},
                           {"ticks_excluded", x.ticks_excluded},
-                          {"allocated_at_end", (prev_allocated_ & bit) != 0}};
+                          {"allocated_at_end", (prev_allocated_ & bit) != 0},
+                          {"own_stall_ticks_kept", own_kept_ticks_[w]}};
       if (x.losses > 0) {
         e["lost_step"] = x.lost_step;
         e["lost_stamp_ns"] = x.lost_ns;
@@ -170,6 +205,11 @@ class WheelLossLog {
   };
   PerWheel<Wheel> wheels_{};
   std::uint64_t stall_ticks_ = 0;
+  std::uint32_t own_kept_ = 0;  ///< wheels kept through the present (or last) own stall
+  bool was_recovering_ = false;
+  bool own_stall_over_ = false;  ///< this tick ended a recovery (a loss now is a wheel lost inside the stall)
+  std::uint64_t own_stall_over_ticks_ = 0;
+  PerWheel<std::uint64_t> own_kept_ticks_{};
   std::array<std::uint64_t, kWheels + 1> ticks_by_count_{};
   std::uint32_t prev_live_ = 0xFU;  // the run starts with every wheel alive (the start barrier)
   std::uint32_t prev_allocated_ = 0xFU;
@@ -320,11 +360,13 @@ class AllocatorShell {
     report.add_hop("command_write", &budget_.command_write);
     report.add_hop("allocator_wait", &budget_.allocator_wait);
     report.add_hop("wake_late", &budget_.wake_late);
+    report.set_own_stalls(&stall_);
     dds::WaitSet ws(shell_.participant());
     dds::ReadCondition cond(ws_reader_, DDS_ANY_STATE);
     ws.attach(cond, 1);
     const PeriodicTimer timer(start.stamp_ns, static_cast<int64_t>(std::llround(cfg_.ts_s * 1e9)),
                               static_cast<int64_t>(o_.phase_us * 1e3));
+    stall_ = rt::OwnStallTracker(own_stall_config(timer.period_ns()));
     std::array<dds_attach_t, 1> triggered{};
     std::uint64_t incomplete = 0;
     const std::uint64_t k0 = std::min(timer.next_tick(now_ns()), steps_);
@@ -376,9 +418,20 @@ class AllocatorShell {
       }
       budget_.allocator_wait.add_ns(now_ns() - woken_ns);
       k_ = k;
+      // Liveliness is read before the clock: a stop between the two shows as a gap of this tick (own stall).
+      const std::uint32_t seen_live = wheels_alive();
       const int64_t now = now_ns();
-      const std::uint32_t live = wheels_alive();
-      std::uint32_t alive = live & staleness_.fresh_mask_by_time(now, 5 * timer.period_ns());
+      if (stall_.tick(k, timer.due_ns(k), now)) {
+        losses_.own_stall_began(stall_.last());
+      }
+      // After a stall of this process (its Cyclone threads included), the leases it watches expired and its inputs
+      // went stale in its own view: the wheels alive and fresh before the stall stay so while it catches up and for
+      // a grace after it (rt::OwnStallTracker); a wheel that really died in it is lost once the grace is over.
+      const bool recovering = stall_.recovering(now);
+      const std::uint32_t seen_alive = seen_live & staleness_.fresh_mask_by_time(now, 5 * timer.period_ns());
+      std::uint32_t alive = stall_.mask_own_lapses(seen_alive, now);
+      const std::uint32_t live = recovering ? seen_live | alive : seen_live;
+      losses_.own_stall_tick(k, recovering, alive & ~seen_alive, stall_.last());
       if (alive == 0 && live != 0) {
         // Every live wheel stale at once: this process (or the whole machine) stalled, not four wheels. Keep the
         // last set allocated over (its live members) rather than command zero torque everywhere; counted.
@@ -695,6 +748,7 @@ class AllocatorShell {
   dds::WriterMonitor monitor_;
   WheelLiveliness liveliness_;
   WheelLossLog losses_;
+  rt::OwnStallTracker stall_;  ///< real time: this process's own stalls
   dds::Staleness<kWheels> staleness_;
   std::uint64_t k_ = 0;
   ev4wd_VehicleState vs_{};

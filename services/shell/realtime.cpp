@@ -290,7 +290,20 @@ void RealtimeReport::write(const std::string& path, const std::string& service) 
   }
   j["loop_budget"] = hops;
   j["counts"] = counts_;
+  if (own_stalls_ != nullptr) {
+    j["own_stalls"] = own_stalls_->json();
+  }
   write_json_file(path, j);
+}
+
+rt::OwnStallConfig own_stall_config(std::int64_t period_ns) {
+  rt::OwnStallConfig c;
+  c.period_ns = period_ns;
+  c.min_gap_ns = 10 * period_ns;
+  c.caught_up_late_ns = 2 * period_ns;
+  c.max_catch_up_ns = 50 * period_ns;
+  c.grace_ns = 20 * period_ns;
+  return c;
 }
 
 int64_t PeriodicTimer::sleep_until_tick(std::uint64_t k) const {

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "rt/latency_histogram.hpp"
+#include "rt/own_stall.hpp"
 #include "shell/options.hpp"
 
 namespace ev4wd::svc {
@@ -80,9 +81,11 @@ class RealtimeReport {
   void add_hop(std::string name, const rt::LatencyHistogram* h) { hops_.emplace_back(std::move(name), h); }
   /// A count the budget carries beside the hops (e.g. ticks the allocator stopped waiting for its inputs).
   void add_count(std::string name, std::uint64_t n) { counts_[std::move(name)] = n; }
+  /// The service's own stalls (the tracker must outlive write()): written as "own_stalls".
+  void set_own_stalls(const rt::OwnStallTracker* t) { own_stalls_ = t; }
   /// {"service", "scheduling": {asked, granted, refused, prefaulted_stack_bytes, threads}, "resources": {loop,
-  /// loop_thread, before_loop}, "loop_budget": {hop: histogram (with buckets)}, "counts"} to `path` (nothing if
-  /// empty).
+  /// loop_thread, before_loop}, "loop_budget": {hop: histogram (with buckets)}, "counts", "own_stalls" (if a
+  /// tracker was set: rt::OwnStallTracker::json)} to `path` (nothing if empty).
   void write(const std::string& path, const std::string& service) const;
 
  private:
@@ -91,7 +94,13 @@ class RealtimeReport {
   bool stopped_ = false;
   std::vector<std::pair<std::string, const rt::LatencyHistogram*>> hops_;
   nlohmann::json counts_ = nlohmann::json::object();
+  const rt::OwnStallTracker* own_stalls_ = nullptr;
 };
+
+/// The own-stall tracker's settings for a loop of period `period_ns`: a gap of more than 10 periods is a stall;
+/// lapses count as the loop's own while it catches up (until a tick is less than 2 periods late, at most 50
+/// periods) and for 20 periods after (docs/faults.md, "A service's own stall").
+rt::OwnStallConfig own_stall_config(std::int64_t period_ns);
 
 /// Every thread of this process (the service's own and Cyclone DDS's: recv, recvUC, dq.user, tev, gc, ...) with
 /// the scheduling policy and priority the kernel has for it now: [{"name", "tid", "policy", "priority"}, ...];

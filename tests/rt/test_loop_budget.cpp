@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "rt/latency_histogram.hpp"
+#include "rt/own_stall.hpp"
 
 namespace {
 
@@ -63,6 +64,20 @@ TEST(LoopBudget, HopsComeInLoopOrderAndCountsAddUp) {
   EXPECT_EQ(m["loop_budget"]["allocator_wait"]["n"], 1);
   EXPECT_FALSE(m["loop_budget"]["hops"].contains("allocator_wait"));
   EXPECT_EQ(m["loop_budget"]["counts"]["allocator_incomplete_ticks"], 7);
+}
+
+TEST(LoopBudget, EachServiceKeepsItsOwnStalls) {
+  LatencyHistogram h;
+  ev4wd::rt::OwnStallTracker t;
+  t.tick(0, 0, 0);
+  t.tick(1, 1'000'000, 151'000'000);  // a 151 ms gap
+  nlohmann::json allocator = report("allocator", {{"solve", h}});
+  allocator["own_stalls"] = t.json();
+  const nlohmann::json m = ev4wd::rt::merge_realtime_reports({allocator, report("plant", {{"wake_late", h}})});
+  ASSERT_TRUE(m["own_stalls"].contains("allocator"));
+  EXPECT_EQ(m["own_stalls"]["allocator"]["count"], 1);
+  EXPECT_DOUBLE_EQ(m["own_stalls"]["allocator"]["longest_ms"].get<double>(), 151.0);
+  EXPECT_FALSE(m["own_stalls"].contains("plant")) << "a report without a tracker (an older service) has none";
 }
 
 TEST(LoopBudget, NoReportsGiveAnEmptyBudget) {

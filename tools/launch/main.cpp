@@ -1268,6 +1268,7 @@ int main(int argc, char** argv) {
         rt["scheduling"] = merged["scheduling"];
         rt["resources"] = merged["resources"];
         rt["loop_budget"] = merged["loop_budget"];
+        rt["own_stalls"] = merged["own_stalls"];
         j["realtime"] = rt;
         if (n_steps > 0) {
           spdlog::info(
