@@ -20,6 +20,11 @@ namespace fs = std::filesystem;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 /// ISO 26262's fault tolerant time interval of a torque fault on a vehicle: of the order of 100 ms (docs/faults.md).
 constexpr double kFttiMs = 100.0;
+/// A stop of another service: an exclusion of a wheel up to this long after SIGCONT is the stop's (the consumer's
+/// own-stall grace is 20 periods after it caught up).
+constexpr double kStopJudgedMs = 200.0;
+/// The wheels' command timeout as ev4wd-chaos starts them (ev4wd-wheel --command-timeout, its default).
+constexpr double kCommandTimeoutPeriods = 5.0;
 
 nlohmann::json read_json(const std::string& path) {
   std::ifstream f(path);
@@ -236,6 +241,99 @@ nlohmann::json make_report(const std::string& dir, const ReportOptions& ro) {
     return 0;
   };
 
+  // A stop of another service (allocator, plant, motion, recorder): did the service see its own stall (summary.json
+  // realtime.own_stalls), did the wheels reach their safe state within the command timeout, how long after SIGCONT
+  // was every wheel allocated and commanded again, and was any healthy wheel left out of the allocation because of
+  // the other's stall (an exclusion from the stop to kStopJudgedMs after SIGCONT).
+  const double timeout_ms = kCommandTimeoutPeriods * dt * 1e3;
+  auto judge_stop = [&](nlohmann::json& f, const nlohmann::json& e, int64_t t0, int64_t search_end) {
+    int64_t resume = 0;
+    for (const auto& x2 : events) {
+      if (x2.value("event", "") == "resume" && x2.value("index", -1) == e["index"].get<int>()) {
+        resume = x2["mono_ns"].get<int64_t>();
+      }
+    }
+    f["resumed"] = resume > 0;
+    // the stopped service's own view: a stall of its own overlapping the stop
+    double own_ms = kNaN;
+    const std::string service = e["target"].get<std::string>();
+    if (have_summary && summary.contains("realtime") && summary["realtime"].contains("own_stalls") &&
+        summary["realtime"]["own_stalls"].contains(service)) {
+      for (const auto& st : summary["realtime"]["own_stalls"][service]["stalls"]) {
+        const int64_t a = st["start_stamp_ns"].get<int64_t>();
+        const int64_t b = st["end_stamp_ns"].get<int64_t>();
+        if (a <= (resume > 0 ? resume : t0) && b >= t0) {
+          own_ms = st["gap_ms"].get<double>();
+          f["own_stall_steps"] = {st["step_before"], st["step_resumed"]};
+        }
+      }
+    }
+    f["own_stall_ms"] = num(own_ms);
+    bool hang_reported = false;
+    if (have_summary && summary.contains("launcher") && summary["launcher"].contains("hangs")) {
+      for (const auto& h : summary["launcher"]["hangs"]) {
+        hang_reported = hang_reported || h.value("service", "").find(service) != std::string::npos;
+      }
+    }
+    f["hang_reported"] = hang_reported;
+    f["detected"] = std::isfinite(own_ms) || hang_reported || f["run_fault"].is_string();
+    // the wheels' safe state: from the allocator's last status before it to the wheel's first stale state
+    int safe = 0;
+    double safe_worst = kNaN;
+    for (std::size_t w = 0; w < 4; ++w) {
+      const std::string wt = "wheel-" + std::string(kWheelNames[w]);
+      const int64_t m = first_after("wheel_safe_state", wt, t0, resume > 0 ? resume : search_end);
+      for (const auto& x2 : events) {
+        if (x2.value("event", "") == "wheel_safe_state" && x2.value("target", "") == wt &&
+            x2["mono_ns"].get<int64_t>() == m && m > 0 && x2["last_allocator_status_stamp_ns"].is_number()) {
+          const double d = ms(m, x2["last_allocator_status_stamp_ns"].get<int64_t>());
+          safe_worst = std::isfinite(safe_worst) ? std::max(safe_worst, d) : d;
+          ++safe;
+          break;
+        }
+      }
+    }
+    f["wheels_in_safe_state"] = safe;
+    f["safe_state_after_last_command_ms"] = num(safe_worst);
+    f["command_timeout_ms"] = timeout_ms;
+    if (resume == 0) {
+      return;
+    }
+    // healthy wheels left out because of the other's stall, and the time to full allocation after SIGCONT: every
+    // wheel allocated (AllocatorStatus) and, if it went to its safe state, commanded again (its WheelState)
+    const int64_t judged_end = resume + static_cast<int64_t>(kStopJudgedMs * 1e6);
+    int excluded = 0;
+    int64_t back = resume;
+    bool all_back = true;
+    for (std::size_t w = 0; w < 4; ++w) {
+      const std::string wt = "wheel-" + std::string(kWheelNames[w]);
+      bool out = false;
+      int64_t last_in = 0;
+      for (const auto& x2 : events) {
+        const std::string ev = x2.value("event", "");
+        const int64_t m = x2["mono_ns"].get<int64_t>();
+        if (x2.value("target", "") != wt || m < t0 || m >= search_end) {
+          continue;
+        }
+        if (ev == "excluded" && m < judged_end) {
+          excluded += out ? 0 : 1;
+          out = true;
+        } else if (ev == "readmitted" && out) {
+          out = false;
+          last_in = std::max(last_in, m);
+        }
+      }
+      const int64_t safe_at = first_after("wheel_safe_state", wt, t0, judged_end);
+      const int64_t commanded = safe_at > 0 ? first_after("wheel_commanded", wt, safe_at, search_end) : 0;
+      if (out || (safe_at > 0 && commanded == 0)) {
+        all_back = false;
+      }
+      back = std::max({back, last_in, commanded});
+    }
+    f["healthy_wheels_excluded"] = excluded;
+    f["full_allocation_after_resume_ms"] = num(all_back ? ms(back, resume) : kNaN);
+  };
+
   std::vector<const nlohmann::json*> injects;
   for (const auto& e : events) {
     if (e.value("event", "") == "inject") {
@@ -246,6 +344,7 @@ nlohmann::json make_report(const std::string& dir, const ReportOptions& ro) {
   nlohmann::json per = nlohmann::json::array();
   std::map<std::string, std::vector<double>> dist;
   int expected_detect = 0, detected = 0, restarts = 0, rejoined = 0;
+  int other_stops = 0, healthy_excluded = 0, other_stops_back = 0;
   for (std::size_t k = 0; k < injects.size(); ++k) {
     const nlohmann::json& e = *injects[k];
     const std::string kind = e["fault"].get<std::string>();
@@ -337,6 +436,9 @@ nlohmann::json make_report(const std::string& dir, const ReportOptions& ro) {
       zero_ms = worst;
       f["wheels_at_zero_torque"] = zeroed;
       f["run_fault"] = have_summary && summary.contains("launcher") ? summary["launcher"]["run_fault"] : nullptr;
+      if (kind == "stop") {
+        judge_stop(f, e, t0, search_end);
+      }
     }
     const Peaks p = peaks(run_s_of(t0), std::min(run_s_of(wend), run_end_s));
     f["exclusion_ms"] = num(excl);
@@ -361,9 +463,15 @@ nlohmann::json make_report(const std::string& dir, const ReportOptions& ro) {
     f["peak_mz_unallocated_nm"] = num(p.mz_un);
     f["mean_mz_unallocated_nm"] = num(p.mz_un_mean);
     f["window_s"] = std::min(run_s_of(wend), run_end_s) - run_s_of(t0);
+    if (f.contains("healthy_wheels_excluded")) {
+      ++other_stops;
+      healthy_excluded += f["healthy_wheels_excluded"].get<int>();
+      other_stops_back += f["full_allocation_after_resume_ms"].is_number() ? 1 : 0;
+    }
     for (const char* key : {"exclusion_ms", "liveliness_loss_ms", "reported_ms", "rejoin_ms", "detection_reaction_ms",
                             "peak_yaw_rate_error_rad_s", "peak_lateral_deviation_m", "peak_speed_error_kmh",
-                            "peak_fx_unallocated_n", "peak_mz_unallocated_nm", "zero_torque_after_last_command_ms"}) {
+                            "peak_fx_unallocated_n", "peak_mz_unallocated_nm", "zero_torque_after_last_command_ms",
+                            "full_allocation_after_resume_ms", "own_stall_ms", "safe_state_after_last_command_ms"}) {
       if (f[key].is_number()) {
         dist[key].push_back(f[key].get<double>());
       }
@@ -426,6 +534,9 @@ nlohmann::json make_report(const std::string& dir, const ReportOptions& ro) {
       {"wheel_faults_detected", detected},
       {"restarts_and_stops", restarts},
       {"rejoined", rejoined},
+      {"stops_of_other_services", other_stops},
+      {"stops_of_other_services_back_in_full_allocation", other_stops_back},
+      {"healthy_wheels_excluded_by_other_stops", healthy_excluded},
       {"leftover_processes", chaos["leftover_processes"].size()},
       {"crashes", chaos["crashes"].size()},
       {"launcher_exit", chaos["launcher_exit"]},
@@ -514,6 +625,11 @@ nlohmann::json make_report(const std::string& dir, const ReportOptions& ro) {
   md << "| faults injected / planned | " << injects.size() << " / " << campaign["faults"].size() << " |\n";
   md << "| wheel faults detected | " << detected << " / " << expected_detect << " |\n";
   md << "| restarts and hangs taken back | " << rejoined << " / " << restarts << " |\n";
+  if (other_stops > 0) {
+    md << "| stops of other services: back in full allocation / stops | " << other_stops_back << " / " << other_stops
+       << " |\n";
+    md << "| healthy wheels excluded because of another service's stop (must be 0) | " << healthy_excluded << " |\n";
+  }
   md << "| processes left running | " << chaos["leftover_processes"].size() << " |\n";
   md << "| crashes (exits nobody caused) | " << chaos["crashes"].size() << " |\n";
   md << "| incomplete records | " << rep["incomplete_records"] << " (summary " << (have_summary ? "present" : "MISSING")
@@ -559,6 +675,35 @@ nlohmann::json make_report(const std::string& dir, const ReportOptions& ro) {
       md << "|  | (" << f["wheels_at_zero_torque"] << " wheels at zero torque "
          << g(f, "zero_torque_after_last_command_ms", 1)
          << " ms after the allocator's last command) | | | | | | | | | | | | | |\n";
+    }
+  }
+  if (other_stops > 0) {
+    md << "\n## Stops of other services\n\nA stop (SIGSTOP, then SIGCONT) of the allocator, the plant, motion or the "
+          "recorder: the stall the stopped service measured itself (summary.json `realtime.own_stalls`, its steps), "
+          "whether the launcher reported it hung, the wheels in their safe state and how long after the allocator's "
+          "last command (the command timeout is "
+       << fmt_num(timeout_ms, 0)
+       << " ms, plus the wheel's tick), the healthy wheels left out of the allocation from the stop to "
+       << fmt_num(kStopJudgedMs, 0)
+       << " ms after SIGCONT (must be 0), and the time from SIGCONT until every wheel was allocated and, if it had "
+          "gone to its safe state, commanded again (its WheelState).\n\n";
+    md << "| # | target | t s | own stall ms (steps) | hang reported | wheels in safe state | safe state after last "
+          "command ms | healthy wheels excluded | full allocation after SIGCONT ms |\n";
+    md << "| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
+    for (const auto& f : per) {
+      if (!f.contains("healthy_wheels_excluded")) {
+        continue;
+      }
+      std::string steps;
+      if (f.contains("own_stall_steps")) {
+        steps = " (" + std::to_string(f["own_stall_steps"][0].get<std::uint64_t>()) + " - " +
+                std::to_string(f["own_stall_steps"][1].get<std::uint64_t>()) + ")";
+      }
+      md << "| " << f["index"] << " | " << f["target"].get<std::string>() << " | "
+         << fmt_num(f["run_s"].get<double>(), 3) << " | " << g(f, "own_stall_ms", 1) << steps << " | "
+         << (f["hang_reported"].get<bool>() ? "yes" : "no") << " | " << f["wheels_in_safe_state"] << " | "
+         << g(f, "safe_state_after_last_command_ms", 1) << " | " << f["healthy_wheels_excluded"] << " | "
+         << g(f, "full_allocation_after_resume_ms", 1) << " |\n";
     }
   }
   if (baseline.is_object()) {

@@ -684,6 +684,16 @@ int run_campaign(const Campaign& campaign, const RunOptions& ro) {
               ws.stamp_ns);
         zero_logged[w] = false;
       }
+      if (!is_stale && stale[w]) {
+        // out of the safe state: a fresh command is applied again (after a stop of the allocator, its resumption)
+        event({{"event", "wheel_commanded"},
+               {"target", "wheel-" + std::string(kWheelNames[w])},
+               {"service", "wheel/" + std::to_string(w)},
+               {"torque_nm", ws.torque_nm},
+               {"step", ws.step},
+               {"sample_stamp_ns", ws.stamp_ns}},
+              ws.stamp_ns);
+      }
       if (is_stale && !zero_logged[w] && std::abs(ws.torque_nm) < 0.5) {
         zero_logged[w] = true;
         event({{"event", "wheel_zero_torque"},
