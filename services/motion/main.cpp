@@ -53,8 +53,10 @@ class MotionShell {
 
   void run_realtime(const ev4wd_RunControl& start, RealtimeReport& report) {
     report.add_hop("wake_late", &wake_late_);
+    report.set_own_stalls(&stall_);
     const PeriodicTimer timer(start.stamp_ns, static_cast<int64_t>(std::llround(cfg_.ts_s * 1e9)),
                               static_cast<int64_t>(o_.phase_us * 1e3));
+    stall_ = rt::OwnStallTracker(own_stall_config(timer.period_ns()));
     std::uint64_t misses = 0;
     const std::uint64_t k0 = std::min(timer.next_tick(now_ns()), steps_);
     if (k0 > 0) {
@@ -70,6 +72,12 @@ class MotionShell {
       }
       if ((k & 127U) == 0 && shell_.stop_requested()) {
         break;
+      }
+      // Motion judges no liveliness: its own stalls are measured and reported (the demand it missed is caught up).
+      if (stall_.tick(k, timer.due_ns(k), now_ns())) {
+        const rt::OwnStall& s = stall_.last();
+        spdlog::warn("own stall: this process did not run for {:.1f} ms (steps {} to {})",
+                     static_cast<double>(s.gap_ns()) * 1e-6, s.step_before, s.step_resumed);
       }
       std::lock_guard lock(mutex_);
       ev4wd_VehicleState v{};
@@ -177,6 +185,7 @@ class MotionShell {
   std::uint64_t rejected_ = 0;
   RateLimitedLog log_;
   rt::LatencyHistogram wake_late_;  ///< real time: how late each tick's wake-up was
+  rt::OwnStallTracker stall_;       ///< real time: this process's own stalls
 };
 
 }  // namespace

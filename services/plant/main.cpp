@@ -112,9 +112,11 @@ class PlantShell {
 
   void run_realtime(const ev4wd_RunControl& start, RealtimeReport& report) {
     report.add_hop("wake_late", &wake_late_);
+    report.set_own_stalls(&stall_);
     const PeriodicTimer timer(start.stamp_ns, static_cast<int64_t>(std::llround(cfg_.ts_s * 1e9)),
                               static_cast<int64_t>(o_.phase_us * 1e3));
     period_ns_ = timer.period_ns();
+    stall_ = rt::OwnStallTracker(own_stall_config(period_ns_));
     if (timer.next_tick(now_ns()) > 0) {
       // The plant is the vehicle: a plant process that starts in a run in progress has lost the vehicle's state.
       spdlog::error("real time: the plant cannot join a run in progress (step {}): the vehicle's state is lost",
@@ -138,7 +140,7 @@ class PlantShell {
       }
       std::lock_guard lock(mutex_);
       take_inputs(/*realtime=*/true);
-      drop_lost_wheels(k);
+      drop_lost_wheels(k, timer.due_ns(k));
       advance();
     }
     report.stop();
@@ -198,10 +200,18 @@ class PlantShell {
   // inverter is off, the wheel rolls free. A late state holds the last torque (latest-sample semantics); every wheel
   // silent at once is this process's stall, not four dead inverters (the torques are held). Holding a killed wheel's
   // torque until its lease expired gave the vehicle ~50 ms of torque that no inverter produced per kill (the record's
-  // energy balance showed it).
-  void drop_lost_wheels(std::uint64_t k) {
-    std::uint32_t live = liveliness_->mask();
+  // energy balance showed it). A stall of this process (rt::OwnStallTracker) is not its wheels': the wheels driving
+  // before it keep their torque while it catches up and for a grace after it; one still lost after that is lost.
+  void drop_lost_wheels(std::uint64_t k, int64_t due_ns) {
+    std::uint32_t live = liveliness_->mask();  // read before the clock: a stop between the two is a gap of this tick
     const int64_t now = now_ns();
+    if (stall_.tick(k, due_ns, now)) {
+      const rt::OwnStall& s = stall_.last();
+      spdlog::warn(
+          "own stall: this process did not run for {:.1f} ms (steps {} to {}); the wheels' liveliness and silence "
+          "inside it are its own: their torques are kept unless they are still lost after it",
+          static_cast<double>(s.gap_ns()) * 1e-6, s.step_before, s.step_resumed);
+    }
     std::uint32_t silent = 0;
     for (std::size_t w = 0; w < kWheels; ++w) {
       silent |= state_rx_ns_[w] != 0 && now - state_rx_ns_[w] > kSilentPeriods * period_ns_ ? (1U << w) : 0U;
@@ -209,6 +219,7 @@ class PlantShell {
     if ((silent & live) != live) {
       live &= ~silent;
     }
+    live = stall_.mask_own_lapses(live, now);
     for (std::size_t w = 0; w < kWheels; ++w) {
       const std::uint32_t bit = 1U << w;
       if ((live_ & bit) != 0 && (live & bit) == 0) {
@@ -333,6 +344,7 @@ class PlantShell {
   int64_t period_ns_ = 1'000'000;
   PerWheel<int64_t> state_rx_ns_{};  ///< real time: started in a run in progress
   std::optional<WheelLiveliness> liveliness_;
+  rt::OwnStallTracker stall_;  ///< real time: this process's own stalls
   std::uint32_t live_ = 0xFU;
   std::uint64_t lost_wheel_steps_ = 0;
   mutable std::mutex mutex_;

@@ -94,6 +94,8 @@ class Recorder {
     return assembler_.done();
   }
   [[nodiscard]] std::uint64_t steps() const { return steps_total(cfg_); }
+  /// Real time: this process's own stalls (read after stop_listening()).
+  [[nodiscard]] const rt::OwnStallTracker& own_stalls() const { return stall_; }
 
   void start() {
     {
@@ -179,9 +181,24 @@ class Recorder {
     }
   }
 
-  // caller holds mutex_
+  // caller holds mutex_. Real time: a stall of this process (rt::OwnStallTracker: no drain for 10 slices, 50 ms;
+  // a live system sends samples every period and poll() drains every 5 ms) expired the leases it watches in its own
+  // view: the wheels alive before it stay alive for the assembler while it recovers, so that their steps wait for
+  // the samples still queued instead of being recorded without them.
   void drain() {
-    const std::uint32_t live = liveliness_.mask();
+    const std::uint32_t seen_live = liveliness_.mask();  // read before the clock: a stop between is this drain's gap
+    std::uint32_t live = seen_live;
+    if (!lockstep(o_)) {
+      const int64_t now = now_ns();
+      if (stall_.tick(assembler_.next_step(), now, now)) {
+        const rt::OwnStall& s = stall_.last();
+        spdlog::warn(
+            "own stall: this process did not run for {:.1f} ms (recording step {}); the wheels' liveliness inside it "
+            "is its own",
+            static_cast<double>(s.gap_ns()) * 1e-6, s.step_resumed);
+      }
+      live = stall_.mask_own_lapses(seen_live, now);
+    }
     if (live != last_live_) {
       spdlog::info("wheels with an alive WheelState writer: {} (was {})", wheel_list(live), wheel_list(last_live_));
       last_live_ = live;
@@ -306,6 +323,8 @@ class Recorder {
   dds::DataListener listener_;
   dds::WriterMonitor monitor_;
   WheelLiveliness liveliness_;
+  static constexpr int64_t kStallPeriodNs = 5'000'000;  ///< poll()'s slice: the recorder's "period"
+  rt::OwnStallTracker stall_{own_stall_config(kStallPeriodNs)};
   std::uint32_t last_live_ = 0;
   mutable std::mutex mutex_;
   bool started_ = false;
@@ -352,6 +371,7 @@ int main(int argc, char** argv) {
     rec.stop_listening();
     report.stop();
     if (!lockstep(o)) {
+      report.set_own_stalls(&rec.own_stalls());
       report.write(o.rt_report_file, "recorder");
     }
     const bool complete = rec.finish();

@@ -312,6 +312,7 @@ class WheelShell {
     report.add_hop("state_to_command", &budget_.state_to_command);
     report.add_hop("state_to_apply", &budget_.state_to_apply);
     report.add_hop("wake_late", &budget_.wake_late);
+    report.set_own_stalls(&stall_);
     // Commands are taken by listener (attached at construction), so their arrival (and the loop latency) is seen
     // when it happens.
     const PeriodicTimer timer(start.stamp_ns, static_cast<int64_t>(std::llround(cfg_.ts_s * 1e9)),
@@ -320,6 +321,7 @@ class WheelShell {
     if (k0 > 0) {
       rejoin(k0);
     }
+    stall_ = rt::OwnStallTracker(own_stall_config(timer.period_ns()));
     std::uint64_t late_ticks = 0;
     for (std::uint64_t k = k0; k < steps_; ++k) {
       const int64_t late_ns = timer.sleep_until_tick(k);
@@ -333,6 +335,12 @@ class WheelShell {
       std::lock_guard lock(mutex_);
       take_vehicle_state(/*realtime=*/true);
       const int64_t now = now_ns();
+      // A stall of this process is the allocator's to judge (a hung wheel): measured and reported here.
+      if (stall_.tick(k, timer.due_ns(k), now)) {
+        const rt::OwnStall& s = stall_.last();
+        spdlog::warn("own stall: this process did not run for {:.1f} ms (steps {} to {})",
+                     static_cast<double>(s.gap_ns()) * 1e-6, s.step_before, s.step_resumed);
+      }
       for (auto& h : wheels_) {
         if (k > k0 && (!h->have_cmd || h->cmd.state_stamp_ns != h->last_state_stamp_ns)) {
           ++h->deadline_misses;  // no command computed from our last state arrived within the period
@@ -622,6 +630,7 @@ class WheelShell {
   SimConfig cfg_;
   std::uint64_t steps_;
   int timeout_periods_;
+  rt::OwnStallTracker stall_;  ///< real time: this process's own stalls
   dds::Topic<ev4wd_WheelState> ws_topic_;
   dds::Topic<ev4wd_VehicleState> vs_topic_;
   dds::Reader<ev4wd_VehicleState> vs_reader_;
