@@ -100,10 +100,9 @@ class WheelLossLog {
   /// The first tick after a stall of this process (rt::OwnStallTracker): said in the log, with its steps.
   void own_stall_began(const rt::OwnStall& s) {
     own_kept_ = 0;
-    spdlog::warn(
-        "own stall: this process did not run for {:.1f} ms (steps {} to {}); what its wheels' liveliness and states "
-        "did inside it is its own: the wheels allocated before it stay allocated unless still lost after it",
-        static_cast<double>(s.gap_ns()) * 1e-6, s.step_before, s.step_resumed);
+    own_logged_ = own_log_.log(s,
+                               "; what its wheels' liveliness and states did inside it is its own: the wheels "
+                               "allocated before it stay allocated unless still lost after it");
   }
   /// Every tick: `kept`, the wheels allocated only because their lapse is this process's own; at the end of the
   /// recovery, which wheels that was (and the liveliness losses after it are logged by tick()).
@@ -112,7 +111,7 @@ class WheelLossLog {
     for (std::size_t w = 0; w < kWheels; ++w) {
       own_kept_ticks_[w] += ((kept >> w) & 1U) != 0 ? 1U : 0U;
     }
-    if (was_recovering_ && !recovering) {
+    if (was_recovering_ && !recovering && (own_logged_ || own_kept_ != 0)) {
       spdlog::warn(
           "own stall over at step {} (caught up at step {}, {:.1f} ms after it resumed): wheels whose liveliness or "
           "states lapsed inside it, kept allocated: {}",
@@ -207,6 +206,8 @@ class WheelLossLog {
   std::uint64_t stall_ticks_ = 0;
   std::uint32_t own_kept_ = 0;  ///< wheels kept through the present (or last) own stall
   bool was_recovering_ = false;
+  bool own_logged_ = false;
+  OwnStallLog own_log_;
   bool own_stall_over_ = false;  ///< this tick ended a recovery (a loss now is a wheel lost inside the stall)
   std::uint64_t own_stall_over_ticks_ = 0;
   PerWheel<std::uint64_t> own_kept_ticks_{};

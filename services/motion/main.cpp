@@ -75,9 +75,7 @@ class MotionShell {
       }
       // Motion judges no liveliness: its own stalls are measured and reported (the demand it missed is caught up).
       if (stall_.tick(k, timer.due_ns(k), now_ns())) {
-        const rt::OwnStall& s = stall_.last();
-        spdlog::warn("own stall: this process did not run for {:.1f} ms (steps {} to {})",
-                     static_cast<double>(s.gap_ns()) * 1e-6, s.step_before, s.step_resumed);
+        stall_log_.log(stall_.last(), "");
       }
       std::lock_guard lock(mutex_);
       ev4wd_VehicleState v{};
@@ -186,6 +184,7 @@ class MotionShell {
   RateLimitedLog log_;
   rt::LatencyHistogram wake_late_;  ///< real time: how late each tick's wake-up was
   rt::OwnStallTracker stall_;       ///< real time: this process's own stalls
+  OwnStallLog stall_log_;
 };
 
 }  // namespace

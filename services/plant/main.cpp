@@ -206,11 +206,9 @@ class PlantShell {
     std::uint32_t live = liveliness_->mask();  // read before the clock: a stop between the two is a gap of this tick
     const int64_t now = now_ns();
     if (stall_.tick(k, due_ns, now)) {
-      const rt::OwnStall& s = stall_.last();
-      spdlog::warn(
-          "own stall: this process did not run for {:.1f} ms (steps {} to {}); the wheels' liveliness and silence "
-          "inside it are its own: their torques are kept unless they are still lost after it",
-          static_cast<double>(s.gap_ns()) * 1e-6, s.step_before, s.step_resumed);
+      stall_log_.log(stall_.last(),
+                     "; the wheels' liveliness and silence inside it are its own: their torques are kept unless they "
+                     "are still lost after it");
     }
     std::uint32_t silent = 0;
     for (std::size_t w = 0; w < kWheels; ++w) {
@@ -345,6 +343,7 @@ class PlantShell {
   PerWheel<int64_t> state_rx_ns_{};  ///< real time: started in a run in progress
   std::optional<WheelLiveliness> liveliness_;
   rt::OwnStallTracker stall_;  ///< real time: this process's own stalls
+  OwnStallLog stall_log_;
   std::uint32_t live_ = 0xFU;
   std::uint64_t lost_wheel_steps_ = 0;
   mutable std::mutex mutex_;

@@ -191,11 +191,7 @@ class Recorder {
     if (!lockstep(o_)) {
       const int64_t now = now_ns();
       if (stall_.tick(assembler_.next_step(), now, now)) {
-        const rt::OwnStall& s = stall_.last();
-        spdlog::warn(
-            "own stall: this process did not run for {:.1f} ms (recording step {}); the wheels' liveliness inside it "
-            "is its own",
-            static_cast<double>(s.gap_ns()) * 1e-6, s.step_resumed);
+        stall_log_.log(stall_.last(), " (the steps it was recording); the wheels' liveliness inside it is its own");
       }
       live = stall_.mask_own_lapses(seen_live, now);
     }
@@ -325,6 +321,7 @@ class Recorder {
   WheelLiveliness liveliness_;
   static constexpr int64_t kStallPeriodNs = 5'000'000;  ///< poll()'s slice: the recorder's "period"
   rt::OwnStallTracker stall_{own_stall_config(kStallPeriodNs)};
+  OwnStallLog stall_log_;
   std::uint32_t last_live_ = 0;
   mutable std::mutex mutex_;
   bool started_ = false;

@@ -14,6 +14,7 @@
 #include <functional>
 #include <mutex>
 #include <string>
+#include <string_view>
 #include <thread>
 #include <vector>
 
@@ -51,6 +52,28 @@ class RateLimitedLog {
  private:
   int64_t last_ns_ = -2'000'000'000;
   std::uint64_t suppressed_ = 0;
+};
+
+/// The log of a service's own stalls (rt::OwnStallTracker): one as long as a liveliness lease (50 ms) or longer is
+/// always logged; shorter ones, ordinary on a loaded machine, at most once per second (the rest counted).
+class OwnStallLog {
+ public:
+  static constexpr int64_t kAlwaysNs = 50'000'000;
+  /// `what`: what the service does about it. Returns true if the stall was logged.
+  bool log(const rt::OwnStall& s, std::string_view what) {
+    const double ms = static_cast<double>(s.gap_ns()) * 1e-6;
+    if (s.gap_ns() >= kAlwaysNs) {
+      spdlog::warn("own stall: this process did not run for {:.1f} ms (steps {} to {}){}", ms, s.step_before,
+                   s.step_resumed, what);
+      return true;
+    }
+    short_.warn("own stall: this process did not run for {:.1f} ms (steps {} to {}){}", ms, s.step_before,
+                s.step_resumed, what);
+    return false;
+  }
+
+ private:
+  RateLimitedLog short_;
 };
 
 /// The name of a ServiceStatus role: "plant", "motion", "allocator", "wheel", "tool" ("role N" if unknown).

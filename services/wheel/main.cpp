@@ -337,9 +337,7 @@ class WheelShell {
       const int64_t now = now_ns();
       // A stall of this process is the allocator's to judge (a hung wheel): measured and reported here.
       if (stall_.tick(k, timer.due_ns(k), now)) {
-        const rt::OwnStall& s = stall_.last();
-        spdlog::warn("own stall: this process did not run for {:.1f} ms (steps {} to {})",
-                     static_cast<double>(s.gap_ns()) * 1e-6, s.step_before, s.step_resumed);
+        stall_log_.log(stall_.last(), "");
       }
       for (auto& h : wheels_) {
         if (k > k0 && (!h->have_cmd || h->cmd.state_stamp_ns != h->last_state_stamp_ns)) {
@@ -631,6 +629,7 @@ class WheelShell {
   std::uint64_t steps_;
   int timeout_periods_;
   rt::OwnStallTracker stall_;  ///< real time: this process's own stalls
+  OwnStallLog stall_log_;
   dds::Topic<ev4wd_WheelState> ws_topic_;
   dds::Topic<ev4wd_VehicleState> vs_topic_;
   dds::Reader<ev4wd_VehicleState> vs_reader_;
