@@ -1,9 +1,10 @@
 # ev4wd-chaos: campaigns, the degraded-mode policy and the wheel faults without processes (test_chaos), and the
-# tool against the real system (test_chaos_rt: real time, each test has the machine to itself).
+# tool against the real system (test_chaos_rt: real time, each test has the machine to itself), with the stops of
+# the allocator, the plant, motion and the recorder that each must take as its own stall (test_chaos_own_stall.cpp).
 ev4wd_add_gtest(test_chaos test_campaign.cpp test_degraded_mode.cpp)
 target_link_libraries(test_chaos PRIVATE ev4wd_chaos ev4wd_alloc ev4wd_params)
 
-add_executable(test_chaos_rt test_chaos_live.cpp)
+add_executable(test_chaos_rt test_chaos_live.cpp test_chaos_own_stall.cpp)
 target_link_libraries(test_chaos_rt PRIVATE GTest::gtest GTest::gtest_main ev4wd_control nlohmann_json::nlohmann_json)
 target_include_directories(test_chaos_rt PRIVATE ${PROJECT_SOURCE_DIR}/tests/services ${EV4WD_COMMON_DIR})
 ev4wd_target_defaults(test_chaos_rt)
