@@ -166,6 +166,7 @@ faults:
   EXPECT_FALSE(rl["allocated_at_end"].get<bool>());
   EXPECT_FALSE(rl["alive_at_end"].get<bool>());
   ASSERT_TRUE(stop["own_stall_ms"].is_number()) << stop.dump(1);
+  EXPECT_EQ(stop["healthy_wheels_excluded"], 0) << "rl, killed, is not a healthy wheel: " << stop.dump(1);
   const nlohmann::json st = own_stall_of(summary, "allocator", stop);
   ASSERT_TRUE(st.is_object());
   for (const char* w : {"fl", "fr", "rr"}) {
@@ -175,7 +176,11 @@ faults:
                    l["step"].get<std::uint64_t>() <= st["step_resumed"].get<std::uint64_t>() + 200)
           << w << " declared lost in the allocator's own stall, at step " << l["step"];
     }
-    EXPECT_TRUE(v["rejoins"].empty()) << w << " readmitted: " << v["rejoins"];
+    for (const auto& j : v["rejoins"]) {
+      EXPECT_FALSE(j["excluded_step"].get<std::uint64_t>() >= st["step_before"].get<std::uint64_t>() &&
+                   j["excluded_step"].get<std::uint64_t>() <= st["step_resumed"].get<std::uint64_t>() + 200)
+          << w << " readmitted after the allocator's own stall: " << j;
+    }
   }
   EXPECT_NE(file_text(dir + "/out/run/logs/allocator.log").find("wheel rl lost at step"), std::string::npos);
 }

@@ -241,10 +241,17 @@ nlohmann::json make_report(const std::string& dir, const ReportOptions& ro) {
     return 0;
   };
 
+  std::vector<const nlohmann::json*> injects;
+  for (const auto& e : events) {
+    if (e.value("event", "") == "inject") {
+      injects.push_back(&e);
+    }
+  }
   // A stop of another service (allocator, plant, motion, recorder): did the service see its own stall (summary.json
   // realtime.own_stalls), did the wheels reach their safe state within the command timeout, how long after SIGCONT
   // was every wheel allocated and commanded again, and was any healthy wheel left out of the allocation because of
-  // the other's stall (an exclusion from the stop to kStopJudgedMs after SIGCONT).
+  // the other's stall (an exclusion from the stop to kStopJudgedMs after SIGCONT; a wheel struck by a fault of its
+  // own in that window is not counted, nor waited for).
   const double timeout_ms = kCommandTimeoutPeriods * dt * 1e3;
   auto judge_stop = [&](nlohmann::json& f, const nlohmann::json& e, int64_t t0, int64_t search_end) {
     int64_t resume = 0;
@@ -307,6 +314,14 @@ nlohmann::json make_report(const std::string& dir, const ReportOptions& ro) {
     bool all_back = true;
     for (std::size_t w = 0; w < 4; ++w) {
       const std::string wt = "wheel-" + std::string(kWheelNames[w]);
+      bool struck = false;  // a wheel that a fault of its own strikes in the window is not a healthy one
+      for (const nlohmann::json* q : injects) {
+        const int64_t m = (*q)["mono_ns"].get<int64_t>();
+        struck = struck || ((*q)["target"] == wt && m >= t0 && m < judged_end);
+      }
+      if (struck) {
+        continue;
+      }
       bool out = false;
       int64_t last_in = 0;
       for (const auto& x2 : events) {
@@ -334,12 +349,6 @@ nlohmann::json make_report(const std::string& dir, const ReportOptions& ro) {
     f["full_allocation_after_resume_ms"] = num(all_back ? ms(back, resume) : kNaN);
   };
 
-  std::vector<const nlohmann::json*> injects;
-  for (const auto& e : events) {
-    if (e.value("event", "") == "inject") {
-      injects.push_back(&e);
-    }
-  }
   const double run_end_s = trace_ok ? t->back() + dt : 1e9;
   nlohmann::json per = nlohmann::json::array();
   std::map<std::string, std::vector<double>> dist;
