@@ -1,6 +1,9 @@
 #include "rt/own_stall.hpp"
 
+#include <algorithm>
 #include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
 
 namespace ev4wd::rt {
 
@@ -21,8 +24,18 @@ bool OwnStallTracker::tick(std::uint64_t step, std::int64_t due_ns, std::int64_t
     s.start_ns = prev_ns_;
     s.end_ns = now_ns;
     last_ = s;
-    if (count_ < kKept) {
-      stalls_[count_] = s;
+    last_slot_ = kKept;
+    if (n_kept_ < kKept) {
+      last_slot_ = n_kept_++;
+    } else {
+      std::size_t shortest = 0;
+      for (std::size_t i = 1; i < kKept; ++i) {
+        shortest = stalls_[i].gap_ns() < stalls_[shortest].gap_ns() ? i : shortest;
+      }
+      last_slot_ = stalls_[shortest].gap_ns() < s.gap_ns() ? shortest : kKept;
+    }
+    if (last_slot_ < kKept) {
+      stalls_[last_slot_] = s;
     }
     ++count_;
     longest_ns_ = s.gap_ns() > longest_ns_ ? s.gap_ns() : longest_ns_;
@@ -34,8 +47,8 @@ bool OwnStallTracker::tick(std::uint64_t step, std::int64_t due_ns, std::int64_t
     catching_up_ = false;
     last_.caught_up_step = step;
     last_.caught_up_ns = now_ns;
-    if (count_ <= kKept) {
-      stalls_[count_ - 1] = last_;
+    if (last_slot_ < kKept) {
+      stalls_[last_slot_] = last_;
     }
   }
   have_tick_ = true;
@@ -58,10 +71,10 @@ std::uint32_t OwnStallTracker::mask_own_lapses(std::uint32_t mask, std::int64_t 
 }
 
 nlohmann::json OwnStallTracker::json() const {
+  std::vector<OwnStall> kept(stalls_.begin(), stalls_.begin() + static_cast<std::ptrdiff_t>(n_kept_));
+  std::sort(kept.begin(), kept.end(), [](const OwnStall& a, const OwnStall& b) { return a.start_ns < b.start_ns; });
   nlohmann::json stalls = nlohmann::json::array();
-  const std::size_t n = count_ < kKept ? static_cast<std::size_t>(count_) : kKept;
-  for (std::size_t i = 0; i < n; ++i) {
-    const OwnStall& s = stalls_[i];
+  for (const OwnStall& s : kept) {
     stalls.push_back(
         {{"step_before", s.step_before},
          {"step_resumed", s.step_resumed},
@@ -71,8 +84,13 @@ nlohmann::json OwnStallTracker::json() const {
          {"start_stamp_ns", s.start_ns},
          {"end_stamp_ns", s.end_ns}});
   }
-  return {{"count", count_},  {"longest_ms", to_ms(longest_ns_)},     {"total_ms", to_ms(total_ns_)},
-          {"stalls", stalls}, {"min_gap_ms", to_ms(cfg_.min_gap_ns)}, {"grace_ms", to_ms(cfg_.grace_ns)}};
+  return {{"count", count_},
+          {"longest_ms", to_ms(longest_ns_)},
+          {"total_ms", to_ms(total_ns_)},
+          {"stalls", stalls},
+          {"kept", "the longest " + std::to_string(kKept)},
+          {"min_gap_ms", to_ms(cfg_.min_gap_ns)},
+          {"grace_ms", to_ms(cfg_.grace_ns)}};
 }
 
 }  // namespace ev4wd::rt

@@ -36,7 +36,9 @@ struct OwnStall {
 
 class OwnStallTracker {
  public:
-  static constexpr std::size_t kKept = 64;  ///< the first kKept stalls are kept (count, longest: every one)
+  /// The kKept longest stalls are kept (count, longest, total: every one): on a loaded machine short stalls are
+  /// many, and the long one a fault made must not be crowded out by them.
+  static constexpr std::size_t kKept = 64;
 
   explicit OwnStallTracker(OwnStallConfig config = {}) noexcept : cfg_(config) {}
 
@@ -58,7 +60,8 @@ class OwnStallTracker {
   [[nodiscard]] std::uint32_t mask_own_lapses(std::uint32_t mask, std::int64_t now_ns) noexcept;
 
   /// {"count", "longest_ms", "total_ms", "stalls": [{"step_before", "step_resumed", "gap_ms", "caught_up_step",
-  /// "catch_up_ms", "start_stamp_ns", "end_stamp_ns"}] (the first kKept), "min_gap_ms", "grace_ms"}.
+  /// "catch_up_ms", "start_stamp_ns", "end_stamp_ns"}] (the kKept longest, in time order), "kept", "min_gap_ms",
+  /// "grace_ms"}. Not for the control path (allocates).
   [[nodiscard]] nlohmann::json json() const;
 
  private:
@@ -72,6 +75,8 @@ class OwnStallTracker {
   std::int64_t longest_ns_ = 0;
   std::int64_t total_ns_ = 0;
   std::array<OwnStall, kKept> stalls_{};
+  std::size_t n_kept_ = 0;
+  std::size_t last_slot_ = kKept;  ///< where the last stall is kept (kKept: not kept)
   std::uint32_t before_mask_ = 0;  ///< the mask at the last tick outside a recovery
   bool have_mask_ = false;
 };

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <cmath>
 #include <string>
 
 namespace ev4wd {
@@ -20,7 +21,9 @@ RecordAssembler::RecordAssembler(const RecordAssemblerConfig& config, Sink sink)
     : cfg_(config),
       sink_(std::move(sink)),
       ledger_(static_cast<std::size_t>(config.steps) + 1),
-      slots_(std::max<std::size_t>(config.ring, 1)) {}
+      slots_(std::max<std::size_t>(config.ring, 1)),
+      bin_residual_j_(static_cast<std::size_t>(config.steps / std::max<std::uint64_t>(config.balance_bin_steps, 1)) +
+                      1) {}
 
 void RecordAssembler::set_live_mask(std::uint32_t mask) {
   live_ = mask;
@@ -255,6 +258,14 @@ void RecordAssembler::emit_next(bool forced) {
       }
     }
     ledger_.add(r);
+    // this step's part of the residual: the residual after it less the residual after the last step in the ledger
+    // (the kinetic change of steps left out between is not in the balance)
+    const double after_j = ledger_.energy().balance_residual_j();
+    const std::size_t bin = static_cast<std::size_t>(next_ / std::max<std::uint64_t>(cfg_.balance_bin_steps, 1));
+    if (bin < bin_residual_j_.size()) {
+      bin_residual_j_[bin] += after_j - residual_after_j_;
+    }
+    residual_after_j_ = after_j;
   }
   last_in_ledger_ = complete;
   last_plant_known_ = (s.have & bit(kPlant)) != 0;
@@ -315,7 +326,29 @@ nlohmann::json RecordAssembler::recorder_json() const {
                       {"energy_balance_tolerance", cfg_.balance_tolerance}};
   j["energy_balance_rel_error"] = kinetic_known_ ? nlohmann::json(e.balance_rel_error()) : nlohmann::json();
   j["energy_balance_residual_kj"] = kinetic_known_ ? nlohmann::json(e.balance_residual_j() / 1e3) : nlohmann::json();
+  j["energy_balance_worst_steps"] = worst_balance_steps();
   return j;
+}
+
+nlohmann::json RecordAssembler::worst_balance_steps() const {
+  std::vector<std::size_t> bins;
+  for (std::size_t i = 0; i < bin_residual_j_.size(); ++i) {
+    if (bin_residual_j_[i] != 0.0) {
+      bins.push_back(i);
+    }
+  }
+  std::sort(bins.begin(), bins.end(), [this](std::size_t a, std::size_t b) {
+    return std::abs(bin_residual_j_[a]) > std::abs(bin_residual_j_[b]);
+  });
+  nlohmann::json out = nlohmann::json::array();
+  const std::uint64_t n = std::max<std::uint64_t>(cfg_.balance_bin_steps, 1);
+  for (std::size_t i = 0; i < bins.size() && i < kWorstBins; ++i) {
+    const std::uint64_t first = bins[i] * n;
+    out.push_back({{"first_step", first},
+                   {"last_step", std::min(first + n, cfg_.steps) - 1},
+                   {"residual_kj", bin_residual_j_[bins[i]] / 1e3}});
+  }
+  return out;
 }
 
 nlohmann::json RecordAssembler::summary(const SummaryMeta& meta) const {
@@ -339,6 +372,16 @@ nlohmann::json RecordAssembler::summary(const SummaryMeta& meta) const {
     } else if (!balance_closes()) {
       why += fmt::format(", the energy balance of the complete steps does not close (rel. error {:.3g} > {:.3g})",
                          ledger_.energy().balance_rel_error(), cfg_.balance_tolerance);
+      const nlohmann::json worst = worst_balance_steps();
+      std::string where;
+      for (const auto& b : worst) {
+        where +=
+            fmt::format("{}steps {}-{} ({:.3g} kJ)", where.empty() ? "" : ", ", b["first_step"].get<std::uint64_t>(),
+                        b["last_step"].get<std::uint64_t>(), b["residual_kj"].get<double>());
+      }
+      if (!where.empty()) {
+        why += fmt::format(" of {:.3g} kJ, the most in {}", ledger_.energy().balance_residual_j() / 1e3, where);
+      }
     }
     j["warning"] = "INCOMPLETE RECORD: " + why + "; the figures above cover the complete steps only";
   }

@@ -117,6 +117,9 @@ struct RecordAssemblerConfig {
   /// `complete` needs the energy balance of the complete steps to close: energy_balance_rel_error (|residual| /
   /// max(|energy in|, dissipated)) at most this. ev4wd-sim closes to 7e-5 and better (docs/results-foundation.md).
   double balance_tolerance = 1e-4;
+  /// Where the balance breaks: the residual of the complete steps is summed per bin of this many steps, and the
+  /// bins with the largest |residual| are named (recorder.energy_balance_worst_steps, the warning).
+  std::uint64_t balance_bin_steps = 100;
 };
 
 class RecordAssembler {
@@ -170,6 +173,10 @@ class RecordAssembler {
   /// recorded, the `recorder` block and, if not complete, a top-level `warning`.
   [[nodiscard]] nlohmann::json summary(const SummaryMeta& meta) const;
   [[nodiscard]] nlohmann::json recorder_json() const;
+  /// The bins of steps whose residual is largest (at most kWorstBins, by |residual|, none that is zero):
+  /// [{"first_step", "last_step", "residual_kj"}].
+  [[nodiscard]] nlohmann::json worst_balance_steps() const;
+  static constexpr std::size_t kWorstBins = 3;
 
  private:
   struct Slot {
@@ -211,9 +218,11 @@ class RecordAssembler {
   std::uint64_t out_of_order_ = 0;
   bool kinetic_start_set_ = false;
   bool kinetic_known_ = true;
-  bool last_in_ledger_ = true;         ///< the previous step emitted is in the ledger (no gap to bridge)
-  bool last_plant_known_ = false;      ///< the previous step emitted had its PlantStep
-  double last_kinetic_after_j_ = 0.0;  ///< its kinetic energy at the end
+  std::vector<double> bin_residual_j_;  ///< the balance residual of the complete steps, per balance_bin_steps
+  double residual_after_j_ = 0.0;       ///< the ledger's residual after the last step added
+  bool last_in_ledger_ = true;          ///< the previous step emitted is in the ledger (no gap to bridge)
+  bool last_plant_known_ = false;       ///< the previous step emitted had its PlantStep
+  double last_kinetic_after_j_ = 0.0;   ///< its kinetic energy at the end
 };
 
 }  // namespace ev4wd

@@ -77,6 +77,11 @@ int losses_and_rejoins(const nlohmann::json& summary, std::uint64_t from, std::u
   return n;
 }
 
+/// The launcher's hang timeout for the stops meant to stay below it: a stopped process's silence is its stop plus up
+/// to one heartbeat period (50 ms) before it, so a 150 ms stop is at the default 200 ms (a hang, on a loaded machine
+/// now and then); what these tests judge is the stopped service's own view, not the watchdog's margin.
+const std::string kBelowHang = R"(args: [--hang-timeout, "0.3"])";
+
 class AllocatorStop : public ::testing::TestWithParam<int> {};
 
 // Stopped 150 ms (and 40 ms) at 3.0 s, below the launcher's 200 ms hang timeout: the allocator measures a stall of at
@@ -89,9 +94,11 @@ TEST_P(AllocatorStop, BelowTheHangTimeoutEveryWheelStaysAllocatedAndTheStallIsRe
   const nlohmann::json r =
       run_campaign(dir,
                    "name: allocator-stop\n"
-                   "system: {scenario: accel-lanechange-decel, strategy: static-qp, duration: 4.5}\n"
-                   "faults:\n"
-                   "  - {at: 3.0, kind: stop, target: allocator, duration: " +
+                   "system: {scenario: accel-lanechange-decel, strategy: static-qp, duration: 4.5, " +
+                       kBelowHang +
+                       "}\n"
+                       "faults:\n"
+                       "  - {at: 3.0, kind: stop, target: allocator, duration: " +
                        std::to_string(stop_ms * 1e-3) + "}\n",
                    summary);
   ASSERT_EQ(r["faults"].size(), 1U) << r.dump(1);
@@ -148,7 +155,7 @@ TEST(OwnStall, AWheelKilledDuringTheAllocatorsStallIsStillExcludedAndReported) {
   nlohmann::json summary;
   const nlohmann::json r = run_campaign(dir, R"(
 name: allocator-stop-wheel-kill
-system: {scenario: accel-lanechange-decel, strategy: static-qp, duration: 4.5}
+system: {scenario: accel-lanechange-decel, strategy: static-qp, duration: 4.5, args: [--hang-timeout, "0.3"]}
 faults:
   - {at: 3.0, kind: stop, target: allocator, duration: 0.15}
   - {at: 3.05, kind: kill, target: wheel-rl}
@@ -203,7 +210,7 @@ TEST(OwnStall, ThePlantMotionAndTheRecorderStoppedKeepEveryWheelAndReportTheirSt
   nlohmann::json summary;
   const nlohmann::json r = run_campaign(dir, R"(
 name: other-stops
-system: {scenario: accel-lanechange-decel, strategy: static-qp, duration: 5.0}
+system: {scenario: accel-lanechange-decel, strategy: static-qp, duration: 5.0, args: [--hang-timeout, "0.3"]}
 faults:
   - {at: 2.0, kind: stop, target: plant, duration: 0.12}
   - {at: 3.0, kind: stop, target: motion, duration: 0.12}

@@ -121,22 +121,42 @@ TEST(OwnStall, AnOverloadedCatchUpEndsAfterItsBound) {
   EXPECT_FALSE(t.recovering(now + c.grace_ns + kMs)) << "a dead input is still found on an overloaded machine";
 }
 
-TEST(OwnStall, StallsAreCountedBeyondTheKeptOnes) {
+TEST(OwnStall, TheLongStallIsKeptAmongManyShortOnes) {
+  // a loaded machine: 3 x kKept stalls of 12 ms, then the 150 ms one a fault made, then kKept more short ones
   OwnStallTracker t;
   std::int64_t now = kEpoch;
-  for (std::uint64_t k = 0; k < 2 * OwnStallTracker::kKept; ++k) {
-    now += (k % 2 == 0 ? 1 : 30) * kMs;
+  std::uint64_t k = 0;
+  auto stall = [&](std::int64_t gap_ms) {
+    now += kMs;
     t.tick(k, now, now);
-  }
-  EXPECT_EQ(t.count(), OwnStallTracker::kKept);
-  EXPECT_EQ(t.json()["stalls"].size(), OwnStallTracker::kKept);
-  for (std::uint64_t k = 2 * OwnStallTracker::kKept; k < 4 * OwnStallTracker::kKept; ++k) {
-    now += (k % 2 == 0 ? 1 : 30) * kMs;
+    ++k;
+    now += gap_ms * kMs;
     t.tick(k, now, now);
+    ++k;
+  };
+  for (std::size_t i = 0; i < 3 * OwnStallTracker::kKept; ++i) {
+    stall(12);
   }
-  EXPECT_EQ(t.count(), 2 * OwnStallTracker::kKept);
-  EXPECT_EQ(t.json()["stalls"].size(), OwnStallTracker::kKept) << "the first kKept kept";
-  EXPECT_EQ(t.longest_ns(), 30 * kMs);
+  const std::uint64_t long_step = k + 1;
+  stall(150);
+  for (std::size_t i = 0; i < OwnStallTracker::kKept; ++i) {
+    stall(12);
+  }
+  EXPECT_EQ(t.count(), 4 * OwnStallTracker::kKept + 1);
+  EXPECT_EQ(t.longest_ns(), 150 * kMs);
+  const nlohmann::json j = t.json();
+  ASSERT_EQ(j["stalls"].size(), OwnStallTracker::kKept);
+  int longs = 0;
+  std::int64_t prev_start = 0;
+  for (const auto& s : j["stalls"]) {
+    longs += s["gap_ms"].get<double>() > 100.0 ? 1 : 0;
+    if (s["gap_ms"].get<double>() > 100.0) {
+      EXPECT_EQ(s["step_resumed"], long_step);
+    }
+    EXPECT_GT(s["start_stamp_ns"].get<std::int64_t>(), prev_start) << "in time order";
+    prev_start = s["start_stamp_ns"].get<std::int64_t>();
+  }
+  EXPECT_EQ(longs, 1);
 }
 
 }  // namespace

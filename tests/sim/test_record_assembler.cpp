@@ -271,6 +271,58 @@ TEST(RecordAssembler, ARecordWhoseEnergyBalanceDoesNotCloseIsNotComplete) {
   ASSERT_TRUE(j.contains("warning"));
 }
 
+TEST(RecordAssembler, TheWarningNamesTheStepsWhereTheBalanceBroke) {
+  // As above: rl drove in steps 50..99 with no state of it recorded. With bins of 10 steps, the five bins of
+  // steps 50..99 hold the whole residual (rl's 9 J of mechanical work per step); the others none.
+  constexpr std::uint64_t kLastState = 49;
+  const SyntheticRun run([](std::size_t w, std::uint64_t k) { return w != kRl || k <= kLastState + 50; });
+  RecordAssemblerConfig c = config();
+  c.balance_bin_steps = 10;
+  RecordAssembler a(c);
+  a.set_live_mask(0xF);
+  for (std::uint64_t k = 0; k < kSteps; ++k) {
+    if (k == kLastState + 50) {
+      a.set_live_mask(0xF & ~(1U << kRl));
+    }
+    feed_step_parts(a, run, k);
+    for (std::size_t w = 0; w < kWheels; ++w) {
+      if (w != kRl || k <= kLastState) {
+        a.add(run.wheel(w, k, writer_of(w)));
+      }
+    }
+  }
+  a.finish();
+  const nlohmann::json j = a.summary(SummaryMeta{});
+  const nlohmann::json& worst = j["recorder"]["energy_balance_worst_steps"];
+  ASSERT_EQ(worst.size(), RecordAssembler::kWorstBins) << worst;
+  constexpr double kBinResidualKj = -10.0 * (kWheelInJ - kCopperJ) / 1e3;  // the kinetic gain no input paid for
+  for (const auto& b : worst) {
+    EXPECT_GE(b["first_step"].get<std::uint64_t>(), kLastState + 1) << b;
+    EXPECT_LE(b["last_step"].get<std::uint64_t>(), kLastState + 50) << b;
+    EXPECT_EQ(b["last_step"].get<std::uint64_t>() - b["first_step"].get<std::uint64_t>(), 9U);
+    EXPECT_NEAR(b["residual_kj"].get<double>(), kBinResidualKj, 1e-9) << b;
+  }
+  const std::string w = j["warning"].get<std::string>();
+  EXPECT_NE(w.find("the most in steps "), std::string::npos) << w;
+}
+
+TEST(RecordAssembler, ACompleteRunHasNoWorstSteps) {
+  const SyntheticRun run;
+  RecordAssembler a(config());
+  a.set_live_mask(0xF);
+  for (std::uint64_t k = 0; k < kSteps; ++k) {
+    feed_step_parts(a, run, k);
+    for (std::size_t w = 0; w < kWheels; ++w) {
+      a.add(run.wheel(w, k, writer_of(w)));
+    }
+  }
+  a.finish();
+  const nlohmann::json j = a.summary(SummaryMeta{});
+  for (const auto& b : j["recorder"]["energy_balance_worst_steps"]) {
+    EXPECT_LT(std::abs(b["residual_kj"].get<double>()), 1e-9) << b;
+  }
+}
+
 TEST(RecordAssembler, ACompleteRunEqualsTheLedgerFedDirectly) {
   const SyntheticRun run;
   Ledger direct(kSteps + 1);

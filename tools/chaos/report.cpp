@@ -309,7 +309,8 @@ nlohmann::json make_report(const std::string& dir, const ReportOptions& ro) {
     // healthy wheels left out because of the other's stall, and the time to full allocation after SIGCONT: every
     // wheel allocated (AllocatorStatus) and, if it went to its safe state, commanded again (its WheelState)
     const int64_t judged_end = resume + static_cast<int64_t>(kStopJudgedMs * 1e6);
-    int excluded = 0;
+    int excluded = 0;  // wheels
+    int episodes = 0;  // exclusions (a wheel may leave and come back more than once)
     int64_t back = resume;
     bool all_back = true;
     for (std::size_t w = 0; w < 4; ++w) {
@@ -323,6 +324,7 @@ nlohmann::json make_report(const std::string& dir, const ReportOptions& ro) {
         continue;
       }
       bool out = false;
+      bool wheel_out = false;
       int64_t last_in = 0;
       for (const auto& x2 : events) {
         const std::string ev = x2.value("event", "");
@@ -331,7 +333,8 @@ nlohmann::json make_report(const std::string& dir, const ReportOptions& ro) {
           continue;
         }
         if (ev == "excluded" && m < judged_end) {
-          excluded += out ? 0 : 1;
+          episodes += out ? 0 : 1;
+          wheel_out = true;
           out = true;
         } else if (ev == "readmitted" && out) {
           out = false;
@@ -344,8 +347,10 @@ nlohmann::json make_report(const std::string& dir, const ReportOptions& ro) {
         all_back = false;
       }
       back = std::max({back, last_in, commanded});
+      excluded += wheel_out ? 1 : 0;
     }
     f["healthy_wheels_excluded"] = excluded;
+    f["healthy_wheel_exclusions"] = episodes;
     f["full_allocation_after_resume_ms"] = num(all_back ? ms(back, resume) : kNaN);
   };
 

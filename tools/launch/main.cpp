@@ -175,6 +175,42 @@ void stop_all(std::vector<Child>& children, double grace_s) {
   }
 }
 
+/// Real time: the steps where the record's energy balance broke (recorder.energy_balance_worst_steps) and the own
+/// stalls of any service there (realtime.own_stalls: from the last tick before the gap to the end of its catch-up),
+/// added to each of those bins ("own_stalls": [{service, gap_ms, step_before, step_resumed}]) and, when the record
+/// is incomplete, named in its warning.
+void name_stalls_where_the_balance_broke(nlohmann::json& j) {
+  if (!j.contains("recorder") || !j["recorder"].contains("energy_balance_worst_steps") ||
+      !j["realtime"].contains("own_stalls")) {
+    return;
+  }
+  std::string named;
+  for (auto& bin : j["recorder"]["energy_balance_worst_steps"]) {
+    const std::uint64_t first = bin["first_step"].get<std::uint64_t>();
+    const std::uint64_t last = bin["last_step"].get<std::uint64_t>();
+    nlohmann::json here = nlohmann::json::array();
+    for (const auto& [service, o] : j["realtime"]["own_stalls"].items()) {
+      for (const auto& st : o["stalls"]) {
+        const std::uint64_t a = st["step_before"].get<std::uint64_t>();
+        const std::uint64_t b = st["caught_up_step"].is_number() ? st["caught_up_step"].get<std::uint64_t>()
+                                                                 : st["step_resumed"].get<std::uint64_t>();
+        if (a <= last && b >= first) {
+          here.push_back({{"service", service},
+                          {"gap_ms", st["gap_ms"]},
+                          {"step_before", st["step_before"]},
+                          {"step_resumed", st["step_resumed"]}});
+          named += fmt::format("{}{} {:.1f} ms at steps {}-{}", named.empty() ? "" : ", ", service,
+                               st["gap_ms"].get<double>(), a, st["step_resumed"].get<std::uint64_t>());
+        }
+      }
+    }
+    bin["own_stalls"] = here;
+  }
+  if (j.contains("warning") && j["warning"].is_string() && !named.empty()) {
+    j["warning"] = j["warning"].get<std::string>() + "; own stalls of services in those steps: " + named;
+  }
+}
+
 /// summary.json "fault_injection" (docs/summary-json.md): per kill when it happened, when the allocator left the
 /// wheel out of the allocation and declared it lost (its own stamps, same CLOCK_MONOTONIC), how many steps ran with
 /// how many wheels.
@@ -1270,6 +1306,7 @@ int main(int argc, char** argv) {
         rt["loop_budget"] = merged["loop_budget"];
         rt["own_stalls"] = merged["own_stalls"];
         j["realtime"] = rt;
+        name_stalls_where_the_balance_broke(j);
         if (n_steps > 0) {
           spdlog::info(
               "real time: loop latency (worst wheel) p50 {:.1f} us, p99 {:.1f} us, max {:.1f} us; deadline "
