@@ -105,13 +105,13 @@ class WheelLossLog {
                                "allocated before it stay allocated unless still lost after it");
   }
   /// Every tick: `kept`, the wheels allocated only because their lapse is this process's own; at the end of the
-  /// recovery, which wheels that was (and the liveliness losses after it are logged by tick()).
+  /// recovery of a stall that was logged, which wheels that was (the liveliness losses after it: tick()).
   void own_stall_tick(std::uint64_t k, bool recovering, std::uint32_t kept, const rt::OwnStall& s) {
     own_kept_ |= kept;
     for (std::size_t w = 0; w < kWheels; ++w) {
       own_kept_ticks_[w] += ((kept >> w) & 1U) != 0 ? 1U : 0U;
     }
-    if (was_recovering_ && !recovering && (own_logged_ || own_kept_ != 0)) {
+    if (was_recovering_ && !recovering && own_logged_) {
       spdlog::warn(
           "own stall over at step {} (caught up at step {}, {:.1f} ms after it resumed): wheels whose liveliness or "
           "states lapsed inside it, kept allocated: {}",
