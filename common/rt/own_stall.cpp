@@ -61,15 +61,6 @@ bool OwnStallTracker::recovering(std::int64_t now_ns) const noexcept {
   return catching_up_ || (count_ > 0 && now_ns - last_.caught_up_ns <= cfg_.grace_ns);
 }
 
-std::uint32_t OwnStallTracker::mask_own_lapses(std::uint32_t mask, std::int64_t now_ns) noexcept {
-  if (have_mask_ && recovering(now_ns)) {
-    return mask | before_mask_;
-  }
-  before_mask_ = mask;
-  have_mask_ = true;
-  return mask;
-}
-
 nlohmann::json OwnStallTracker::json() const {
   std::vector<OwnStall> kept(stalls_.begin(), stalls_.begin() + static_cast<std::ptrdiff_t>(n_kept_));
   std::sort(kept.begin(), kept.end(), [](const OwnStall& a, const OwnStall& b) { return a.start_ns < b.start_ns; });

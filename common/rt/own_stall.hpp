@@ -34,6 +34,26 @@ struct OwnStall {
   [[nodiscard]] std::int64_t gap_ns() const noexcept { return end_ns - start_ns; }
 };
 
+/// One input mask with the lapses that are the loop's own put back: outside a recovery the mask itself (and it is
+/// remembered); inside one (OwnStallTracker::recovering), the mask plus the inputs that were set at the last tick
+/// before the stall (an input that was already lost before it stays lost). One per mask a loop judges (e.g. the
+/// wheels' liveliness and their freshness, which lapse for different reasons before a stall).
+class OwnLapses {
+ public:
+  [[nodiscard]] std::uint32_t filter(std::uint32_t mask, bool recovering) noexcept {
+    if (have_ && recovering) {
+      return mask | before_;
+    }
+    before_ = mask;
+    have_ = true;
+    return mask;
+  }
+
+ private:
+  std::uint32_t before_ = 0;
+  bool have_ = false;
+};
+
 class OwnStallTracker {
  public:
   /// The kKept longest stalls are kept (count, longest, total: every one): on a loaded machine short stalls are
@@ -54,10 +74,11 @@ class OwnStallTracker {
   [[nodiscard]] std::int64_t longest_ns() const noexcept { return longest_ns_; }
   [[nodiscard]] std::int64_t total_ns() const noexcept { return total_ns_; }
 
-  /// An input mask (bit i: input i alive or fresh) with the lapses that are this loop's own put back: outside a
-  /// recovery `mask` itself (and it is remembered); inside one, `mask` plus the inputs that were set at the last tick
-  /// before the stall (an input that was already lost before it stays lost).
-  [[nodiscard]] std::uint32_t mask_own_lapses(std::uint32_t mask, std::int64_t now_ns) noexcept;
+  /// An input mask (bit i: input i alive or fresh) with the lapses that are this loop's own put back (OwnLapses,
+  /// for a loop that judges one mask).
+  [[nodiscard]] std::uint32_t mask_own_lapses(std::uint32_t mask, std::int64_t now_ns) noexcept {
+    return lapses_.filter(mask, recovering(now_ns));
+  }
 
   /// {"count", "longest_ms", "total_ms", "stalls": [{"step_before", "step_resumed", "gap_ms", "caught_up_step",
   /// "catch_up_ms", "start_stamp_ns", "end_stamp_ns"}] (the kKept longest, in time order), "kept", "min_gap_ms",
@@ -77,8 +98,7 @@ class OwnStallTracker {
   std::array<OwnStall, kKept> stalls_{};
   std::size_t n_kept_ = 0;
   std::size_t last_slot_ = kKept;  ///< where the last stall is kept (kKept: not kept)
-  std::uint32_t before_mask_ = 0;  ///< the mask at the last tick outside a recovery
-  bool have_mask_ = false;
+  OwnLapses lapses_;
 };
 
 }  // namespace ev4wd::rt

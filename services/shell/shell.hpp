@@ -54,11 +54,11 @@ class RateLimitedLog {
   std::uint64_t suppressed_ = 0;
 };
 
-/// The log of a service's own stalls (rt::OwnStallTracker): one as long as a liveliness lease (50 ms) or longer is
-/// always logged; shorter ones, ordinary on a loaded machine, at most once per second (the rest counted).
+/// The log of a service's own stalls (rt::OwnStallTracker): one of 30 ms or longer is always logged; shorter ones,
+/// ordinary on a loaded machine, at most once per second (the rest counted).
 class OwnStallLog {
  public:
-  static constexpr int64_t kAlwaysNs = 50'000'000;
+  static constexpr int64_t kAlwaysNs = 30'000'000;
   /// `what`: what the service does about it. Returns true if the stall was logged.
   bool log(const rt::OwnStall& s, std::string_view what) {
     const double ms = static_cast<double>(s.gap_ns()) * 1e-6;

@@ -103,6 +103,22 @@ TEST(OwnStall, AnInputLostBeforeTheStallStaysLost) {
   EXPECT_EQ(t.mask_own_lapses(0U, resume), 0xBU) << "rl's loss was not this loop's";
 }
 
+TEST(OwnStall, LivelinessAndFreshnessAreKeptApart) {
+  // rr was stale for a tick right before the stall (a loaded machine) while its lease held: its lease lapse in the
+  // stall is the loop's own, its freshness is judged as it comes
+  OwnStallTracker t;
+  ev4wd::rt::OwnLapses live;
+  ev4wd::rt::OwnLapses fresh;
+  on_time(t, 0, 500);
+  EXPECT_EQ(live.filter(kAll, t.recovering(due(499))), kAll);
+  EXPECT_EQ(fresh.filter(0x7U, t.recovering(due(499))), 0x7U);
+  const std::int64_t resume = due(499) + 150 * kMs;
+  t.tick(500, due(500), resume);
+  EXPECT_EQ(live.filter(0U, t.recovering(resume)), kAll);
+  EXPECT_EQ(fresh.filter(0U, t.recovering(resume)), 0x7U);
+  EXPECT_EQ(fresh.filter(0xFU, t.recovering(resume)), kAll) << "rr fresh again";
+}
+
 TEST(OwnStall, AnOverloadedCatchUpEndsAfterItsBound) {
   OwnStallConfig c;
   c.max_catch_up_ns = 50 * kMs;
