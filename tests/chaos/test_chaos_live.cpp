@@ -172,4 +172,33 @@ faults:
   EXPECT_EQ(r["crashes"], 0);
 }
 
+// Another system already on the domain: the launcher ev4wd-chaos starts refuses it (busy), and ev4wd-chaos, which
+// hears the other system's ServiceStatus and RunControl, strikes none of its processes (they are not in its process
+// group): the other run completes as if nothing had happened.
+TEST(ChaosLive, AnotherSystemOnTheDomainIsNeverStruck) {
+  const std::string dir = temp_dir("chaos-foreign");
+  ProcessGroup other(
+      launcher_args("realtime", "accel-lanechange-decel", "static-qp", "6", dir + "/other", "single-host.xml"),
+      dir + "/other.log");
+  ASSERT_TRUE(wait_for_log(dir + "/other.log", "all services READY", std::chrono::seconds(60))) << "see " << dir;
+  const std::string campaign = write_campaign(dir, R"(
+name: foreign
+system: {scenario: accel-lanechange-decel, strategy: static-qp, duration: 3}
+faults:
+  - {at: 0.5, kind: stop, target: allocator, duration: 0.1}
+  - {at: 1.0, kind: kill, target: wheel-fl}
+)");
+  ProcessGroup chaos(chaos_args(campaign, dir + "/out"), dir + "/chaos.log");
+  chaos.wait(std::chrono::seconds(120));
+  EXPECT_EQ(other.wait(std::chrono::seconds(60)), 0) << "the other system's run: see " << dir;
+  for (const auto& e : read_lines(dir + "/out/faults.jsonl")) {
+    EXPECT_NE(e["event"], "inject") << e.dump();
+  }
+  const auto c = read_json(dir + "/out/chaos.json");
+  EXPECT_TRUE(c["leftover_processes"].empty()) << c["leftover_processes"];
+  const auto s = read_json(dir + "/other/summary.json");
+  EXPECT_TRUE(s["launcher"]["run_fault"].is_null()) << s["launcher"]["run_fault"];
+  EXPECT_TRUE(s["realtime"]["allocator_wheels"]["wheels"]["fl"]["alive_at_end"].get<bool>()) << "fl was not killed";
+}
+
 }  // namespace

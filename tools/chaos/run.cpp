@@ -359,6 +359,12 @@ int run_campaign(const Campaign& campaign, const RunOptions& ro) {
       it->second.spawned = spawned;
     }
   };
+  // A system this tool started is in its process group: ServiceStatus from any other process (another system on the
+  // domain: a launcher that found it busy refuses to start, and the domain's other system speaks on), and a RUN_START
+  // of another run, are ignored, and no signal ever goes to a process outside the group.
+  std::uint64_t own_run_id = 0;  // not attached: the run id our services carry (the launcher passes --run-id)
+  std::uint64_t foreign_status = 0;
+  auto in_group = [&](pid_t pid) { return ro.attach || (pid > 0 && getpgid(pid) == pgid); };
   auto pid_of = [&](const std::string& key) -> pid_t {
     auto it = status.find(key);
     return it == status.end() ? -1 : static_cast<pid_t>(it->second.pid);
@@ -371,9 +377,11 @@ int run_campaign(const Campaign& campaign, const RunOptions& ro) {
     nlohmann::json e = {{"event", "inject"},  {"index", i},     {"fault", fault_kind_name(f.kind)},
                         {"target", f.target}, {"service", key}, {"pid", pid},
                         {"at_s", f.at_s}};
-    if (pid <= 0 || !exists(pid)) {
+    if (pid <= 0 || !exists(pid) || !in_group(pid)) {
       e["event"] = "inject_failed";
-      e["reason"] = pid <= 0 ? "no process known for the service (no ServiceStatus)" : "process not running";
+      e["reason"] = pid <= 0       ? "no process known for the service (no ServiceStatus)"
+                    : !exists(pid) ? "process not running"
+                                   : "process not in this tool's process group (another system)";
       ++failed;
       spdlog::error("fault {} ({} {}): {}", i, fault_kind_name(f.kind), f.target, e["reason"].get<std::string>());
       event(e, now);
@@ -578,6 +586,9 @@ int run_campaign(const Campaign& campaign, const RunOptions& ro) {
     const int64_t now = now_ns();
     ev4wd_RunControl rc{};
     while (run_reader.take_one(rc) == 1) {
+      if (!ro.attach && (own_run_id == 0 || rc.run_id != own_run_id)) {
+        continue;  // another system's run (or ours before any of our services spoke: they speak long before it)
+      }
       if (rc.command == ev4wd_RUN_START && rc.run_id != run_id) {
         run_id = rc.run_id;
         epoch = rc.stamp_ns;
@@ -600,6 +611,13 @@ int run_campaign(const Campaign& campaign, const RunOptions& ro) {
     }
     ev4wd_ServiceStatus s{};
     while (status_reader.take_one(s) == 1) {
+      if (!in_group(static_cast<pid_t>(s.pid))) {
+        ++foreign_status;
+        continue;
+      }
+      if (!ro.attach && own_run_id == 0) {
+        own_run_id = s.run_id;
+      }
       if (run_id != 0 && s.run_id != run_id) {
         continue;
       }
@@ -778,7 +796,7 @@ int run_campaign(const Campaign& campaign, const RunOptions& ro) {
   sample_resources(now_ns());
   nlohmann::json leftovers = nlohmann::json::array();
   for (auto& [pid, p] : procs) {
-    if (exists(pid) && (!ro.attach || p.spawned)) {
+    if (exists(pid) && (!ro.attach || p.spawned) && in_group(pid)) {
       leftovers.push_back({{"pid", pid}, {"service", p.service}, {"state", std::string(1, proc_state(pid))}});
       spdlog::error("{} (pid {}) outlived the run: SIGKILL", p.service, pid);
       kill(pid, SIGKILL);
@@ -850,6 +868,7 @@ int run_campaign(const Campaign& campaign, const RunOptions& ro) {
       {"launcher_exit", launcher_exit},
       {"launcher_rc", launcher_rc},
       {"leftover_processes", leftovers},
+      {"foreign_status_samples", foreign_status},
       {"crashes", crashes},
       {"processes", pj},
       {"allocator_samples_seen", allocator_samples},
