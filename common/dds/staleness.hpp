@@ -45,6 +45,9 @@ class Staleness {
     return m;
   }
   [[nodiscard]] uint64_t last_step(std::size_t slot) const noexcept { return slot < N ? last_step_[slot] : 0; }
+  /// When the last sample of `slot` was recorded (0 if none).
+  [[nodiscard]] int64_t last_ns(std::size_t slot) const noexcept { return slot < N ? last_ns_[slot] : 0; }
+  [[nodiscard]] bool seen(std::size_t slot) const noexcept { return slot < N && seen_[slot]; }
   void reset() noexcept { *this = Staleness{}; }
 
  private:

@@ -74,6 +74,20 @@ class OwnStallTracker {
   [[nodiscard]] std::int64_t longest_ns() const noexcept { return longest_ns_; }
   [[nodiscard]] std::int64_t total_ns() const noexcept { return total_ns_; }
 
+  /// How old a sample taken at `since_ns` is in the loop's own running time: now - since, less the part of the last
+  /// stall's gap inside it (a sample taken before the stall is as old as the time the loop ran since). Staleness
+  /// judged on it counts only the time the loop could have taken a newer sample: an input that died in the stall is
+  /// stale as soon after the stall as it would have been without one.
+  [[nodiscard]] std::int64_t running_age_ns(std::int64_t since_ns, std::int64_t now_ns) const noexcept {
+    std::int64_t age = now_ns - since_ns;
+    if (count_ > 0) {
+      const std::int64_t a = since_ns > last_.start_ns ? since_ns : last_.start_ns;
+      const std::int64_t b = now_ns < last_.end_ns ? now_ns : last_.end_ns;
+      age -= b > a ? b - a : 0;
+    }
+    return age;
+  }
+
   /// An input mask (bit i: input i alive or fresh) with the lapses that are this loop's own put back (OwnLapses,
   /// for a loop that judges one mask).
   [[nodiscard]] std::uint32_t mask_own_lapses(std::uint32_t mask, std::int64_t now_ns) noexcept {

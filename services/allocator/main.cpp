@@ -426,14 +426,20 @@ class AllocatorShell {
         losses_.own_stall_began(stall_.last());
       }
       // After a stall of this process (its Cyclone threads included), the leases it watches expired and its inputs
-      // went stale in its own view: the wheels alive and fresh before the stall stay so while it catches up and for
-      // a grace after it (rt::OwnStallTracker); a wheel that really died in it is lost once the grace is over.
-      // Liveliness and freshness apart: on a loaded machine a wheel may be stale for a tick before the stall while
-      // its lease holds (it is then judged by its freshness after it, and taken back at once when fresh).
+      // went stale in its own view: the wheels alive before the stall stay so while it catches up and for a grace
+      // after it (rt::OwnStallTracker); a wheel that really died in it is left out when stale and lost once the grace
+      // is over.
+      // Freshness is judged on this process's running time (the gap not counted): a wheel that died inside the
+      // stall is stale 5 periods after it, as without one; a live one has sent states that are taken at once.
       const bool recovering = stall_.recovering(now);
       const std::uint32_t seen_fresh = staleness_.fresh_mask_by_time(now, 5 * timer.period_ns());
+      std::uint32_t fresh = 0;
+      for (std::size_t w = 0; w < kWheels; ++w) {
+        const bool f = staleness_.seen(w) && stall_.running_age_ns(staleness_.last_ns(w), now) <= 5 * timer.period_ns();
+        fresh |= f ? (1U << w) : 0U;
+      }
       const std::uint32_t live = own_live_.filter(seen_live, recovering);
-      std::uint32_t alive = live & own_fresh_.filter(seen_fresh, recovering);
+      std::uint32_t alive = live & fresh;
       losses_.own_stall_tick(k, recovering, alive & ~(seen_live & seen_fresh), stall_.last());
       if (alive == 0 && live != 0) {
         // Every live wheel stale at once: this process (or the whole machine) stalled, not four wheels. Keep the
@@ -753,7 +759,6 @@ class AllocatorShell {
   WheelLossLog losses_;
   rt::OwnStallTracker stall_;  ///< real time: this process's own stalls
   rt::OwnLapses own_live_;     ///< the wheels' liveliness, with the lapses inside an own stall put back
-  rt::OwnLapses own_fresh_;    ///< the same for their freshness
   dds::Staleness<kWheels> staleness_;
   std::uint64_t k_ = 0;
   ev4wd_VehicleState vs_{};

@@ -210,14 +210,16 @@ class PlantShell {
                      "; the wheels' liveliness and silence inside it are its own: their torques are kept unless they "
                      "are still lost after it");
     }
-    std::uint32_t silent = 0;
+    live = stall_.mask_own_lapses(live, now);  // the lease lapses inside the stall put back
+    std::uint32_t silent = 0;  // on this process's running time: the stall's gap is not a wheel's silence
     for (std::size_t w = 0; w < kWheels; ++w) {
-      silent |= state_rx_ns_[w] != 0 && now - state_rx_ns_[w] > kSilentPeriods * period_ns_ ? (1U << w) : 0U;
+      silent |= state_rx_ns_[w] != 0 && stall_.running_age_ns(state_rx_ns_[w], now) > kSilentPeriods * period_ns_
+                    ? (1U << w)
+                    : 0U;
     }
     if ((silent & live) != live) {
       live &= ~silent;
     }
-    live = stall_.mask_own_lapses(live, now);
     for (std::size_t w = 0; w < kWheels; ++w) {
       const std::uint32_t bit = 1U << w;
       if ((live_ & bit) != 0 && (live & bit) == 0) {

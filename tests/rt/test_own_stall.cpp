@@ -119,6 +119,18 @@ TEST(OwnStall, LivelinessAndFreshnessAreKeptApart) {
   EXPECT_EQ(fresh.filter(0xFU, t.recovering(resume)), kAll) << "rr fresh again";
 }
 
+TEST(OwnStall, TheRunningAgeOfASampleLeavesTheGapOut) {
+  OwnStallTracker t;
+  on_time(t, 0, 1000);
+  const std::int64_t before = due(999);  // a sample taken 100 us before the last judgement before the stall
+  const std::int64_t resume = due(999) + 100'000 + 150 * kMs;
+  EXPECT_EQ(t.running_age_ns(before, due(999) + 100'000), 100'000);
+  t.tick(1000, due(1000), resume);
+  EXPECT_EQ(t.running_age_ns(before, resume), 100'000) << "the 150 ms gap is not the sample's age";
+  EXPECT_EQ(t.running_age_ns(before, resume + 6 * kMs), 6 * kMs + 100'000) << "stale 5 periods after it, as always";
+  EXPECT_EQ(t.running_age_ns(resume + kMs, resume + 3 * kMs), 2 * kMs) << "a sample taken after it: its own age";
+}
+
 TEST(OwnStall, AnOverloadedCatchUpEndsAfterItsBound) {
   OwnStallConfig c;
   c.max_catch_up_ns = 50 * kMs;

@@ -486,7 +486,7 @@ nlohmann::json make_report(const std::string& dir, const ReportOptions& ro) {
                             "peak_yaw_rate_error_rad_s", "peak_lateral_deviation_m", "peak_speed_error_kmh",
                             "peak_fx_unallocated_n", "peak_mz_unallocated_nm", "zero_torque_after_last_command_ms",
                             "full_allocation_after_resume_ms", "own_stall_ms", "safe_state_after_last_command_ms"}) {
-      if (f[key].is_number()) {
+      if (f.contains(key) && f[key].is_number()) {
         dist[key].push_back(f[key].get<double>());
       }
     }

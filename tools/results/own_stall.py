@@ -66,8 +66,15 @@ def one(args, case, rep):
             "faults": [{"at": AT_S, "kind": "stop", "target": target, "duration": stop_s}]}
     if kill:
         spec["faults"].append({"at": AT_S + 0.05, "kind": "kill", "target": kill})
-    r = faults.campaign(args, f"{case}-{rep:02d}", spec)
-    with open(os.path.join(r["_dir"], "run", "summary.json")) as f:
+    for attempt in range(3):  # a run the launcher refused (its domain busy with another system) is run again
+        r = faults.campaign(args, f"{case}-{rep:02d}", spec)
+        path = os.path.join(r["_dir"], "run", "summary.json")
+        if os.path.exists(path):
+            break
+        print(f"{case} {rep}: no summary (attempt {attempt + 1}), again", flush=True)
+    else:
+        raise RuntimeError(f"{case} {rep}: no run in 3 attempts")
+    with open(path) as f:
         summary = json.load(f)
     f = next((x for x in r["faults"] if x["target"] == target), {})
     st = own_stall(summary, target, f)
