@@ -269,7 +269,9 @@ nlohmann::json make_report(const std::string& dir, const ReportOptions& ro) {
       for (const auto& st : summary["realtime"]["own_stalls"][service]["stalls"]) {
         const int64_t a = st["start_stamp_ns"].get<int64_t>();
         const int64_t b = st["end_stamp_ns"].get<int64_t>();
-        if (a <= (resume > 0 ? resume : t0) && b >= t0) {
+        // the longest stall overlapping the stop (a loaded machine adds short ones beside it)
+        if (a <= (resume > 0 ? resume : t0) && b >= t0 &&
+            (!std::isfinite(own_ms) || st["gap_ms"].get<double>() > own_ms)) {
           own_ms = st["gap_ms"].get<double>();
           f["own_stall_steps"] = {st["step_before"], st["step_resumed"]};
         }
