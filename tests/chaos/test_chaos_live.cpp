@@ -10,6 +10,7 @@
 #include <fstream>
 #include <set>
 
+#include "chaos_args.hpp"
 #include "control/wheel_fault.hpp"
 #include "process.hpp"
 
@@ -30,20 +31,6 @@ std::string write_campaign(const std::string& dir, const std::string& yaml) {
   const std::string p = dir + "/campaign.yaml";
   std::ofstream(p) << yaml;
   return p;
-}
-
-std::vector<std::string> chaos_args(const std::string& campaign, const std::string& out) {
-  return {bin("ev4wd-chaos"),
-          "run",
-          campaign,
-          "--out",
-          out,
-          "--bin-dir",
-          EV4WD_BIN_DIR,
-          "--domain",
-          std::to_string(private_domain()),
-          "--dds-config",
-          std::string(EV4WD_CYCLONEDDS_DIR) + "/single-host.xml"};
 }
 
 const nlohmann::json* first(const std::vector<nlohmann::json>& ev, const std::string& event, const std::string& target,

@@ -676,51 +676,38 @@ int run_campaign(const Campaign& campaign, const RunOptions& ro) {
         continue;
       }
       const std::size_t w = ws.wheel;
+      // A wheel's event: its name, service, torque, step and stamp, and what the event adds.
+      const auto wheel_event = [&](const char* name, const nlohmann::json& extra) {
+        nlohmann::json e{{"event", name},
+                         {"target", "wheel-" + std::string(kWheelNames[w])},
+                         {"service", "wheel/" + std::to_string(w)},
+                         {"torque_nm", ws.torque_nm},
+                         {"step", ws.step},
+                         {"sample_stamp_ns", ws.stamp_ns}};
+        e.update(extra);
+        event(std::move(e), ws.stamp_ns);
+      };
       constexpr std::uint32_t kSelf = wheel_health::kTorqueLost | wheel_health::kTorqueStuck | wheel_health::kDerated |
                                       wheel_health::kDeratePercentMask;
       const std::uint32_t h = ws.health & kSelf;
       if (h != (prev_health[w] & kSelf)) {
-        event({{"event", h != 0 ? "wheel_reported" : "wheel_cleared"},
-               {"target", "wheel-" + std::string(kWheelNames[w])},
-               {"service", "wheel/" + std::to_string(w)},
-               {"health", ws.health},
-               {"torque_nm", ws.torque_nm},
-               {"step", ws.step},
-               {"sample_stamp_ns", ws.stamp_ns}},
-              ws.stamp_ns);
+        wheel_event(h != 0 ? "wheel_reported" : "wheel_cleared", {{"health", ws.health}});
       }
       const bool is_stale = (ws.health & wheel_health::kCommandStale) != 0;
       if (is_stale && !stale[w] && ws.step > 0) {
-        event({{"event", "wheel_safe_state"},
-               {"target", "wheel-" + std::string(kWheelNames[w])},
-               {"service", "wheel/" + std::to_string(w)},
-               {"torque_nm", ws.torque_nm},
-               {"last_allocator_status_step", have_as ? nlohmann::json(last_as.step) : nlohmann::json(nullptr)},
-               {"last_allocator_status_stamp_ns", have_as ? nlohmann::json(last_as.stamp_ns) : nlohmann::json(nullptr)},
-               {"step", ws.step},
-               {"sample_stamp_ns", ws.stamp_ns}},
-              ws.stamp_ns);
+        wheel_event(
+            "wheel_safe_state",
+            {{"last_allocator_status_step", have_as ? nlohmann::json(last_as.step) : nlohmann::json(nullptr)},
+             {"last_allocator_status_stamp_ns", have_as ? nlohmann::json(last_as.stamp_ns) : nlohmann::json(nullptr)}});
         zero_logged[w] = false;
       }
       if (!is_stale && stale[w]) {
         // out of the safe state: a fresh command is applied again (after a stop of the allocator, its resumption)
-        event({{"event", "wheel_commanded"},
-               {"target", "wheel-" + std::string(kWheelNames[w])},
-               {"service", "wheel/" + std::to_string(w)},
-               {"torque_nm", ws.torque_nm},
-               {"step", ws.step},
-               {"sample_stamp_ns", ws.stamp_ns}},
-              ws.stamp_ns);
+        wheel_event("wheel_commanded", nlohmann::json::object());
       }
       if (is_stale && !zero_logged[w] && std::abs(ws.torque_nm) < 0.5) {
         zero_logged[w] = true;
-        event({{"event", "wheel_zero_torque"},
-               {"target", "wheel-" + std::string(kWheelNames[w])},
-               {"service", "wheel/" + std::to_string(w)},
-               {"torque_nm", ws.torque_nm},
-               {"step", ws.step},
-               {"sample_stamp_ns", ws.stamp_ns}},
-              ws.stamp_ns);
+        wheel_event("wheel_zero_torque", nlohmann::json::object());
       }
       stale[w] = is_stale;
       prev_health[w] = ws.health;

@@ -30,6 +30,20 @@ WHEELS = ["fl", "fr", "rl", "rr"]
 FTTI_MS = 100.0
 
 
+def replace_block(doc_path, begin, end, lines):
+    """Writes `lines` (which start with `begin` and end with `end`) over that block of the doc, or appends them."""
+    with open(doc_path, encoding="utf-8") as f:
+        doc = f.read()
+    block = "\n".join(lines)
+    if begin in doc and end in doc:
+        doc = doc[:doc.index(begin)] + block + doc[doc.index(end) + len(end):]
+    else:
+        doc = doc.rstrip("\n") + "\n\n" + block + "\n"
+    with open(doc_path, "w", encoding="utf-8") as f:
+        f.write(doc)
+    print(f"wrote {doc_path}")
+
+
 def run(cmd, log):
     with open(log, "w") as f:
         return subprocess.run(cmd, stdout=f, stderr=subprocess.STDOUT).returncode

@@ -148,16 +148,7 @@ def main():
             f"{min(safe) if safe else '-'} - {max(safe) if safe else '-'} | {', '.join(ended)} | "
             f"{faults.f1(med([r['miss'] for r in rs]))} |")
     lines += ["", END]
-    with open(args.doc, encoding="utf-8") as f:
-        doc = f.read()
-    block = "\n".join(lines)
-    if BEGIN in doc and END in doc:
-        doc = doc[:doc.index(BEGIN)] + block + doc[doc.index(END) + len(END):]
-    else:
-        doc = doc.rstrip("\n") + "\n\n" + block + "\n"
-    with open(args.doc, "w", encoding="utf-8") as f:
-        f.write(doc)
-    print(f"wrote {args.doc}")
+    faults.replace_block(args.doc, BEGIN, END, lines)
 
 
 if __name__ == "__main__":

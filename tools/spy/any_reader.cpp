@@ -98,36 +98,27 @@ AnyReader::~AnyReader() {
 
 dds_return_t AnyReader::take(std::vector<Received>& out, std::size_t max) noexcept {
   out.clear();
-  static constexpr std::size_t kBatch = 64;
-  std::array<ddsi_serdata*, kBatch> sd{};
-  std::array<dds_sample_info_t, kBatch> info{};
   try {
-    while (out.size() < max) {
-      const std::size_t want = std::min(kBatch, max - out.size());
-      const dds_return_t n =
-          dds_takecdr(reader_.handle(), sd.data(), static_cast<uint32_t>(want), info.data(), DDS_ANY_STATE);
-      if (n < 0) {
-        return n;
-      }
-      for (dds_return_t i = 0; i < n; ++i) {
-        ddsi_serdata* d = sd[static_cast<std::size_t>(i)];
-        if (info[static_cast<std::size_t>(i)].valid_data) {
-          Received rx;
-          rx.bytes.resize(ddsi_serdata_size(d));
-          ddsi_serdata_to_ser(d, 0, rx.bytes.size(), rx.bytes.data());
-          rx.info = info[static_cast<std::size_t>(i)];
-          out.push_back(std::move(rx));
-        }
-        ddsi_serdata_unref(d);
-      }
-      if (static_cast<std::size_t>(n) < want) {
-        break;
-      }
-    }
+    out.reserve(std::min<std::size_t>(max, 64));
   } catch (const std::exception&) {
     return DDS_RETCODE_OUT_OF_RESOURCES;
   }
-  return static_cast<dds_return_t>(out.size());
+  bool alloc_failed = false;
+  const dds_return_t n = take_each(
+      [&](std::span<const std::uint8_t> bytes, const dds_sample_info_t& info) {
+        try {
+          out.push_back(Received{{bytes.begin(), bytes.end()}, info});
+        } catch (const std::exception&) {
+          alloc_failed = true;
+          return false;
+        }
+        return true;
+      },
+      max);
+  if (alloc_failed) {
+    return DDS_RETCODE_OUT_OF_RESOURCES;
+  }
+  return n < 0 ? n : static_cast<dds_return_t>(out.size());
 }
 
 dds_return_t AnyReader::take_each(
