@@ -28,7 +28,8 @@ find_program(EV4WD_NODE node)
 add_test(NAME SpyMcap.ReaderInstalled
          COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_CURRENT_SOURCE_DIR}/mcap-reader
                  -DDEST=${CMAKE_CURRENT_BINARY_DIR}/mcap-reader -P ${CMAKE_CURRENT_SOURCE_DIR}/mcap-reader/install.cmake)
-set_tests_properties(SpyMcap.ReaderInstalled PROPERTIES FIXTURES_SETUP mcap_reader LABELS mcap TIMEOUT 600)
+set_tests_properties(SpyMcap.ReaderInstalled PROPERTIES FIXTURES_SETUP mcap_reader LABELS mcap TIMEOUT 600
+                     SKIP_REGULAR_EXPRESSION "ev4wd-skip:")
 add_executable(test_mcap test_mcap.cpp)
 target_link_libraries(test_mcap PRIVATE ev4wd_spy nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
 target_include_directories(test_mcap PRIVATE ${PROJECT_SOURCE_DIR}/tests/services)
@@ -40,6 +41,7 @@ target_compile_definitions(test_mcap PRIVATE
   EV4WD_BIN_DIR="$<TARGET_FILE_DIR:ev4wd-launch>"
   EV4WD_CYCLONEDDS_DIR="${PROJECT_SOURCE_DIR}/deploy/cyclonedds"
   EV4WD_NODE="${EV4WD_NODE}"
-  EV4WD_MCAP_READER="${CMAKE_CURRENT_BINARY_DIR}/mcap-reader/read.js")
+  EV4WD_MCAP_READER="${CMAKE_CURRENT_BINARY_DIR}/mcap-reader/read.js"
+  EV4WD_MCAP_READER_UNREACHABLE="${CMAKE_CURRENT_BINARY_DIR}/mcap-reader/UNREACHABLE")
 gtest_discover_tests(test_mcap DISCOVERY_TIMEOUT 60
                      PROPERTIES TIMEOUT 600 FIXTURES_REQUIRED mcap_reader LABELS mcap)

@@ -65,6 +65,15 @@ struct ReadBack {
   std::string problem;                                          // non-empty: the reader failed (its output)
 };
 
+/// Skips the test when the reader could not be installed because the npm registry is out of reach (the fixture
+/// SpyMcap.ReaderInstalled says why, and is skipped itself); any other install failure fails the fixture.
+#define SKIP_WITHOUT_FOXGLOVE_READER()                                                    \
+  do {                                                                                    \
+    if (std::filesystem::exists(EV4WD_MCAP_READER_UNREACHABLE)) {                         \
+      GTEST_SKIP() << file_text(EV4WD_MCAP_READER_UNREACHABLE) << ": no Foxglove reader"; \
+    }                                                                                     \
+  } while (false)
+
 /// Foxglove's reader (mcap-reader/read.js) over `file`; with `data`, every message's bytes too (base64); with a
 /// `window` (log times, ns), only the messages in it, read through the file's indexes.
 ReadBack read_with_foxglove(const std::string& file, const std::string& dir, bool data = false,
@@ -348,6 +357,7 @@ TEST(SpyMcap, BadCommandLinesAndMissingFilesAreRefused) {
 // is decoded by Foxglove's reader from the file's own schema for every message; the union type and the writer
 // without type information are raw bytes on channels without schema, and info says why. SIGTERM finishes the file.
 TEST(SpyMcap, ForeignProbeIsRecordedAndDecodedByFoxglovesReader) {
+  SKIP_WITHOUT_FOXGLOVE_READER();
   const std::string dir = temp_dir("mcap-probe");
   const std::string file = dir + "/probe.mcap";
   Probe probe(dir);
@@ -425,6 +435,7 @@ TEST(SpyMcap, ForeignProbeIsRecordedAndDecodedByFoxglovesReader) {
 // The file size limit (RLIMIT_FSIZE: what a full disk is to the recorder, EFBIG instead of ENOSPC) is reached: the
 // recording stops with an error naming the file, and the file is valid (info and Foxglove's reader read it whole).
 TEST(SpyMcap, AFullDiskEndsTheRecordingWithAValidFileAndAnErrorNamingIt) {
+  SKIP_WITHOUT_FOXGLOVE_READER();
   const std::string dir = temp_dir("mcap-full");
   const std::string file = dir + "/full.mcap";
   constexpr int kLimitBytes = 40000;
@@ -462,6 +473,7 @@ TEST(SpyMcap, AFullDiskEndsTheRecordingWithAValidFileAndAnErrorNamingIt) {
 // A recording of the probe replayed onto another domain at its timing, recorded there: every channel's messages,
 // byte for byte, in their order. A truncated recording is refused naming the offset.
 TEST(SpyMcap, ReplayRepublishesEveryMessageByteForByte) {
+  SKIP_WITHOUT_FOXGLOVE_READER();
   const std::string dir = temp_dir("mcap-replay");
   const std::string src = dir + "/src.mcap";
   const std::string dst = dir + "/dst.mcap";
@@ -517,6 +529,7 @@ TEST(SpyMcap, ReplayRepublishesEveryMessageByteForByte) {
 // trace.csv: VehicleState, MotionDemand, AllocatorStatus, PlantStep of step k and WheelState of k + 1 (what the
 // wheel did over step k).
 TEST(SpyMcap, LockstepRunIsRecordedAndEveryTracedStepEqualsTheTrace) {
+  SKIP_WITHOUT_FOXGLOVE_READER();
   const std::string dir = temp_dir("mcap-lockstep");
   const std::string file = dir + "/run.mcap";
   {
