@@ -241,12 +241,11 @@ TEST(RecordAssembler, SamplesForStepsAlreadyEmittedAreCountedAndChangeNoRecord) 
   }
 }
 
-TEST(RecordAssembler, ARecordWhoseEnergyBalanceDoesNotCloseIsNotComplete) {
-  // rl's process dies after step 49 but the plant holds its last torque until the lease expires 50 steps later:
-  // it drove, and no state of it says so. Every part the assembler waited for is there.
-  constexpr std::uint64_t kLastState = 49;
+/// rl's process dies after step kLastState while the plant holds its last torque until the lease expires 50 steps
+/// later: it drives, and no state of it says so (the two tests below).
+constexpr std::uint64_t kLastState = 49;
+void feed_rl_dying_unseen(RecordAssembler& a) {
   const SyntheticRun run([](std::size_t w, std::uint64_t k) { return w != kRl || k <= kLastState + 50; });
-  RecordAssembler a(config());
   a.set_live_mask(0xF);
   for (std::uint64_t k = 0; k < kSteps; ++k) {
     if (k == kLastState + 50) {
@@ -260,6 +259,13 @@ TEST(RecordAssembler, ARecordWhoseEnergyBalanceDoesNotCloseIsNotComplete) {
     }
   }
   a.finish();
+}
+
+TEST(RecordAssembler, ARecordWhoseEnergyBalanceDoesNotCloseIsNotComplete) {
+  // rl's process dies after step 49 but the plant holds its last torque until the lease expires 50 steps later:
+  // it drove, and no state of it says so. Every part the assembler waited for is there.
+  RecordAssembler a(config());
+  feed_rl_dying_unseen(a);
   const nlohmann::json j = a.summary(SummaryMeta{});
   EXPECT_EQ(j["recorder"]["samples_lost"], 0U);
   EXPECT_EQ(j["recorder"]["steps_complete"], kSteps);
@@ -274,24 +280,10 @@ TEST(RecordAssembler, ARecordWhoseEnergyBalanceDoesNotCloseIsNotComplete) {
 TEST(RecordAssembler, TheWarningNamesTheStepsWhereTheBalanceBroke) {
   // As above: rl drove in steps 50..99 with no state of it recorded. With bins of 10 steps, the five bins of
   // steps 50..99 hold the whole residual (rl's 9 J of mechanical work per step); the others none.
-  constexpr std::uint64_t kLastState = 49;
-  const SyntheticRun run([](std::size_t w, std::uint64_t k) { return w != kRl || k <= kLastState + 50; });
   RecordAssemblerConfig c = config();
   c.balance_bin_steps = 10;
   RecordAssembler a(c);
-  a.set_live_mask(0xF);
-  for (std::uint64_t k = 0; k < kSteps; ++k) {
-    if (k == kLastState + 50) {
-      a.set_live_mask(0xF & ~(1U << kRl));
-    }
-    feed_step_parts(a, run, k);
-    for (std::size_t w = 0; w < kWheels; ++w) {
-      if (w != kRl || k <= kLastState) {
-        a.add(run.wheel(w, k, writer_of(w)));
-      }
-    }
-  }
-  a.finish();
+  feed_rl_dying_unseen(a);
   const nlohmann::json j = a.summary(SummaryMeta{});
   const nlohmann::json& worst = j["recorder"]["energy_balance_worst_steps"];
   ASSERT_EQ(worst.size(), RecordAssembler::kWorstBins) << worst;
