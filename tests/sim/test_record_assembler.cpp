@@ -298,9 +298,8 @@ TEST(RecordAssembler, TheWarningNamesTheStepsWhereTheBalanceBroke) {
   EXPECT_NE(w.find("the most in steps "), std::string::npos) << w;
 }
 
-TEST(RecordAssembler, ACompleteRunHasNoWorstSteps) {
-  const SyntheticRun run;
-  RecordAssembler a(config());
+/// Every part of every step, every wheel alive.
+void feed_every_part(RecordAssembler& a, const SyntheticRun& run) {
   a.set_live_mask(0xF);
   for (std::uint64_t k = 0; k < kSteps; ++k) {
     feed_step_parts(a, run, k);
@@ -308,6 +307,12 @@ TEST(RecordAssembler, ACompleteRunHasNoWorstSteps) {
       a.add(run.wheel(w, k, writer_of(w)));
     }
   }
+}
+
+TEST(RecordAssembler, ACompleteRunHasNoWorstSteps) {
+  const SyntheticRun run;
+  RecordAssembler a(config());
+  feed_every_part(a, run);
   a.finish();
   const nlohmann::json j = a.summary(SummaryMeta{});
   for (const auto& b : j["recorder"]["energy_balance_worst_steps"]) {
@@ -320,13 +325,7 @@ TEST(RecordAssembler, ACompleteRunEqualsTheLedgerFedDirectly) {
   Ledger direct(kSteps + 1);
   direct.set_kinetic_start(kKineticStartJ);
   RecordAssembler a(config());
-  a.set_live_mask(0xF);
-  for (std::uint64_t k = 0; k < kSteps; ++k) {
-    feed_step_parts(a, run, k);
-    for (std::size_t w = 0; w < kWheels; ++w) {
-      a.add(run.wheel(w, k, writer_of(w)));
-    }
-  }
+  feed_every_part(a, run);
   EXPECT_TRUE(a.done()) << "emitted without finish()";
   const nlohmann::json j = a.summary(SummaryMeta{});
   EXPECT_TRUE(j["recorder"]["complete"].get<bool>());
