@@ -8,6 +8,7 @@ find_program(NODE node)
 if(NOT NODE)
   message(FATAL_ERROR "node not found: tools/dev deps installs nodejs and npm")
 endif()
+file(REMOVE ${DEST}/UNREACHABLE)  # what a previous run found says nothing about this one
 file(SHA256 ${SRC}/package-lock.json lock_hash)
 set(stamp ${DEST}/node_modules/.ev4wd-lock-sha256)
 if(EXISTS ${stamp})
@@ -20,14 +21,27 @@ find_program(NPM npm)
 if(NOT NPM)
   message(FATAL_ERROR "npm not found: tools/dev deps installs nodejs and npm")
 endif()
-file(REMOVE ${DEST}/UNREACHABLE)
+# First ask the registry whether it answers at all (one try, bounded): a machine that reaches only Debian's archive
+# may refuse, drop or answer with a proxy's error page, and none of that is the project's failure. The reader's tests
+# are then skipped with the reason (UNREACHABLE, read by test_mcap), loudly.
+execute_process(COMMAND ${NPM} ping --fetch-retries=0 --fetch-timeout=20000 WORKING_DIRECTORY ${DEST}
+                RESULT_VARIABLE ping_rc OUTPUT_VARIABLE ping_out ERROR_VARIABLE ping_err TIMEOUT 90)
+if(NOT ping_rc EQUAL 0)
+  string(REGEX MATCH "npm (ERR!|error) code [A-Za-z0-9_]+" why "${ping_out}${ping_err}")
+  if(NOT why)
+    set(why "npm ping: ${ping_rc}")
+  endif()
+  file(WRITE ${DEST}/UNREACHABLE "the npm registry does not answer from this machine (${why})")
+  message(FATAL_ERROR "ev4wd-skip: the npm registry does not answer from this machine (${why}): the tests that read "
+                      "MCAP files with Foxglove's libraries are skipped\n${ping_out}${ping_err}")
+endif()
 execute_process(COMMAND ${NPM} ci --no-audit --no-fund --ignore-scripts WORKING_DIRECTORY ${DEST} RESULT_VARIABLE rc
-                OUTPUT_VARIABLE out ERROR_VARIABLE err)
+                OUTPUT_VARIABLE out ERROR_VARIABLE err TIMEOUT 480)
 message("${out}${err}")
 if(NOT rc EQUAL 0)
-  # A registry this machine cannot reach (no route, no name, a TLS chain it does not trust) is not the project's
-  # failure: the reader's tests are skipped with the reason (UNREACHABLE, read by test_mcap), loudly. Any other
-  # npm failure (a lock file that does not install, a package gone) fails the fixture and every test that needs it.
+  # The registry answered the ping but a download failed on the network (no route, no name, a TLS chain this
+  # machine does not trust): skipped as above. Any other npm failure (a lock file that does not install, a package
+  # gone) fails the fixture and every test that needs it.
   string(REGEX MATCH "(ENOTFOUND|EAI_AGAIN|ECONNREFUSED|ECONNRESET|ETIMEDOUT|ENETUNREACH|SELF_SIGNED_CERT_IN_CHAIN|UNABLE_TO_GET_ISSUER_CERT_LOCALLY|UNABLE_TO_VERIFY_LEAF_SIGNATURE|CERT_HAS_EXPIRED|DEPTH_ZERO_SELF_SIGNED_CERT)" why "${out}${err}")
   if(why)
     file(WRITE ${DEST}/UNREACHABLE "the npm registry cannot be reached from this machine (npm: ${why})")
