@@ -16,8 +16,8 @@
 
 #include "alloc/strategy.hpp"
 #include "control/wheel_fault.hpp"
-#include "shell/realtime.hpp"
-#include "shell/shell.hpp"
+#include "runtime/realtime.hpp"
+#include "runtime/shell.hpp"
 #include "sim/summary.hpp"
 
 namespace {

@@ -6,8 +6,8 @@
 
 #include "alloc/strategy.hpp"
 #include "control/motion.hpp"
-#include "shell/realtime.hpp"
-#include "shell/shell.hpp"
+#include "runtime/realtime.hpp"
+#include "runtime/shell.hpp"
 
 namespace {
 

@@ -14,8 +14,8 @@
 #include <vector>
 
 #include "control/drive_limits.hpp"
-#include "shell/realtime.hpp"
-#include "shell/shell.hpp"
+#include "runtime/realtime.hpp"
+#include "runtime/shell.hpp"
 
 namespace {
 

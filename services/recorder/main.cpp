@@ -14,8 +14,8 @@
 #include <mutex>
 
 #include "params/presets.hpp"
-#include "shell/realtime.hpp"
-#include "shell/shell.hpp"
+#include "runtime/realtime.hpp"
+#include "runtime/shell.hpp"
 #include "sim/record_assembler.hpp"
 #include "sim/summary.hpp"
 #include "sim/trace.hpp"

@@ -21,8 +21,8 @@
 #include <thread>
 
 #include "control/wheel_fault.hpp"
-#include "shell/realtime.hpp"
-#include "shell/shell.hpp"
+#include "runtime/realtime.hpp"
+#include "runtime/shell.hpp"
 
 namespace {
 

@@ -14,7 +14,7 @@
 
 #include "../services/process.hpp"
 #include "dds/all.hpp"
-#include "shell/shell.hpp"
+#include "runtime/shell.hpp"
 
 namespace {
 

@@ -11,7 +11,7 @@
 #include "control/wheel_unit.hpp"
 #include "dds/all.hpp"
 #include "process.hpp"
-#include "shell/shell.hpp"
+#include "runtime/shell.hpp"
 
 namespace {
 

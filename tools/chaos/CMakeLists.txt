@@ -2,7 +2,7 @@
 # the report are a library so that the tests can check them without processes.
 add_library(ev4wd_chaos STATIC campaign.cpp run.cpp report.cpp)
 target_include_directories(ev4wd_chaos PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(ev4wd_chaos PUBLIC ev4wd_service nlohmann_json::nlohmann_json PRIVATE yaml-cpp)
+target_link_libraries(ev4wd_chaos PUBLIC ev4wd_runtime nlohmann_json::nlohmann_json PRIVATE yaml-cpp)
 ev4wd_target_defaults(ev4wd_chaos)
 
 add_executable(ev4wd-chaos main.cpp)

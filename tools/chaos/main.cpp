@@ -8,7 +8,7 @@
 #include "campaign.hpp"
 #include "report.hpp"
 #include "run.hpp"
-#include "shell/shell.hpp"
+#include "runtime/shell.hpp"
 
 int main(int argc, char** argv) {
   using namespace ev4wd::chaos;

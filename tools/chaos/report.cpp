@@ -10,7 +10,7 @@
 #include <sstream>
 
 #include "campaign.hpp"
-#include "shell/options.hpp"
+#include "runtime/options.hpp"
 #include "sim/summary.hpp"
 
 namespace ev4wd::chaos {

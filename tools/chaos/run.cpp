@@ -19,7 +19,7 @@
 
 #include "alloc/strategy.hpp"
 #include "control/wheel_fault.hpp"
-#include "shell/shell.hpp"
+#include "runtime/shell.hpp"
 #include "sim/summary.hpp"
 
 extern char** environ;

@@ -26,7 +26,7 @@
 #include <thread>
 
 #include "rt/loop_budget.hpp"
-#include "shell/shell.hpp"
+#include "runtime/shell.hpp"
 #include "sim/summary.hpp"
 
 extern char** environ;

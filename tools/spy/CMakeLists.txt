@@ -14,7 +14,7 @@ add_library(ev4wd_spy STATIC
   mcap_info.cpp   # info: an MCAP file's structure and summary
 )
 target_include_directories(ev4wd_spy PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(ev4wd_spy PUBLIC ev4wd_service nlohmann_json::nlohmann_json CLI11::CLI11 ev4wd::mcap)
+target_link_libraries(ev4wd_spy PUBLIC ev4wd_runtime nlohmann_json::nlohmann_json CLI11::CLI11 ev4wd::mcap)
 target_compile_definitions(ev4wd_spy PRIVATE EV4WD_DEPLOY_DIR="${PROJECT_SOURCE_DIR}/deploy")
 ev4wd_target_defaults(ev4wd_spy)
 

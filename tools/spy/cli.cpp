@@ -5,8 +5,8 @@
 #include <filesystem>
 #include <iostream>
 
-#include "shell/options.hpp"
-#include "shell/shell.hpp"
+#include "runtime/options.hpp"
+#include "runtime/shell.hpp"
 
 namespace ev4wd::spy {
 

@@ -11,7 +11,7 @@
 
 #include "cli.hpp"
 #include "commands.hpp"
-#include "shell/shell.hpp"
+#include "runtime/shell.hpp"
 #include "spy.hpp"
 
 namespace ev4wd::spy {

@@ -9,7 +9,7 @@
 
 #include "alloc/strategy.hpp"
 #include "control/wheel_unit.hpp"
-#include "shell/shell.hpp"
+#include "runtime/shell.hpp"
 
 namespace ev4wd::spy {
 

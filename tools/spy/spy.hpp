@@ -18,7 +18,7 @@
 #include "core/types.hpp"
 #include "dds/all.hpp"
 #include "discovery.hpp"
-#include "shell/shell.hpp"
+#include "runtime/shell.hpp"
 
 namespace ev4wd::spy {
 

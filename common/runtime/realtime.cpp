@@ -1,4 +1,4 @@
-#include "shell/realtime.hpp"
+#include "runtime/realtime.hpp"
 
 #include <dirent.h>
 #include <malloc.h>
@@ -16,7 +16,7 @@
 #include <ctime>
 #include <fstream>
 
-#include "shell/shell.hpp"
+#include "runtime/shell.hpp"
 #include "sim/summary.hpp"
 
 namespace ev4wd::svc {

@@ -1,4 +1,4 @@
-#include "shell/options.hpp"
+#include "runtime/options.hpp"
 
 #include <spdlog/sinks/basic_file_sink.h>
 #include <spdlog/sinks/stdout_color_sinks.h>

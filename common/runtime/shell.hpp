@@ -20,8 +20,8 @@
 
 #include "dds/all.hpp"
 #include "model/vehicle.hpp"
-#include "shell/options.hpp"
-#include "shell/realtime.hpp"
+#include "runtime/options.hpp"
+#include "runtime/realtime.hpp"
 
 namespace ev4wd::svc {
 

@@ -5,7 +5,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "shell/options.hpp"
+#include "runtime/options.hpp"
 
 namespace ev4wd::svc {
 namespace {

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "sim/simulation.hpp"
+#include "sim/sim_config.hpp"
 
 namespace ev4wd::svc {
 

@@ -11,7 +11,7 @@
 
 #include "rt/latency_histogram.hpp"
 #include "rt/own_stall.hpp"
-#include "shell/options.hpp"
+#include "runtime/options.hpp"
 
 namespace ev4wd::svc {
 

@@ -1,4 +1,4 @@
-#include "shell/shell.hpp"
+#include "runtime/shell.hpp"
 
 #include <unistd.h>
 
