@@ -120,21 +120,16 @@ void setup_logging(const std::string& name, const ServiceOptions& o) {
 }
 
 SimConfig make_sim_config(const ServiceOptions& o) {
-  SimConfig cfg;
-  cfg.maneuver = load_maneuver(o.scenario);
-  if (o.duration_s > 0.0 && o.duration_s < cfg.maneuver.duration_s) {
-    cfg.maneuver.duration_s = o.duration_s;
-  }
-  cfg.vehicle_source = o.vehicle.empty() ? cfg.maneuver.default_vehicle : o.vehicle;
-  cfg.vehicle = vehicle_from_name_or_file(cfg.vehicle_source);
-  cfg.strategy = o.strategy;
-  cfg.map_path = o.map_path;
-  cfg.wheel.foc.d_axis = o.d_axis == "loss-min" ? DAxisPolicy::kLossMinimising : DAxisPolicy::kZero;
-  for (const std::string& kv : o.strategy_options) {
-    add_strategy_option(cfg.strategy_options, kv);
-  }
-  cfg.ts_s = o.period_s;
-  return cfg;
+  RunSetup setup;
+  setup.scenario = o.scenario;
+  setup.vehicle = o.vehicle;
+  setup.strategy = o.strategy;
+  setup.strategy_options = o.strategy_options;
+  setup.map_path = o.map_path;
+  setup.d_axis = o.d_axis;
+  setup.duration_s = o.duration_s;
+  setup.period_s = o.period_s;
+  return ev4wd::make_sim_config(setup);
 }
 
 }  // namespace ev4wd::svc

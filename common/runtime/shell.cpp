@@ -323,6 +323,33 @@ VehicleState to_model(const ev4wd_VehicleState& s) {
   return m;
 }
 
+stage::VehicleMeasurement to_measurement(const ev4wd_VehicleState& s) {
+  stage::VehicleMeasurement m;
+  m.state = to_model(s);
+  for (std::size_t w = 0; w < kWheels; ++w) {
+    m.fz_n[w] = s.fz_n[w];
+    m.last_contact.fx_n[w] = s.fx_n[w];
+    m.last_contact.fy_n[w] = s.fy_n[w];
+    m.last_contact.kappa[w] = s.slip_ratio[w];
+    m.last_contact.alpha_rad[w] = s.slip_angle_rad[w];
+  }
+  return m;
+}
+
+MotionDemandOut to_demand(const ev4wd_MotionDemand& m) {
+  MotionDemandOut d;
+  d.fx_total_n = m.fx_total_n;
+  d.mz_nm = m.mz_nm;
+  d.vx_ref_m_s = m.vx_ref_m_s;
+  d.yaw_rate_ref_rad_s = m.yaw_rate_ref_rad_s;
+  d.steer_rad = m.steer_rad;
+  return d;
+}
+
+stage::WheelReport to_report(const ev4wd_WheelState& s) {
+  return stage::WheelReport{s.i_d_a, s.i_q_a, s.torque_nm};
+}
+
 namespace {
 template <std::size_t N>
 bool finite_array(const double (&a)[N]) {

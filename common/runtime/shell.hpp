@@ -22,6 +22,7 @@
 #include "model/vehicle.hpp"
 #include "runtime/options.hpp"
 #include "runtime/realtime.hpp"
+#include "sim/stages.hpp"
 
 namespace ev4wd::svc {
 
@@ -209,6 +210,12 @@ std::string wheel_list(std::uint32_t mask);
 
 /// Conversions: doubles pass unchanged.
 VehicleState to_model(const ev4wd_VehicleState& s);
+/// The allocator's view of VehicleState: the state, the vertical loads and the last step's tire quantities.
+stage::VehicleMeasurement to_measurement(const ev4wd_VehicleState& s);
+/// The part of MotionDemand the allocator uses (the demanded force and moment, the steering) and the references.
+MotionDemandOut to_demand(const ev4wd_MotionDemand& m);
+/// What a wheel said of itself (WheelState): measured currents and mean torque.
+stage::WheelReport to_report(const ev4wd_WheelState& s);
 
 enum class RunOutcome { kNotStarted, kStopped, kComplete };
 

@@ -6,10 +6,11 @@
 
 #include <map>
 #include <string>
+#include <vector>
 
 #include "control/motion.hpp"
 #include "control/wheel_unit.hpp"
-#include "model/vehicle.hpp"
+#include "model/vehicle_params.hpp"
 #include "scenario/maneuver.hpp"
 
 namespace ev4wd {
@@ -19,10 +20,33 @@ struct SimConfig {
   VehicleParams vehicle;
   std::string vehicle_source;  ///< preset name or file, for the summary
   std::string strategy = "even";
-  std::map<std::string, double> strategy_options{}; 
-/// The state of wheel `w` at the start of a run: at rest it is zero; rolling at v0 it is the steady state that
-/// holds the speed (each wheel carries a quarter of the resistances). Simulation and the wheel service both use it.
-WheelUnitState initial_wheel_state(const WheelUnit& unit, const VehiclePlant& plant, const VehicleParams& vehicle,
-                                   double initial_speed_m_s, std::size_t w, const VehicleState& start);
+  std::map<std::string, double> strategy_options{};  ///< e.g. mpc.horizon
+  std::string record_qps_path{};                     ///< non-empty: dump every QP the strategy solves
+  std::string map_path{};                            ///< optref map for strategies that need one (map-opt)
+  double ts_s = 1e-3;                                ///< control period (1 kHz)
+  MotionParams motion;
+  WheelUnitParams wheel;
+};
+
+/// What a run is named by on a command line (ev4wd-sim's options and every service's): the one builder of SimConfig,
+/// so that ev4wd-sim and each process of the distributed system hold the same numbers.
+struct RunSetup {
+  std::string scenario = "nedc";  ///< built-in name or maneuver file
+  std::string vehicle;            ///< preset or YAML file; empty: the scenario's own
+  std::string strategy = "even";
+  std::vector<std::string> strategy_options;  ///< KEY=VALUE
+  std::string map_path;                       ///< optref map (map-opt)
+  std::string d_axis = "zero";                ///< zero | loss-min
+  double duration_s = 0.0;                    ///< 0 or beyond the maneuver: the whole maneuver
+  double period_s = 1e-3;
+  std::string record_qps_path;  ///< ev4wd-sim only: dump every QP
+};
+
+/// The SimConfig of `setup`: loads the maneuver and the vehicle; throws std::invalid_argument naming a bad option.
+SimConfig make_sim_config(const RunSetup& setup);
+
+/// Parse "KEY=VALUE" (a command-line --option) into options; throws std::invalid_argument naming the text if the
+/// form is wrong or the value is not a number.
+void add_strategy_option(std::map<std::string, double>& options, const std::string& key_value);
 
 }  // namespace ev4wd

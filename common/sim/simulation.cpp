@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "control/drive_limits.hpp"
+#include "sim/stages.hpp"
 
 namespace ev4wd {
 
@@ -44,38 +44,22 @@ const StepRecord& Simulation::step() {
   r.yaw_rate_rad_s = s.yaw_rate_rad_s;
 
   // Motion: driver, reference model, vehicle dynamics controller.
-  const MotionDemandOut d = motion_.step(motion_state_, t, s, ts);
+  const MotionDemandOut d = stage::motion(motion_, motion_state_, k_, ts, s);
   r.vx_ref_m_s = d.vx_ref_m_s;
   r.yaw_rate_ref_rad_s = d.yaw_rate_ref_rad_s;
   r.steer_rad = d.steer_rad;
   r.fx_demand_n = d.fx_total_n;
   r.mz_demand_nm = d.mz_nm;
 
-  // Allocator.
-  AllocationInput& in = alloc_in_;
-  in = AllocationInput{};
-  in.step = k_;
-  in.t_s = t;
-  in.fx_demand_n = d.fx_total_n;
-  in.mz_demand_nm = d.mz_nm;
-  in.vx_m_s = s.vx_m_s;
-  in.vy_m_s = s.vy_m_s;
-  in.yaw_rate_rad_s = s.yaw_rate_rad_s;
-  in.steer_rad = d.steer_rad;
-  in.mu = cfg_.maneuver.mu;
-  in.fz_n = plant_.vertical_loads_n(s.ax_m_s2, s.ay_m_s2);
-  in.fy_n = last_fy_n_;
-  r.mu = cfg_.maneuver.mu;
+  // Allocator: what the plant measured at the start of the step and what the wheels said of themselves.
+  PerWheel<stage::WheelReport> reports{};
   for (std::size_t w = 0; w < kWheels; ++w) {
-    WheelFeedback& f = in.wheels[w];
-    f.i_d_a = wheel_states_[w].i_d_meas_a;
-    f.i_q_a = wheel_states_[w].i_q_meas_a;
-    f.omega_rad_s = s.omega_rad_s[w];
-    f.torque_nm = wheel_states_[w].torque_mean_nm;
-    f.limits = wheels_[w].circuit().torque_limits(s.omega_rad_s[w]);
-    f.alive = true;
+    reports[w] = stage::wheel_report(wheel_states_[w]);
   }
-  const AllocationOutput a = strategy_->allocate(in);
+  alloc_in_ = stage::allocation_input(k_, ts, cfg_.maneuver.mu, d, stage::measure(plant_, s, last_contact_), reports,
+                                      wheels_);
+  r.mu = cfg_.maneuver.mu;
+  const AllocationOutput a = strategy_->allocate(alloc_in_);
   r.fx_unallocated_n = a.fx_unallocated_n;
   r.mz_unallocated_nm = a.mz_unallocated_nm;
   r.alloc_status = a.status;
@@ -86,16 +70,12 @@ const StepRecord& Simulation::step() {
   r.iterations = a.iterations;
 
   // Wheels: inverter proxy + motor circuit, at the speed measured at the start of the step.
-  VehicleInput vin;
-  vin.steer_rad = d.steer_rad;
-  vin.mu = cfg_.maneuver.mu;
+  PerWheel<double> torque_nm{};
+  PerWheel<TorqueLimits> limits{};
   for (std::size_t w = 0; w < kWheels; ++w) {
     const WheelStepOutput o = wheels_[w].step(wheel_states_[w], a.commands[w], s.omega_rad_s[w], ts);
-    // The plant's check of the torque it receives, as ev4wd-plant does it (never active when the wheel unit
-    // keeps its limits; kept here so that the distributed system and this wiring stay equal).
-    const TorqueCheck applied = check_wheel_torque(o.limits, o.motor.torque_mean_nm);
-    plant_torque_clamped_[w] += applied.clamped ? 1U : 0U;
-    vin.torque_nm[w] = applied.torque_nm;
+    torque_nm[w] = o.motor.torque_mean_nm;
+    limits[w] = o.limits;
     r.torque_planned_nm[w] = a.torque_planned_nm[w];
     r.torque_nm[w] = o.motor.torque_mean_nm;
     r.omega_rad_s[w] = s.omega_rad_s[w];
@@ -104,7 +84,7 @@ const StepRecord& Simulation::step() {
     r.u_d_v[w] = o.applied.u_d_v;
     r.u_q_v[w] = o.applied.u_q_v;
     // The drive's input power from the DC bus: the motor's terminal power plus the inverter's losses.
-    const double e_dc_j = o.motor.e_in_j + o.motor.e_inverter_j;
+    const double e_dc_j = stage::dc_bus_energy_j(o);
     r.p_in_w[w] = e_dc_j / ts;
     r.wheel_health[w] = o.health;
     r.e_in_j += e_dc_j;
@@ -116,21 +96,25 @@ const StepRecord& Simulation::step() {
     r.e_magnetic_change_j += o.motor.e_magnetic_change_j;
   }
 
-  // Plant.
-  const VehicleStepResult p = plant_.step(s, vin, ts);
+  // Plant: the torques held to the drives' limits, as ev4wd-plant holds them.
+  const stage::PlantInput pin = stage::plant_input(d.steer_rad, cfg_.maneuver.mu, torque_nm, limits);
+  for (std::size_t w = 0; w < kWheels; ++w) {
+    plant_torque_clamped_[w] += pin.clamped[w] ? 1U : 0U;
+  }
+  const VehicleStepResult p = plant_.step(s, pin.vehicle, ts);
   for (std::size_t w = 0; w < kWheels; ++w) {
     r.fz_n[w] = p.contact.fz_n[w];
     r.fx_n[w] = p.contact.fx_n[w];
     r.fy_n[w] = p.contact.fy_n[w];
     r.kappa[w] = p.contact.kappa[w];
     r.alpha_rad[w] = p.contact.alpha_rad[w];
-    last_fy_n_[w] = p.contact.fy_n[w];
   }
   r.e_drive_j = p.e_drive_j;
   r.e_slip_long_j = p.e_slip_long_j;
   r.e_slip_lat_j = p.e_slip_lat_j;
   r.e_drag_j = p.e_drag_j;
   r.e_rolling_j = p.e_rolling_j;
+  last_contact_ = p.contact;
   vehicle_state_ = p.next;
   r.kinetic_after_j = plant_.kinetic_energy_j(vehicle_state_);
   ledger_.add(r);

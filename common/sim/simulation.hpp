@@ -13,18 +13,10 @@
 #include "control/wheel_unit.hpp"
 #include "model/vehicle.hpp"
 #include "sim/ledger.hpp"
-#include "sim/sim_config.hpp"
 #include "sim/record.hpp"
+#include "sim/sim_config.hpp"
 
 namespace ev4wd {
-
- ///< e.g. mpc.horizon
-  std::string record_qps_path{};                     ///< non-empty: dump every QP the strategy solves
-  std::string map_path{};                            ///< optref map for strategies that need one (map-opt)
-  double ts_s = 1e-3;                                ///< control period (1 kHz)
-  MotionParams motion;
-  WheelUnitParams wheel;
-};
 
 /// The components and their states at one instant. Exposed so that services and tests can drive single steps.
 class Simulation {
@@ -58,7 +50,7 @@ class Simulation {
   VehicleState vehicle_state_;
   MotionState motion_state_;
   PerWheel<WheelUnitState> wheel_states_{};
-  PerWheel<double> last_fy_n_{};  ///< lateral tire forces of the last step (the allocator's measurement)
+  WheelContact last_contact_{};  ///< of the last step (the allocator's measurement of the lateral forces)
   PerWheel<std::uint64_t> plant_torque_clamped_{};
   Ledger ledger_;
   StepRecord record_;

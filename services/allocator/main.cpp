@@ -608,27 +608,16 @@ class AllocatorShell {
   // caller holds mutex_: exactly Simulation::step's allocator part. Real time also: `stuck` wheels are known
   // disturbances (torque_fixed), a derated wheel's limits are cut to the fraction it reports.
   void compute(std::uint32_t alive, std::uint32_t stuck) {
-    const double t = static_cast<double>(k_) * cfg_.ts_s;
-    AllocationInput in;
-    in.step = k_;
-    in.t_s = t;
-    in.fx_demand_n = md_.fx_total_n;
-    in.mz_demand_nm = md_.mz_nm;
-    in.vx_m_s = vs_.vx_m_s;
-    in.vy_m_s = vs_.vy_m_s;
-    in.yaw_rate_rad_s = vs_.yaw_rate_rad_s;
-    in.steer_rad = md_.steer_rad;
-    in.mu = cfg_.maneuver.mu;
+    // The allocation stage Simulation::step runs (sim/stages.hpp), from the samples of step k_.
+    PerWheel<stage::WheelReport> reports{};
+    for (std::size_t w = 0; w < kWheels; ++w) {
+      reports[w] = to_report(ws_[w]);
+    }
+    AllocationInput in =
+        stage::allocation_input(k_, cfg_.ts_s, cfg_.maneuver.mu, to_demand(md_), to_measurement(vs_), reports, units_);
     bool degraded = false;
     for (std::size_t w = 0; w < kWheels; ++w) {
-      in.fz_n[w] = vs_.fz_n[w];
-      in.fy_n[w] = vs_.fy_n[w];  // lateral tire forces of the last step (zero before the first)
       WheelFeedback& f = in.wheels[w];
-      f.i_d_a = ws_[w].i_d_a;
-      f.i_q_a = ws_[w].i_q_a;
-      f.omega_rad_s = vs_.omega_rad_s[w];
-      f.torque_nm = ws_[w].torque_nm;
-      f.limits = units_[w].circuit().torque_limits(vs_.omega_rad_s[w]);
       f.limits.max_nm *= ramp_[w];  // 1 except while a rejoined wheel's share ramps up (real time)
       f.limits.min_nm *= ramp_[w];
       f.alive = ((alive >> w) & 1U) != 0;

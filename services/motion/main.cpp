@@ -8,6 +8,7 @@
 #include "control/motion.hpp"
 #include "runtime/realtime.hpp"
 #include "runtime/shell.hpp"
+#include "sim/stages.hpp"
 
 namespace {
 
@@ -136,11 +137,9 @@ class MotionShell {
     }
   }
 
-  // caller holds mutex_: exactly Simulation::step's motion part
+  // caller holds mutex_: the motion stage Simulation::step runs (sim/stages.hpp)
   void compute(const ev4wd_VehicleState& v) {
-    const double t = static_cast<double>(k_) * cfg_.ts_s;
-    const VehicleState s = to_model(v);
-    const MotionDemandOut d = motion_.step(state_, t, s, cfg_.ts_s, feedback_);
+    const MotionDemandOut d = stage::motion(motion_, state_, k_, cfg_.ts_s, to_model(v), feedback_);
     max_offset_m_s_ = std::max(max_offset_m_s_, std::abs(state_.speed_ref_offset_m_s));
     ev4wd_MotionDemand m{};
     m.step = k_;

@@ -13,9 +13,9 @@
 #include <optional>
 #include <vector>
 
-#include "control/drive_limits.hpp"
 #include "runtime/realtime.hpp"
 #include "runtime/shell.hpp"
+#include "sim/stages.hpp"
 
 namespace {
 
@@ -235,23 +235,22 @@ class PlantShell {
     live_ = live;
   }
 
-  // caller holds mutex_: one plant step, exactly as Simulation::step wires it
+  // caller holds mutex_: one plant step, the stage Simulation::step runs (sim/stages.hpp)
   void advance() {
-    VehicleInput vin;
-    vin.steer_rad = steer_rad_;
-    vin.mu = cfg_.maneuver.mu;
+    PerWheel<TorqueLimits> limits{};
     for (std::size_t w = 0; w < kWheels; ++w) {
       // A wheel's torque is what its inverter says it gave; the plant still holds it to the drive's limits.
-      const double omega = state_.omega_rad_s[w];
-      const TorqueCheck applied = check_wheel_torque(drives_[w].torque_limits(omega), torque_nm_[w]);
-      if (applied.clamped) {
+      limits[w] = drives_[w].torque_limits(state_.omega_rad_s[w]);
+    }
+    const stage::PlantInput pin = stage::plant_input(steer_rad_, cfg_.maneuver.mu, torque_nm_, limits);
+    for (std::size_t w = 0; w < kWheels; ++w) {
+      if (pin.clamped[w]) {
         ++torque_clamped_[w];
         log_.warn("wheel {} step {}: torque {:.1f} N m beyond the drive's limits at {:.1f} rad/s, applied {:.1f} N m",
-                  kWheelNames[w], k_, torque_nm_[w], omega, applied.torque_nm);
+                  kWheelNames[w], k_, torque_nm_[w], state_.omega_rad_s[w], pin.vehicle.torque_nm[w]);
       }
-      vin.torque_nm[w] = applied.torque_nm;
     }
-    const VehicleStepResult p = plant_.step(state_, vin, cfg_.ts_s);
+    const VehicleStepResult p = plant_.step(state_, pin.vehicle, cfg_.ts_s);
     ev4wd_PlantStep ps{};
     ps.step = k_;
     for (std::size_t w = 0; w < kWheels; ++w) {
@@ -298,14 +297,16 @@ class PlantShell {
     v.ax_m_s2 = state_.ax_m_s2;
     v.ay_m_s2 = state_.ay_m_s2;
     v.steer_rad = steer_rad_;
-    const PerWheel<double> fz = plant_.vertical_loads_n(state_.ax_m_s2, state_.ay_m_s2);
+    // The measurement Simulation::step gives its allocator: the quasi-static loads at the present accelerations and
+    // the last step's tire quantities.
+    const stage::VehicleMeasurement m = stage::measure(plant_, state_, last_contact_);
     for (std::size_t w = 0; w < kWheels; ++w) {
       v.omega_rad_s[w] = state_.omega_rad_s[w];
-      v.fz_n[w] = fz[w];                  // quasi-static loads at the present accelerations: the allocator's input
-      v.fx_n[w] = last_contact_.fx_n[w];  // the last step's (telemetry)
-      v.fy_n[w] = last_contact_.fy_n[w];
-      v.slip_ratio[w] = last_contact_.kappa[w];
-      v.slip_angle_rad[w] = last_contact_.alpha_rad[w];
+      v.fz_n[w] = m.fz_n[w];
+      v.fx_n[w] = m.last_contact.fx_n[w];
+      v.fy_n[w] = m.last_contact.fy_n[w];
+      v.slip_ratio[w] = m.last_contact.kappa[w];
+      v.slip_angle_rad[w] = m.last_contact.alpha_rad[w];
     }
     v.stamp_ns = now_ns();
     write_checked(vs_writer_, v, "VehicleState");

@@ -108,20 +108,16 @@ int main(int argc, char** argv) {
   }
 
   try {
-    ev4wd::SimConfig cfg;
-    cfg.maneuver = ev4wd::load_maneuver(scenario);
-    if (duration_s > 0.0 && duration_s < cfg.maneuver.duration_s) {
-      cfg.maneuver.duration_s = duration_s;
-    }
-    cfg.vehicle_source = vehicle.empty() ? cfg.maneuver.default_vehicle : vehicle;
-    cfg.vehicle = ev4wd::vehicle_from_name_or_file(cfg.vehicle_source);
-    cfg.strategy = strategy;
-    cfg.record_qps_path = record_qps;
-    for (const std::string& kv : options) {
-      ev4wd::add_strategy_option(cfg.strategy_options, kv);
-    }
-    cfg.map_path = map_path;
-    cfg.wheel.foc.d_axis = d_axis == "loss-min" ? ev4wd::DAxisPolicy::kLossMinimising : ev4wd::DAxisPolicy::kZero;
+    ev4wd::RunSetup setup;
+    setup.scenario = scenario;
+    setup.vehicle = vehicle;
+    setup.strategy = strategy;
+    setup.strategy_options = options;
+    setup.map_path = map_path;
+    setup.d_axis = d_axis;
+    setup.duration_s = duration_s;
+    setup.record_qps_path = record_qps;
+    const ev4wd::SimConfig cfg = ev4wd::make_sim_config(setup);
     std::filesystem::create_directories(out_dir);
     ev4wd::Simulation sim(cfg);
     spdlog::info("scenario {} ({:.1f} s, {} steps), strategy {}, vehicle {} [{}], d-axis {}", cfg.maneuver.name,
