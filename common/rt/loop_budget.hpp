@@ -1,4 +1,4 @@
-// The loop budget of a distributed real-time run: the services' real-time reports (services/shell/realtime.hpp,
+// The loop budget of a distributed real-time run: the services' real-time reports (common/runtime/realtime.hpp,
 // RealtimeReport: one JSON per process) merged into summary.json's realtime.scheduling, realtime.resources and
 // realtime.loop_budget (docs/summary-json.md). A hop that several processes measure (the four wheels) is one
 // histogram of all their samples, not a statistic of statistics.
