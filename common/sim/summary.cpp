@@ -10,8 +10,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "alloc/strategy.hpp"
-#include "control/wheel_unit.hpp"
+#include "alloc/status_bits.hpp"
 
 namespace ev4wd {
 
@@ -67,19 +66,15 @@ nlohmann::json make_summary(const SummaryMeta& meta, const Ledger& ledger) {
   j["tire_workload_usage"] = {{"mean", wl.mean}, {"max", wl.max}, {"variance", wl.variance()}};
   const WorkloadStats& wq = ledger.workload_sum_sq();
   j["tire_workload_sum_sq"] = {{"mean", wq.mean}, {"max", wq.max}, {"variance", wq.variance()}};
-  j["allocator_status_steps"] = {{"input_rejected", ledger.status_count(alloc_status::kInputRejected)},
-                                 {"saturated", ledger.status_count(alloc_status::kSaturated)},
-                                 {"fallback", ledger.status_count(alloc_status::kFallback)},
-                                 {"inaccurate", ledger.status_count(alloc_status::kInaccurate)},
-                                 {"reinitialised", ledger.status_count(alloc_status::kReinitialised)},
-                                 {"low_speed_fallback", ledger.status_count(alloc_status::kLowSpeedFallback)},
-                                 {"no_inputs", ledger.status_count(alloc_status::kNoInputs)}};
-  j["wheel_health_wheel_steps"] = {{"voltage_limited", ledger.wheel_health_count(wheel_health::kVoltageLimited)},
-                                   {"over_current", ledger.wheel_health_count(wheel_health::kOverCurrent)},
-                                   {"torque_limited", ledger.wheel_health_count(wheel_health::kTorqueLimited)},
-                                   {"current_limited", ledger.wheel_health_count(wheel_health::kCurrentLimited)},
-                                   {"command_rejected", ledger.wheel_health_count(wheel_health::kCommandRejected)},
-                                   {"safe_state", ledger.wheel_health_count(wheel_health::kSafeState)}};
+  // Every named bit (alloc/status_bits.hpp), under its name: a key once written is never renamed nor removed.
+  j["allocator_status_steps"] = nlohmann::json::object();
+  for (const StatusBit& b : kAllocatorStatusBits) {
+    j["allocator_status_steps"][std::string(b.name)] = ledger.status_count(b.bit);
+  }
+  j["wheel_health_wheel_steps"] = nlohmann::json::object();
+  for (const StatusBit& b : kWheelHealthBits) {
+    j["wheel_health_wheel_steps"][std::string(b.name)] = ledger.wheel_health_count(b.bit);
+  }
   return j;
 }
 

@@ -8,3 +8,9 @@ target_link_libraries(test_mpc_alloc PRIVATE ev4wd_alloc ev4wd_params ev4wd_test
 ev4wd_add_gtest(test_map_opt test_map_opt.cpp)
 target_link_libraries(test_map_opt PRIVATE ev4wd_alloc ev4wd_optref ev4wd_params ev4wd_sim)
 target_compile_definitions(test_map_opt PRIVATE EV4WD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# The one table of status-bit names (alloc/status_bits.hpp) against the bits it names, the IDL's fields, the docs
+# and summary.json.
+ev4wd_add_gtest(test_status_bits test_status_bits.cpp)
+target_link_libraries(test_status_bits PRIVATE ev4wd_record ev4wd_idl)
+target_compile_definitions(test_status_bits PRIVATE EV4WD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -7,49 +7,12 @@
 #include <limits>
 #include <stdexcept>
 
-#include "alloc/strategy.hpp"
-#include "control/wheel_unit.hpp"
+#include "alloc/status_bits.hpp"
 #include "runtime/shell.hpp"
 
 namespace ev4wd::spy {
 
 namespace {
-
-struct BitName {
-  std::uint32_t bit;
-  const char* name;
-};
-
-// The names of summary.json (allocator_status_steps, wheel_health_wheel_steps), in bit order.
-constexpr std::array<BitName, 8> kAllocBits{{{alloc_status::kInputRejected, "input_rejected"},
-                                             {alloc_status::kSaturated, "saturated"},
-                                             {alloc_status::kFallback, "fallback"},
-                                             {alloc_status::kInaccurate, "inaccurate"},
-                                             {alloc_status::kNoWheels, "no_wheels"},
-                                             {alloc_status::kReinitialised, "reinitialised"},
-                                             {alloc_status::kLowSpeedFallback, "low_speed_fallback"},
-                                             {alloc_status::kNoInputs, "no_inputs"}}};
-constexpr std::array<BitName, 7> kHealthBits{{{wheel_health::kVoltageLimited, "voltage_limited"},
-                                              {wheel_health::kOverCurrent, "over_current"},
-                                              {wheel_health::kSafeState, "safe_state"},
-                                              {wheel_health::kCommandRejected, "command_rejected"},
-                                              {wheel_health::kTorqueLimited, "torque_limited"},
-                                              {wheel_health::kCommandStale, "command_stale"},
-                                              {wheel_health::kCurrentLimited, "current_limited"}}};
-
-template <std::size_t N>
-std::vector<std::string> decode(std::uint32_t mask, const std::array<BitName, N>& table) {
-  std::vector<std::string> out;
-  for (std::uint32_t b = 0; b < 32; ++b) {
-    const std::uint32_t bit = 1U << b;
-    if ((mask & bit) == 0) {
-      continue;
-    }
-    const auto it = std::find_if(table.begin(), table.end(), [&](const BitName& n) { return n.bit == bit; });
-    out.push_back(it != table.end() ? std::string(it->name) : fmt::format("bit {}", b));
-  }
-  return out;
-}
 
 /// Takes every sample waiting in `reader` and hands each valid one (with its info) to `on_sample`.
 template <typename T, typename F>
@@ -151,11 +114,11 @@ Groups filter_groups(const Groups& groups, const Filters& filters) {
 }
 
 std::vector<std::string> alloc_status_names(std::uint32_t status) {
-  return decode(status, kAllocBits);
+  return status_bit_names(status, kAllocatorStatusBits);
 }
 
 std::vector<std::string> wheel_health_names(std::uint32_t health) {
-  return decode(health, kHealthBits);
+  return status_bit_names(health, kWheelHealthBits);
 }
 
 std::string join_names(const std::vector<std::string>& names, std::string_view none) {

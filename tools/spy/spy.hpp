@@ -41,7 +41,8 @@ Groups parse_groups(const std::vector<std::string>& entries);
 /// The groups of `groups` whose topic (one of them, for wheel-command) and type names match `filters`.
 Groups filter_groups(const Groups& groups, const Filters& filters);
 
-/// Bit masks decoded by name (the names of summary.json); unknown bits as "bit N". Empty vector: no bit set.
+/// Bit masks decoded by name (alloc/status_bits.hpp: the names of summary.json); unknown bits as "bit N", a
+/// derated wheel's percentage not as bits. Empty vector: no bit set.
 std::vector<std::string> alloc_status_names(std::uint32_t status);
 std::vector<std::string> wheel_health_names(std::uint32_t health);
 /// "a|b|c", or `none` for an empty list.
