@@ -1,8 +1,8 @@
-# ev4wd-chaos: campaigns, the degraded-mode policy, the wheel faults and the report of a stop of another service
-# without processes (test_chaos), and the tool against the real system (test_chaos_rt: real time, each test has the
-# machine to itself), with the stops of the allocator, the plant, motion and the recorder that each must take as its
-# own stall (test_chaos_own_stall.cpp).
-ev4wd_add_gtest(test_chaos test_campaign.cpp test_degraded_mode.cpp test_report_stops.cpp)
+# ev4wd-chaos: campaigns, the degraded-mode policy, the wheel faults, the report's readers and metrics and its report
+# of a stop of another service without processes (test_chaos), and the tool against the real system (test_chaos_rt:
+# real time, each test has the machine to itself), with the stops of the allocator, the plant, motion and the
+# recorder that each must take as its own stall (test_chaos_own_stall.cpp).
+ev4wd_add_gtest(test_chaos test_campaign.cpp test_degraded_mode.cpp test_report_stops.cpp test_report_metrics.cpp)
 target_link_libraries(test_chaos PRIVATE ev4wd_chaos ev4wd_alloc ev4wd_params)
 
 add_executable(test_chaos_rt test_chaos_live.cpp test_chaos_own_stall.cpp)
