@@ -37,6 +37,11 @@ TEST(Spy, DecodesStatusAndHealthBitsByName) {
   EXPECT_EQ(spy::alloc_status_names(alloc_status::kSaturated | alloc_status::kNoInputs),
             (std::vector<std::string>{"saturated", "no_inputs"}));
   EXPECT_EQ(spy::alloc_status_names(1U << 20), (std::vector<std::string>{"bit 20"}));
+  // the names of summary.json (alloc/status_bits.hpp), the degraded mode's and the drive faults' too
+  EXPECT_EQ(spy::alloc_status_names(alloc_status::kNoWheels | alloc_status::kDegraded),
+            (std::vector<std::string>{"no_wheels", "degraded"}));
+  EXPECT_EQ(spy::wheel_health_names(wheel_health::kDerated | (40U << wheel_health::kDeratePercentShift)),
+            (std::vector<std::string>{"derated"}));
   EXPECT_EQ(spy::wheel_health_names(wheel_health::kVoltageLimited | wheel_health::kCommandStale),
             (std::vector<std::string>{"voltage_limited", "command_stale"}));
   EXPECT_EQ(spy::join_names(spy::wheel_health_names(wheel_health::kSafeState | wheel_health::kTorqueLimited)),
