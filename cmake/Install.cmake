@@ -1,19 +1,33 @@
-# Install rules and the Debian package (docs/deploy.md). The layout is the one the systemd units name:
+# Install rules and the Debian package (docs/deploy.md). Every destination follows the install prefix:
+# `cmake --install build --prefix P` (or a build folder configured with -DCMAKE_INSTALL_PREFIX=P) writes under P only,
+# `DESTDIR=ROOT cmake --install build` under ROOT. The default prefix is /opt/ev4wd, the package's layout:
 #   /opt/ev4wd/bin/ev4wd-*        every executable (services, launcher, spy, sim, tools) and ev4wd-make-pki
 #   /opt/ev4wd/share/ev4wd/       example maneuvers
 #   /etc/ev4wd/                   default configuration (conffiles in the package): service.toml, lockstep.toml,
 #                                 cyclonedds.xml (= single-host.xml), cyclonedds/*.xml, params/*.yaml, roudi.toml
-#   UNITDIR/                      every unit in deploy/systemd: the release's system unit directory, as its
+#   UNITDIR/                      every unit of deploy/systemd: the release's system unit directory, as its
 #                                 systemd.pc names it (/lib/systemd/system on Debian 12, /usr/lib/systemd/system on
 #                                 Debian 13, whose merged /usr makes /lib an alias a package must not ship into)
 #   /var/log/ev4wd, /var/lib/ev4wd  logs and state (the package gives them to the ev4wd system user)
-# `cmake --install build` installs there (DESTDIR=... for a staging root); `cpack --config build/CPackConfig.cmake`
-# (or the `package` target) builds build/ev4wd_VERSION_ARCH.deb.
+# Under another prefix P: P/bin, P/share/ev4wd, P/etc/ev4wd, P/lib/systemd/system, P/var/log/ev4wd, P/var/lib/ev4wd
+# (cmake/InstallLayout.cmake; GNUInstallDirs' CMAKE_INSTALL_BINDIR, _DATADIR, _SYSCONFDIR and _LOCALSTATEDIR are
+# honoured). The units are generated at install time for the layout of that install (deploy/systemd/*.in: ExecStart
+# runs PREFIX's bin, the configuration, log and state paths are the ones installed). `cpack --config
+# build/CPackConfig.cmake` (or the `package` target) builds build/ev4wd_VERSION_ARCH.deb, whose prefix is always
+# /opt/ev4wd, whatever the build folder's.
 
-# Absolute destinations, whatever CMAKE_INSTALL_PREFIX says (a build folder configured before these rules has
-# /usr/local there): the units name these paths. `DESTDIR=ROOT cmake --install build` stages them under ROOT.
-set(EV4WD_INSTALL_PREFIX "/opt/ev4wd" CACHE PATH "Install prefix (the systemd units run /opt/ev4wd/bin)")
-set(EV4WD_INSTALL_SYSCONFDIR "/etc/ev4wd" CACHE PATH "Default configuration (the systemd units read /etc/ev4wd)")
+# The default prefix is the package's (CMake's own is /usr/local); a prefix given with -DCMAKE_INSTALL_PREFIX
+# stays. A build folder configured when the destinations were absolute (its cache holds EV4WD_INSTALL_PREFIX beside
+# CMake's default /usr/local) moves to /opt/ev4wd too, where it used to install.
+if(CMAKE_INSTALL_PREFIX_INITIALIZED_TO_DEFAULT
+   OR (DEFINED CACHE{EV4WD_INSTALL_PREFIX} AND CMAKE_INSTALL_PREFIX STREQUAL "/usr/local"))
+  set(CMAKE_INSTALL_PREFIX "/opt/ev4wd" CACHE PATH "Install prefix (default /opt/ev4wd, the Debian package's)" FORCE)
+endif()
+foreach(gone EV4WD_INSTALL_PREFIX EV4WD_INSTALL_SYSCONFDIR EV4WD_INSTALL_LOGDIR EV4WD_INSTALL_STATEDIR)
+  unset(${gone} CACHE)
+endforeach()
+include(GNUInstallDirs)
+include(${CMAKE_CURRENT_LIST_DIR}/InstallLayout.cmake)
 find_package(PkgConfig QUIET)
 set(ev4wd_release_unitdir "")
 if(PkgConfig_FOUND)
@@ -23,13 +37,16 @@ if(ev4wd_release_unitdir STREQUAL "")
   set(ev4wd_release_unitdir "/lib/systemd/system")
   message(STATUS "ev4wd: no systemd.pc (Debian 13: systemd-dev); units go to ${ev4wd_release_unitdir}")
 endif()
-set(EV4WD_INSTALL_UNITDIR "${ev4wd_release_unitdir}" CACHE PATH "systemd system unit directory")
-set(EV4WD_INSTALL_LOGDIR "/var/log/ev4wd" CACHE PATH "Log directory of the services")
-set(EV4WD_INSTALL_STATEDIR "/var/lib/ev4wd" CACHE PATH "State directory (the recorder's output)")
-if(NOT EV4WD_INSTALL_PREFIX STREQUAL "/opt/ev4wd" OR NOT EV4WD_INSTALL_SYSCONFDIR STREQUAL "/etc/ev4wd")
-  message(WARNING "ev4wd: the systemd units in deploy/systemd run /opt/ev4wd/bin with /etc/ev4wd; installing to "
-                  "${EV4WD_INSTALL_PREFIX} and ${EV4WD_INSTALL_SYSCONFDIR} needs edited units")
-endif()
+set(EV4WD_INSTALL_UNITDIR "${ev4wd_release_unitdir}" CACHE PATH
+    "systemd system unit directory of the prefix /opt/ev4wd (another prefix P: P/lib/systemd/system)")
+# The package's layout (its conffiles below), and the configured prefix's, for the record.
+ev4wd_install_layout("${EV4WD_DEFAULT_PREFIX}" "${CMAKE_INSTALL_BINDIR}" "${CMAKE_INSTALL_SYSCONFDIR}"
+                     "${CMAKE_INSTALL_LOCALSTATEDIR}" "${EV4WD_INSTALL_UNITDIR}")
+set(ev4wd_package_sysconfdir "${EV4WD_SYSCONFDIR}")
+ev4wd_install_layout("${CMAKE_INSTALL_PREFIX}" "${CMAKE_INSTALL_BINDIR}" "${CMAKE_INSTALL_SYSCONFDIR}"
+                     "${CMAKE_INSTALL_LOCALSTATEDIR}" "${EV4WD_INSTALL_UNITDIR}")
+message(STATUS "ev4wd: cmake --install writes ${EV4WD_BINDIR}, ${EV4WD_SYSCONFDIR}, ${EV4WD_UNITDIR}, "
+               "${EV4WD_LOGDIR}, ${EV4WD_STATEDIR} (--prefix P at install time: under P)")
 
 # Every executable target named ev4wd-* of services/ and tools/ (a new service or tool is installed without an edit
 # here; tests/ and bench/ are not installed).
@@ -57,43 +74,45 @@ list(SORT EV4WD_INSTALL_TARGETS)
 # only RUNPATH is a Debian system directory that a dependency's pkg-config names (hdf5, through matio), which
 # CMake's install-time RPATH rewrite cannot handle.
 foreach(target ${EV4WD_INSTALL_TARGETS})
-  install(PROGRAMS $<TARGET_FILE:${target}> DESTINATION ${EV4WD_INSTALL_PREFIX}/bin)
+  install(PROGRAMS $<TARGET_FILE:${target}> DESTINATION ${CMAKE_INSTALL_BINDIR})
 endforeach()
-install(PROGRAMS ${PROJECT_SOURCE_DIR}/deploy/security/make-pki DESTINATION ${EV4WD_INSTALL_PREFIX}/bin
+install(PROGRAMS ${PROJECT_SOURCE_DIR}/deploy/security/make-pki DESTINATION ${CMAKE_INSTALL_BINDIR}
         RENAME ev4wd-make-pki)
-install(DIRECTORY ${PROJECT_SOURCE_DIR}/deploy/maneuvers DESTINATION ${EV4WD_INSTALL_PREFIX}/share/ev4wd)
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/deploy/maneuvers DESTINATION ${CMAKE_INSTALL_DATADIR}/ev4wd)
 
-# Every unit file in deploy/systemd (matched when installing: a unit added there is installed too).
-install(DIRECTORY ${PROJECT_SOURCE_DIR}/deploy/systemd/ DESTINATION ${EV4WD_INSTALL_UNITDIR}
-        FILES_MATCHING PATTERN "*.service" PATTERN "*.target" PATTERN "*.socket" PATTERN "*.timer" PATTERN "*.path")
-
-# Default configuration: what the units' ExecStart and Environment lines read, and the other deployments' files.
+# The configuration, the log and state folders and the units: where the prefix of the install puts them, decided
+# when installing (cmake/InstallAtPrefix.cmake). Every file of deploy/systemd is a unit's template (a unit added
+# there is installed too).
 file(GLOB EV4WD_CONFIG_FILES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/deploy/config/*.toml)
 file(GLOB EV4WD_DDS_FILES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/deploy/cyclonedds/*.xml)
 file(GLOB EV4WD_PARAM_FILES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/deploy/params/*.yaml)
-install(FILES ${EV4WD_CONFIG_FILES} DESTINATION ${EV4WD_INSTALL_SYSCONFDIR})
-install(FILES ${PROJECT_SOURCE_DIR}/deploy/cyclonedds/single-host.xml DESTINATION ${EV4WD_INSTALL_SYSCONFDIR}
-        RENAME cyclonedds.xml)
-install(FILES ${EV4WD_DDS_FILES} DESTINATION ${EV4WD_INSTALL_SYSCONFDIR}/cyclonedds)
-install(FILES ${EV4WD_PARAM_FILES} DESTINATION ${EV4WD_INSTALL_SYSCONFDIR}/params)
-# RouDi's memory configuration (ev4wd-roudi.service: iox-roudi -c /etc/ev4wd/roudi.toml; generated, docs/dds.md).
-install(FILES ${PROJECT_SOURCE_DIR}/deploy/iceoryx/roudi.toml DESTINATION ${EV4WD_INSTALL_SYSCONFDIR})
-install(DIRECTORY DESTINATION ${EV4WD_INSTALL_LOGDIR})
-install(DIRECTORY DESTINATION ${EV4WD_INSTALL_STATEDIR})
+file(GLOB EV4WD_UNIT_TEMPLATES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/deploy/systemd/*.in)
+install(CODE "set(ev4wd_source_dir [[${PROJECT_SOURCE_DIR}]])
+set(ev4wd_binary_dir [[${CMAKE_BINARY_DIR}]])
+set(ev4wd_bindir [[${CMAKE_INSTALL_BINDIR}]])
+set(ev4wd_sysconfdir [[${CMAKE_INSTALL_SYSCONFDIR}]])
+set(ev4wd_localstatedir [[${CMAKE_INSTALL_LOCALSTATEDIR}]])
+set(ev4wd_release_unitdir [[${EV4WD_INSTALL_UNITDIR}]])
+set(ev4wd_config_files [[${EV4WD_CONFIG_FILES}]])
+set(ev4wd_dds_files [[${EV4WD_DDS_FILES}]])
+set(ev4wd_param_files [[${EV4WD_PARAM_FILES}]])
+set(ev4wd_unit_templates [[${EV4WD_UNIT_TEMPLATES}]])")
+install(SCRIPT ${CMAKE_CURRENT_LIST_DIR}/InstallAtPrefix.cmake)
 
-# The Debian package.
-set(conffiles "${EV4WD_INSTALL_SYSCONFDIR}/cyclonedds.xml\n${EV4WD_INSTALL_SYSCONFDIR}/roudi.toml\n")
+# The Debian package: the default prefix's layout, whatever the build folder's prefix (CPack installs with
+# CMAKE_INSTALL_PREFIX = CPACK_PACKAGING_INSTALL_PREFIX and DESTDIR its staging folder).
+set(conffiles "${ev4wd_package_sysconfdir}/cyclonedds.xml\n${ev4wd_package_sysconfdir}/roudi.toml\n")
 foreach(f ${EV4WD_CONFIG_FILES})
   get_filename_component(n ${f} NAME)
-  string(APPEND conffiles "${EV4WD_INSTALL_SYSCONFDIR}/${n}\n")
+  string(APPEND conffiles "${ev4wd_package_sysconfdir}/${n}\n")
 endforeach()
 foreach(f ${EV4WD_DDS_FILES})
   get_filename_component(n ${f} NAME)
-  string(APPEND conffiles "${EV4WD_INSTALL_SYSCONFDIR}/cyclonedds/${n}\n")
+  string(APPEND conffiles "${ev4wd_package_sysconfdir}/cyclonedds/${n}\n")
 endforeach()
 foreach(f ${EV4WD_PARAM_FILES})
   get_filename_component(n ${f} NAME)
-  string(APPEND conffiles "${EV4WD_INSTALL_SYSCONFDIR}/params/${n}\n")
+  string(APPEND conffiles "${ev4wd_package_sysconfdir}/params/${n}\n")
 endforeach()
 set(EV4WD_DEBIAN_DIR ${CMAKE_BINARY_DIR}/debian)
 file(WRITE ${EV4WD_DEBIAN_DIR}/conffiles "${conffiles}")
@@ -114,7 +133,7 @@ set(CPACK_PACKAGE_DESCRIPTION
     "The ev4wd services (plant, motion, allocator, wheels, recorder) over Eclipse Cyclone DDS, their launcher, the "
     "spy, the simulator and tools in /opt/ev4wd/bin; systemd units (ev4wd.target); default configuration in "
     "/etc/ev4wd.")
-set(CPACK_PACKAGING_INSTALL_PREFIX "/")
+set(CPACK_PACKAGING_INSTALL_PREFIX "${EV4WD_DEFAULT_PREFIX}")
 # Built for the release it is built on: its Depends are that release's library packages (shlibdeps; Debian 13
 # renamed many for 64-bit time), so the Debian revision names the release (ev4wd_0.1.0-1+deb12_amd64.deb).
 set(ev4wd_debian_release "")

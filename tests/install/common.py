@@ -186,6 +186,13 @@ def unit_dir(build):
     return ""
 
 
+def unit_files(source):
+    """The names of the units deploy/systemd installs: each template X.in (cmake/InstallAtPrefix.cmake) becomes X."""
+    names = sorted(n[:-len(".in")] for n in os.listdir(os.path.join(source, "deploy/systemd")) if n.endswith(".in"))
+    check(names, f"no unit templates (*.in) in {source}/deploy/systemd")
+    return names
+
+
 def in_unit_dir(root, units):
     """`units` (the absolute unit directory) inside the staging root `root`."""
     return os.path.join(root, units.lstrip("/"))

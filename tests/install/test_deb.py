@@ -21,7 +21,7 @@ import tempfile
 sys.dont_write_bytecode = True  # nothing written into the source tree
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from common import (SKIP, check, copy_systemd_units, finish_temp, in_unit_dir, log,  # noqa: E402
-                    provide_host_commands, run, unit_dir, unit_names, verify_units)
+                    provide_host_commands, run, unit_dir, unit_files, unit_names, verify_units)
 
 EXECUTABLES = ("ev4wd-allocator", "ev4wd-motion", "ev4wd-plant", "ev4wd-recorder", "ev4wd-wheel", "ev4wd-launch",
                "ev4wd-spy", "ev4wd-sim", "ev4wd-effmap", "ev4wd-optref", "ev4wd-make-pki")
@@ -107,7 +107,7 @@ def main():
         for exe in EXECUTABLES:
             p = "/opt/ev4wd/bin/" + exe
             check(p in entries and entries[p][0].startswith("-rwx"), f"{p} missing or not executable")
-        units = sorted(os.listdir(os.path.join(source, "deploy/systemd")))
+        units = unit_files(source)
         for n in units:
             check(os.path.join(units_dir, n) in entries, f"unit {n} not in the package (in {units_dir})")
         for p in ("/etc/ev4wd/service.toml", "/etc/ev4wd/lockstep.toml", "/etc/ev4wd/cyclonedds.xml",

@@ -48,7 +48,7 @@ def main():
         # Every unit of the seven services of the three hosts is one this installation has.
         for host, units in HOSTS.items():
             root = os.path.join(tmp, host)
-            r = run(["cmake", "--install", build], 300, env=dict(os.environ, DESTDIR=root))
+            r = run(["cmake", "--install", build, "--prefix", "/opt/ev4wd"], 300, env=dict(os.environ, DESTDIR=root))
             check(r.returncode == 0, f"cmake --install: {r.stderr}")
             copy_systemd_units(root, units_dir)
             installed = set(unit_names(in_unit_dir(root, units_dir)))

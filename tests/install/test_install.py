@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """The installed tree works as the systemd units run it.
 
-1. `cmake --install` into a staging root (DESTDIR): every executable, every unit of deploy/systemd, the default
-   configuration the units read.
+1. `cmake --install --prefix /opt/ev4wd` (the package's layout, whatever prefix the build folder has) into a staging
+   root (DESTDIR): every executable, every unit of deploy/systemd, the default configuration the units read.
 2. `systemd-analyze verify --root=ROOT` on the installed units (the wheel template as its four instances), with
    the host's systemd units beside them in the root: passes; and fails, naming the file, once an ExecStart binary is
    taken away (the check has teeth).
@@ -26,7 +26,7 @@ sys.dont_write_bytecode = True  # nothing written into the source tree
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from common import (Processes, check, copy_systemd_units, environment, fail, finish_temp, in_root, log,  # noqa
                     in_unit_dir, private_domain, provide_host_commands, read_json, read_unit, run, same_summary,
-                    split_command, unit_dir, unit_names, unit_values, verify_units)
+                    split_command, unit_dir, unit_files, unit_names, unit_values, verify_units)
 
 SCENARIO = "accel-lanechange-decel"
 STRATEGY = "static-qp"
@@ -76,15 +76,15 @@ def main():
     try:
         # 1. install
         env = dict(os.environ, DESTDIR=root)
-        r = run(["cmake", "--install", build], 300, env=env)
+        r = run(["cmake", "--install", build, "--prefix", "/opt/ev4wd"], 300, env=env)
         check(r.returncode == 0, f"cmake --install failed:\n{r.stdout}\n{r.stderr}")
         for exe in EXECUTABLES:
             p = os.path.join(root, "opt/ev4wd/bin", exe)
             check(os.access(p, os.X_OK), f"{p} not installed (or not executable)")
         installed_units = in_unit_dir(root, units)
-        for n in os.listdir(os.path.join(source, "deploy/systemd")):
+        for n in unit_files(source):
             check(os.path.isfile(os.path.join(installed_units, n)),
-                  f"deploy/systemd/{n} not installed in {installed_units}")
+                  f"deploy/systemd/{n}.in not installed as {installed_units}/{n}")
         for d in ("var/log/ev4wd", "var/lib/ev4wd"):
             check(os.path.isdir(os.path.join(root, d)), f"/{d} not installed")
         # The control services are started below with a run's options added; another unit (a daemon the services
@@ -98,7 +98,7 @@ def main():
                 log(f"{name}: verified, not started by this test ({' '.join(argv)})")
         check(len(commands) == 8, f"{len(commands)} control services in the units, expected 8")
         log(f"installed into {root}: {len(EXECUTABLES)} executables, "
-            f"{len(os.listdir(os.path.join(source, 'deploy/systemd')))} unit files")
+            f"{len(unit_files(source))} unit files")
 
         # The PKI the units read (/etc/ev4wd/security), made with the installed tool, without the CA keys.
         security = os.path.join(root, "etc/ev4wd/security")
