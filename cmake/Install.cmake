@@ -19,15 +19,16 @@
 # The default prefix is the package's (CMake's own is /usr/local); a prefix given with -DCMAKE_INSTALL_PREFIX
 # stays. A build folder configured when the destinations were absolute (its cache holds EV4WD_INSTALL_PREFIX beside
 # CMake's default /usr/local) moves to /opt/ev4wd too, where it used to install.
+include(${CMAKE_CURRENT_LIST_DIR}/InstallLayout.cmake)
 if(CMAKE_INSTALL_PREFIX_INITIALIZED_TO_DEFAULT
    OR (DEFINED CACHE{EV4WD_INSTALL_PREFIX} AND CMAKE_INSTALL_PREFIX STREQUAL "/usr/local"))
-  set(CMAKE_INSTALL_PREFIX "/opt/ev4wd" CACHE PATH "Install prefix (default /opt/ev4wd, the Debian package's)" FORCE)
+  set(CMAKE_INSTALL_PREFIX "${EV4WD_DEFAULT_PREFIX}" CACHE PATH
+      "Install prefix (default ${EV4WD_DEFAULT_PREFIX}, the Debian package's)" FORCE)
 endif()
 foreach(gone EV4WD_INSTALL_PREFIX EV4WD_INSTALL_SYSCONFDIR EV4WD_INSTALL_LOGDIR EV4WD_INSTALL_STATEDIR)
   unset(${gone} CACHE)
 endforeach()
 include(GNUInstallDirs)
-include(${CMAKE_CURRENT_LIST_DIR}/InstallLayout.cmake)
 find_package(PkgConfig QUIET)
 set(ev4wd_release_unitdir "")
 if(PkgConfig_FOUND)
