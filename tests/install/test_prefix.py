@@ -83,6 +83,7 @@ def check_units(units_dir, source, bindir, project_roots):
     """Every unit of deploy/systemd installed in units_dir, no placeholder left, each ev4wd ExecStart in bindir, and
     every project path its commands, environment and comments name under one of project_roots; returns the count."""
     names = unit_files(source)
+    services = 0
     for n in names:
         path = os.path.join(units_dir, n)
         check(os.path.isfile(path), f"deploy/systemd/{n} not installed in {units_dir}")
@@ -98,9 +99,11 @@ def check_units(units_dir, source, bindir, project_roots):
             prog = split_command(start)[0]
             if os.path.basename(prog).startswith("ev4wd"):
                 check(os.path.dirname(prog) == bindir, f"{n}: ExecStart runs {prog}, not one in {bindir}")
+                services += 1
         for k, v in environment(entries).items():
             for m in PROJECT_PATH.finditer(v.replace("file://", "")):
                 check(m.group(0).startswith(project_roots), f"{n}: {k}={v} not under {project_roots}")
+    check(services >= 5, f"{services} units run an ev4wd executable, expected the five services at least")
     return len(names)
 
 
