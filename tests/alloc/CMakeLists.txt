@@ -12,5 +12,5 @@ target_compile_definitions(test_map_opt PRIVATE EV4WD_SOURCE_DIR="${PROJECT_SOUR
 # The one table of status-bit names (alloc/status_bits.hpp) against the bits it names, the IDL's fields, the docs
 # and summary.json.
 ev4wd_add_gtest(test_status_bits test_status_bits.cpp)
-target_link_libraries(test_status_bits PRIVATE ev4wd_record ev4wd_idl)
+target_link_libraries(test_status_bits PRIVATE ev4wd_record ev4wd_idl_c)
 target_compile_definitions(test_status_bits PRIVATE EV4WD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
