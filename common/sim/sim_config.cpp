@@ -1,8 +1,29 @@
 #include "sim/sim_config.hpp"
 
+#include <stdexcept>
+
 #include "control/drive_limits.hpp"
 
 namespace ev4wd {
+
+void add_strategy_option(std::map<std::string, double>& options, const std::string& key_value) {
+  const auto eq = key_value.find('=');
+  if (eq == std::string::npos || eq == 0) {
+    throw std::invalid_argument("--option '" + key_value + "': expected KEY=VALUE");
+  }
+  const std::string value = key_value.substr(eq + 1);
+  std::size_t used = 0;
+  double v = 0.0;
+  try {
+    v = std::stod(value, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != value.size()) {
+    throw std::invalid_argument("--option '" + key_value + "': value is not a number");
+  }
+  options[key_value.substr(0, eq)] = v;
+}
 
 WheelUnitState initial_wheel_state(const WheelUnit& unit, const VehiclePlant& plant, const VehicleParams& vehicle,
                                    double initial_speed_m_s, std::size_t w, const VehicleState& start) {
