@@ -25,6 +25,7 @@
 #include <set>
 #include <thread>
 
+#include "alloc/strategy.hpp"
 #include "rt/loop_budget.hpp"
 #include "runtime/shell.hpp"
 #include "sim/summary.hpp"
