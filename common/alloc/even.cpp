@@ -1,5 +1,7 @@
 #include "alloc/even.hpp"
 
+#include "alloc/pseudo_inverse.hpp"
+
 namespace ev4wd {
 
 void torque_commands(const PerWheel<double>& torque_nm, const PerWheel<WheelFeedback>& wheels, AllocationOutput& out) {

@@ -3,8 +3,8 @@
 // (redistributed pseudo-inverse) and reports what stays unallocated.
 #pragma once
 
-#include "alloc/effectiveness.hpp"
 #include "alloc/strategy.hpp"
+#include "effectiveness/eq7.hpp"
 
 namespace ev4wd {
 

@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "alloc/even.hpp"
+#include "alloc/pseudo_inverse.hpp"
 #include "params/presets.hpp"
 
 namespace ev4wd {

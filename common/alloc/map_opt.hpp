@@ -12,8 +12,8 @@
 // it exactly; with the default kZero policy every strategy runs at i_dt = 0.
 #pragma once
 
-#include "alloc/effectiveness.hpp"
 #include "alloc/strategy.hpp"
+#include "effectiveness/eq7.hpp"
 #include "optref/optimal_map.hpp"
 
 namespace ev4wd {

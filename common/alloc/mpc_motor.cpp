@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "alloc/even.hpp"
+#include "effectiveness/eq7.hpp"
 
 namespace ev4wd {
 namespace {
@@ -111,7 +112,7 @@ MpcMotorStrategy::MpcMotorStrategy(const StrategyContext& ctx, const MpcMotorPar
     models_.emplace_back(ctx.vehicle.drives[j].motor, ctx.vehicle.drives[j].inverter);
   }
   const double r = ctx.vehicle.wheel_radius_m;
-  const double k = ctx.vehicle.track_m / (2.0 * r);
+  const double k = eq7_yaw_arm(r, ctx.vehicle.track_m);
   eff_ << 1.0 / r, 1.0 / r, 1.0 / r, 1.0 / r, -k, k, -k, k;  // seed 000 eq. 7
   const Eigen::Index h = params_.horizon;
   n_ = kInputs * h;

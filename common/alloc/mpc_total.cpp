@@ -4,7 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "control/attainable.hpp"
+#include "effectiveness/demand_cut.hpp"
 #include "model/tire.hpp"
 
 namespace ev4wd {

@@ -64,8 +64,8 @@ class MpcTotalStrategy final : public MpcMotorStrategy {
   [[nodiscard]] double added_cost(const Eigen::VectorXd& u, const AllocationInput& in) const;
 
   /// The demand cut to the friction circle's torque box (with the drive limits), the yaw moment first, as seed 001
-  /// does (seed001/demand_limit.hpp, control/attainable.hpp): flagged kSaturated, and the MPC told so, so that it
-  /// keeps Mz (mpc.saturated_mz_priority) rather than trade it for Fx. Then mpc-motor's step.
+  /// does (effectiveness/demand_cut.hpp): flagged kSaturated, and the MPC told so, so that it keeps Mz
+  /// (mpc.saturated_mz_priority) rather than trade it for Fx. Then mpc-motor's step.
   AllocationOutput allocate_checked(const AllocationInput& in) noexcept override;
   [[nodiscard]] std::vector<std::pair<std::string, double>> diagnostics() const override;
   void on_reset() override;

@@ -6,8 +6,9 @@
 
 #include "alloc/even.hpp"
 #include "alloc/mpca_slip_reference.hpp"
+#include "alloc/pseudo_inverse.hpp"
+#include "effectiveness/demand_cut.hpp"
 #include "seed001/barrier.hpp"
-#include "seed001/demand_limit.hpp"
 
 namespace ev4wd {
 
@@ -196,7 +197,7 @@ AllocationOutput MpcaSlipStrategy::allocate_checked(const AllocationInput& in) n
   AllocationOutput out;
   adhesion_box(in, cmd_min_nm_, cmd_max_nm_);
   const seed001::MpcaSlipParams& pp = params_.problem;
-  // The demand the boxes can give, the yaw moment first (seed001/demand_limit.hpp); lost wheels give nothing.
+  // The demand the boxes can give, the yaw moment first (effectiveness/demand_cut.hpp); lost wheels give nothing.
   PerWheel<double> live_lo = cmd_min_nm_;
   PerWheel<double> live_hi = cmd_max_nm_;
   for (std::size_t w = 0; w < kWheels; ++w) {
@@ -204,8 +205,8 @@ AllocationOutput MpcaSlipStrategy::allocate_checked(const AllocationInput& in) n
       live_lo[w] = live_hi[w] = 0.0;
     }
   }
-  const seed001::LimitedDemand demand = seed001::limit_demand_yaw_first(
-      in.fx_demand_n * pp.wheel_radius_m, in.mz_demand_nm, live_lo, live_hi, pp.wheel_radius_m, pp.track_m);
+  const LimitedDemand demand = limit_demand_yaw_first(in.fx_demand_n * pp.wheel_radius_m, in.mz_demand_nm, live_lo,
+                                                      live_hi, pp.wheel_radius_m, pp.track_m);
   if (demand.limited) {
     ++stats_.limited_steps;
   }
@@ -411,8 +412,7 @@ AllocationOutput MpcaSlipStrategy::allocate_checked(const AllocationInput& in) n
   const double offset[2] = {half - yaw, half + yaw};
   PerWheel<double> torque{};
   for (std::size_t j = 0; j < 2; ++j) {
-    const seed001::SideBox sb =
-        seed001::side_box(cmd_min_nm_[j], cmd_max_nm_[j], cmd_min_nm_[j + 2], cmd_max_nm_[j + 2], offset[j]);
+    const SideBox sb = side_box(cmd_min_nm_[j], cmd_max_nm_[j], cmd_min_nm_[j + 2], cmd_max_nm_[j + 2], offset[j]);
     // A side at its limit has lo == hi up to rounding (the limited demand puts the side sum on the boxes' sum):
     // then the single point (lo > hi by rounding must not fall back to the unclamped held torque).
     const double u =

@@ -12,7 +12,7 @@
 //     demand, so the demand is met at 1 kHz;
 //   - every command is clamped into the eq. 24 friction-circle box (margin eta) and the motor limits; what that
 //     clamp removes is reported as unallocated Fx / Mz (kSaturated).
-// At the friction limit (seed001/demand_limit.hpp, docs/results-seed001.md "mpca-slip at the friction limit"):
+// At the friction limit (effectiveness/demand_cut.hpp, docs/results-seed001.md "mpca-slip at the friction limit"):
 //   - a demand (T_tot, dM) beyond what the eq. 24 boxes can give is first limited to the nearest reachable one,
 //     the yaw moment first (the allocator's degraded-mode priority): kSaturated, the rest reported unallocated;
 //     the limited demand is what eq. 25 and the MPC then meet exactly (the eq. 27 box is never empty);
@@ -39,8 +39,8 @@
 
 #include <memory>
 
-#include "alloc/effectiveness.hpp"
 #include "alloc/strategy.hpp"
+#include "effectiveness/eq7.hpp"
 #include "seed001/cgmres.hpp"
 #include "seed001/mpca_slip_problem.hpp"
 #include "seed001/slip_estimator.hpp"

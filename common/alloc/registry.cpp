@@ -11,7 +11,8 @@
 #include "alloc/static_qp.hpp"
 #include "alloc/strategy.hpp"
 #include "alloc/twuo.hpp"
-#include "control/attainable.hpp"
+#include "effectiveness/demand_cut.hpp"
+#include "effectiveness/eq7.hpp"
 
 namespace ev4wd {
 namespace {
@@ -104,8 +105,8 @@ AllocationOutput AllocationStrategy::allocate(const AllocationInput& in) noexcep
       for (std::size_t w = 0; w < kWheels; ++w) {
         if (in.wheels[w].alive && in.wheels[w].torque_fixed) {
           const double t = in.wheels[w].torque_nm;
-          shifted.fx_demand_n -= t / eq7_wheel_radius_m_;
-          shifted.mz_demand_nm -= (is_left(w) ? -1.0 : 1.0) * 0.5 * eq7_track_m_ / eq7_wheel_radius_m_ * t;
+          shifted.fx_demand_n -= eq7_wheel_fx_n(t, eq7_wheel_radius_m_);
+          shifted.mz_demand_nm -= eq7_wheel_mz_nm(w, t, eq7_wheel_radius_m_, eq7_track_m_);
           shifted.wheels[w].alive = false;
         }
       }

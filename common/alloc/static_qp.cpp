@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "alloc/even.hpp"
+#include "alloc/pseudo_inverse.hpp"
 
 namespace ev4wd {
 

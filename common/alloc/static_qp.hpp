@@ -7,8 +7,8 @@
 #include <chrono>
 
 #include <memory>
-#include "alloc/effectiveness.hpp"
 #include "alloc/strategy.hpp"
+#include "effectiveness/eq7.hpp"
 
 #include "solver/qp.hpp"
 #include "solver/qp_recorder.hpp"

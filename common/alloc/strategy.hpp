@@ -12,9 +12,9 @@
 #include <utility>
 #include <vector>
 
-#include "control/attainable.hpp"
 #include "control/wheel_unit.hpp"
 #include "core/types.hpp"
+#include "effectiveness/demand_cut.hpp"
 #include "model/pmsm.hpp"
 #include "model/vehicle_params.hpp"
 

@@ -5,7 +5,9 @@
 #include <cmath>
 
 #include "alloc/even.hpp"
-#include "seed001/demand_limit.hpp"
+#include "alloc/pseudo_inverse.hpp"
+#include "effectiveness/demand_cut.hpp"
+#include "effectiveness/eq7.hpp"
 
 namespace ev4wd {
 
@@ -21,7 +23,7 @@ TwuoStrategy::TwuoStrategy(const StrategyContext& ctx, const TwuoParams& params)
   if (solver_.setup(4, 0) != qp::Error::kOk) {
     throw std::invalid_argument("twuo: QP setup failed");
   }
-  const double k = track_m_ / (2.0 * wheel_radius_m_);
+  const double k = eq7_yaw_arm(wheel_radius_m_, track_m_);
   chi_ << 1.0, 1.0, 1.0, 1.0, -k, k, -k, k;
   reset();
 }
@@ -51,10 +53,10 @@ AllocationOutput TwuoStrategy::allocate_checked(const AllocationInput& in) noexc
     }
   }
   // A demand beyond what the box can give is first limited to the nearest reachable one, the yaw moment first
-  // (the allocator's degraded-mode priority, seed001/demand_limit.hpp); eq. 43's v is the limited demand, so
+  // (the allocator's degraded-mode priority, effectiveness/demand_cut.hpp); eq. 43's v is the limited demand, so
   // Psi's compromise between T_tot and dM never trades the yaw moment for force at the limit.
-  const seed001::LimitedDemand demand = seed001::limit_demand_yaw_first(
-      in.fx_demand_n * wheel_radius_m_, in.mz_demand_nm, lo, hi, wheel_radius_m_, track_m_);
+  const LimitedDemand demand =
+      limit_demand_yaw_first(in.fx_demand_n * wheel_radius_m_, in.mz_demand_nm, lo, hi, wheel_radius_m_, track_m_);
   if (demand.limited) {
     ++limited_steps_;
   }

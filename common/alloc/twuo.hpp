@@ -6,11 +6,11 @@
 //   (same margin eta as mpca-slip) within the motor limits.
 // Solved at every control step by our dense QP solver (common/solver/qp.hpp; the paper used fmincon SQP), warm
 // started from the previous solution. A demand beyond the box is first limited to the nearest reachable one, the yaw
-// moment first (seed001/demand_limit.hpp), and flagged kSaturated; what is left unallocated is reported.
+// moment first (effectiveness/demand_cut.hpp), and flagged kSaturated; what is left unallocated is reported.
 #pragma once
 
-#include "alloc/effectiveness.hpp"
 #include "alloc/strategy.hpp"
+#include "effectiveness/eq7.hpp"
 #include "solver/qp.hpp"
 
 namespace ev4wd {

@@ -11,6 +11,7 @@
 
 #include <Eigen/LU>
 
+#include "effectiveness/eq7.hpp"
 #include "solver/ipopt_headers.hpp"
 
 namespace ev4wd::optref {
@@ -427,7 +428,7 @@ AllocationSolution evaluate_allocation(const AllocationProblem& problem, const C
     s.max_power_ratio = std::max(s.max_power_ratio, std::abs(m.power_ratio(xj)));
   }
   s.unallocated_fx_n = problem.demand.fx_n - sum_t / problem.wheel_radius_m;
-  s.unallocated_mz_nm = problem.demand.mz_nm - problem.track_m / (2.0 * problem.wheel_radius_m) * sum_yaw;
+  s.unallocated_mz_nm = problem.demand.mz_nm - eq7_yaw_arm(problem.wheel_radius_m, problem.track_m) * sum_yaw;
   return s;
 }
 

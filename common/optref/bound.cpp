@@ -6,7 +6,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "control/attainable.hpp"
+#include "effectiveness/demand_cut.hpp"
 #include "model/pmsm.hpp"
 
 namespace ev4wd::optref {
@@ -120,7 +120,7 @@ struct BlockPower {
 };
 
 /// The demand cut to what the drives can give at its speed, Mz first: the cut every allocation strategy's shared
-/// guard makes (control/attainable.hpp), over the drives' torque limits at i_dt = 0 and, with the friction limit
+/// guard makes (effectiveness/demand_cut.hpp), over the drives' torque limits at i_dt = 0 and, with the friction limit
 /// on, |T_j| <= mu Fz_j R.
 Demand attainable(const VehicleSetup& vehicle, const Demand& d, bool& saturated) {
   PerWheel<TorqueLimits> limits{};

@@ -74,7 +74,7 @@ struct BoundResult {
 /// midpoints are at 25 + 50 k ms and never fall on a breakpoint of a profile given at whole or half seconds).
 /// Blocks the trace does not fill are left out, and the trace's length is reported by block_s * samples.
 /// A block whose demand is beyond what the drives can give at its speed (torque limits at i_dt = 0, friction) is
-/// solved at the demand cut to that set, Mz first (control/attainable.hpp): the demand every strategy's shared
+/// solved at the demand cut to that set, Mz first (effectiveness/demand_cut.hpp): the demand every strategy's shared
 /// guard passes on, so the result bounds any allocation that gives the attainable demand. A block still infeasible
 /// or unsolved counts its mechanical power Fx v only (losses >= 0).
 [[nodiscard]] BoundResult energy_bound(const VehicleSetup& vehicle, const DemandTrace& trace,

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <limits>
 
-#include "alloc/effectiveness.hpp"
+#include "alloc/pseudo_inverse.hpp"
 #include "alloc/strategy.hpp"
 #include "params/presets.hpp"
 

@@ -10,9 +10,9 @@
 
 #include "alloc/strategy.hpp"
 #include "allocation_input.hpp"
-#include "control/attainable.hpp"
 #include "control/motion.hpp"
 #include "control/wheel_fault.hpp"
+#include "effectiveness/demand_cut.hpp"
 #include "params/presets.hpp"
 #include "scenario/maneuver.hpp"
 

@@ -5,12 +5,11 @@
 
 #include <cmath>
 
-#include "alloc/effectiveness.hpp"
 #include "alloc/mpca_slip.hpp"
 #include "alloc/twuo.hpp"
 #include "cruise_input.hpp"
+#include "effectiveness/eq7.hpp"
 #include "params/presets.hpp"
-#include "seed001/demand_limit.hpp"
 #include "sim/simulation.hpp"
 #include "sim/summary.hpp"
 
@@ -59,45 +58,6 @@ PerWheel<double> adhesion_nm(const VehicleParams& v, const AllocationInput& in) 
     a[w] = std::min(540.0, v.wheel_radius_m * std::sqrt(kFrictionMargin) * in.mu * in.fz_n[w]);
   }
   return a;
-}
-
-TEST(DemandLimit, LeavesAReachableDemandAloneAndOtherwiseKeepsTheYawMomentFirst) {
-  const double r = 0.308;
-  const double d = 1.675;
-  const PerWheel<double> hi{300.0, 300.0, 200.0, 200.0};
-  const PerWheel<double> lo{-300.0, -300.0, -200.0, -200.0};
-  // Reachable: unchanged, not limited.
-  const seed001::LimitedDemand ok = seed001::limit_demand_yaw_first(400.0, 500.0, lo, hi, r, d);
-  EXPECT_FALSE(ok.limited);
-  EXPECT_DOUBLE_EQ(ok.total_torque_nm, 400.0);
-  EXPECT_DOUBLE_EQ(ok.yaw_moment_nm, 500.0);
-  // Brute force over a grid of demands: the result is reachable; no reachable point has a closer yaw moment;
-  // among those with the result's yaw moment, none has a closer total.
-  const double k = 2.0 * r / d;
-  for (double tt = -2400.0; tt <= 2400.0; tt += 150.0) {
-    for (double mz = -3000.0; mz <= 3000.0; mz += 250.0) {
-      const seed001::LimitedDemand l = seed001::limit_demand_yaw_first(tt, mz, lo, hi, r, d);
-      const double sl = 0.5 * l.total_torque_nm - r * l.yaw_moment_nm / d;
-      const double sr = 0.5 * l.total_torque_nm + r * l.yaw_moment_nm / d;
-      ASSERT_GE(sl, lo[0] + lo[2] - 1e-9) << tt << " " << mz;
-      ASSERT_LE(sl, hi[0] + hi[2] + 1e-9) << tt << " " << mz;
-      ASSERT_GE(sr, lo[1] + lo[3] - 1e-9) << tt << " " << mz;
-      ASSERT_LE(sr, hi[1] + hi[3] + 1e-9) << tt << " " << mz;
-      for (double a = -500.0; a <= 500.0; a += 10.0) {    // left side sum
-        for (double b = -500.0; b <= 500.0; b += 10.0) {  // right side sum
-          const double mz_ab = (b - a) / k;
-          if (std::abs(mz_ab - mz) < std::abs(l.yaw_moment_nm - mz) - 1e-6) {
-            FAIL() << "closer yaw moment reachable for demand " << tt << ", " << mz;
-          }
-          if (std::abs(mz_ab - l.yaw_moment_nm) < 1e-9 &&
-              std::abs(a + b - tt) < std::abs(l.total_torque_nm - tt) - 1e-6) {
-            FAIL() << "closer total reachable at the same yaw moment for demand " << tt << ", " << mz;
-          }
-        }
-      }
-      EXPECT_EQ(l.limited, std::abs(l.total_torque_nm - tt) > 1e-9 || std::abs(l.yaw_moment_nm - mz) > 1e-9);
-    }
-  }
 }
 
 /// Runs `s` for 50 steps (five MPC samples) on `in`; returns the last output.

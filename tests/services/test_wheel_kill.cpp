@@ -123,7 +123,7 @@ void realtime_kill(const std::string& strategy) {
   // wheel state delayed by the loaded machine can exclude a live wheel for a few ticks: such steps are counted, not
   // judged), what could not be placed is small against the demand wherever the demand was within what they give.
   // Beyond it (fl is alone on its side: keeping Mz caps Fx at twice fl's limit, late in the acceleration) the step
-  // is flagged saturated and the yaw moment is kept first (the shared guard, control/attainable.hpp): a shortfall
+  // is flagged saturated and the yaw moment is kept first (the shared guard, effectiveness/demand_cut.hpp): a shortfall
   // of more than 50 N is never left unflagged.
   EXPECT_LT(unallocated, 0.05 * demand) << "unallocated " << unallocated << " N of " << demand << " N (sums over "
                                         << "unsaturated steps; " << saturated_steps << " saturated, " << other_sets

@@ -136,7 +136,7 @@ def main():
     L("common/alloc/mpca_slip.hpp (and twuo for the first point):")
     L("")
     L("- A demand (T_tot = R Fx, dM) beyond what the eq. 24 boxes can give is limited to the nearest reachable one, "
-      "the yaw moment first (seed001/demand_limit.hpp: the side-torque difference is clamped to what the boxes "
+      "the yaw moment first (effectiveness/demand_cut.hpp: the side-torque difference is clamped to what the boxes "
       "allow, then the side sum to what is left): flagged `saturated`, the rest reported as unallocated Fx / Mz. "
       "The eq. 27 box is then never empty and the limited demand is met exactly. twuo feeds the same limited "
       "demand to its eq. 43 (its Psi compromise no longer trades yaw moment for force at the limit).")

@@ -1,24 +1,11 @@
-// The wheel effectiveness model, kept apart from the strategies (PX4 style): which total force and yaw moment the
-// four wheel torques make, the torque limits, and the lost wheels masked out.
+// The redistributed pseudo-inverse of seed 000 eq. 7 (effectiveness/eq7.hpp): the torques of a (Fx, Mz) demand over
+// the alive wheels within their limits, the split of even and the fallback of the QP strategies.
 #pragma once
 
-#include <Eigen/Core>
-
 #include "alloc/strategy.hpp"
+#include "effectiveness/eq7.hpp"
 
 namespace ev4wd {
-
-/// Seed 000 eq. 7: [sum Fx; Mz] = B T, B = [1/R 1/R 1/R 1/R; -d/2R d/2R -d/2R d/2R].
-class WheelEffectiveness {
- public:
-  using Matrix = Eigen::Matrix<double, 2, 4>;
-  WheelEffectiveness(double wheel_radius_m, double track_m);
-  [[nodiscard]] const Matrix& matrix() const { return b_; }
-  [[nodiscard]] Eigen::Vector2d apply(const PerWheel<double>& torque_nm) const;
-
- private:
-  Matrix b_;
-};
 
 struct SplitResult {
   PerWheel<double> torque_nm{};

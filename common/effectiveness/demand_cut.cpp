@@ -1,10 +1,6 @@
-#include "control/attainable.hpp"
+#include "effectiveness/demand_cut.hpp"
 
-#include <algorithm>
-#include <cmath>
 #include <stdexcept>
-
-#include "seed001/demand_limit.hpp"
 
 namespace ev4wd {
 
@@ -31,18 +27,19 @@ DegradedPolicy parse_degraded_policy(const std::string& text) {
 
 namespace {
 
-/// The other two policies on the same geometry as seed001::limit_demand_yaw_first: side sums S_L in [al, bl],
-/// S_R in [ar, br]; total S = S_L + S_R (= R Fx), difference D = S_R - S_L (= k Mz, k = 2R / d).
-struct SideSums {
-  double al, bl, ar, br;
-};
+// The other two policies on the same geometry as limit_demand_yaw_first: side sums S_L in [al, bl], S_R in
+// [ar, br]; total S = S_L + S_R (= R Fx), difference D = S_R - S_L (= k Mz, k = 2R / d).
 
 /// Fx first: S clamped to [al + ar, bl + br], then D to what is left with that S.
 void total_first(const SideSums& b, double s_star, double d_star, double& s, double& d) {
-  s = std::clamp(s_star, b.al + b.ar, std::max(b.al + b.ar, b.bl + b.br));
+  const double al = b.left_min_nm;
+  const double bl = b.left_max_nm;
+  const double ar = b.right_min_nm;
+  const double br = b.right_max_nm;
+  s = std::clamp(s_star, al + ar, std::max(al + ar, bl + br));
   // S_L = (S - D) / 2 in [al, bl] and S_R = (S + D) / 2 in [ar, br]
-  const double d_lo = std::max(s - 2.0 * b.bl, 2.0 * b.ar - s);
-  const double d_hi = std::min(s - 2.0 * b.al, 2.0 * b.br - s);
+  const double d_lo = std::max(s - 2.0 * bl, 2.0 * ar - s);
+  const double d_hi = std::min(s - 2.0 * al, 2.0 * br - s);
   d = std::clamp(d_star, d_lo, std::max(d_lo, d_hi));
 }
 
@@ -58,48 +55,41 @@ void proportional(const SideSums& b, double s_star, double d_star, double& s, do
       lambda = std::min(lambda, std::min(0.0, lo) / v);
     }
   };
-  cap(sl, b.al, b.bl);
-  cap(sr, b.ar, b.br);
+  cap(sl, b.left_min_nm, b.left_max_nm);
+  cap(sr, b.right_min_nm, b.right_max_nm);
   s = lambda * s_star;
   d = lambda * d_star;
 }
 
 }  // namespace
 
-AttainableDemand attainable_demand(double wheel_radius_m, double track_m, double fx_n, double mz_nm,
-                                   const PerWheel<TorqueLimits>& limits, const PerWheel<bool>& alive,
-                                   DegradedPolicy policy) {
-  // Eq. 7 and seed 001's eqs. 22 / 25 are the same geometry: T_tot = R Fx is the sum of the side sums and the yaw
-  // moment their difference, so the one clamp (yaw moment first) serves both papers.
-  PerWheel<double> lo{};
-  PerWheel<double> hi{};
-  for (std::size_t w = 0; w < kWheels; ++w) {
-    if (alive[w]) {  // a lost wheel's box is {0}
-      lo[w] = std::min(limits[w].min_nm, limits[w].max_nm);
-      hi[w] = std::max(limits[w].min_nm, limits[w].max_nm);
-    }
-  }
-  const seed001::LimitedDemand d = seed001::limit_demand_yaw_first(fx_n * wheel_radius_m, mz_nm, lo, hi, wheel_radius_m,
-                                                                   track_m, kAttainableToleranceNm);
+AttainableDemand cut_to_attainable(const AttainableSet& set, double fx_n, double mz_nm, DegradedPolicy policy) {
+  const double r = set.wheel_radius_m;
+  const LimitedDemand d = limit_demand_yaw_first(fx_n * r, mz_nm, set.sides, r, set.track_m, kAttainableToleranceNm);
   AttainableDemand a;
   a.saturated = d.limited;
-  a.fx_n = d.limited ? d.total_torque_nm / wheel_radius_m : fx_n;
+  a.fx_n = d.limited ? d.total_torque_nm / r : fx_n;
   a.mz_nm = d.yaw_moment_nm;
   if (!d.limited || policy == DegradedPolicy::kMzFirst) {
     return a;  // inside the set every policy returns the demand, bit for bit
   }
-  const SideSums b{lo[0] + lo[2], hi[0] + hi[2], lo[1] + lo[3], hi[1] + hi[3]};
-  const double k = 2.0 * wheel_radius_m / track_m;
+  const double k = 2.0 * r / set.track_m;
   double s = 0.0;
   double dd = 0.0;
   if (policy == DegradedPolicy::kFxFirst) {
-    total_first(b, fx_n * wheel_radius_m, k * mz_nm, s, dd);
+    total_first(set.sides, fx_n * r, k * mz_nm, s, dd);
   } else {
-    proportional(b, fx_n * wheel_radius_m, k * mz_nm, s, dd);
+    proportional(set.sides, fx_n * r, k * mz_nm, s, dd);
   }
-  a.fx_n = s / wheel_radius_m;
+  a.fx_n = s / r;
   a.mz_nm = dd / k;
   return a;
+}
+
+AttainableDemand attainable_demand(double wheel_radius_m, double track_m, double fx_n, double mz_nm,
+                                   const PerWheel<TorqueLimits>& limits, const PerWheel<bool>& alive,
+                                   DegradedPolicy policy) {
+  return cut_to_attainable(AttainableSet::of_limits(wheel_radius_m, track_m, limits, alive), fx_n, mz_nm, policy);
 }
 
 }  // namespace ev4wd

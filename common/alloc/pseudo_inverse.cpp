@@ -1,21 +1,10 @@
-#include "alloc/effectiveness.hpp"
+#include "alloc/pseudo_inverse.hpp"
 
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 
 namespace ev4wd {
-
-WheelEffectiveness::WheelEffectiveness(double wheel_radius_m, double track_m) {
-  const double r = wheel_radius_m;
-  const double k = track_m / (2.0 * r);
-  b_ << 1.0 / r, 1.0 / r, 1.0 / r, 1.0 / r, -k, k, -k, k;
-}
-
-Eigen::Vector2d WheelEffectiveness::apply(const PerWheel<double>& torque_nm) const {
-  const Eigen::Vector4d t(torque_nm[0], torque_nm[1], torque_nm[2], torque_nm[3]);
-  return b_ * t;
-}
 
 SplitResult redistributed_pseudo_inverse(const WheelEffectiveness& eff, double fx_n, double mz_nm,
                                          const PerWheel<TorqueLimits>& limits, const PerWheel<bool>& alive) {
