@@ -7,15 +7,15 @@
 #include <cmath>
 #include <vector>
 
-#include "seed001/cgmres.hpp"
-#include "seed001/lqr_dyc.hpp"
-#include "seed001/mpca_slip_problem.hpp"
-#include "seed001/slip_estimator.hpp"
+#include "alloc/mpca_slip_problem.hpp"
+#include "control/lqr_dyc.hpp"
+#include "estimation/slip_estimator.hpp"
+#include "solver/cgmres.hpp"
 
 namespace {
 
 using namespace ev4wd;
-using namespace ev4wd::seed001;
+using namespace ev4wd;
 
 constexpr int kNp = 6;
 constexpr double kSpeed80kmh_m_s = 80.0 / 3.6;

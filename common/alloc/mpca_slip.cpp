@@ -8,15 +8,14 @@
 #include "alloc/mpca_slip_reference.hpp"
 #include "alloc/pseudo_inverse.hpp"
 #include "effectiveness/demand_cut.hpp"
-#include "seed001/barrier.hpp"
+#include "solver/barrier.hpp"
 
 namespace ev4wd {
 
 namespace {
 
-using seed001::CgmresStatus;
-using X = seed001::MpcaSlipProblem::X;
-using U = seed001::MpcaSlipProblem::U;
+using X = MpcaSlipProblem::X;
+using U = MpcaSlipProblem::U;
 
 double elapsed_us(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
@@ -61,8 +60,8 @@ MpcaSlipStrategy::MpcaSlipStrategy(const StrategyContext& ctx, Mode mode, const 
       steps_per_sample_(std::max(1, static_cast<int>(std::lround(params.cgmres.sample_time_s / ctx.ts_s)))),
       eff_(ctx.vehicle.wheel_radius_m, ctx.vehicle.track_m),
       estimator_(params.estimator),
-      solver_(seed001::MpcaSlipProblem(params.problem), params.cgmres) {
-  if (MpcaCgmres::validate(params.cgmres) != seed001::CgmresError::kNone ||
+      solver_(MpcaSlipProblem(params.problem), params.cgmres) {
+  if (MpcaCgmres::validate(params.cgmres) != CgmresError::kNone ||
       !(*std::min_element(params.problem.r.begin(), params.problem.r.end()) > 0.0) ||
       !(*std::min_element(params.problem.q.begin(), params.problem.q.end()) >= 0.0)) {
     throw std::invalid_argument("mpca-slip: invalid C/GMRES settings");
@@ -93,7 +92,7 @@ std::string_view MpcaSlipStrategy::name_of(Mode mode) {
 
 void MpcaSlipStrategy::on_reset() {
   estimator_state_ = estimator_.initial_state();
-  estimate_ = seed001::SlipEstimatorOutput{};
+  estimate_ = SlipEstimatorOutput{};
   initialised_ = false;
   started_ = false;
   next_sample_step_ = 0;
@@ -106,7 +105,7 @@ void MpcaSlipStrategy::on_reset() {
 
 void MpcaSlipStrategy::adhesion_box(const AllocationInput& in, PerWheel<double>& lo, PerWheel<double>& hi) const {
   // Eq. 24 (with the motor's own limits at the present speed).
-  const seed001::MpcaSlipParams& p = params_.problem;
+  const MpcaSlipParams& p = params_.problem;
   for (std::size_t w = 0; w < kWheels; ++w) {
     const double fz = std::max(in.fz_n[w], 0.0);
     const double arg = p.friction_margin * in.mu * in.mu * fz * fz - in.fy_n[w] * in.fy_n[w];
@@ -140,7 +139,7 @@ void MpcaSlipStrategy::project_horizon(double t, const PerWheel<bool>& same_sign
   // Into the strictly feasible interior of this sample's eq. 27 box, and on a side flagged `same_sign` into the
   // splits whose front and rear torques share the sign of the side sum (front torque between 0 and the offset;
   // that interval always meets the box, which holds a zero-torque wheel on each side).
-  const seed001::MpcaSlipBounds& b = solver_.problem().bounds();
+  const MpcaSlipBounds& b = solver_.problem().bounds();
   MpcaCgmres::Stacked u = solver_.stacked_input();
   for (int k = 0; k < 2; ++k) {
     double lo = b.ut_min_nm[k];
@@ -161,7 +160,7 @@ void MpcaSlipStrategy::project_horizon(double t, const PerWheel<bool>& same_sign
 }
 
 double MpcaSlipStrategy::horizon_cost(double t, const X& x0, const MpcaCgmres::Stacked& u) const {
-  const seed001::MpcaSlipProblem& pr = solver_.problem();
+  const MpcaSlipProblem& pr = solver_.problem();
   const double dtau = solver_.horizon_at(t) / kMpcaHorizonSteps;
   X x = x0;
   double j = 0.0;
@@ -196,7 +195,7 @@ void MpcaSlipStrategy::finish(const AllocationInput& in, const PerWheel<double>&
 AllocationOutput MpcaSlipStrategy::allocate_checked(const AllocationInput& in) noexcept {
   AllocationOutput out;
   adhesion_box(in, cmd_min_nm_, cmd_max_nm_);
-  const seed001::MpcaSlipParams& pp = params_.problem;
+  const MpcaSlipParams& pp = params_.problem;
   // The demand the boxes can give, the yaw moment first (effectiveness/demand_cut.hpp); lost wheels give nothing.
   PerWheel<double> live_lo = cmd_min_nm_;
   PerWheel<double> live_hi = cmd_max_nm_;
@@ -214,7 +213,7 @@ AllocationOutput MpcaSlipStrategy::allocate_checked(const AllocationInput& in) n
   const double mz_nm = demand.yaw_moment_nm;
 
   // Tire slip estimator (eqs. 15-18) on the motor feedback, every control step.
-  seed001::SlipEstimatorInput ei;
+  SlipEstimatorInput ei;
   ei.vx_m_s = in.vx_m_s;
   ei.vy_m_s = in.vy_m_s;
   ei.yaw_rate_rad_s = in.yaw_rate_rad_s;
@@ -266,10 +265,10 @@ AllocationOutput MpcaSlipStrategy::allocate_checked(const AllocationInput& in) n
     // One MPC sample (dt = 10 ms).
     const auto t0 = std::chrono::steady_clock::now();
     const double dt = params_.cgmres.sample_time_s;
-    seed001::MpcaSlipData d;
+    MpcaSlipData d;
     X x0;
     for (std::size_t w = 0; w < kWheels; ++w) {
-      const seed001::SlipWheelEstimate& e = estimate_.wheel[w];
+      const SlipWheelEstimate& e = estimate_.wheel[w];
       d.slip_stiffness_n[w] = e.stiffness_n;
       d.vertical_load_n[w] = in.fz_n[w];
       d.lateral_force_n[w] = in.fy_n[w];
@@ -306,11 +305,11 @@ AllocationOutput MpcaSlipStrategy::allocate_checked(const AllocationInput& in) n
         ++stats_.split_repairs;
       }
     }
-    seed001::MpcaSlipProblem& problem = solver_.problem();
+    MpcaSlipProblem& problem = solver_.problem();
     problem.set_data(d);
     const double t = in.t_s;
     bool reinit = false;
-    const seed001::MpcaSlipBounds& bnd = problem.bounds();
+    const MpcaSlipBounds& bnd = problem.bounds();
     const double width = std::min(bnd.ut_max_nm[0] - bnd.ut_min_nm[0], bnd.ut_max_nm[1] - bnd.ut_min_nm[1]);
     const bool collapsed = bnd.widened || !(width >= params_.min_optimised_box_nm);
     sample_.box_collapsed = collapsed;
@@ -340,7 +339,7 @@ AllocationOutput MpcaSlipStrategy::allocate_checked(const AllocationInput& in) n
       }
     }
     if (!collapsed && mode_ != Mode::kIpopt) {  // (kIpopt: the reference below solves the sample)
-      const seed001::CgmresInfo info = solver_.update(t, x0);
+      const CgmresInfo info = solver_.update(t, x0);
       sample_.cgmres_status = info.status;
       sample_.step_scale = info.step_scale;
       sample_.residual_norm = info.residual_norm;

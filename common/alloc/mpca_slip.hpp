@@ -1,10 +1,10 @@
 // `mpca-slip`: seed 001's model-predictive control allocation (Guo et al. 2020, eqs. 19-29) minimising tire slip
 // power loss plus torque change under friction-circle torque limits, solved by C/GMRES (kmax 4) from the KKT
-// start of Table II. Np = 6, dt = 10 ms, weights of Table III (seed001/mpca_slip_problem.hpp). Torque commands are
+// start of Table II. Np = 6, dt = 10 ms, weights of Table III (alloc/mpca_slip_problem.hpp). Torque commands are
 // realised by each wheel's FOC.
 //
 // Data flow per 1 ms control step:
-//   - the tire slip estimator (eqs. 15-18, seed001/slip_estimator.hpp) runs every step on the motor feedback;
+//   - the tire slip estimator (eqs. 15-18, estimation/slip_estimator.hpp) runs every step on the motor feedback;
 //   - every sample_time_s (10 ms) the MPC problem gets fresh data (slip stiffness and slip from the estimator,
 //     loads, previous-step lateral forces, wheel speeds and their rates, T_tot = R Fx, dM) and C/GMRES makes one
 //     update (or, in the reference modes, Ipopt solves the same discretised problem to convergence);
@@ -39,23 +39,23 @@
 
 #include <memory>
 
+#include "alloc/mpca_slip_problem.hpp"
 #include "alloc/strategy.hpp"
 #include "effectiveness/eq7.hpp"
-#include "seed001/cgmres.hpp"
-#include "seed001/mpca_slip_problem.hpp"
-#include "seed001/slip_estimator.hpp"
+#include "estimation/slip_estimator.hpp"
+#include "solver/cgmres.hpp"
 
 namespace ev4wd {
 
 inline constexpr int kMpcaHorizonSteps = 6;  ///< Np (Table III)
-using MpcaCgmres = seed001::Cgmres<seed001::MpcaSlipProblem, kMpcaHorizonSteps>;
+using MpcaCgmres = Cgmres<MpcaSlipProblem, kMpcaHorizonSteps>;
 
 class MpcaIpoptReference;
 
 struct MpcaSlipStrategyParams {
-  seed001::MpcaSlipParams problem;         ///< Table III (R, d_s, J taken from the vehicle)
-  seed001::CgmresSettings cgmres;          ///< T = Np dt = 60 ms, dt = 10 ms, kmax = 4
-  seed001::SlipEstimatorParams estimator;  ///< geometry taken from the vehicle
+  MpcaSlipParams problem;         ///< Table III (R, d_s, J taken from the vehicle)
+  CgmresSettings cgmres;          ///< T = Np dt = 60 ms, dt = 10 ms, kmax = 4
+  SlipEstimatorParams estimator;  ///< geometry taken from the vehicle
   /// Below: low-speed fallback. Eq. 6's slip ratio loses its meaning near standstill: the estimator holds its
   /// denominator at 1 m/s (the plant at 0.5 m/s) and the LQR upper level is inactive below 2 m/s.
   double min_speed_m_s = 2.0;
@@ -74,7 +74,7 @@ struct MpcaSlipStrategyParams {
 /// Per-sample diagnostics of the last MPC sample (for tests and the results tool).
 struct MpcaSampleInfo {
   bool sampled = false;  ///< this step was an MPC sample
-  seed001::CgmresStatus cgmres_status = seed001::CgmresStatus::kNotInitialised;
+  CgmresStatus cgmres_status = CgmresStatus::kNotInitialised;
   double step_scale = 1.0;
   double residual_norm = 0.0;
   bool reinitialised = false;
@@ -83,7 +83,7 @@ struct MpcaSampleInfo {
   Eigen::Vector2d u_reference = Eigen::Vector2d::Zero();  ///< Ipopt's u~ (shadow / reference modes)
   double cost = 0.0;                                      ///< horizon cost of the applied U (discretised, with barrier)
   double cost_reference = 0.0;                            ///< horizon cost of Ipopt's U
-  seed001::MpcaSlipBounds bounds;                         ///< eqs. 24, 27 at this sample
+  MpcaSlipBounds bounds;                                  ///< eqs. 24, 27 at this sample
 };
 
 class MpcaSlipStrategy final : public AllocationStrategy {
@@ -100,7 +100,7 @@ class MpcaSlipStrategy final : public AllocationStrategy {
   [[nodiscard]] bool solves() const override { return true; }
   [[nodiscard]] std::vector<std::pair<std::string, double>> diagnostics() const override;
 
-  [[nodiscard]] const seed001::SlipEstimatorOutput& slip_estimate() const { return estimate_; }
+  [[nodiscard]] const SlipEstimatorOutput& slip_estimate() const { return estimate_; }
   [[nodiscard]] const MpcaSampleInfo& last_sample() const { return sample_; }
   /// The eq. 24 torque box [u_min, u_max] of every wheel used for this step's final clamp.
   [[nodiscard]] const PerWheel<double>& command_max_nm() const { return cmd_max_nm_; }
@@ -136,11 +136,10 @@ class MpcaSlipStrategy final : public AllocationStrategy {
     double reference_time_max_us = 0.0;
   };
 
-  void initialise_horizon(double t, const seed001::MpcaSlipProblem::X& x0);
+  void initialise_horizon(double t, const MpcaSlipProblem::X& x0);
   void project_horizon(double t, const PerWheel<bool>& same_sign);
   [[nodiscard]] bool horizon_feasible() const;
-  [[nodiscard]] double horizon_cost(double t, const seed001::MpcaSlipProblem::X& x0,
-                                    const MpcaCgmres::Stacked& u) const;
+  [[nodiscard]] double horizon_cost(double t, const MpcaSlipProblem::X& x0, const MpcaCgmres::Stacked& u) const;
   void adhesion_box(const AllocationInput& in, PerWheel<double>& lo, PerWheel<double>& hi) const;
   void finish(const AllocationInput& in, const PerWheel<double>& torque_nm, bool limited, AllocationOutput& out);
 
@@ -149,9 +148,9 @@ class MpcaSlipStrategy final : public AllocationStrategy {
   double ts_s_;
   int steps_per_sample_;
   WheelEffectiveness eff_;
-  seed001::SlipEstimator estimator_;
-  seed001::SlipEstimatorState estimator_state_;
-  seed001::SlipEstimatorOutput estimate_;
+  SlipEstimator estimator_;
+  SlipEstimatorState estimator_state_;
+  SlipEstimatorOutput estimate_;
   MpcaCgmres solver_;
   std::unique_ptr<MpcaIpoptReference> reference_;
   bool initialised_ = false;  ///< the horizon holds a strictly feasible warm start

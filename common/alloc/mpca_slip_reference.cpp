@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "seed001/barrier.hpp"
+#include "solver/barrier.hpp"
 #include "solver/ipopt_headers.hpp"
 
 namespace ev4wd {
@@ -10,8 +10,8 @@ namespace {
 
 using Ipopt::Index;
 using Ipopt::Number;
-using X = seed001::MpcaSlipProblem::X;
-using U = seed001::MpcaSlipProblem::U;
+using X = MpcaSlipProblem::X;
+using U = MpcaSlipProblem::U;
 using Stacked = MpcaCgmres::Stacked;
 constexpr int kDim = MpcaCgmres::kDim;
 
@@ -33,7 +33,7 @@ class MpcaTnlp final : public Ipopt::TNLP {
     return true;
   }
   bool get_bounds_info(Index n, Number* x_l, Number* x_u, Index, Number*, Number*) override {
-    const seed001::MpcaSlipBounds& b = s_.problem().bounds();
+    const MpcaSlipBounds& b = s_.problem().bounds();
     for (Index i = 0; i < n; ++i) {
       x_l[i] = b.ut_min_nm[i % 2];
       x_u[i] = b.ut_max_nm[i % 2];
@@ -48,7 +48,7 @@ class MpcaTnlp final : public Ipopt::TNLP {
   }
   bool eval_f(Index, const Number* x, bool, Number& obj) override {
     const Stacked u = Eigen::Map<const Stacked>(x);
-    const seed001::MpcaSlipProblem& p = s_.problem();
+    const MpcaSlipProblem& p = s_.problem();
     X xi = x0_;
     double j = 0.0;
     for (int i = 0; i < kMpcaHorizonSteps; ++i) {
@@ -84,7 +84,7 @@ class MpcaTnlp final : public Ipopt::TNLP {
     Eigen::Matrix<double, kDim, kDim> h;
     Stacked g0;
     smooth_gradient(u, g0);
-    const seed001::MpcaSlipBounds& b = s_.problem().bounds();
+    const MpcaSlipBounds& b = s_.problem().bounds();
     for (int j = 0; j < kDim; ++j) {
       const double lo = b.ut_min_nm[j % 2];
       const double hi = b.ut_max_nm[j % 2];
@@ -99,9 +99,9 @@ class MpcaTnlp final : public Ipopt::TNLP {
     }
     h = 0.5 * (h + h.transpose()).eval();
     for (int j = 0; j < kDim; ++j) {
-      h(j, j) += seed001::quadratic_box_barrier(u[j], b.ut_min_nm[j % 2], b.ut_max_nm[j % 2], s_.problem().params().rho)
-                     .hessian *
-                 dtau_;
+      h(j, j) +=
+          quadratic_box_barrier(u[j], b.ut_min_nm[j % 2], b.ut_max_nm[j % 2], s_.problem().params().rho).hessian *
+          dtau_;
     }
     Index k = 0;
     for (Index i = 0; i < kDim; ++i) {
@@ -124,10 +124,10 @@ class MpcaTnlp final : public Ipopt::TNLP {
   /// Gradient without the barrier term (the barrier's Hessian is added analytically).
   void smooth_gradient(const Stacked& u, Stacked& g) const {
     s_.optimality_residual(t_, x0_, u, g);
-    const seed001::MpcaSlipBounds& b = s_.problem().bounds();
+    const MpcaSlipBounds& b = s_.problem().bounds();
     const double rho = s_.problem().params().rho;
     for (int j = 0; j < kDim; ++j) {
-      g[j] -= seed001::quadratic_box_barrier(u[j], b.ut_min_nm[j % 2], b.ut_max_nm[j % 2], rho).gradient;
+      g[j] -= quadratic_box_barrier(u[j], b.ut_min_nm[j % 2], b.ut_max_nm[j % 2], rho).gradient;
     }
     g *= dtau_;
   }
@@ -168,7 +168,7 @@ MpcaIpoptReference::MpcaIpoptReference() : impl_(std::make_unique<Impl>()) {
 
 MpcaIpoptReference::~MpcaIpoptReference() = default;
 
-MpcaReferenceResult MpcaIpoptReference::solve(const MpcaCgmres& solver, double t, const seed001::MpcaSlipProblem::X& x0,
+MpcaReferenceResult MpcaIpoptReference::solve(const MpcaCgmres& solver, double t, const MpcaSlipProblem::X& x0,
                                               Stacked& u) noexcept {
   MpcaReferenceResult r;
   try {

@@ -27,7 +27,7 @@ class MpcaIpoptReference {
 
   /// Solve from `u` (the warm start, strictly feasible); on return `u` holds Ipopt's solution (or, when Ipopt
   /// fails, its last iterate if finite and feasible, else the start). Never throws.
-  MpcaReferenceResult solve(const MpcaCgmres& solver, double t, const seed001::MpcaSlipProblem::X& x0,
+  MpcaReferenceResult solve(const MpcaCgmres& solver, double t, const MpcaSlipProblem::X& x0,
                             MpcaCgmres::Stacked& u) noexcept;
 
  private:

@@ -19,8 +19,8 @@ double ReferenceModel::steady_state_yaw_rate(double vx_m_s, double steer_rad) co
   return vx_m_s * steer_rad / (l_ + k_us_ * vx_m_s * vx_m_s);
 }
 
-seed001::LqrDycParams lqr_dyc_params(const VehicleParams& vehicle) {
-  seed001::LqrDycParams p;
+LqrDycParams lqr_dyc_params(const VehicleParams& vehicle) {
+  LqrDycParams p;
   p.mass_kg = vehicle.mass_kg;
   p.lf_m = vehicle.lf_m;
   p.lr_m = vehicle.lr_m;
@@ -68,14 +68,14 @@ MotionDemandOut MotionController::step(MotionState& state, double t_s, const Veh
 
   if (upper_ == UpperController::kLqrDyc) {
     // Seed 001 Section 3.2: the LQR tracks its own reference (eqs. 11-12) and outputs dM (eq. 14).
-    seed001::LqrDycInput li;
+    LqrDycInput li;
     li.vx_m_s = s.vx_m_s;
     li.sideslip_rad = std::abs(s.vx_m_s) > 0.1 ? std::atan2(s.vy_m_s, s.vx_m_s) : 0.0;
     li.yaw_rate_rad_s = s.yaw_rate_rad_s;
     li.steer_rad = d.steer_rad;
     li.mu = maneuver_.mu;
     li.ax_m_s2 = s.ax_m_s2;
-    const seed001::LqrDycOutput lo = lqr_.step(li, state.lqr_schedule);
+    const LqrDycOutput lo = lqr_.step(li, state.lqr_schedule);
     state.yaw_rate_ref_rad_s = lo.active ? lo.ref_yaw_rate_rad_s : 0.0;
     d.yaw_rate_ref_rad_s = state.yaw_rate_ref_rad_s;
     d.mz_nm = params_.yaw_control ? lo.yaw_moment_nm : 0.0;

@@ -1,14 +1,14 @@
 // The motion layer: driver (speed profile and steering, open loop or path following with preview), seed 000's
 // reference model (linear 2-DOF yaw-rate reference) and vehicle dynamics controller (total Fx and Mz demands from
 // the speed and yaw-rate errors). The yaw moment comes from the maneuver's upper controller: seed 000's P yaw-rate
-// controller, or seed 001's LQR direct-yaw-moment controller (common/seed001/lqr_dyc.hpp, eqs. 1-4, 11-14).
+// controller, or seed 001's LQR direct-yaw-moment controller (common/control/lqr_dyc.hpp, eqs. 1-4, 11-14).
 #pragma once
 
 #include <optional>
 
+#include "control/lqr_dyc.hpp"
 #include "model/vehicle.hpp"
 #include "scenario/maneuver.hpp"
-#include "seed001/lqr_dyc.hpp"
 
 namespace ev4wd {
 
@@ -51,7 +51,7 @@ struct MotionParams {
 };
 
 /// Seed 001's LQR parameters for a vehicle: Table III weights, the vehicle's mass, geometry and inertia.
-seed001::LqrDycParams lqr_dyc_params(const VehicleParams& vehicle);
+LqrDycParams lqr_dyc_params(const VehicleParams& vehicle);
 
 /// Seed 000's reference model: the linear 2-DOF (bicycle) steady-state yaw-rate gain
 /// r_ss = vx delta / (L + K vx^2), K = m (lr / C_f - lf / C_r) / L, with axle cornering stiffnesses from the tire
@@ -74,8 +74,8 @@ class ReferenceModel {
 struct MotionState {
   double speed_error_integral_m_s = 0.0;
   double yaw_rate_ref_rad_s = 0.0;
-  double speed_ref_offset_m_s = 0.0;      ///< reference governor: profile minus governed reference (0: not governed)
-  seed001::LqrGainSchedule lqr_schedule;  ///< the LQR's gains (seed 001 upper controller only)
+  double speed_ref_offset_m_s = 0.0;  ///< reference governor: profile minus governed reference (0: not governed)
+  LqrGainSchedule lqr_schedule;       ///< the LQR's gains (seed 001 upper controller only)
 };
 
 class MotionController {
@@ -103,7 +103,7 @@ class MotionController {
   MotionParams params_;
   ReferenceModel reference_;
   UpperController upper_;
-  seed001::LqrDyc lqr_;
+  LqrDyc lqr_;
 };
 
 }  // namespace ev4wd

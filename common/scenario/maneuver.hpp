@@ -52,7 +52,7 @@ struct LanePath {
 /// The upper-level yaw controller a maneuver is meant to be driven with (the motion layer's default for it).
 enum class UpperController {
   kPYaw,    ///< seed 000: Mz = Iz (dr_ref/dt + kp e_r) around the 2-DOF reference model
-  kLqrDyc,  ///< seed 001: LQR direct-yaw-moment control (eqs. 1-4, 11-14), common/seed001/lqr_dyc.hpp
+  kLqrDyc,  ///< seed 001: LQR direct-yaw-moment control (eqs. 1-4, 11-14), common/control/lqr_dyc.hpp
 };
 
 struct Maneuver {

@@ -1,4 +1,5 @@
-# Dense convex QP solver (Goldfarb-Idnani dual active set) for the MPC, and its QP dump (docs/qp-solver.md).
+# Dense convex QP solver (Goldfarb-Idnani dual active set) for the MPC, and its QP dump (docs/qp-solver.md); the
+# header-only C/GMRES nonlinear MPC solver (Ohtsuka 2004, as seed 001 uses it: cgmres.hpp) and its log barriers.
 add_library(ev4wd_solver STATIC
   qp.cpp
   qp_recorder.cpp

@@ -8,3 +8,8 @@ target_link_libraries(test_mpc_alloc PRIVATE ev4wd_alloc ev4wd_params ev4wd_test
 ev4wd_add_gtest(test_map_opt test_map_opt.cpp)
 target_link_libraries(test_map_opt PRIVATE ev4wd_alloc ev4wd_optref ev4wd_params ev4wd_sim)
 target_compile_definitions(test_map_opt PRIVATE EV4WD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# Seed 001's MPCA (mpca-slip: the C/GMRES problem, the strategy, its Ipopt reference) and twuo, at the friction limit
+# too. The allocation counter replaces malloc for the whole binary.
+ev4wd_add_gtest(test_mpca_slip test_mpca_slip_problem.cpp test_mpca_strategy.cpp test_friction_limit.cpp)
+target_link_libraries(test_mpca_slip PRIVATE ev4wd_sim ev4wd_alloc ev4wd_params ev4wd_test_alloc_counter)

@@ -1,2 +1,2 @@
-ev4wd_add_gtest(test_control test_foc.cpp test_drive_limits.cpp)
-target_link_libraries(test_control PRIVATE ev4wd_control ev4wd_params)
+ev4wd_add_gtest(test_control test_foc.cpp test_drive_limits.cpp test_lqr_dyc.cpp)
+target_link_libraries(test_control PRIVATE ev4wd_control ev4wd_params ev4wd_test_alloc_counter)

@@ -1,4 +1,4 @@
-ev4wd_add_gtest(test_sim test_simulation.cpp test_record_assembler.cpp test_output_files.cpp)
+ev4wd_add_gtest(test_sim test_simulation.cpp test_record_assembler.cpp test_output_files.cpp test_dlc_gates.cpp)
 target_link_libraries(test_sim PRIVATE ev4wd_sim ev4wd_params PkgConfig::MATIO)
 
 # The command line itself: a real run writes summary.json; bad input is a clear error with a non-zero exit.

@@ -81,7 +81,7 @@ TEST(Simulation, DoubleLaneChangeIsDrivenThroughTheCourseWithinFriction) {
     });
     EXPECT_GT(y3_min, 2.9) << name;
     // Within section 3's cone lane for the centre of gravity (3.5 +- 0.31 m for vehicle-b's footprint; the
-    // footprint itself: tests/seed001/test_dlc_gates.cpp).
+    // footprint itself: tests/sim/test_dlc_gates.cpp).
     EXPECT_LT(y3_max, 3.8) << name;
     EXPECT_LT(y5_max, 0.9) << name;
     EXPECT_LT(std::abs(sim.vehicle_state().y_m), 0.1) << name;

@@ -12,5 +12,6 @@ ev4wd_add_gtest(test_solver
   test_qp_no_allocation.cpp
   test_qp_recorder.cpp
   test_qp_vs_ipopt.cpp
+  test_cgmres.cpp
 )
 target_link_libraries(test_solver PRIVATE ev4wd_qp_test_support ev4wd_test_alloc_counter)

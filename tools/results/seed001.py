@@ -708,7 +708,7 @@ def main():
       "%.2f / %.2f / %.2f m wide) and the footprint (rear axle to front axle, that width) checked at every trace "
       "sample. The driver (pure pursuit) has a 0.5 s preview on this course: with seed 001's 0.8 s it started the "
       "transitions early and left the lanes by 0.05 / 0.14 / 0.23 m at 80 km/h on mu 0.85 (test "
-      "`DoubleLaneChange.IsDrivenInsideTheConesAt80KmhOnHighMu`, tests/seed001/test_dlc_gates.cpp). Largest "
+      "`DoubleLaneChange.IsDrivenInsideTheConesAt80KmhOnHighMu`, tests/sim/test_dlc_gates.cpp). Largest "
       "excess of the footprint over sections 1 / 3 / 5 (negative: the margin left), m:" % tuple(
           w for _, _, _, w in cone_lanes(0.0)))
     L("")
@@ -790,7 +790,7 @@ def main():
     L("`BM_MpcaCgmresUpdate/4`: set_data + one C/GMRES update (kmax 4); `BM_MpcaSlipStrategySample`: the whole "
       "`mpca-slip` step at a sample (estimator, data, update, eq. 25, clamp); `BM_TwuoStrategyStep`: one `twuo` QP "
       "step. No heap allocation after setup: test `MpcaSlipStrategy.AllocatesNothingOnTheHeapAfterSetup` "
-      "(tests/seed001/test_mpca_strategy.cpp).")
+      "(tests/alloc/test_mpca_strategy.cpp).")
     with open(os.path.join(ROOT, "docs", "results-seed001.md"), "w") as f:
         f.write("\n".join(lines) + "\n")
     block = ["`tools/results/seed001.py` (seed 001, vehicle-b, lane change at 80 km/h, LQR upper level; "

@@ -1,9 +1,9 @@
-#include "seed001/slip_estimator.hpp"
+#include "estimation/slip_estimator.hpp"
 
 #include <algorithm>
 #include <cmath>
 
-namespace ev4wd::seed001 {
+namespace ev4wd {
 
 PerWheel<double> wheel_centre_vx(const SlipEstimatorParams& p, double vx_m_s, double vy_m_s, double yaw_rate_rad_s,
                                  double steer_rad) {
@@ -85,4 +85,4 @@ SlipEstimatorOutput SlipEstimator::step(const SlipEstimatorInput& in, double dt_
   return out;
 }
 
-}  // namespace ev4wd::seed001
+}  // namespace ev4wd

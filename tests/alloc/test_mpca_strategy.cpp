@@ -88,7 +88,7 @@ TEST_P(MpcaOnLaneChange, CommandsStayInsideTheFrictionCircleAndTheSlipEstimateFo
       non_finite += std::isfinite(r.torque_planned_nm[w]) ? 0 : 1;
       fy_prev[w] = r.fy_n[w];
       // Eq. 6 estimate against the plant's own slip (after the filters settled).
-      const seed001::SlipWheelEstimate& e = strategy.slip_estimate().wheel[w];
+      const SlipWheelEstimate& e = strategy.slip_estimate().wheel[w];
       if (r.t_s > 0.1) {
         max_slip_error = std::max(max_slip_error, std::abs(e.slip - r.kappa[w]));
         max_slip = std::max(max_slip, std::abs(r.kappa[w]));
@@ -232,7 +232,7 @@ TEST(MpcaSlipStrategy, RunsTheMpcWhereTheForwardEulerSlipPredictionWouldDiverge)
     EXPECT_NEAR(o.mz_unallocated_nm, 0.0, 1e-6);
     solved += o.solved ? 1 : 0;
     if (o.solved) {
-      EXPECT_EQ(s.last_sample().cgmres_status, seed001::CgmresStatus::kOk);
+      EXPECT_EQ(s.last_sample().cgmres_status, CgmresStatus::kOk);
     }
   }
   EXPECT_EQ(solved, 5);
@@ -306,7 +306,7 @@ TEST(MpcaSlipStrategy, RunsTheMpcAtTownSpeedsInsideTheFrictionCircle) {
     fallback_steps += (r.alloc_status & alloc_status::kLowSpeedFallback) != 0U ? 1 : 0;
     // Samples at the friction or drive limit (a collapsed eq. 27 box) are not optimised (docs/results-seed001.md).
     if (strategy.last_sample().sampled && !strategy.last_sample().box_collapsed &&
-        strategy.last_sample().cgmres_status != seed001::CgmresStatus::kOk) {
+        strategy.last_sample().cgmres_status != CgmresStatus::kOk) {
       ++not_ok;
     }
     max_y = std::max(max_y, r.y_m);

@@ -4,9 +4,9 @@
 #include <cmath>
 #include <functional>
 
-#include "seed001/slip_estimator.hpp"
+#include "estimation/slip_estimator.hpp"
 
-namespace ev4wd::seed001 {
+namespace ev4wd {
 namespace {
 
 constexpr double kTrueStiffness_n = 60.0e3;  // linear tire, per unit slip
@@ -183,4 +183,4 @@ TEST(SlipEstimator, ForceEstimateRemovesTheWheelInertiaTerm) {
 }
 
 }  // namespace
-}  // namespace ev4wd::seed001
+}  // namespace ev4wd

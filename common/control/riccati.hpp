@@ -7,7 +7,7 @@
 
 #include <Eigen/Core>
 
-namespace ev4wd::seed001 {
+namespace ev4wd {
 
 struct Care2Result {
   Eigen::Matrix2d p = Eigen::Matrix2d::Zero();
@@ -27,4 +27,4 @@ struct Care2Result {
 /// Solve the Lyapunov equation F'P + PF + W = 0 (F Hurwitz, W symmetric) for symmetric P.
 [[nodiscard]] Eigen::Matrix2d solve_lyapunov_2x2(const Eigen::Matrix2d& f, const Eigen::Matrix2d& w);
 
-}  // namespace ev4wd::seed001
+}  // namespace ev4wd

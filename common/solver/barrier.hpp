@@ -9,7 +9,7 @@
 #include <cmath>
 #include <limits>
 
-namespace ev4wd::seed001 {
+namespace ev4wd {
 
 /// Value and derivatives of one barrier term with respect to the scalar it constrains.
 struct BarrierTerm {
@@ -86,4 +86,4 @@ struct CircleBarrier2 {
   return out;
 }
 
-}  // namespace ev4wd::seed001
+}  // namespace ev4wd

@@ -1,12 +1,12 @@
-#include "seed001/mpca_slip_problem.hpp"
+#include "alloc/mpca_slip_problem.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 
-#include "seed001/barrier.hpp"
+#include "solver/barrier.hpp"
 
-namespace ev4wd::seed001 {
+namespace ev4wd {
 
 void MpcaSlipProblem::set_data(const MpcaSlipData& data) {
   data_ = data;
@@ -172,4 +172,4 @@ MpcaSlipProblem::U MpcaSlipProblem::kkt_initial_input(const X& x0) const {
   return out;
 }
 
-}  // namespace ev4wd::seed001
+}  // namespace ev4wd

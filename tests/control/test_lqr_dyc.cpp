@@ -5,10 +5,10 @@
 #include <cmath>
 
 #include "alloc_counter.hpp"
-#include "seed001/lqr_dyc.hpp"
-#include "seed001/riccati.hpp"
+#include "control/lqr_dyc.hpp"
+#include "control/riccati.hpp"
 
-namespace ev4wd::seed001 {
+namespace ev4wd {
 namespace {
 
 constexpr double kSpeed80kmh_m_s = 80.0 / 3.6;
@@ -191,4 +191,4 @@ TEST(LqrDyc, ClosedLoopOnTheBicycleModelTracksTheReferenceBetterThanOpenLoop) {
 }
 
 }  // namespace
-}  // namespace ev4wd::seed001
+}  // namespace ev4wd

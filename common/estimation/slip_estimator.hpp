@@ -21,7 +21,7 @@
 
 #include "core/types.hpp"
 
-namespace ev4wd::seed001 {
+namespace ev4wd {
 
 struct SlipEstimatorParams {
   double track_m = 1.675;                      ///< d_s (vehicle B)
@@ -106,4 +106,4 @@ class SlipEstimator {
   SlipEstimatorParams params_;
 };
 
-}  // namespace ev4wd::seed001
+}  // namespace ev4wd

@@ -1,9 +1,9 @@
-#include "seed001/lqr_dyc.hpp"
+#include "control/lqr_dyc.hpp"
 
 #include <algorithm>
 #include <cmath>
 
-namespace ev4wd::seed001 {
+namespace ev4wd {
 
 BicycleModel LqrDyc::model(double vx_m_s, double mu, double ax_m_s2) const {
   const LqrDycParams& p = params_;
@@ -100,4 +100,4 @@ LqrDycOutput LqrDyc::step(const LqrDycInput& in, LqrGainSchedule& schedule) cons
   return out;
 }
 
-}  // namespace ev4wd::seed001
+}  // namespace ev4wd

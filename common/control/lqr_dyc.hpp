@@ -22,10 +22,10 @@
 
 #include <Eigen/Core>
 
+#include "control/riccati.hpp"
 #include "core/types.hpp"
-#include "seed001/riccati.hpp"
 
-namespace ev4wd::seed001 {
+namespace ev4wd {
 
 struct LqrDycParams {
   // Vehicle B (seed 001 Table III; parameters.md).
@@ -122,4 +122,4 @@ class LqrDyc {
   LqrDycParams params_;
 };
 
-}  // namespace ev4wd::seed001
+}  // namespace ev4wd

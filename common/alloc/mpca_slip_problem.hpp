@@ -35,7 +35,7 @@
 
 #include "core/types.hpp"
 
-namespace ev4wd::seed001 {
+namespace ev4wd {
 
 struct MpcaSlipParams {
   double wheel_radius_m = 0.308;                       ///< r_w (Table III)
@@ -128,4 +128,4 @@ class MpcaSlipProblem {
   mutable X gain_ = X::Ones();
 };
 
-}  // namespace ev4wd::seed001
+}  // namespace ev4wd

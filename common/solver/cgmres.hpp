@@ -42,7 +42,7 @@
 #include <cmath>
 #include <concepts>
 
-namespace ev4wd::seed001 {
+namespace ev4wd {
 
 /// Settings, validated by Cgmres::validate(). Times in seconds.
 struct CgmresSettings {
@@ -415,4 +415,4 @@ class Cgmres {
   Eigen::Matrix<double, kDim, kDim> jac_;
 };
 
-}  // namespace ev4wd::seed001
+}  // namespace ev4wd

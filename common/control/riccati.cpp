@@ -1,11 +1,11 @@
-#include "seed001/riccati.hpp"
+#include "control/riccati.hpp"
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 #include <cmath>
 #include <complex>
 
-namespace ev4wd::seed001 {
+namespace ev4wd {
 
 Eigen::Matrix2d care_residual(const Eigen::Matrix2d& a, const Eigen::Vector2d& b, const Eigen::Matrix2d& q, double r,
                               const Eigen::Matrix2d& p) {
@@ -100,4 +100,4 @@ Care2Result solve_care_2x2(const Eigen::Matrix2d& a, const Eigen::Vector2d& b, c
   return out;
 }
 
-}  // namespace ev4wd::seed001
+}  // namespace ev4wd

@@ -6,10 +6,10 @@
 #include <cstdio>
 
 #include "alloc_counter.hpp"
-#include "seed001/barrier.hpp"
-#include "seed001/cgmres.hpp"
+#include "solver/barrier.hpp"
+#include "solver/cgmres.hpp"
 
-namespace ev4wd::seed001 {
+namespace ev4wd {
 namespace {
 
 // ---- Linear-quadratic: double integrator, L = 0.5 (x'Qx + r u^2), phi = 0.5 x'Sx ---------------------------
@@ -335,4 +335,4 @@ TEST(CgmresAllocation, UpdateDoesNotAllocate) {
 }
 
 }  // namespace
-}  // namespace ev4wd::seed001
+}  // namespace ev4wd

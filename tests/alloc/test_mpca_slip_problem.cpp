@@ -4,11 +4,11 @@
 #include <cmath>
 #include <functional>
 
+#include "alloc/mpca_slip_problem.hpp"
 #include "alloc_counter.hpp"
-#include "seed001/cgmres.hpp"
-#include "seed001/mpca_slip_problem.hpp"
+#include "solver/cgmres.hpp"
 
-namespace ev4wd::seed001 {
+namespace ev4wd {
 namespace {
 
 constexpr double kSpeed80kmh_m_s = 80.0 / 3.6;
@@ -404,4 +404,4 @@ TEST(MpcaSlipCgmres, UpdateAndSetDataDoNotAllocate) {
 }
 
 }  // namespace
-}  // namespace ev4wd::seed001
+}  // namespace ev4wd
