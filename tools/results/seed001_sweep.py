@@ -19,7 +19,7 @@ import subprocess
 import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-# The calibrated profiles (common/scenario/maneuver.cpp, slc_paper): mu, start speed km/h, lane-change length m.
+# The calibrated profiles (common/scenario/builtin.cpp, slc_paper): mu, start speed km/h, lane-change length m.
 PROFILES = [("slc-paper-high-mu", "high", 0.85, 62.0, 31.0), ("slc-paper-low-mu", "low", 0.45, 68.0, 38.5)]
 OFFSETS_KMH = [-2.0, -1.0, 0.0, 1.0, 2.0]
 OFFSETS_M = [-2.0, -1.0, 0.0, 1.0, 2.0]
