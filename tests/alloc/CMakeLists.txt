@@ -1,4 +1,5 @@
-ev4wd_add_gtest(test_alloc test_even.cpp test_mpc_motor.cpp test_mpc_step.cpp test_mpc_total.cpp test_saturation.cpp test_strategy_options.cpp)
+ev4wd_add_gtest(test_alloc test_even.cpp test_mpc_motor.cpp test_mpc_step.cpp test_mpc_total.cpp test_saturation.cpp test_strategy_options.cpp
+                test_degraded_mode.cpp)
 target_link_libraries(test_alloc PRIVATE ev4wd_alloc ev4wd_params ev4wd_sim ev4wd_qp_test_support)
 target_include_directories(test_alloc PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 

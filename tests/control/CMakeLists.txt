@@ -1,2 +1,4 @@
-ev4wd_add_gtest(test_control test_foc.cpp test_drive_limits.cpp test_lqr_dyc.cpp)
+# FOC, drive limits, the motion layer (controller, reference model, governor), the LQR yaw controller, wheel faults.
+ev4wd_add_gtest(test_control test_foc.cpp test_drive_limits.cpp test_motion.cpp test_reference_governor.cpp
+                test_lqr_dyc.cpp test_wheel_fault.cpp)
 target_link_libraries(test_control PRIVATE ev4wd_control ev4wd_params ev4wd_test_alloc_counter)

@@ -1,5 +1,5 @@
 # DDS layer tests: one-process round trips, and two-process liveliness/shutdown tests with a helper executable.
-ev4wd_add_gtest(test_dds test_roundtrip.cpp test_two_process.cpp test_staleness.cpp test_deploy.cpp test_transport.cpp)
+ev4wd_add_gtest(test_dds LABEL process test_roundtrip.cpp test_two_process.cpp test_staleness.cpp test_deploy.cpp test_transport.cpp)
 target_link_libraries(test_dds PRIVATE ev4wd_dds)
 
 # The helper the two-process tests start (fork/exec) and kill: publishes WheelState as one wheel.

@@ -8,3 +8,4 @@ add_test(NAME ev4wd_optref_cli_bound_and_fingerprint
          COMMAND ${CMAKE_COMMAND} -DOPTREF=$<TARGET_FILE:ev4wd-optref> -DSIM=$<TARGET_FILE:ev4wd-sim>
                  -DPARAMS=${PROJECT_SOURCE_DIR}/deploy/params/vehicle-a.yaml -DOUT=${CMAKE_CURRENT_BINARY_DIR}/cli-bound
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_bound_test.cmake)
+set_tests_properties(ev4wd_optref_cli_bound_and_fingerprint PROPERTIES LABELS process)

@@ -4,7 +4,7 @@
 add_executable(test_security test_security.cpp)
 target_link_libraries(test_security PRIVATE GTest::gtest GTest::gtest_main ev4wd_runtime nlohmann_json::nlohmann_json)
 ev4wd_target_defaults(test_security)
-gtest_discover_tests(test_security DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE TIMEOUT 600)
+gtest_discover_tests(test_security DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE TIMEOUT 600 LABELS realtime)
 add_dependencies(test_security ev4wd-launch ev4wd-sim ev4wd-plant ev4wd-motion ev4wd-allocator ev4wd-wheel
                  ev4wd-recorder ev4wd-spy)
 target_compile_definitions(test_security PRIVATE

@@ -5,3 +5,4 @@ target_link_libraries(test_sim PRIVATE ev4wd_sim ev4wd_params PkgConfig::MATIO)
 add_test(NAME ev4wd_sim_cli_writes_summary
          COMMAND ${CMAKE_COMMAND} -DSIM=$<TARGET_FILE:ev4wd-sim> -DOUT=${CMAKE_CURRENT_BINARY_DIR}/cli-out
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.cmake)
+set_tests_properties(ev4wd_sim_cli_writes_summary PROPERTIES LABELS process)

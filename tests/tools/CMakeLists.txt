@@ -2,10 +2,11 @@
 add_test(NAME ev4wd_effmap_writes_physical_maps
          COMMAND ${CMAKE_COMMAND} -DEFFMAP=$<TARGET_FILE:ev4wd-effmap> -DOUT=${CMAKE_CURRENT_BINARY_DIR}/effmap
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/effmap_test.cmake)
+set_tests_properties(ev4wd_effmap_writes_physical_maps PROPERTIES LABELS process)
 
 # ev4wd-spy: its decoding and counting, and the tool beside real runs started by the launcher (process helpers of
 # tests/services).
-ev4wd_add_gtest(test_spy test_spy.cpp)
+ev4wd_add_gtest(test_spy LABEL process test_spy.cpp)
 target_link_libraries(test_spy PRIVATE ev4wd_spy nlohmann_json::nlohmann_json)
 target_include_directories(test_spy PRIVATE ${PROJECT_SOURCE_DIR}/tests/services)
 # A foreign participant in plain Cyclone C with a type of its own (probe/probe.idl, compiled by idlc here), for the
@@ -28,7 +29,7 @@ find_program(EV4WD_NODE node)
 add_test(NAME SpyMcap.ReaderInstalled
          COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_CURRENT_SOURCE_DIR}/mcap-reader
                  -DDEST=${CMAKE_CURRENT_BINARY_DIR}/mcap-reader -P ${CMAKE_CURRENT_SOURCE_DIR}/mcap-reader/install.cmake)
-set_tests_properties(SpyMcap.ReaderInstalled PROPERTIES FIXTURES_SETUP mcap_reader LABELS mcap TIMEOUT 600
+set_tests_properties(SpyMcap.ReaderInstalled PROPERTIES FIXTURES_SETUP mcap_reader LABELS "mcap;process" TIMEOUT 600
                      SKIP_REGULAR_EXPRESSION "ev4wd-skip:")
 add_executable(test_mcap test_mcap.cpp)
 target_link_libraries(test_mcap PRIVATE ev4wd_spy nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
@@ -44,4 +45,5 @@ target_compile_definitions(test_mcap PRIVATE
   EV4WD_MCAP_READER="${CMAKE_CURRENT_BINARY_DIR}/mcap-reader/read.js"
   EV4WD_MCAP_READER_UNREACHABLE="${CMAKE_CURRENT_BINARY_DIR}/mcap-reader/UNREACHABLE")
 gtest_discover_tests(test_mcap DISCOVERY_TIMEOUT 60
-                     PROPERTIES TIMEOUT 600 FIXTURES_REQUIRED mcap_reader LABELS mcap)
+                     PROPERTIES TIMEOUT 600 FIXTURES_REQUIRED mcap_reader)
+ev4wd_label_discovered(test_mcap mcap process)

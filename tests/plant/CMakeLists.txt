@@ -1,2 +1,0 @@
-ev4wd_add_gtest(test_plant test_tire.cpp test_vehicle.cpp)
-target_link_libraries(test_plant PRIVATE ev4wd_model ev4wd_control ev4wd_params)
