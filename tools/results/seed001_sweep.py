@@ -19,7 +19,7 @@ import subprocess
 import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-# The calibrated profiles (common/scenario/maneuver.cpp, slc_paper): mu, start speed km/h, lane-change length m.
+# The calibrated profiles (common/scenario/builtin.cpp, slc_paper): mu, start speed km/h, lane-change length m.
 PROFILES = [("slc-paper-high-mu", "high", 0.85, 62.0, 31.0), ("slc-paper-low-mu", "low", 0.45, 68.0, 38.5)]
 OFFSETS_KMH = [-2.0, -1.0, 0.0, 1.0, 2.0]
 OFFSETS_M = [-2.0, -1.0, 0.0, 1.0, 2.0]
@@ -136,7 +136,7 @@ def main():
     L("common/alloc/mpca_slip.hpp (and twuo for the first point):")
     L("")
     L("- A demand (T_tot = R Fx, dM) beyond what the eq. 24 boxes can give is limited to the nearest reachable one, "
-      "the yaw moment first (seed001/demand_limit.hpp: the side-torque difference is clamped to what the boxes "
+      "the yaw moment first (effectiveness/demand_cut.hpp: the side-torque difference is clamped to what the boxes "
       "allow, then the side sum to what is left): flagged `saturated`, the rest reported as unallocated Fx / Mz. "
       "The eq. 27 box is then never empty and the limited demand is met exactly. twuo feeds the same limited "
       "demand to its eq. 43 (its Psi compromise no longer trades yaw moment for force at the limit).")
