@@ -40,6 +40,21 @@ void add_discovery_wait(CLI::App& app, double& wait_s) {
       ->capture_default_str();
 }
 
+void add_duration(CLI::App& app, double& duration_s, const std::string& help) {
+  app.add_option("--duration", duration_s, help)->check(CLI::Range(0.0, 1e9))->capture_default_str();
+}
+
+void add_lookup_timeout(CLI::App& app, double& lookup_s, const std::string& help) {
+  app.add_option("--lookup-timeout", lookup_s, help)->check(CLI::Range(0.1, 600.0))->capture_default_str();
+}
+
+void add_report_timing(CLI::App& app, double& interval_s, double& duration_s) {
+  app.add_option("--interval", interval_s, "seconds between reports")
+      ->check(CLI::Range(0.01, 86400.0))
+      ->capture_default_str();
+  add_duration(app, duration_s);
+}
+
 std::optional<int> parse(CLI::App& app, int argc, char** argv) {
   try {
     app.parse(argc, argv);
@@ -60,9 +75,7 @@ int run_listing(int argc, char** argv, const char* title, const char* tool,
   if (const auto rc = parse(app, argc, argv)) {
     return *rc;
   }
-  return guarded([&] {
-    Session session(common, tool);
-    dds::ShutdownSignal shutdown;
+  return in_session(common, tool, [&](Session& session) {
     Discovery d(session.participant());
     d.settle(wait_s);
     return list(session, d);
@@ -121,6 +134,14 @@ void Session::sample_line(const nlohmann::ordered_json& j) {
 double elapsed_s() {
   static const auto t0 = std::chrono::steady_clock::now();
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+std::chrono::steady_clock::duration steady_duration(double s) {
+  return std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(s));
+}
+
+std::chrono::steady_clock::time_point deadline(double duration_s, std::chrono::steady_clock::time_point from) {
+  return duration_s > 0.0 ? from + steady_duration(duration_s) : std::chrono::steady_clock::time_point::max();
 }
 
 }  // namespace ev4wd::spy

@@ -79,14 +79,30 @@ void flatten_typed(const TypeNode& t, const Sample& v, const std::string& prefix
   }
 }
 
-void add_lookup_options(CLI::App& app, std::string& topic, double& wait_s, double& lookup_s) {
-  app.add_option("TOPIC", topic, "topic name (exact)")->required();
-  app.add_option("--wait", wait_s, "seconds to wait for a writer of the topic")
+/// The topic of echo and typeof, and how long to wait for a writer of it and for its type.
+struct TopicLookup {
+  std::string topic;
+  double wait_s = 10.0;
+  double lookup_s = 10.0;
+};
+
+void add_lookup_options(CLI::App& app, TopicLookup& o) {
+  app.add_option("TOPIC", o.topic, "topic name (exact)")->required();
+  app.add_option("--wait", o.wait_s, "seconds to wait for a writer of the topic")
       ->check(CLI::Range(0.0, 3600.0))
       ->capture_default_str();
-  app.add_option("--lookup-timeout", lookup_s, "seconds to wait for the type lookup")
-      ->check(CLI::Range(0.1, 600.0))
-      ->capture_default_str();
+  add_lookup_timeout(app, o.lookup_s, "seconds to wait for the type lookup");
+}
+
+/// The first writer of the topic within --wait (throws NotReadable when there is none).
+const EndpointInfo& writer_of(Discovery& d, const Session& session, const TopicLookup& o) {
+  return wait_for_writer(d, o.topic, session.filters(), o.wait_s);
+}
+
+AnyReaderOptions reader_options(const TopicLookup& o) {
+  AnyReaderOptions r;
+  r.lookup_timeout_ns = static_cast<dds_duration_t>(o.lookup_s * 1e9);
+  return r;
 }
 
 }  // namespace
@@ -95,21 +111,17 @@ int run_echo(int argc, char** argv) {
   CLI::App app{"ev4wd-spy echo TOPIC: the samples of a topic, every field by name (type lookup), or raw CDR in hex"};
   CommonOptions common;
   add_common(app, common);
-  std::string topic;
-  double wait_s = 10.0;
-  double lookup_s = 10.0;
+  TopicLookup lookup;
   std::string field;
   bool csv = false;
   std::uint64_t count = 0;
   double duration_s = 0.0;
   bool raw = false;
-  add_lookup_options(app, topic, wait_s, lookup_s);
+  add_lookup_options(app, lookup);
   app.add_option("--field", field, "only this field (dotted path: a.b, array elements by index: a.2)");
   app.add_flag("--csv", csv, "comma-separated values: a header line of field paths, then one line per sample");
   app.add_option("--count", count, "stop after N samples (0: no limit)")->capture_default_str();
-  app.add_option("--duration", duration_s, "stop after S seconds (0: until SIGINT / SIGTERM or --count)")
-      ->check(CLI::Range(0.0, 1e9))
-      ->capture_default_str();
+  add_duration(app, duration_s, "stop after S seconds (0: until SIGINT / SIGTERM or --count)");
   app.add_flag("--raw", raw, "show the serialized samples in hex even where the type can be decoded");
   if (const auto rc = parse(app, argc, argv)) {
     return *rc;
@@ -118,17 +130,13 @@ int run_echo(int argc, char** argv) {
     std::cerr << "--csv and --json: choose one\n";
     return 2;
   }
-  return guarded([&] {
-    Session session(common, "ev4wd-spy-echo");
-    dds::ShutdownSignal shutdown;
+  return in_session(common, "ev4wd-spy-echo", [&](Session& session) {
     Discovery d(session.participant());
     std::unique_ptr<AnyReader> reader;
     const EndpointInfo* source = nullptr;
     try {
-      source = &wait_for_writer(d, topic, session.filters(), wait_s);
-      AnyReaderOptions o;
-      o.lookup_timeout_ns = static_cast<dds_duration_t>(lookup_s * 1e9);
-      reader = std::make_unique<AnyReader>(session.participant(), *source, o);
+      source = &writer_of(d, session, lookup);
+      reader = std::make_unique<AnyReader>(session.participant(), *source, reader_options(lookup));
     } catch (const NotReadable& e) {
       std::cerr << "ev4wd-spy echo: " << e.what() << '\n';
       return 3;
@@ -141,19 +149,16 @@ int run_echo(int argc, char** argv) {
     const std::string origin =
         p != nullptr ? fmt::format("{} pid {} on {} ({})", p->process, p->pid, p->host, p->vendor) : "?";
     if (!common.json && !csv) {
-      session.line(fmt::format("# {} [{}] from {}: {}", topic, reader->type_name(), origin, how));
+      session.line(fmt::format("# {} [{}] from {}: {}", lookup.topic, reader->type_name(), origin, how));
     } else if (common.json) {
-      session.json_line({{"topic", topic},
+      session.json_line({{"topic", lookup.topic},
                          {"type", reader->type_name()},
                          {"decoded", type != nullptr},
                          {"how", how},
                          {"writer", source->guid},
                          {"origin", origin}});
     }
-    const auto end = duration_s > 0.0 ? std::chrono::steady_clock::now() +
-                                            std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                                std::chrono::duration<double>(duration_s))
-                                      : std::chrono::steady_clock::time_point::max();
+    const auto end = deadline(duration_s);
     std::uint64_t n = 0;
     bool header_done = false;
     std::vector<AnyReader::Received> batch;
@@ -234,28 +239,21 @@ int run_typeof(int argc, char** argv) {
   CLI::App app{"ev4wd-spy typeof TOPIC: the type of a topic, from its writers' type information (type lookup)"};
   CommonOptions common;
   add_common(app, common);
-  std::string topic;
-  double wait_s = 10.0;
-  double lookup_s = 10.0;
-  add_lookup_options(app, topic, wait_s, lookup_s);
+  TopicLookup lookup;
+  add_lookup_options(app, lookup);
   if (const auto rc = parse(app, argc, argv)) {
     return *rc;
   }
-  return guarded([&] {
-    Session session(common, "ev4wd-spy-typeof");
-    dds::ShutdownSignal shutdown;
+  return in_session(common, "ev4wd-spy-typeof", [&](Session& session) {
     Discovery d(session.participant());
     try {
-      const EndpointInfo& source = wait_for_writer(d, topic, session.filters(), wait_s);
-      AnyReaderOptions o;
-      o.lookup_timeout_ns = static_cast<dds_duration_t>(lookup_s * 1e9);
-      AnyReader reader(session.participant(), source, o);
+      AnyReader reader(session.participant(), writer_of(d, session, lookup), reader_options(lookup));
       const std::string idl = reader.tree() != nullptr ? reader.tree()->describe() : reader.type_error();
       if (common.json) {
         session.json_line(
-            {{"topic", topic}, {"type", reader.type_name()}, {"decodable", reader.type() != nullptr}, {"idl", idl}});
+            {{"topic", lookup.topic}, {"type", reader.type_name()}, {"decodable", reader.type() != nullptr}, {"idl", idl}});
       } else {
-        session.line(fmt::format("// {} [{}]\n{}", topic, reader.type_name(), idl));
+        session.line(fmt::format("// {} [{}]\n{}", lookup.topic, reader.type_name(), idl));
       }
     } catch (const NotReadable& e) {
       std::cerr << "ev4wd-spy typeof: " << e.what() << '\n';

@@ -193,29 +193,20 @@ int run_events(int argc, char** argv) {
   double duration_s = 0.0;
   bool subscribe = false;
   double lookup_s = 10.0;
-  app.add_option("--duration", duration_s, "stop after S seconds (0: until SIGINT / SIGTERM)")
-      ->check(CLI::Range(0.0, 1e9))
-      ->capture_default_str();
+  add_duration(app, duration_s);
   app.add_flag("--subscribe", subscribe,
                "also read the matching topics (best effort, one sample kept) for liveliness, deadline, lost and "
                "rejected samples: one more copy of each sample is sent to the spy");
-  app.add_option("--lookup-timeout", lookup_s, "seconds to wait for a type lookup (--subscribe)")
-      ->check(CLI::Range(0.1, 600.0))
-      ->capture_default_str();
+  add_lookup_timeout(app, lookup_s, "seconds to wait for a type lookup (--subscribe)");
   if (const auto rc = parse(app, argc, argv)) {
     return *rc;
   }
-  return guarded([&] {
-    Session session(common, "ev4wd-spy-events");
-    dds::ShutdownSignal shutdown;
+  return in_session(common, "ev4wd-spy-events", [&](Session& session) {
     Discovery d(session.participant());
     std::map<std::string, Watch> watches;
     std::set<std::string> reported_pairs;
     std::map<std::string, std::string> unwatchable;  // topic -> why (said once)
-    const auto end = duration_s > 0.0 ? std::chrono::steady_clock::now() +
-                                            std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                                std::chrono::duration<double>(duration_s))
-                                      : std::chrono::steady_clock::time_point::max();
+    const auto end = deadline(duration_s);
     const double t0 = elapsed_s();
     auto emit = [&](nlohmann::json ev) {
       ev["t_s"] = elapsed_s() - t0;

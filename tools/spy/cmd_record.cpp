@@ -233,24 +233,18 @@ int run_record(int argc, char** argv) {
   add_common(app, common);
   RecordOptions o;
   app.add_option("--out", o.out, "the MCAP file to write (created or truncated)")->required();
-  app.add_option("--duration", o.duration_s, "stop after S seconds (0: until SIGINT / SIGTERM)")
-      ->check(CLI::Range(0.0, 1e9))
-      ->capture_default_str();
+  add_duration(app, o.duration_s);
   app.add_option("--compression", o.compression, "chunk compression")
       ->check(CLI::IsMember({"zstd", "lz4", "none"}))
       ->capture_default_str();
   app.add_option("--chunk-size", o.chunk_size, "uncompressed bytes per chunk")
       ->check(CLI::Range(std::uint64_t{1024}, std::uint64_t{1} << 30))
       ->capture_default_str();
-  app.add_option("--lookup-timeout", o.lookup_s, "seconds to wait for a type lookup")
-      ->check(CLI::Range(0.1, 600.0))
-      ->capture_default_str();
+  add_lookup_timeout(app, o.lookup_s);
   if (const auto rc = parse(app, argc, argv)) {
     return *rc;
   }
-  return guarded([&] {
-    Session session(common, "ev4wd-spy-record");
-    dds::ShutdownSignal shutdown;
+  return in_session(common, "ev4wd-spy-record", [&](Session& session) {
     std::signal(SIGXFSZ, SIG_IGN);  // the file size limit is a full disk to the recorder: write() says EFBIG
     RecordFileOptions fo;
     fo.path = o.out;

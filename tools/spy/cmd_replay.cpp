@@ -228,9 +228,7 @@ int run_replay(int argc, char** argv) {
   if (const auto rc = parse(app, argc, argv)) {
     return *rc;
   }
-  return guarded([&] {
-    Session session(common, "ev4wd-spy-replay");
-    dds::ShutdownSignal shutdown;
+  return in_session(common, "ev4wd-spy-replay", [&](Session& session) {
     Replayer r(session, o);
     try {
       r.open();

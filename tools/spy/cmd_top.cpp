@@ -33,12 +33,7 @@ int run_top(int argc, char** argv) {
   double duration_s = 0.0;
   std::vector<std::string> topics;
   std::string subscribe = "always";
-  app.add_option("--interval", interval_s, "seconds between reports")
-      ->check(CLI::Range(0.01, 86400.0))
-      ->capture_default_str();
-  app.add_option("--duration", duration_s, "stop after S seconds (0: until SIGINT / SIGTERM)")
-      ->check(CLI::Range(0.0, 1e9))
-      ->capture_default_str();
+  add_report_timing(app, interval_s, duration_s);
   app.add_option("--topics", topics,
                  "subscribe only to these (comma-separated): all, status, run, wheel-state, wheel-command, vehicle, "
                  "demand, allocator, plant-step (default: all but plant-step)")
@@ -62,9 +57,7 @@ int run_top(int argc, char** argv) {
     std::cerr << e.what() << '\n';
     return 2;
   }
-  return guarded([&] {
-    Session session(common, "ev4wd-spy");
-    dds::ShutdownSignal shutdown;
+  return in_session(common, "ev4wd-spy", [&](Session& session) {
     std::uint64_t report_errors = 0;
     const bool json = common.json;
     const int domain = common.domain;
@@ -73,13 +66,9 @@ int run_top(int argc, char** argv) {
     spdlog::info("watching domain {} ({}), topics {}", domain, std::getenv("CYCLONEDDS_URI"),
                  join_names(groups.names(), "none"));
     const auto t0 = std::chrono::steady_clock::now();
-    const auto interval =
-        std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(interval_s));
-    const auto end = duration_s > 0.0 ? t0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                                 std::chrono::duration<double>(duration_s))
-                                      : std::chrono::steady_clock::time_point::max();
+    const auto end = deadline(duration_s, t0);
+    ReportSchedule schedule(t0, interval_s);
     auto last_report = t0;
-    auto next_report = t0 + interval;
     auto emit = [&](std::chrono::steady_clock::time_point now, bool final) {
       // A report must never end the spy: a failure is logged and counted, the next interval goes on.
       try {
@@ -106,14 +95,10 @@ int run_top(int argc, char** argv) {
       if (dds::ShutdownSignal::requested() || now >= end) {
         break;
       }
-      if (now >= next_report) {
+      if (schedule.due(now)) {
         emit(now, false);
-        next_report += interval;
-        if (next_report <= now) {
-          next_report = now + interval;  // the spy itself was not scheduled for a whole interval
-        }
       }
-      std::this_thread::sleep_until(std::min({now + kPoll, next_report, end}));
+      std::this_thread::sleep_until(std::min({now + kPoll, schedule.next(), end}));
     }
     spy.poll(svc::now_ns());
     emit(std::chrono::steady_clock::now(), true);

@@ -119,30 +119,18 @@ int run_meter(int argc, char** argv, bool bandwidth) {
   double duration_s = 0.0;
   double lookup_s = 10.0;
   app.add_option("TOPIC", topic, "one topic (exact name); without it every topic matching --topic / --type");
-  app.add_option("--interval", interval_s, "seconds between reports")
-      ->check(CLI::Range(0.01, 86400.0))
-      ->capture_default_str();
-  app.add_option("--duration", duration_s, "stop after S seconds (0: until SIGINT / SIGTERM)")
-      ->check(CLI::Range(0.0, 1e9))
-      ->capture_default_str();
-  app.add_option("--lookup-timeout", lookup_s, "seconds to wait for a type lookup")
-      ->check(CLI::Range(0.1, 600.0))
-      ->capture_default_str();
+  add_report_timing(app, interval_s, duration_s);
+  add_lookup_timeout(app, lookup_s);
   if (const auto rc = parse(app, argc, argv)) {
     return *rc;
   }
-  return guarded([&] {
-    Session session(common, bandwidth ? "ev4wd-spy-bw" : "ev4wd-spy-hz");
-    dds::ShutdownSignal shutdown;
+  return in_session(common, bandwidth ? "ev4wd-spy-bw" : "ev4wd-spy-hz", [&](Session& session) {
     RateMeter meter(session, topic, lookup_s);
     using clock = std::chrono::steady_clock;
-    const auto interval = std::chrono::duration_cast<clock::duration>(std::chrono::duration<double>(interval_s));
     const auto t0 = clock::now();
-    const auto end = duration_s > 0.0
-                         ? t0 + std::chrono::duration_cast<clock::duration>(std::chrono::duration<double>(duration_s))
-                         : clock::time_point::max();
+    const auto end = deadline(duration_s, t0);
+    ReportSchedule schedule(t0, interval_s);
     auto last = t0;
-    auto next = t0 + interval;
     auto emit = [&](clock::time_point now) {
       nlohmann::json r = meter.report(std::chrono::duration<double>(now - last).count());
       r["t_s"] = std::chrono::duration<double>(now - t0).count();
@@ -177,14 +165,10 @@ int run_meter(int argc, char** argv, bool bandwidth) {
       if (now >= end) {
         break;
       }
-      if (now >= next) {
+      if (schedule.due(now)) {
         emit(now);
-        next += interval;
-        if (next <= now) {
-          next = now + interval;
-        }
       }
-      std::this_thread::sleep_until(std::min({now + std::chrono::milliseconds(5), next, end}));
+      std::this_thread::sleep_until(std::min({now + std::chrono::milliseconds(5), schedule.next(), end}));
     }
     meter.poll();
     emit(clock::now());
