@@ -27,9 +27,13 @@ namespace {
 using namespace ev4wd::optref;
 using ev4wd::Maneuver;
 
+nlohmann::json demand_json(const Demand& d) {
+  return {{"speed_m_s", d.speed_m_s}, {"fx_n", d.fx_n}, {"mz_nm", d.mz_nm}};
+}
+
 nlohmann::json solution_json(const Demand& d, const AllocationSolution& s) {
   nlohmann::json j;
-  j["demand"] = {{"speed_m_s", d.speed_m_s}, {"fx_n", d.fx_n}, {"mz_nm", d.mz_nm}};
+  j["demand"] = demand_json(d);
   j["status"] = std::string(to_string(s.status));
   j["ipopt_status"] = s.ipopt_status;
   j["iterations"] = s.iterations;
@@ -44,6 +48,13 @@ nlohmann::json solution_json(const Demand& d, const AllocationSolution& s) {
   j["max_voltage_ratio"] = s.max_voltage_ratio;
   j["max_power_ratio"] = s.max_power_ratio;
   return j;
+}
+
+/// --speed, --fx and --mz: the operating point of point and query.
+void add_demand(CLI::App* app, Demand& d) {
+  app->add_option("--speed", d.speed_m_s, "vehicle speed (m/s)")->required();
+  app->add_option("--fx", d.fx_n, "total longitudinal force demand (N)")->required();
+  app->add_option("--mz", d.mz_nm, "yaw moment demand (N m)")->required();
 }
 
 void add_axis(CLI::App* app, const std::string& name, GridAxis& a, const std::string& unit) {
@@ -211,9 +222,7 @@ int main(int argc, char** argv) {
 
   Demand demand;
   CLI::App* point = app.add_subcommand("point", "solve one operating point, print the optimum as JSON");
-  point->add_option("--speed", demand.speed_m_s, "vehicle speed (m/s)")->required();
-  point->add_option("--fx", demand.fx_n, "total longitudinal force demand (N)")->required();
-  point->add_option("--mz", demand.mz_nm, "yaw moment demand (N m)")->required();
+  add_demand(point, demand);
 
   MapGrid grid;
   std::string out;
@@ -228,9 +237,7 @@ int main(int argc, char** argv) {
   std::string map_in;
   CLI::App* query = app.add_subcommand("query", "interpolate a map file at one operating point (JSON)");
   query->add_option("--map", map_in, "map file")->required();
-  query->add_option("--speed", demand.speed_m_s, "vehicle speed (m/s)")->required();
-  query->add_option("--fx", demand.fx_n, "total longitudinal force demand (N)")->required();
-  query->add_option("--mz", demand.mz_nm, "yaw moment demand (N m)")->required();
+  add_demand(query, demand);
 
   std::string scenario;
   std::string trace_in;
@@ -301,7 +308,7 @@ int main(int argc, char** argv) {
       const OptimalMap m = load_map(map_in, fingerprint);
       const MapQuery q = interpolate(m, demand);
       nlohmann::json j;
-      j["demand"] = {{"speed_m_s", demand.speed_m_s}, {"fx_n", demand.fx_n}, {"mz_nm", demand.mz_nm}};
+      j["demand"] = demand_json(demand);
       j["valid"] = q.valid;
       j["outside_grid"] = q.outside_grid;
       j["near_infeasible"] = q.near_infeasible;
