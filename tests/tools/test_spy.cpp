@@ -629,6 +629,19 @@ int run_spy(const std::string& sub, std::vector<std::string> args, const std::st
   return p.wait(std::chrono::seconds(90));
 }
 
+/// `ev4wd-spy echo TOPIC --json --count 2` of a type it does not decode: exit 0, a header line not decoded whose
+/// "how" names `reason`, then the two samples (returned in `samples`).
+void echo_undecoded(const std::string& dir, const std::string& topic, const std::string& reason,
+                    std::vector<nlohmann::json>& samples) {
+  const std::string name = dir + "/" + topic;
+  ASSERT_EQ(run_spy("echo", {topic, "--json", "--count", "2"}, name + ".json", name + ".log"), 0);
+  samples = read_lines(name + ".json");
+  ASSERT_EQ(samples.size(), 3U) << dir;
+  EXPECT_FALSE(samples[0]["decoded"].get<bool>());
+  EXPECT_NE(samples[0]["how"].get<std::string>().find(reason), std::string::npos) << samples[0].dump();
+  samples.erase(samples.begin());
+}
+
 TEST(SpyProbe, PsListsTheForeignParticipantWithItsPidAndEndpoints) {
   const std::string dir = temp_dir("spy-probe-ps");
   Probe probe(dir);
@@ -757,17 +770,14 @@ TEST(SpyProbe, EchoDecodesTheForeignTypeByTypeLookup) {
   EXPECT_NE(idl.find("sequence<float32> samples;"), std::string::npos) << idl;
   EXPECT_NE(idl.find("enum probe::Mood { CALM=0 BUSY=1 ALARM=2 } mood;"), std::string::npos) << idl;
   // A type the decoder does not read (a union): raw CDR in hex, and the reason names the union.
-  ASSERT_EQ(run_spy("echo", {"probe_Tagged", "--json", "--count", "2"}, dir + "/tagged.json", dir + "/tagged.log"), 0);
-  const auto tagged = read_lines(dir + "/tagged.json");
-  ASSERT_EQ(tagged.size(), 3U) << dir;
-  EXPECT_FALSE(tagged[0]["decoded"].get<bool>());
-  EXPECT_NE(tagged[0]["how"].get<std::string>().find("union probe::Choice"), std::string::npos) << tagged[0].dump();
-  for (std::size_t i = 1; i < tagged.size(); ++i) {
-    EXPECT_EQ(tagged[i]["encoding"], "XCDR1 little-endian") << tagged[i].dump();
+  std::vector<nlohmann::json> tagged;
+  ASSERT_NO_FATAL_FAILURE(echo_undecoded(dir, "probe_Tagged", "union probe::Choice", tagged));
+  for (const auto& t : tagged) {
+    EXPECT_EQ(t["encoding"], "XCDR1 little-endian") << t.dump();
     // header, id, discriminator 1, count = id: 4 + 4 + 4 + 4 bytes
-    EXPECT_EQ(tagged[i]["size"], 16U) << tagged[i].dump();
-    EXPECT_TRUE(tagged[i]["hex"].get<std::string>().starts_with("00 01 00 00 ")) << tagged[i].dump();
-    EXPECT_FALSE(tagged[i]["why"].get<std::string>().empty());
+    EXPECT_EQ(t["size"], 16U) << t.dump();
+    EXPECT_TRUE(t["hex"].get<std::string>().starts_with("00 01 00 00 ")) << t.dump();
+    EXPECT_FALSE(t["why"].get<std::string>().empty());
   }
   // A mutable type (XCDR2 member headers) with an optional member, decoded in declaration order.
   ASSERT_EQ(run_spy("echo", {"probe_Changing", "--json", "--count", "4"}, dir + "/changing.json", dir + "/ch.log"), 0);
@@ -791,15 +801,12 @@ TEST(SpyProbe, EchoDecodesTheForeignTypeByTypeLookup) {
   }
   EXPECT_NE(slurp(dir + "/changing.json").find(R"("sample":{"id":)"), std::string::npos) << "declaration order";
   // A writer without type information: a raw reader of its type name, raw CDR in hex, saying so.
-  ASSERT_EQ(run_spy("echo", {"probe_Bare", "--json", "--count", "2"}, dir + "/bare.json", dir + "/bare.log"), 0);
-  const auto bare = read_lines(dir + "/bare.json");
-  ASSERT_EQ(bare.size(), 3U) << dir;
-  EXPECT_FALSE(bare[0]["decoded"].get<bool>());
-  EXPECT_NE(bare[0]["how"].get<std::string>().find("no type information"), std::string::npos) << bare[0].dump();
-  for (std::size_t i = 1; i < bare.size(); ++i) {
+  std::vector<nlohmann::json> bare;
+  ASSERT_NO_FATAL_FAILURE(echo_undecoded(dir, "probe_Bare", "no type information", bare));
+  for (const auto& b : bare) {
     // header, n, "bare" with its length and terminator, padding: 4 + 4 + 4 + 5 + 3
-    EXPECT_EQ(bare[i]["size"], 20U) << bare[i].dump();
-    const std::string h = bare[i]["hex"].get<std::string>();
+    EXPECT_EQ(b["size"], 20U) << b.dump();
+    const std::string h = b["hex"].get<std::string>();
     EXPECT_TRUE(h.starts_with("00 01 ")) << h;
     EXPECT_NE(h.find("05 00 00 00 62 61 72 65 00"), std::string::npos) << "the string \"bare\": " << h;
   }

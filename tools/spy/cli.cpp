@@ -67,15 +67,13 @@ std::optional<int> parse(CLI::App& app, int argc, char** argv) {
 
 int run_listing(int argc, char** argv, const char* title, const char* tool,
                 const std::function<int(Session&, Discovery&)>& list) {
-  CLI::App app{title};
-  CommonOptions common;
-  add_common(app, common);
+  Command app{title};
   double wait_s = 3.0;
   add_discovery_wait(app, wait_s);
   if (const auto rc = parse(app, argc, argv)) {
     return *rc;
   }
-  return in_session(common, tool, [&](Session& session) {
+  return in_session(app.common, tool, [&](Session& session) {
     Discovery d(session.participant());
     d.settle(wait_s);
     return list(session, d);

@@ -32,6 +32,13 @@ struct CommonOptions {
 
 /// Adds the common options to a subcommand's parser.
 void add_common(CLI::App& app, CommonOptions& o);
+/// A subcommand's parser, the common options already added to it (their values in `common`).
+class Command : public CLI::App {
+ public:
+  explicit Command(const std::string& title) : CLI::App(title) { add_common(*this, common); }
+  CommonOptions common;
+};
+
 /// Adds --wait S: how long a listing subcommand (ps, ls) listens to discovery before it lists.
 void add_discovery_wait(CLI::App& app, double& wait_s);
 /// Adds --duration S (0 to 1e9 s; 0: no end), `help` saying what else ends the subcommand.
@@ -107,8 +114,8 @@ double elapsed_s();
 /// `s` seconds as a steady-clock duration.
 std::chrono::steady_clock::duration steady_duration(double s);
 /// The end of a --duration: `from` + duration_s, or never (time_point::max) for 0.
-std::chrono::steady_clock::time_point deadline(double duration_s,
-                                               std::chrono::steady_clock::time_point from = std::chrono::steady_clock::now());
+std::chrono::steady_clock::time_point deadline(
+    double duration_s, std::chrono::steady_clock::time_point from = std::chrono::steady_clock::now());
 
 /// When the periodic reports of top, hz and bw are due: every interval from t0; after a report late by a whole
 /// interval (the spy itself was not scheduled) the next one is an interval from then.

@@ -108,9 +108,7 @@ AnyReaderOptions reader_options(const TopicLookup& o) {
 }  // namespace
 
 int run_echo(int argc, char** argv) {
-  CLI::App app{"ev4wd-spy echo TOPIC: the samples of a topic, every field by name (type lookup), or raw CDR in hex"};
-  CommonOptions common;
-  add_common(app, common);
+  Command app{"ev4wd-spy echo TOPIC: the samples of a topic, every field by name (type lookup), or raw CDR in hex"};
   TopicLookup lookup;
   std::string field;
   bool csv = false;
@@ -126,11 +124,11 @@ int run_echo(int argc, char** argv) {
   if (const auto rc = parse(app, argc, argv)) {
     return *rc;
   }
-  if (csv && common.json) {
+  if (csv && app.common.json) {
     std::cerr << "--csv and --json: choose one\n";
     return 2;
   }
-  return in_session(common, "ev4wd-spy-echo", [&](Session& session) {
+  return in_session(app.common, "ev4wd-spy-echo", [&](Session& session) {
     Discovery d(session.participant());
     std::unique_ptr<AnyReader> reader;
     const EndpointInfo* source = nullptr;
@@ -148,9 +146,9 @@ int run_echo(int argc, char** argv) {
     const ParticipantInfo* p = d.participant_of(*source);
     const std::string origin =
         p != nullptr ? fmt::format("{} pid {} on {} ({})", p->process, p->pid, p->host, p->vendor) : "?";
-    if (!common.json && !csv) {
+    if (!app.common.json && !csv) {
       session.line(fmt::format("# {} [{}] from {}: {}", lookup.topic, reader->type_name(), origin, how));
-    } else if (common.json) {
+    } else if (app.common.json) {
       session.json_line({{"topic", lookup.topic},
                          {"type", reader->type_name()},
                          {"decoded", type != nullptr},
@@ -185,7 +183,7 @@ int run_echo(int argc, char** argv) {
         const double t_s = elapsed_s() - t0;
         if (type == nullptr || !error.empty()) {
           const std::string why = error.empty() ? how : "raw CDR: sample not decoded: " + error;
-          if (common.json) {
+          if (app.common.json) {
             session.sample_line(Sample{{"t_s", t_s},
                                        {"n", n},
                                        {"encoding", encoding_name(rx.bytes)},
@@ -201,7 +199,7 @@ int run_echo(int argc, char** argv) {
         if (!field.empty()) {
           value = Sample{{field, field_at(value, field)}};
         }
-        if (common.json) {
+        if (app.common.json) {
           session.sample_line(
               Sample{{"t_s", t_s}, {"n", n}, {"source_timestamp_ns", rx.info.source_timestamp}, {"sample", value}});
         } else if (csv) {
@@ -236,22 +234,22 @@ int run_echo(int argc, char** argv) {
 }
 
 int run_typeof(int argc, char** argv) {
-  CLI::App app{"ev4wd-spy typeof TOPIC: the type of a topic, from its writers' type information (type lookup)"};
-  CommonOptions common;
-  add_common(app, common);
+  Command app{"ev4wd-spy typeof TOPIC: the type of a topic, from its writers' type information (type lookup)"};
   TopicLookup lookup;
   add_lookup_options(app, lookup);
   if (const auto rc = parse(app, argc, argv)) {
     return *rc;
   }
-  return in_session(common, "ev4wd-spy-typeof", [&](Session& session) {
+  return in_session(app.common, "ev4wd-spy-typeof", [&](Session& session) {
     Discovery d(session.participant());
     try {
       AnyReader reader(session.participant(), writer_of(d, session, lookup), reader_options(lookup));
       const std::string idl = reader.tree() != nullptr ? reader.tree()->describe() : reader.type_error();
-      if (common.json) {
-        session.json_line(
-            {{"topic", lookup.topic}, {"type", reader.type_name()}, {"decodable", reader.type() != nullptr}, {"idl", idl}});
+      if (app.common.json) {
+        session.json_line({{"topic", lookup.topic},
+                           {"type", reader.type_name()},
+                           {"decodable", reader.type() != nullptr},
+                           {"idl", idl}});
       } else {
         session.line(fmt::format("// {} [{}]\n{}", lookup.topic, reader.type_name(), idl));
       }

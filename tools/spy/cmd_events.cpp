@@ -12,6 +12,7 @@
 #include <memory>
 #include <set>
 #include <thread>
+#include <utility>
 
 #include "any_reader.hpp"
 #include "cli.hpp"
@@ -123,55 +124,57 @@ std::string writer_of(dds_entity_t reader, dds_instance_handle_t publication) {
   return g;
 }
 
+/// If a status's total count has grown past `seen`: an event `name` on `topic` with the growth as "count" appended to
+/// `out` (returned, for the fields of that status) and `seen` brought up to it; otherwise nullptr.
+nlohmann::json* counted(const char* name, const std::string& topic, std::uint32_t total, std::uint32_t& seen,
+                        std::vector<nlohmann::json>& out) {
+  if (total <= seen) {
+    return nullptr;
+  }
+  out.push_back({{"event", name}, {"topic", topic}, {"count", total - seen}});
+  seen = total;
+  return &out.back();
+}
+
 void watch_statuses(const std::string& topic, Watch& w, std::vector<nlohmann::json>& out) {
   const dds_entity_t r = w.reader->reader();
   dds_liveliness_changed_status_t lc{};
   if (dds_get_liveliness_changed_status(r, &lc) == DDS_RETCODE_OK) {
-    if (lc.not_alive_count_change > 0) {
-      out.push_back({{"event", "liveliness_lost"},
-                     {"topic", topic},
-                     {"writer", writer_of(r, lc.last_publication_handle)},
-                     {"alive_writers", lc.alive_count},
-                     {"not_alive_writers", lc.not_alive_count}});
-    }
-    if (lc.alive_count_change > 0) {
-      out.push_back({{"event", "liveliness_alive"},
-                     {"topic", topic},
-                     {"writer", writer_of(r, lc.last_publication_handle)},
-                     {"alive_writers", lc.alive_count},
-                     {"not_alive_writers", lc.not_alive_count}});
+    for (const auto& [event, change] : {std::pair{"liveliness_lost", lc.not_alive_count_change},
+                                        std::pair{"liveliness_alive", lc.alive_count_change}}) {
+      if (change > 0) {
+        out.push_back({{"event", event},
+                       {"topic", topic},
+                       {"writer", writer_of(r, lc.last_publication_handle)},
+                       {"alive_writers", lc.alive_count},
+                       {"not_alive_writers", lc.not_alive_count}});
+      }
     }
   }
   dds_requested_deadline_missed_status_t dm{};
-  if (dds_get_requested_deadline_missed_status(r, &dm) == DDS_RETCODE_OK && dm.total_count > w.deadline_missed) {
-    out.push_back({{"event", "deadline_missed"},
-                   {"topic", topic},
-                   {"count", dm.total_count - w.deadline_missed},
-                   {"total", dm.total_count}});
-    w.deadline_missed = dm.total_count;
+  if (dds_get_requested_deadline_missed_status(r, &dm) == DDS_RETCODE_OK) {
+    if (nlohmann::json* e = counted("deadline_missed", topic, dm.total_count, w.deadline_missed, out)) {
+      (*e)["total"] = dm.total_count;
+    }
   }
   dds_sample_lost_status_t sl{};
-  if (dds_get_sample_lost_status(r, &sl) == DDS_RETCODE_OK && sl.total_count > w.lost) {
-    out.push_back(
-        {{"event", "sample_lost"}, {"topic", topic}, {"count", sl.total_count - w.lost}, {"total", sl.total_count}});
-    w.lost = sl.total_count;
+  if (dds_get_sample_lost_status(r, &sl) == DDS_RETCODE_OK) {
+    if (nlohmann::json* e = counted("sample_lost", topic, sl.total_count, w.lost, out)) {
+      (*e)["total"] = sl.total_count;
+    }
   }
   dds_sample_rejected_status_t sr{};
-  if (dds_get_sample_rejected_status(r, &sr) == DDS_RETCODE_OK && sr.total_count > w.rejected) {
-    out.push_back({{"event", "sample_rejected"},
-                   {"topic", topic},
-                   {"count", sr.total_count - w.rejected},
-                   {"total", sr.total_count},
-                   {"last_reason", static_cast<int>(sr.last_reason)}});
-    w.rejected = sr.total_count;
+  if (dds_get_sample_rejected_status(r, &sr) == DDS_RETCODE_OK) {
+    if (nlohmann::json* e = counted("sample_rejected", topic, sr.total_count, w.rejected, out)) {
+      (*e)["total"] = sr.total_count;
+      (*e)["last_reason"] = static_cast<int>(sr.last_reason);
+    }
   }
   dds_requested_incompatible_qos_status_t iq{};
-  if (dds_get_requested_incompatible_qos_status(r, &iq) == DDS_RETCODE_OK && iq.total_count > w.incompatible) {
-    out.push_back({{"event", "incompatible_with_spy"},
-                   {"topic", topic},
-                   {"count", iq.total_count - w.incompatible},
-                   {"last_policy_id", iq.last_policy_id}});
-    w.incompatible = iq.total_count;
+  if (dds_get_requested_incompatible_qos_status(r, &iq) == DDS_RETCODE_OK) {
+    if (nlohmann::json* e = counted("incompatible_with_spy", topic, iq.total_count, w.incompatible, out)) {
+      (*e)["last_policy_id"] = iq.last_policy_id;
+    }
   }
   std::vector<AnyReader::Received> drained;
   if (w.reader->take(drained) > 0) {
@@ -185,11 +188,9 @@ void watch_statuses(const std::string& topic, Watch& w, std::vector<nlohmann::js
 }  // namespace
 
 int run_events(int argc, char** argv) {
-  CLI::App app{
+  Command app{
       "ev4wd-spy events: participants and endpoints appearing and leaving, incompatible QoS, and (with "
       "--subscribe) liveliness, deadlines missed, samples lost and rejected"};
-  CommonOptions common;
-  add_common(app, common);
   double duration_s = 0.0;
   bool subscribe = false;
   double lookup_s = 10.0;
@@ -201,7 +202,7 @@ int run_events(int argc, char** argv) {
   if (const auto rc = parse(app, argc, argv)) {
     return *rc;
   }
-  return in_session(common, "ev4wd-spy-events", [&](Session& session) {
+  return in_session(app.common, "ev4wd-spy-events", [&](Session& session) {
     Discovery d(session.participant());
     std::map<std::string, Watch> watches;
     std::set<std::string> reported_pairs;
@@ -210,7 +211,7 @@ int run_events(int argc, char** argv) {
     const double t0 = elapsed_s();
     auto emit = [&](nlohmann::json ev) {
       ev["t_s"] = elapsed_s() - t0;
-      if (common.json) {
+      if (app.common.json) {
         session.json_line(ev);
       } else {
         session.line(text(ev));

@@ -228,9 +228,7 @@ std::map<std::string, std::string> file_metadata(const CommonOptions& c, int arg
 }  // namespace
 
 int run_record(int argc, char** argv) {
-  CLI::App app{"ev4wd-spy record: every sample of the domain's topics into an MCAP file (docs/recording.md)"};
-  CommonOptions common;
-  add_common(app, common);
+  Command app{"ev4wd-spy record: every sample of the domain's topics into an MCAP file (docs/recording.md)"};
   RecordOptions o;
   app.add_option("--out", o.out, "the MCAP file to write (created or truncated)")->required();
   add_duration(app, o.duration_s);
@@ -244,16 +242,16 @@ int run_record(int argc, char** argv) {
   if (const auto rc = parse(app, argc, argv)) {
     return *rc;
   }
-  return in_session(common, "ev4wd-spy-record", [&](Session& session) {
+  return in_session(app.common, "ev4wd-spy-record", [&](Session& session) {
     std::signal(SIGXFSZ, SIG_IGN);  // the file size limit is a full disk to the recorder: write() says EFBIG
     RecordFileOptions fo;
     fo.path = o.out;
     fo.compression = parse_compression(o.compression);
     fo.chunk_size = o.chunk_size;
-    fo.metadata = file_metadata(common, argc, argv);
+    fo.metadata = file_metadata(app.common, argc, argv);
     RecordFile file(fo);
     Recorder recorder(session, file, o);
-    std::cerr << fmt::format("ev4wd-spy record: recording domain {} into {}\n", common.domain, o.out);
+    std::cerr << fmt::format("ev4wd-spy record: recording domain {} into {}\n", app.common.domain, o.out);
     record_loop(recorder, file, o);
     file.close();
     std::cerr << fmt::format("ev4wd-spy record: {} samples on {} channels, {} received, {}: {}\n", recorder.samples(),

@@ -212,9 +212,7 @@ class Replayer {
 }  // namespace
 
 int run_replay(int argc, char** argv) {
-  CLI::App app{"ev4wd-spy replay FILE.mcap: republish a recording onto a domain (docs/recording.md)"};
-  CommonOptions common;
-  add_common(app, common);
+  Command app{"ev4wd-spy replay FILE.mcap: republish a recording onto a domain (docs/recording.md)"};
   ReplayOptions o;
   app.add_option("FILE", o.file, "an MCAP file written by ev4wd-spy record")->required()->check(CLI::ExistingFile);
   app.add_option("--rate", o.rate, "speed factor on the recorded timing")
@@ -228,12 +226,12 @@ int run_replay(int argc, char** argv) {
   if (const auto rc = parse(app, argc, argv)) {
     return *rc;
   }
-  return in_session(common, "ev4wd-spy-replay", [&](Session& session) {
+  return in_session(app.common, "ev4wd-spy-replay", [&](Session& session) {
     Replayer r(session, o);
     try {
       r.open();
       std::cerr << fmt::format("ev4wd-spy replay: {} channels of {} onto domain {}\n", r.channels(), o.file,
-                               common.domain);
+                               app.common.domain);
       r.wait_for_readers();
       std::uint64_t total = 0;
       do {

@@ -24,11 +24,9 @@ constexpr auto kPoll = std::chrono::milliseconds(10);
 }  // namespace
 
 int run_top(int argc, char** argv) {
-  CLI::App app{
+  Command app{
       "ev4wd-spy top: watch a running ev4wd system on a DDS domain (readers only; docs/spy.md). "
       "Other subcommands: ps, ls, events, echo, typeof, hz, bw (ev4wd-spy help)"};
-  CommonOptions common;
-  add_common(app, common);
   double interval_s = 1.0;
   double duration_s = 0.0;
   std::vector<std::string> topics;
@@ -49,7 +47,7 @@ int run_top(int argc, char** argv) {
   Groups groups;
   try {
     groups = parse_groups(topics);
-    groups = filter_groups(groups, Filters(common.topic, common.type));
+    groups = filter_groups(groups, Filters(app.common.topic, app.common.type));
   } catch (const std::regex_error& e) {
     std::cerr << "--topic / --type: not a regular expression: " << e.what() << '\n';
     return 2;
@@ -57,10 +55,10 @@ int run_top(int argc, char** argv) {
     std::cerr << e.what() << '\n';
     return 2;
   }
-  return in_session(common, "ev4wd-spy", [&](Session& session) {
+  return in_session(app.common, "ev4wd-spy", [&](Session& session) {
     std::uint64_t report_errors = 0;
-    const bool json = common.json;
-    const int domain = common.domain;
+    const bool json = app.common.json;
+    const int domain = app.common.domain;
     std::ostream& out = session.out();
     Spy spy(session.participant(), groups, subscribe == "run" ? Subscribe::kRun : Subscribe::kAlways);
     spdlog::info("watching domain {} ({}), topics {}", domain, std::getenv("CYCLONEDDS_URI"),

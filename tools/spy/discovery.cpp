@@ -110,89 +110,15 @@ Discovery::Discovery(const dds::Participant& participant) {
 }
 
 namespace {
+
 constexpr std::size_t kBatch = 32;
-}
 
-void Discovery::take_participants(std::vector<DiscoveryEvent>& events) {
+/// Takes all that a built-in reader holds, kBatch samples at a time, and hands each (its info and the sample as a
+/// `Sample`) to `each`.
+template <typename Sample, typename F>
+void take_all(const dds::Entity& reader, F&& each) {
   std::array<void*, kBatch> buf{};
   std::array<dds_sample_info_t, kBatch> info{};
-  for (;;) {
-    buf.fill(nullptr);
-    const dds_return_t n = dds_take(participant_reader_.handle(), buf.data(), info.data(), kBatch, kBatch);
-    if (n <= 0) {
-      return;
-    }
-    for (dds_return_t i = 0; i < n; ++i) {
-      const auto& si = info[static_cast<std::size_t>(i)];
-      const auto* s = static_cast<const dds_builtintopic_participant_t*>(buf[static_cast<std::size_t>(i)]);
-      if (si.valid_data && si.instance_state == DDS_IST_ALIVE) {
-        ParticipantInfo p;
-        p.guid = guid_text(s->key);
-        p.vendor = vendor_name(s->key);
-        p.self = p.guid == self_;
-        p.handle = si.instance_handle;
-        char* name = nullptr;
-        if (s->qos != nullptr && dds_qget_entity_name(s->qos, &name) && name != nullptr) {
-          p.name = name;
-          dds_free(name);
-        }
-        uint32_t np = 0;
-        char** names = nullptr;
-        if (s->qos != nullptr && dds_qget_propnames(s->qos, &np, &names) && names != nullptr) {
-          for (uint32_t k = 0; k < np; ++k) {
-            char* value = nullptr;
-            if (dds_qget_prop(s->qos, names[k], &value) && value != nullptr) {
-              p.properties[names[k]] = value;
-              dds_free(value);
-            }
-            dds_free(names[k]);
-          }
-          dds_free(names);
-        }
-        auto prop = [&](const char* k) {
-          const auto it = p.properties.find(k);
-          return it == p.properties.end() ? std::string() : it->second;
-        };
-        p.host = prop("__Hostname");
-        p.process = prop("__ProcessName");
-        if (const std::string pid = prop("__Pid"); !pid.empty()) {
-          try {
-            p.pid = std::stoll(pid);
-          } catch (const std::exception&) {
-            p.pid = -1;
-          }
-        }
-        const bool known = participants_.contains(p.guid) && participants_[p.guid].alive;
-        by_handle_[si.instance_handle] = p.guid;
-        if (!known) {
-          events.push_back({"participant_appeared", p.json()});
-        }
-        participants_[p.guid] = std::move(p);
-      } else if (si.instance_state != DDS_IST_ALIVE) {
-        const auto h = by_handle_.find(si.instance_handle);
-        if (h != by_handle_.end()) {
-          auto it = participants_.find(h->second);
-          if (it != participants_.end() && it->second.alive) {
-            it->second.alive = false;
-            nlohmann::json d = it->second.json();
-            d["reason"] =
-                si.instance_state == DDS_IST_NOT_ALIVE_DISPOSED ? "disposed (left)" : "lease expired or unregistered";
-            events.push_back({"participant_left", d});
-          }
-        }
-      }
-    }
-    dds_return_loan(participant_reader_.handle(), buf.data(), n);
-    if (static_cast<std::size_t>(n) < kBatch) {
-      return;
-    }
-  }
-}
-
-void Discovery::take_endpoints(dds::Entity& reader, bool writers, std::vector<DiscoveryEvent>& events) {
-  std::array<void*, kBatch> buf{};
-  std::array<dds_sample_info_t, kBatch> info{};
-  const char* kind = writers ? "writer" : "reader";
   for (;;) {
     buf.fill(nullptr);
     const dds_return_t n = dds_take(reader.handle(), buf.data(), info.data(), kBatch, kBatch);
@@ -200,58 +126,134 @@ void Discovery::take_endpoints(dds::Entity& reader, bool writers, std::vector<Di
       return;
     }
     for (dds_return_t i = 0; i < n; ++i) {
-      const auto& si = info[static_cast<std::size_t>(i)];
-      const auto* s = static_cast<const dds_builtintopic_endpoint_t*>(buf[static_cast<std::size_t>(i)]);
-      if (si.valid_data && si.instance_state == DDS_IST_ALIVE && s->topic_name != nullptr &&
-          std::string_view(s->topic_name).starts_with("DCPS") && s->qos != nullptr) {
-        // Cyclone's local readers of the built-in topics (this spy's own, in "__BUILT-IN PARTITION__"): never
-        // on the wire, not shown.
-        uint32_t np = 0;
-        char** ps = nullptr;
-        bool builtin = false;
-        if (dds_qget_partition(s->qos, &np, &ps) && ps != nullptr) {
-          for (uint32_t k = 0; k < np; ++k) {
-            builtin = builtin || std::string_view(ps[k]) == "__BUILT-IN PARTITION__";
-            dds_free(ps[k]);
-          }
-          dds_free(ps);
-        }
-        if (builtin) {
-          continue;
-        }
-      }
-      if (si.valid_data && si.instance_state == DDS_IST_ALIVE) {
-        EndpointInfo e;
-        e.guid = guid_text(s->key);
-        e.participant_guid = guid_text(s->participant_key);
-        e.writer = writers;
-        e.topic = s->topic_name != nullptr ? s->topic_name : "";
-        e.type = s->type_name != nullptr ? s->type_name : "";
-        e.qos = QosCopy(s->qos);
-        e.has_typeinfo = e.typeinfo() != nullptr;
-        e.handle = si.instance_handle;
-        const bool known = endpoints_.contains(e.guid) && endpoints_[e.guid].alive;
-        by_handle_[si.instance_handle] = e.guid;
-        if (!known) {
-          events.push_back({std::string(kind) + "_appeared", e.json()});
-        }
-        endpoints_[e.guid] = std::move(e);
-      } else if (si.instance_state != DDS_IST_ALIVE) {
-        const auto h = by_handle_.find(si.instance_handle);
-        if (h != by_handle_.end()) {
-          auto it = endpoints_.find(h->second);
-          if (it != endpoints_.end() && it->second.alive) {
-            it->second.alive = false;
-            events.push_back({std::string(kind) + "_left", it->second.json()});
-          }
-        }
-      }
+      each(info[static_cast<std::size_t>(i)], static_cast<const Sample*>(buf[static_cast<std::size_t>(i)]));
     }
     dds_return_loan(reader.handle(), buf.data(), n);
     if (static_cast<std::size_t>(n) < kBatch) {
       return;
     }
   }
+}
+
+/// The entry of a not-alive instance (by the GUID its handle was seen with), marked not alive; nullptr if it is
+/// unknown or was already not alive.
+template <typename Info>
+Info* mark_left(const std::map<dds_instance_handle_t, std::string>& by_handle, std::map<std::string, Info>& entries,
+                dds_instance_handle_t handle) {
+  const auto h = by_handle.find(handle);
+  if (h == by_handle.end()) {
+    return nullptr;
+  }
+  auto it = entries.find(h->second);
+  if (it == entries.end() || !it->second.alive) {
+    return nullptr;
+  }
+  it->second.alive = false;
+  return &it->second;
+}
+
+}  // namespace
+
+void Discovery::take_participants(std::vector<DiscoveryEvent>& events) {
+  take_all<dds_builtintopic_participant_t>(
+      participant_reader_, [&](const dds_sample_info_t& si, const dds_builtintopic_participant_t* s) {
+        if (si.valid_data && si.instance_state == DDS_IST_ALIVE) {
+          ParticipantInfo p;
+          p.guid = guid_text(s->key);
+          p.vendor = vendor_name(s->key);
+          p.self = p.guid == self_;
+          p.handle = si.instance_handle;
+          char* name = nullptr;
+          if (s->qos != nullptr && dds_qget_entity_name(s->qos, &name) && name != nullptr) {
+            p.name = name;
+            dds_free(name);
+          }
+          uint32_t np = 0;
+          char** names = nullptr;
+          if (s->qos != nullptr && dds_qget_propnames(s->qos, &np, &names) && names != nullptr) {
+            for (uint32_t k = 0; k < np; ++k) {
+              char* value = nullptr;
+              if (dds_qget_prop(s->qos, names[k], &value) && value != nullptr) {
+                p.properties[names[k]] = value;
+                dds_free(value);
+              }
+              dds_free(names[k]);
+            }
+            dds_free(names);
+          }
+          auto prop = [&](const char* k) {
+            const auto it = p.properties.find(k);
+            return it == p.properties.end() ? std::string() : it->second;
+          };
+          p.host = prop("__Hostname");
+          p.process = prop("__ProcessName");
+          if (const std::string pid = prop("__Pid"); !pid.empty()) {
+            try {
+              p.pid = std::stoll(pid);
+            } catch (const std::exception&) {
+              p.pid = -1;
+            }
+          }
+          const bool known = participants_.contains(p.guid) && participants_[p.guid].alive;
+          by_handle_[si.instance_handle] = p.guid;
+          if (!known) {
+            events.push_back({"participant_appeared", p.json()});
+          }
+          participants_[p.guid] = std::move(p);
+        } else if (si.instance_state != DDS_IST_ALIVE) {
+          if (const ParticipantInfo* left = mark_left(by_handle_, participants_, si.instance_handle)) {
+            nlohmann::json d = left->json();
+            d["reason"] =
+                si.instance_state == DDS_IST_NOT_ALIVE_DISPOSED ? "disposed (left)" : "lease expired or unregistered";
+            events.push_back({"participant_left", d});
+          }
+        }
+      });
+}
+
+void Discovery::take_endpoints(dds::Entity& reader, bool writers, std::vector<DiscoveryEvent>& events) {
+  const char* kind = writers ? "writer" : "reader";
+  take_all<dds_builtintopic_endpoint_t>(reader, [&](const dds_sample_info_t& si, const dds_builtintopic_endpoint_t* s) {
+    if (si.valid_data && si.instance_state == DDS_IST_ALIVE && s->topic_name != nullptr &&
+        std::string_view(s->topic_name).starts_with("DCPS") && s->qos != nullptr) {
+      // Cyclone's local readers of the built-in topics (this spy's own, in "__BUILT-IN PARTITION__"): never
+      // on the wire, not shown.
+      uint32_t np = 0;
+      char** ps = nullptr;
+      bool builtin = false;
+      if (dds_qget_partition(s->qos, &np, &ps) && ps != nullptr) {
+        for (uint32_t k = 0; k < np; ++k) {
+          builtin = builtin || std::string_view(ps[k]) == "__BUILT-IN PARTITION__";
+          dds_free(ps[k]);
+        }
+        dds_free(ps);
+      }
+      if (builtin) {
+        return;
+      }
+    }
+    if (si.valid_data && si.instance_state == DDS_IST_ALIVE) {
+      EndpointInfo e;
+      e.guid = guid_text(s->key);
+      e.participant_guid = guid_text(s->participant_key);
+      e.writer = writers;
+      e.topic = s->topic_name != nullptr ? s->topic_name : "";
+      e.type = s->type_name != nullptr ? s->type_name : "";
+      e.qos = QosCopy(s->qos);
+      e.has_typeinfo = e.typeinfo() != nullptr;
+      e.handle = si.instance_handle;
+      const bool known = endpoints_.contains(e.guid) && endpoints_[e.guid].alive;
+      by_handle_[si.instance_handle] = e.guid;
+      if (!known) {
+        events.push_back({std::string(kind) + "_appeared", e.json()});
+      }
+      endpoints_[e.guid] = std::move(e);
+    } else if (si.instance_state != DDS_IST_ALIVE) {
+      if (const EndpointInfo* left = mark_left(by_handle_, endpoints_, si.instance_handle)) {
+        events.push_back({std::string(kind) + "_left", left->json()});
+      }
+    }
+  });
 }
 
 void Discovery::poll(std::vector<DiscoveryEvent>& events) {

@@ -110,10 +110,8 @@ nlohmann::json RateMeter::report(double interval_s) {
 }
 
 int run_meter(int argc, char** argv, bool bandwidth) {
-  CLI::App app{bandwidth ? "ev4wd-spy bw [TOPIC]: bytes per second and sample sizes per topic (serialized sizes)"
-                         : "ev4wd-spy hz [TOPIC]: sample rate, inter-arrival statistics and lost samples per topic"};
-  CommonOptions common;
-  add_common(app, common);
+  Command app{bandwidth ? "ev4wd-spy bw [TOPIC]: bytes per second and sample sizes per topic (serialized sizes)"
+                        : "ev4wd-spy hz [TOPIC]: sample rate, inter-arrival statistics and lost samples per topic"};
   std::string topic;
   double interval_s = 1.0;
   double duration_s = 0.0;
@@ -124,7 +122,7 @@ int run_meter(int argc, char** argv, bool bandwidth) {
   if (const auto rc = parse(app, argc, argv)) {
     return *rc;
   }
-  return in_session(common, bandwidth ? "ev4wd-spy-bw" : "ev4wd-spy-hz", [&](Session& session) {
+  return in_session(app.common, bandwidth ? "ev4wd-spy-bw" : "ev4wd-spy-hz", [&](Session& session) {
     RateMeter meter(session, topic, lookup_s);
     using clock = std::chrono::steady_clock;
     const auto t0 = clock::now();
@@ -135,7 +133,7 @@ int run_meter(int argc, char** argv, bool bandwidth) {
       nlohmann::json r = meter.report(std::chrono::duration<double>(now - last).count());
       r["t_s"] = std::chrono::duration<double>(now - t0).count();
       last = now;
-      if (common.json) {
+      if (app.common.json) {
         session.json_line(r);
         return;
       }

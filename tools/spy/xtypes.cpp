@@ -31,6 +31,18 @@ std::shared_ptr<TypeNode> leaf(TypeNode::Kind kind, const char* name) {
   return n;
 }
 
+/// An enum or a bitmask (`t`, with a header and a sequence of literals or flags): its name, its bit bound and the
+/// name of each literal or flag by `key` (the value of a literal, the position of a flag).
+template <typename T, typename Seq, typename Key>
+std::shared_ptr<TypeNode> named_values(TypeNode::Kind kind, const T& t, const Seq& seq, Key key) {
+  auto n = leaf(kind, t.header.detail.type_name);
+  n->bit_bound = t.header.common.bit_bound;
+  for (std::uint32_t i = 0; i < seq._length; ++i) {
+    n->names[key(seq._buffer[i].common)] = seq._buffer[i].detail.name;
+  }
+  return n;
+}
+
 std::shared_ptr<TypeNode> unsupported(std::string why) {
   auto n = std::make_shared<TypeNode>();
   n->kind = TypeNode::Kind::kUnsupported;
@@ -197,20 +209,12 @@ std::shared_ptr<const TypeNode> TypeResolver::resolve_hashed(const DDS_XTypes_Ty
         }
         case DDS_XTypes_TK_ENUM: {
           const auto& e = c._u.enumerated_type;
-          n = leaf(TypeNode::Kind::kEnum, e.header.detail.type_name);
-          n->bit_bound = e.header.common.bit_bound;
-          for (std::uint32_t i = 0; i < e.literal_seq._length; ++i) {
-            n->names[e.literal_seq._buffer[i].common.value] = e.literal_seq._buffer[i].detail.name;
-          }
+          n = named_values(TypeNode::Kind::kEnum, e, e.literal_seq, [](const auto& l) { return l.value; });
           break;
         }
         case DDS_XTypes_TK_BITMASK: {
           const auto& b = c._u.bitmask_type;
-          n = leaf(TypeNode::Kind::kBitmask, b.header.detail.type_name);
-          n->bit_bound = b.header.common.bit_bound;
-          for (std::uint32_t i = 0; i < b.flag_seq._length; ++i) {
-            n->names[b.flag_seq._buffer[i].common.position] = b.flag_seq._buffer[i].detail.name;
-          }
+          n = named_values(TypeNode::Kind::kBitmask, b, b.flag_seq, [](const auto& f) { return f.position; });
           break;
         }
         case DDS_XTypes_TK_SEQUENCE: {
