@@ -111,6 +111,14 @@ std::shared_ptr<const TypeNode> TypeResolver::resolve(const DDS_XTypes_TypeIdent
   if (auto p = primitive(id._d)) {
     return p;
   }
+  // A plain array, of small or of large bounds (the two bound types differ): its dimensions and its element.
+  auto plain_array = [&](const auto& defn) {
+    auto n = leaf(TypeNode::Kind::kArray, "array");
+    const auto& b = defn.array_bound_seq;
+    n->dims.assign(b._buffer, b._buffer + b._length);
+    n->element = resolve(*defn.element_identifier, depth + 1);
+    return n;
+  };
   switch (id._d) {
     case DDS_XTypes_TI_STRING8_SMALL:
     case DDS_XTypes_TI_STRING8_LARGE: {
@@ -130,20 +138,10 @@ std::shared_ptr<const TypeNode> TypeResolver::resolve(const DDS_XTypes_TypeIdent
           resolve(small ? *id._u.seq_sdefn.element_identifier : *id._u.seq_ldefn.element_identifier, depth + 1);
       return n;
     }
-    case DDS_XTypes_TI_PLAIN_ARRAY_SMALL: {
-      auto n = leaf(TypeNode::Kind::kArray, "array");
-      const auto& b = id._u.array_sdefn.array_bound_seq;
-      n->dims.assign(b._buffer, b._buffer + b._length);
-      n->element = resolve(*id._u.array_sdefn.element_identifier, depth + 1);
-      return n;
-    }
-    case DDS_XTypes_TI_PLAIN_ARRAY_LARGE: {
-      auto n = leaf(TypeNode::Kind::kArray, "array");
-      const auto& b = id._u.array_ldefn.array_bound_seq;
-      n->dims.assign(b._buffer, b._buffer + b._length);
-      n->element = resolve(*id._u.array_ldefn.element_identifier, depth + 1);
-      return n;
-    }
+    case DDS_XTypes_TI_PLAIN_ARRAY_SMALL:
+      return plain_array(id._u.array_sdefn);
+    case DDS_XTypes_TI_PLAIN_ARRAY_LARGE:
+      return plain_array(id._u.array_ldefn);
     case DDS_XTypes_TI_PLAIN_MAP_SMALL:
     case DDS_XTypes_TI_PLAIN_MAP_LARGE:
       return unsupported("map");
