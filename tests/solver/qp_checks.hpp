@@ -1,9 +1,12 @@
-// Checks shared by the QP tests: scaled constraint violation and KKT sign conventions.
+// Checks shared by the QP tests: scaled constraint violation and KKT sign conventions, and a solve that must run.
 #pragma once
+
+#include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 
+#include "solver/qp.hpp"
 #include "solver/qp_types.hpp"
 
 namespace ev4wd::qp::testing {
@@ -27,6 +30,18 @@ inline double objective(const Problem& p, const Eigen::VectorXd& x) {
 /// Relative difference used for objectives: |a - b| / max(1, |b|).
 inline double relative_difference(double a, double b) {
   return std::abs(a - b) / std::max(1.0, std::abs(b));
+}
+
+/// Sets `s` up for the size of `p` (default settings) and solves it: both calls must return Error::kOk (the status
+/// of the solve is the caller's to check). Use as ASSERT_TRUE(sets_up_and_solves(s, p)).
+inline ::testing::AssertionResult sets_up_and_solves(Solver& s, const Problem& p) {
+  if (const Error e = s.setup(p.h.rows(), p.a.rows()); e != Error::kOk) {
+    return ::testing::AssertionFailure() << "setup: " << to_string(e);
+  }
+  if (const Error e = s.solve(p); e != Error::kOk) {
+    return ::testing::AssertionFailure() << "solve: " << to_string(e);
+  }
+  return ::testing::AssertionSuccess();
 }
 
 }  // namespace ev4wd::qp::testing

@@ -89,8 +89,7 @@ TEST(QpInfeasible, ContradictoryEqualitiesAreInfeasible) {
   p.l << 1.0, 2.0;
   p.u = p.l;
   Solver s;
-  ASSERT_EQ(s.setup(3, 2), Error::kOk);
-  ASSERT_EQ(s.solve(p), Error::kOk);
+  ASSERT_TRUE(testing::sets_up_and_solves(s, p));
   EXPECT_EQ(s.info().status, Status::kInfeasible);
 }
 
@@ -104,8 +103,7 @@ TEST(QpInfeasible, RandomContradictoryProblemsAreInfeasibleForUsAndIpopt) {
     const Problem p = testing::random_infeasible_qp(rng, n, m);
     SCOPED_TRACE(::testing::Message() << "trial " << trial << " n " << n << " m " << m);
     Solver s;
-    ASSERT_EQ(s.setup(n, m), Error::kOk);
-    ASSERT_EQ(s.solve(p), Error::kOk);
+    ASSERT_TRUE(testing::sets_up_and_solves(s, p));
     EXPECT_EQ(s.info().status, Status::kInfeasible);
     if (trial < 10) {
       EXPECT_FALSE(testing::solve_with_ipopt(p).converged);
@@ -162,8 +160,7 @@ TEST(QpDegenerate, ManyConstraintsThroughTheOptimumDoNotCycle) {
     p.u(i) = p.a(i, 0) + p.a(i, 1);
   }
   Solver s;
-  ASSERT_EQ(s.setup(2, kRows), Error::kOk);
-  ASSERT_EQ(s.solve(p), Error::kOk);
+  ASSERT_TRUE(testing::sets_up_and_solves(s, p));
   EXPECT_EQ(s.info().status, Status::kSolved);
   EXPECT_NEAR(s.solution().x(0), 1.0, 1e-9);
   EXPECT_NEAR(s.solution().x(1), 1.0, 1e-9);
@@ -177,8 +174,7 @@ TEST(QpDegenerate, ZeroRowIsHarmlessWhenSatisfied) {
   p.l << -1.0, -kInf;
   p.u << 1.0, 0.5;
   Solver s;
-  ASSERT_EQ(s.setup(2, 2), Error::kOk);
-  ASSERT_EQ(s.solve(p), Error::kOk);
+  ASSERT_TRUE(testing::sets_up_and_solves(s, p));
   EXPECT_EQ(s.info().status, Status::kSolved);
   EXPECT_NEAR(s.solution().x(0), 0.5, 1e-12);
   EXPECT_NEAR(s.solution().x(1), -1.0, 1e-12);

@@ -5,6 +5,7 @@
 #include <random>
 #include <string>
 
+#include "qp_checks.hpp"
 #include "random_qp.hpp"
 #include "solver/qp.hpp"
 #include "solver/qp_recorder.hpp"
@@ -83,8 +84,7 @@ TEST(QpRecorder, InfeasibleStatusIsRecorded) {
   {
     QpRecorder recorder(path);
     Solver solver;
-    ASSERT_EQ(solver.setup(2, 1), Error::kOk);
-    ASSERT_EQ(solver.solve(p), Error::kOk);
+    ASSERT_TRUE(testing::sets_up_and_solves(solver, p));
     ASSERT_TRUE(recorder.record(p, WarmStart{}, solver.solution(), solver.info()));
   }
   QpReader reader(path);

@@ -31,8 +31,7 @@ TEST(QpVersusIpopt, ThousandRandomStrictlyConvexQpsAgreeWithIpopt) {
     const Problem p = testing::random_qp(rng, n, m);
     SCOPED_TRACE(::testing::Message() << "trial " << trial << " n " << n << " m " << m);
     Solver solver;
-    ASSERT_EQ(solver.setup(n, m), Error::kOk);
-    ASSERT_EQ(solver.solve(p), Error::kOk);
+    ASSERT_TRUE(testing::sets_up_and_solves(solver, p));
     const testing::IpoptResult ref = testing::solve_with_ipopt(p);
     ASSERT_TRUE(ref.converged) << "Ipopt status " << ref.status_code;
     ASSERT_EQ(solver.info().status, Status::kSolved);
