@@ -92,44 +92,46 @@ void WriterMonitor::resolve_identity(dds_entity_t reader, WriterInfo& info) noex
   dds_builtintopic_free_endpoint(ep);
 }
 
-void WriterMonitor::on_liveliness_changed(dds_entity_t reader, dds_liveliness_changed_status_t status, void* arg) {
-  auto* self = static_cast<WriterMonitor*>(arg);
-  std::lock_guard lock(self->mutex_);
-  WriterInfo* w = self->find_or_add(status.last_publication_handle);
+template <typename F>
+void WriterMonitor::update(dds_instance_handle_t handle, F&& change) {
+  std::lock_guard lock(mutex_);
+  WriterInfo* w = find_or_add(handle);
   if (w == nullptr) {
     return;
   }
-  if (status.alive_count_change > 0) {
-    w->alive = true;  // matched and alive, or alive again after a lapse
-    w->matched = true;
-  } else if (status.alive_count_change < 0) {
-    w->alive = false;  // lease expired (not_alive_count_change > 0) or writer gone
-  }
-  if (w->identity[0] == '\0') {
-    self->resolve_identity(reader, *w);
-  }
+  change(*w);
   w->changed_ns = dds_time();
-  self->generation_.fetch_add(1, std::memory_order_release);
+  generation_.fetch_add(1, std::memory_order_release);
+}
+
+void WriterMonitor::on_liveliness_changed(dds_entity_t reader, dds_liveliness_changed_status_t status, void* arg) {
+  auto* self = static_cast<WriterMonitor*>(arg);
+  self->update(status.last_publication_handle, [&](WriterInfo& w) {
+    if (status.alive_count_change > 0) {
+      w.alive = true;  // matched and alive, or alive again after a lapse
+      w.matched = true;
+    } else if (status.alive_count_change < 0) {
+      w.alive = false;  // lease expired (not_alive_count_change > 0) or writer gone
+    }
+    if (w.identity[0] == '\0') {
+      self->resolve_identity(reader, w);
+    }
+  });
 }
 
 void WriterMonitor::on_subscription_matched(dds_entity_t reader, dds_subscription_matched_status_t status, void* arg) {
   auto* self = static_cast<WriterMonitor*>(arg);
-  std::lock_guard lock(self->mutex_);
-  WriterInfo* w = self->find_or_add(status.last_publication_handle);
-  if (w == nullptr) {
-    return;
-  }
-  if (status.current_count_change > 0) {
-    w->matched = true;
-    if (w->identity[0] == '\0') {
-      self->resolve_identity(reader, *w);
+  self->update(status.last_publication_handle, [&](WriterInfo& w) {
+    if (status.current_count_change > 0) {
+      w.matched = true;
+      if (w.identity[0] == '\0') {
+        self->resolve_identity(reader, w);
+      }
+    } else if (status.current_count_change < 0) {
+      w.matched = false;
+      w.alive = false;
     }
-  } else if (status.current_count_change < 0) {
-    w->matched = false;
-    w->alive = false;
-  }
-  w->changed_ns = dds_time();
-  self->generation_.fetch_add(1, std::memory_order_release);
+  });
 }
 
 bool WriterMonitor::is_alive(std::string_view identity) const noexcept {

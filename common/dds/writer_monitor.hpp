@@ -63,6 +63,10 @@ class WriterMonitor {
   static void on_liveliness_changed(dds_entity_t reader, dds_liveliness_changed_status_t status, void* arg);
   static void on_subscription_matched(dds_entity_t reader, dds_subscription_matched_status_t status, void* arg);
   WriterInfo* find_or_add(dds_instance_handle_t handle) noexcept;  // caller holds mutex_
+  /// Under the lock: `change` applied to the entry of `handle` (nothing if the table is full), then its time of
+  /// change set and the generation moved on.
+  template <typename F>
+  void update(dds_instance_handle_t handle, F&& change);
   void resolve_identity(dds_entity_t reader, WriterInfo& info) noexcept;
 
   dds_entity_t reader_;
