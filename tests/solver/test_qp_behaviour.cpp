@@ -95,11 +95,9 @@ TEST(QpInfeasible, ContradictoryEqualitiesAreInfeasible) {
 
 TEST(QpInfeasible, RandomContradictoryProblemsAreInfeasibleForUsAndIpopt) {
   std::mt19937_64 rng(7);
-  std::uniform_int_distribution<Eigen::Index> pick_n(2, 40);
-  std::uniform_int_distribution<Eigen::Index> pick_m(2, 80);
+  testing::RandomSize size(2, 40, 2, 80);
   for (int trial = 0; trial < 60; ++trial) {
-    const Eigen::Index n = pick_n(rng);
-    const Eigen::Index m = pick_m(rng);
+    const auto [n, m] = size(rng);
     const Problem p = testing::random_infeasible_qp(rng, n, m);
     SCOPED_TRACE(::testing::Message() << "trial " << trial << " n " << n << " m " << m);
     Solver s;

@@ -22,12 +22,10 @@ constexpr double kViolationTol = 1e-8;
 
 TEST(QpVersusIpopt, ThousandRandomStrictlyConvexQpsAgreeWithIpopt) {
   std::mt19937_64 rng(kSeed);
-  std::uniform_int_distribution<Eigen::Index> pick_n(2, 60);
-  std::uniform_int_distribution<Eigen::Index> pick_m(0, 150);
+  testing::RandomSize size(2, 60, 0, 150);
   int active_total = 0;
   for (int trial = 0; trial < kRandomProblems; ++trial) {
-    const Eigen::Index n = pick_n(rng);
-    const Eigen::Index m = pick_m(rng);
+    const auto [n, m] = size(rng);
     const Problem p = testing::random_qp(rng, n, m);
     SCOPED_TRACE(::testing::Message() << "trial " << trial << " n " << n << " m " << m);
     Solver solver;
