@@ -228,38 +228,30 @@ std::map<std::string, std::string> file_metadata(const CommonOptions& c, int arg
 }  // namespace
 
 int run_record(int argc, char** argv) {
-  CLI::App app{"ev4wd-spy record: every sample of the domain's topics into an MCAP file (docs/recording.md)"};
-  CommonOptions common;
-  add_common(app, common);
+  Command app{"ev4wd-spy record: every sample of the domain's topics into an MCAP file (docs/recording.md)"};
   RecordOptions o;
   app.add_option("--out", o.out, "the MCAP file to write (created or truncated)")->required();
-  app.add_option("--duration", o.duration_s, "stop after S seconds (0: until SIGINT / SIGTERM)")
-      ->check(CLI::Range(0.0, 1e9))
-      ->capture_default_str();
+  add_duration(app, o.duration_s);
   app.add_option("--compression", o.compression, "chunk compression")
       ->check(CLI::IsMember({"zstd", "lz4", "none"}))
       ->capture_default_str();
   app.add_option("--chunk-size", o.chunk_size, "uncompressed bytes per chunk")
       ->check(CLI::Range(std::uint64_t{1024}, std::uint64_t{1} << 30))
       ->capture_default_str();
-  app.add_option("--lookup-timeout", o.lookup_s, "seconds to wait for a type lookup")
-      ->check(CLI::Range(0.1, 600.0))
-      ->capture_default_str();
+  add_lookup_timeout(app, o.lookup_s);
   if (const auto rc = parse(app, argc, argv)) {
     return *rc;
   }
-  return guarded([&] {
-    Session session(common, "ev4wd-spy-record");
-    dds::ShutdownSignal shutdown;
+  return in_session(app.common, "ev4wd-spy-record", [&](Session& session) {
     std::signal(SIGXFSZ, SIG_IGN);  // the file size limit is a full disk to the recorder: write() says EFBIG
     RecordFileOptions fo;
     fo.path = o.out;
     fo.compression = parse_compression(o.compression);
     fo.chunk_size = o.chunk_size;
-    fo.metadata = file_metadata(common, argc, argv);
+    fo.metadata = file_metadata(app.common, argc, argv);
     RecordFile file(fo);
     Recorder recorder(session, file, o);
-    std::cerr << fmt::format("ev4wd-spy record: recording domain {} into {}\n", common.domain, o.out);
+    std::cerr << fmt::format("ev4wd-spy record: recording domain {} into {}\n", app.common.domain, o.out);
     record_loop(recorder, file, o);
     file.close();
     std::cerr << fmt::format("ev4wd-spy record: {} samples on {} channels, {} received, {}: {}\n", recorder.samples(),

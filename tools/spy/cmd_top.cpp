@@ -24,21 +24,14 @@ constexpr auto kPoll = std::chrono::milliseconds(10);
 }  // namespace
 
 int run_top(int argc, char** argv) {
-  CLI::App app{
+  Command app{
       "ev4wd-spy top: watch a running ev4wd system on a DDS domain (readers only; docs/spy.md). "
       "Other subcommands: ps, ls, events, echo, typeof, hz, bw (ev4wd-spy help)"};
-  CommonOptions common;
-  add_common(app, common);
   double interval_s = 1.0;
   double duration_s = 0.0;
   std::vector<std::string> topics;
   std::string subscribe = "always";
-  app.add_option("--interval", interval_s, "seconds between reports")
-      ->check(CLI::Range(0.01, 86400.0))
-      ->capture_default_str();
-  app.add_option("--duration", duration_s, "stop after S seconds (0: until SIGINT / SIGTERM)")
-      ->check(CLI::Range(0.0, 1e9))
-      ->capture_default_str();
+  add_report_timing(app, interval_s, duration_s);
   app.add_option("--topics", topics,
                  "subscribe only to these (comma-separated): all, status, run, wheel-state, wheel-command, vehicle, "
                  "demand, allocator, plant-step (default: all but plant-step)")
@@ -54,7 +47,7 @@ int run_top(int argc, char** argv) {
   Groups groups;
   try {
     groups = parse_groups(topics);
-    groups = filter_groups(groups, Filters(common.topic, common.type));
+    groups = filter_groups(groups, Filters(app.common.topic, app.common.type));
   } catch (const std::regex_error& e) {
     std::cerr << "--topic / --type: not a regular expression: " << e.what() << '\n';
     return 2;
@@ -62,24 +55,18 @@ int run_top(int argc, char** argv) {
     std::cerr << e.what() << '\n';
     return 2;
   }
-  return guarded([&] {
-    Session session(common, "ev4wd-spy");
-    dds::ShutdownSignal shutdown;
+  return in_session(app.common, "ev4wd-spy", [&](Session& session) {
     std::uint64_t report_errors = 0;
-    const bool json = common.json;
-    const int domain = common.domain;
+    const bool json = app.common.json;
+    const int domain = app.common.domain;
     std::ostream& out = session.out();
     Spy spy(session.participant(), groups, subscribe == "run" ? Subscribe::kRun : Subscribe::kAlways);
     spdlog::info("watching domain {} ({}), topics {}", domain, std::getenv("CYCLONEDDS_URI"),
                  join_names(groups.names(), "none"));
     const auto t0 = std::chrono::steady_clock::now();
-    const auto interval =
-        std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(interval_s));
-    const auto end = duration_s > 0.0 ? t0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                                 std::chrono::duration<double>(duration_s))
-                                      : std::chrono::steady_clock::time_point::max();
+    const auto end = deadline(duration_s, t0);
+    ReportSchedule schedule(t0, interval_s);
     auto last_report = t0;
-    auto next_report = t0 + interval;
     auto emit = [&](std::chrono::steady_clock::time_point now, bool final) {
       // A report must never end the spy: a failure is logged and counted, the next interval goes on.
       try {
@@ -106,14 +93,10 @@ int run_top(int argc, char** argv) {
       if (dds::ShutdownSignal::requested() || now >= end) {
         break;
       }
-      if (now >= next_report) {
+      if (schedule.due(now)) {
         emit(now, false);
-        next_report += interval;
-        if (next_report <= now) {
-          next_report = now + interval;  // the spy itself was not scheduled for a whole interval
-        }
       }
-      std::this_thread::sleep_until(std::min({now + kPoll, next_report, end}));
+      std::this_thread::sleep_until(std::min({now + kPoll, schedule.next(), end}));
     }
     spy.poll(svc::now_ns());
     emit(std::chrono::steady_clock::now(), true);

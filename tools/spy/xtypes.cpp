@@ -31,6 +31,18 @@ std::shared_ptr<TypeNode> leaf(TypeNode::Kind kind, const char* name) {
   return n;
 }
 
+/// An enum or a bitmask (`t`, with a header and a sequence of literals or flags): its name, its bit bound and the
+/// name of each literal or flag by `key` (the value of a literal, the position of a flag).
+template <typename T, typename Seq, typename Key>
+std::shared_ptr<TypeNode> named_values(TypeNode::Kind kind, const T& t, const Seq& seq, Key key) {
+  auto n = leaf(kind, t.header.detail.type_name);
+  n->bit_bound = t.header.common.bit_bound;
+  for (std::uint32_t i = 0; i < seq._length; ++i) {
+    n->names[key(seq._buffer[i].common)] = seq._buffer[i].detail.name;
+  }
+  return n;
+}
+
 std::shared_ptr<TypeNode> unsupported(std::string why) {
   auto n = std::make_shared<TypeNode>();
   n->kind = TypeNode::Kind::kUnsupported;
@@ -99,6 +111,14 @@ std::shared_ptr<const TypeNode> TypeResolver::resolve(const DDS_XTypes_TypeIdent
   if (auto p = primitive(id._d)) {
     return p;
   }
+  // A plain array, of small or of large bounds (the two bound types differ): its dimensions and its element.
+  auto plain_array = [&](const auto& defn) {
+    auto n = leaf(TypeNode::Kind::kArray, "array");
+    const auto& b = defn.array_bound_seq;
+    n->dims.assign(b._buffer, b._buffer + b._length);
+    n->element = resolve(*defn.element_identifier, depth + 1);
+    return n;
+  };
   switch (id._d) {
     case DDS_XTypes_TI_STRING8_SMALL:
     case DDS_XTypes_TI_STRING8_LARGE: {
@@ -118,20 +138,10 @@ std::shared_ptr<const TypeNode> TypeResolver::resolve(const DDS_XTypes_TypeIdent
           resolve(small ? *id._u.seq_sdefn.element_identifier : *id._u.seq_ldefn.element_identifier, depth + 1);
       return n;
     }
-    case DDS_XTypes_TI_PLAIN_ARRAY_SMALL: {
-      auto n = leaf(TypeNode::Kind::kArray, "array");
-      const auto& b = id._u.array_sdefn.array_bound_seq;
-      n->dims.assign(b._buffer, b._buffer + b._length);
-      n->element = resolve(*id._u.array_sdefn.element_identifier, depth + 1);
-      return n;
-    }
-    case DDS_XTypes_TI_PLAIN_ARRAY_LARGE: {
-      auto n = leaf(TypeNode::Kind::kArray, "array");
-      const auto& b = id._u.array_ldefn.array_bound_seq;
-      n->dims.assign(b._buffer, b._buffer + b._length);
-      n->element = resolve(*id._u.array_ldefn.element_identifier, depth + 1);
-      return n;
-    }
+    case DDS_XTypes_TI_PLAIN_ARRAY_SMALL:
+      return plain_array(id._u.array_sdefn);
+    case DDS_XTypes_TI_PLAIN_ARRAY_LARGE:
+      return plain_array(id._u.array_ldefn);
     case DDS_XTypes_TI_PLAIN_MAP_SMALL:
     case DDS_XTypes_TI_PLAIN_MAP_LARGE:
       return unsupported("map");
@@ -197,20 +207,12 @@ std::shared_ptr<const TypeNode> TypeResolver::resolve_hashed(const DDS_XTypes_Ty
         }
         case DDS_XTypes_TK_ENUM: {
           const auto& e = c._u.enumerated_type;
-          n = leaf(TypeNode::Kind::kEnum, e.header.detail.type_name);
-          n->bit_bound = e.header.common.bit_bound;
-          for (std::uint32_t i = 0; i < e.literal_seq._length; ++i) {
-            n->names[e.literal_seq._buffer[i].common.value] = e.literal_seq._buffer[i].detail.name;
-          }
+          n = named_values(TypeNode::Kind::kEnum, e, e.literal_seq, [](const auto& l) { return l.value; });
           break;
         }
         case DDS_XTypes_TK_BITMASK: {
           const auto& b = c._u.bitmask_type;
-          n = leaf(TypeNode::Kind::kBitmask, b.header.detail.type_name);
-          n->bit_bound = b.header.common.bit_bound;
-          for (std::uint32_t i = 0; i < b.flag_seq._length; ++i) {
-            n->names[b.flag_seq._buffer[i].common.position] = b.flag_seq._buffer[i].detail.name;
-          }
+          n = named_values(TypeNode::Kind::kBitmask, b, b.flag_seq, [](const auto& f) { return f.position; });
           break;
         }
         case DDS_XTypes_TK_SEQUENCE: {
