@@ -180,8 +180,9 @@ TEST(LaunchProcess, StopAllStopsEveryOneAndEscalatesOnlyForTheStubborn) {
   Process c = Process::spawn(sh("exit 3"));
   ASSERT_TRUE(a.started() && b.started() && c.started());
   ASSERT_TRUE(wait_for_text(stubborn.output, "ready"));
+  ASSERT_TRUE(c.wait_for(kGenerous).has_value()) << "one that has ended already is left as it is";
   Process* all[] = {&a, &b, &c};
-  const std::vector<Process*> killed = stop_all(all, 500ms);
+  const std::vector<Process*> killed = stop_all(all, 2s);  // the stubborn one takes all of it
   ASSERT_EQ(killed.size(), 1U);
   EXPECT_EQ(killed[0], &b);
   EXPECT_EQ(WTERMSIG(a.status()), SIGTERM);
