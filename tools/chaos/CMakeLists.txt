@@ -2,14 +2,18 @@
 # the report are a library so that the tests can check them without processes.
 add_library(ev4wd_chaos STATIC
   campaign.cpp        # the campaign file, its faults expanded
-  run.cpp             # run: the system started, the faults sent, the fault log
+  run.cpp             # run: the wiring (the system started, the loop, the end and chaos.json)
+  scheduler.cpp       #   when: each fault at its time of the run, the delayed actions when due
+  actions.cpp         #   what: faults sent by PID, restarts (launch library), SIGCONT, clears
+  observers.cpp       #   watched: RunControl, ServiceStatus, AllocatorStatus, WheelState; /proc resources
+  fault_log.cpp       #   faults.jsonl with its clocks
   report.cpp          # report: the three parts below, composed
   report_records.cpp  #   the campaign's and the run's records read
   report_metrics.cpp  #   each fault judged, the campaign's totals
   report_render.cpp   #   markdown and gnuplot
 )
 target_include_directories(ev4wd_chaos PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(ev4wd_chaos PUBLIC ev4wd_runtime nlohmann_json::nlohmann_json PRIVATE yaml-cpp)
+target_link_libraries(ev4wd_chaos PUBLIC ev4wd_runtime ev4wd_launch nlohmann_json::nlohmann_json PRIVATE yaml-cpp)
 ev4wd_target_defaults(ev4wd_chaos)
 
 add_executable(ev4wd-chaos main.cpp)
