@@ -6,7 +6,8 @@ ev4wd_add_gtest(test_chaos test_campaign.cpp test_report_stops.cpp test_report_m
 target_link_libraries(test_chaos PRIVATE ev4wd_chaos ev4wd_alloc ev4wd_params)
 
 add_executable(test_chaos_rt test_chaos_live.cpp test_chaos_own_stall.cpp)
-target_link_libraries(test_chaos_rt PRIVATE GTest::gtest GTest::gtest_main ev4wd_control nlohmann_json::nlohmann_json)
+target_link_libraries(test_chaos_rt PRIVATE GTest::gtest GTest::gtest_main ev4wd_control ev4wd_launch
+                      nlohmann_json::nlohmann_json)
 target_include_directories(test_chaos_rt PRIVATE ${PROJECT_SOURCE_DIR}/tests/services ${EV4WD_COMMON_DIR})
 ev4wd_target_defaults(test_chaos_rt)
 gtest_discover_tests(test_chaos_rt DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE TIMEOUT 300 LABELS realtime)

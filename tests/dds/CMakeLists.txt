@@ -1,8 +1,8 @@
 # DDS layer tests: one-process round trips, and two-process liveliness/shutdown tests with a helper executable.
 ev4wd_add_gtest(test_dds LABEL process test_roundtrip.cpp test_two_process.cpp test_staleness.cpp test_deploy.cpp test_transport.cpp)
-target_link_libraries(test_dds PRIVATE ev4wd_dds)
+target_link_libraries(test_dds PRIVATE ev4wd_dds ev4wd_launch)
 
-# The helper the two-process tests start (fork/exec) and kill: publishes WheelState as one wheel.
+# The helper the two-process tests start (launch::Process) and kill: publishes WheelState as one wheel.
 add_executable(ev4wd_dds_test_publisher dds_test_publisher.cpp)
 target_link_libraries(ev4wd_dds_test_publisher PRIVATE ev4wd_dds)
 ev4wd_target_defaults(ev4wd_dds_test_publisher)

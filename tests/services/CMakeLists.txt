@@ -12,7 +12,8 @@ foreach(target test_services test_services_rt)
     add_executable(${target} test_realtime.cpp test_wheel_safe_state.cpp test_wheel_kill.cpp test_lifecycle.cpp)
     set(props RUN_SERIAL TRUE TIMEOUT 900 LABELS realtime)
   endif()
-  target_link_libraries(${target} PRIVATE GTest::gtest GTest::gtest_main ev4wd_runtime nlohmann_json::nlohmann_json)
+  target_link_libraries(${target} PRIVATE GTest::gtest GTest::gtest_main ev4wd_runtime ev4wd_launch
+                        nlohmann_json::nlohmann_json)
   ev4wd_target_defaults(${target})
   gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES ${props})
   add_dependencies(${target} ev4wd-launch ev4wd-sim ev4wd-plant ev4wd-motion ev4wd-allocator ev4wd-wheel

@@ -2,7 +2,6 @@
 // killed together), killed and reaped by PID in the destructor whatever the test did; a private domain id.
 #pragma once
 
-#include <fcntl.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -19,6 +18,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "launch/process.hpp"
+
 namespace ev4wd::testing {
 
 /// A domain id of this test process's own (the launcher refuses a domain another system is live on; Cyclone's
@@ -31,72 +32,45 @@ inline std::string bin(const std::string& exe) {
   return std::string(EV4WD_BIN_DIR) + "/" + exe;
 }
 
+/// A child in a process group of its own (launch::Process, the project's one supervision), so that the launcher
+/// and everything it started can be killed together; the whole group is killed and the child reaped in the
+/// destructor whatever the test did.
 class ProcessGroup {
  public:
   /// Starts argv[0] with stdout+stderr to `log` (empty: inherit), in a new process group.
   ProcessGroup(std::vector<std::string> argv, const std::string& log = {}) {
-    pid_ = fork();
-    if (pid_ == 0) {
-      setpgid(0, 0);
-      if (!log.empty()) {
-        const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-        dup2(fd, STDOUT_FILENO);
-        dup2(fd, STDERR_FILENO);
-      }
-      std::vector<char*> args;
-      for (auto& a : argv) {
-        args.push_back(a.data());
-      }
-      args.push_back(nullptr);
-      execv(args[0], args.data());
-      _exit(127);
-    }
-    if (pid_ > 0) {
-      setpgid(pid_, pid_);  // also from the parent: no race with kill(-pid)
-    }
+    launch::SpawnSpec spec;
+    spec.argv = std::move(argv);
+    spec.output = log;
+    spec.process_group = launch::kNewGroup;
+    process_ = launch::Process::spawn(spec);
   }
   ~ProcessGroup() {
-    if (pid_ > 0 && !reaped_) {
-      kill(-pid_, SIGKILL);  // the whole group: the launcher and the services it started
-      int st = 0;
-      waitpid(pid_, &st, 0);
+    if (process_.started() && !process_.exited()) {
+      process_.signal_group(SIGKILL);  // the whole group: the launcher and the services it started
+      process_.wait();
     }
-    if (pid_ > 0) {
-      kill(-pid_, SIGKILL);  // stragglers whose parent is gone (no-op when the group is empty)
-    }
+    process_.signal_group(SIGKILL);  // stragglers whose parent is gone (no-op when the group is empty)
   }
   ProcessGroup(const ProcessGroup&) = delete;
   ProcessGroup& operator=(const ProcessGroup&) = delete;
 
-  [[nodiscard]] pid_t pid() const { return pid_; }
+  [[nodiscard]] pid_t pid() const { return process_.pid(); }
 
   /// Waits for exit up to `bound`; returns the exit code, or -1 (timeout: the group is killed), or -2 (signal).
   int wait(std::chrono::seconds bound) {
-    const auto end = std::chrono::steady_clock::now() + bound;
-    while (std::chrono::steady_clock::now() < end) {
-      int st = 0;
-      if (waitpid(pid_, &st, WNOHANG) == pid_) {
-        reaped_ = true;
-        return WIFEXITED(st) ? WEXITSTATUS(st) : -2;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    if (const auto st = process_.wait_for(bound)) {
+      return WIFEXITED(*st) ? WEXITSTATUS(*st) : -2;
     }
-    kill(-pid_, SIGKILL);
-    int st = 0;
-    waitpid(pid_, &st, 0);
-    reaped_ = true;
+    process_.signal_group(SIGKILL);
+    process_.wait();
     return -1;
   }
 
-  void terminate() {
-    if (pid_ > 0 && !reaped_) {
-      kill(pid_, SIGTERM);
-    }
-  }
+  void terminate() { process_.signal(SIGTERM); }
 
  private:
-  pid_t pid_ = -1;
-  bool reaped_ = false;
+  launch::Process process_;
 };
 
 /// `ev4wd-launch` on this test's private domain with one of deploy/cyclonedds/*.xml (`config`, a file name):

@@ -6,7 +6,6 @@
 #include <gtest/gtest.h>
 
 #include <signal.h>
-#include <sys/wait.h>
 
 #include <atomic>
 #include <chrono>
@@ -16,6 +15,7 @@
 #include <fstream>
 #include <thread>
 
+#include "launch/process.hpp"
 #include "process.hpp"
 
 namespace {
@@ -38,56 +38,18 @@ std::vector<std::string> read_nul_list(const std::string& path) {
 }
 
 /// Starts `argv` with environment `env` (both as /proc gave them: what a supervisor restarting the service would
-/// use) in process group `pgid` (so that the test's ProcessGroup kills it too), output to `log`.
-pid_t restart(const std::vector<std::string>& argv, const std::vector<std::string>& env, pid_t pgid,
-              const std::string& log) {
-  const pid_t pid = fork();
-  if (pid == 0) {
-    setpgid(0, pgid);
-    const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
-    dup2(fd, STDOUT_FILENO);
-    dup2(fd, STDERR_FILENO);
-    std::vector<char*> a;
-    std::vector<std::string> argv_copy = argv;
-    std::vector<std::string> env_copy = env;
-    for (auto& x : argv_copy) {
-      a.push_back(x.data());
-    }
-    a.push_back(nullptr);
-    std::vector<char*> e;
-    for (auto& x : env_copy) {
-      e.push_back(x.data());
-    }
-    e.push_back(nullptr);
-    execve(a[0], a.data(), e.data());
-    _exit(127);
-  }
-  return pid;
+/// use) in process group `pgid` (so that the test's ProcessGroup kills it too), output appended to `log`. The test
+/// owns it: killed and reaped by PID at the end whatever happened.
+ev4wd::launch::Process restart(const std::vector<std::string>& argv, const std::vector<std::string>& env, pid_t pgid,
+                               const std::string& log) {
+  ev4wd::launch::SpawnSpec spec;
+  spec.argv = argv;
+  spec.env = env;
+  spec.output = log;
+  spec.append = true;
+  spec.process_group = pgid;
+  return ev4wd::launch::Process::spawn(spec);
 }
-
-/// Processes this test started itself: killed and reaped by PID at the end whatever happened.
-struct Reaper {
-  std::vector<pid_t> pids;
-  ~Reaper() {
-    for (const pid_t p : pids) {
-      kill(p, SIGKILL);
-      int st = 0;
-      waitpid(p, &st, 0);
-    }
-  }
-  /// True if `p` exited by itself within `bound` (reaped).
-  static bool exits_within(pid_t p, std::chrono::milliseconds bound) {
-    const auto until = std::chrono::steady_clock::now() + bound;
-    while (std::chrono::steady_clock::now() < until) {
-      int st = 0;
-      if (waitpid(p, &st, WNOHANG) == p) {
-        return true;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
-    return false;
-  }
-};
 
 // Ten kill/restart cycles of wheel rl in one real-time run: each new process joins at the run's current step, the
 // allocator takes it back (after its fresh, healthy states) within 1 s of the restart, the record is complete and
@@ -100,7 +62,7 @@ TEST(Lifecycle, RealtimeWheelRestartedTenTimesRejoinsWithinOneSecond) {
   ProcessGroup up(args, dir + "/up.log");
   ASSERT_TRUE(wait_for_log(dir + "/up.log", "all services READY", std::chrono::seconds(60))) << "see " << dir;
   std::this_thread::sleep_for(std::chrono::milliseconds(1200));
-  Reaper reaper;
+  std::vector<ev4wd::launch::Process> replacements;
   std::vector<int64_t> restarted_ns;
   for (int cycle = 0; cycle < 10; ++cycle) {
     const pid_t rl = wheel_pid_in_group(up.pid(), "rl");
@@ -112,16 +74,15 @@ TEST(Lifecycle, RealtimeWheelRestartedTenTimesRejoinsWithinOneSecond) {
     ASSERT_EQ(kill(rl, SIGKILL), 0);
     std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the supervisor's restart delay
     restarted_ns.push_back(monotonic_ns());
-    const pid_t fresh = restart(argv, env, up.pid(), dir + "/restarted-rl.console");
-    ASSERT_GT(fresh, 0);
-    reaper.pids.push_back(fresh);
+    replacements.push_back(restart(argv, env, up.pid(), dir + "/restarted-rl.console"));
+    ASSERT_TRUE(replacements.back().started()) << replacements.back().error();
     std::this_thread::sleep_for(std::chrono::milliseconds(1100));
   }
   const int rc = up.wait(std::chrono::seconds(120));
   ASSERT_NE(rc, -1) << "the launcher did not finish; see " << dir;
   // Nothing left running: the last replacement (not the launcher's child) exits once the launcher is gone; the
   // earlier ones were killed by the test.
-  EXPECT_TRUE(Reaper::exits_within(reaper.pids.back(), std::chrono::milliseconds(5000)))
+  EXPECT_TRUE(replacements.back().wait_for(std::chrono::milliseconds(5000)).has_value())
       << "the replacement wheel outlived the run";
 
   const auto j = read_json(dir + "/up/summary.json");

@@ -7,7 +7,7 @@ set_tests_properties(ev4wd_effmap_writes_physical_maps PROPERTIES LABELS process
 # ev4wd-spy: its decoding and counting, and the tool beside real runs started by the launcher (process helpers of
 # tests/services).
 ev4wd_add_gtest(test_spy LABEL process test_spy.cpp)
-target_link_libraries(test_spy PRIVATE ev4wd_spy nlohmann_json::nlohmann_json)
+target_link_libraries(test_spy PRIVATE ev4wd_spy ev4wd_launch nlohmann_json::nlohmann_json)
 target_include_directories(test_spy PRIVATE ${PROJECT_SOURCE_DIR}/tests/services)
 # A foreign participant in plain Cyclone C with a type of its own (probe/probe.idl, compiled by idlc here), for the
 # spy's ps / ls / echo / events tests.
@@ -32,7 +32,7 @@ add_test(NAME SpyMcap.ReaderInstalled
 set_tests_properties(SpyMcap.ReaderInstalled PROPERTIES FIXTURES_SETUP mcap_reader LABELS "mcap;process" TIMEOUT 600
                      SKIP_REGULAR_EXPRESSION "ev4wd-skip:")
 add_executable(test_mcap test_mcap.cpp)
-target_link_libraries(test_mcap PRIVATE ev4wd_spy nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
+target_link_libraries(test_mcap PRIVATE ev4wd_spy ev4wd_launch nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
 target_include_directories(test_mcap PRIVATE ${PROJECT_SOURCE_DIR}/tests/services)
 ev4wd_target_defaults(test_mcap)
 add_dependencies(test_mcap ev4wd-test-probe ev4wd-spy ev4wd-launch ev4wd-plant ev4wd-motion ev4wd-allocator
