@@ -19,7 +19,14 @@ struct SimConfig {
   VehicleParams vehicle;
   std::string vehicle_source;  ///< preset name or file, for the summary
   std::string strategy = "even";
-  std::map<std::string, double> strategy_options{}; 
+  std::map<std::string, double> strategy_options{};  ///< e.g. mpc.horizon
+  std::string record_qps_path{};                     ///< non-empty: dump every QP the strategy solves
+  std::string map_path{};                            ///< optref map for strategies that need one (map-opt)
+  double ts_s = 1e-3;                                ///< control period (1 kHz)
+  MotionParams motion;
+  WheelUnitParams wheel;
+};
+
 /// The state of wheel `w` at the start of a run: at rest it is zero; rolling at v0 it is the steady state that
 /// holds the speed (each wheel carries a quarter of the resistances). Simulation and the wheel service both use it.
 WheelUnitState initial_wheel_state(const WheelUnit& unit, const VehiclePlant& plant, const VehicleParams& vehicle,
