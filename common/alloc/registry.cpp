@@ -166,25 +166,6 @@ void AllocationStrategy::record_qps(const std::string& path) {
   throw std::invalid_argument("strategy '" + std::string(name()) + "' solves no QPs to record");
 }
 
-void add_strategy_option(std::map<std::string, double>& options, const std::string& key_value) {
-  const auto eq = key_value.find('=');
-  if (eq == std::string::npos || eq == 0) {
-    throw std::invalid_argument("--option '" + key_value + "': expected KEY=VALUE");
-  }
-  const std::string value = key_value.substr(eq + 1);
-  std::size_t used = 0;
-  double v = 0.0;
-  try {
-    v = std::stod(value, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used == 0 || used != value.size()) {
-    throw std::invalid_argument("--option '" + key_value + "': value is not a number");
-  }
-  options[key_value.substr(0, eq)] = v;
-}
-
 double option_or(const StrategyContext& ctx, const std::string& key, double fallback) {
   const auto it = ctx.options.find(key);
   return it == ctx.options.end() ? fallback : it->second;

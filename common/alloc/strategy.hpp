@@ -91,10 +91,6 @@ struct StrategyContext {
   std::map<std::string, double> options{};
 };
 
-/// Parse "KEY=VALUE" (a command-line --option) into options; throws std::invalid_argument naming the text if the
-/// form is wrong or the value is not a number.
-void add_strategy_option(std::map<std::string, double>& options, const std::string& key_value);
-
 /// The option `key` of ctx, or `fallback` if not given.
 double option_or(const StrategyContext& ctx, const std::string& key, double fallback);
 /// Throws std::invalid_argument, naming `strategy`, the key and the keys in `known`, if ctx has an option that is

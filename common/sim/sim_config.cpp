@@ -1,5 +1,7 @@
 #include "sim/sim_config.hpp"
 
+#include <stdexcept>
+
 #include "control/drive_limits.hpp"
 
 namespace ev4wd {
@@ -20,6 +22,25 @@ WheelUnitState initial_wheel_state(const WheelUnit& unit, const VehiclePlant& pl
     st.foc.u_q_prev_v = ref.u_q_ff_v;
   }
   return st;
+}
+
+void add_strategy_option(std::map<std::string, double>& options, const std::string& key_value) {
+  const auto eq = key_value.find('=');
+  if (eq == std::string::npos || eq == 0) {
+    throw std::invalid_argument("--option '" + key_value + "': expected KEY=VALUE");
+  }
+  const std::string value = key_value.substr(eq + 1);
+  std::size_t used = 0;
+  double v = 0.0;
+  try {
+    v = std::stod(value, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != value.size()) {
+    throw std::invalid_argument("--option '" + key_value + "': value is not a number");
+  }
+  options[key_value.substr(0, eq)] = v;
 }
 
 }  // namespace ev4wd

@@ -32,4 +32,8 @@ struct SimConfig {
 WheelUnitState initial_wheel_state(const WheelUnit& unit, const VehiclePlant& plant, const VehicleParams& vehicle,
                                    double initial_speed_m_s, std::size_t w, const VehicleState& start);
 
+/// Parse "KEY=VALUE" (a command-line --option) into options; throws std::invalid_argument naming the text if the
+/// form is wrong or the value is not a number.
+void add_strategy_option(std::map<std::string, double>& options, const std::string& key_value);
+
 }  // namespace ev4wd
