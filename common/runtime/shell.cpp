@@ -307,22 +307,6 @@ std::string wheel_list(std::uint32_t mask) {
   return s.empty() ? "none" : s;
 }
 
-VehicleState to_model(const ev4wd_VehicleState& s) {
-  VehicleState m;
-  m.x_m = s.x_m;
-  m.y_m = s.y_m;
-  m.yaw_rad = s.yaw_rad;
-  m.vx_m_s = s.vx_m_s;
-  m.vy_m_s = s.vy_m_s;
-  m.yaw_rate_rad_s = s.yaw_rate_rad_s;
-  for (std::size_t w = 0; w < kWheels; ++w) {
-    m.omega_rad_s[w] = s.omega_rad_s[w];
-  }
-  m.ax_m_s2 = s.ax_m_s2;
-  m.ay_m_s2 = s.ay_m_s2;
-  return m;
-}
-
 namespace {
 template <std::size_t N>
 bool finite_array(const double (&a)[N]) {

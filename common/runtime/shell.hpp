@@ -1,6 +1,7 @@
 // The part of every service that is not its component: the DDS participant, the run protocol (ServiceStatus as
 // the discovery barrier and health view, RunControl from the launcher), clean shutdown, and small helpers for
-// the adapters (rate-limited logging of dropped inputs, IDL <-> component conversions, validation).
+// the adapters (rate-limited logging of dropped inputs, validation; the IDL <-> component conversions are
+// runtime/convert.hpp).
 #pragma once
 
 #include <spdlog/spdlog.h>
@@ -20,6 +21,7 @@
 
 #include "dds/all.hpp"
 #include "model/vehicle.hpp"
+#include "runtime/convert.hpp"
 #include "runtime/options.hpp"
 #include "runtime/realtime.hpp"
 
@@ -206,9 +208,6 @@ class WheelLiveliness {
 
 /// "fl,rr" for the wheels whose bit is set in `mask` ("none" for none). Not for the control path (allocates).
 std::string wheel_list(std::uint32_t mask);
-
-/// Conversions: doubles pass unchanged.
-VehicleState to_model(const ev4wd_VehicleState& s);
 
 enum class RunOutcome { kNotStarted, kStopped, kComplete };
 

@@ -206,18 +206,7 @@ class Recorder {
         assembler_.reject();
         continue;
       }
-      VehicleSample x;
-      x.step = v.step;
-      x.x_m = v.x_m;
-      x.y_m = v.y_m;
-      x.yaw_rad = v.yaw_rad;
-      x.vx_m_s = v.vx_m_s;
-      x.vy_m_s = v.vy_m_s;
-      x.yaw_rate_rad_s = v.yaw_rate_rad_s;
-      for (std::size_t w = 0; w < kWheels; ++w) {
-        x.omega_rad_s[w] = v.omega_rad_s[w];
-      }
-      assembler_.add(x);
+      assembler_.add(to_sample(v));
     }
     ev4wd_MotionDemand d{};
     while (md_reader_.take_one(d) == 1) {
@@ -225,7 +214,7 @@ class Recorder {
         assembler_.reject();
         continue;
       }
-      assembler_.add(DemandSample{d.step, d.vx_ref_m_s, d.yaw_rate_ref_rad_s, d.steer_rad, d.fx_total_n, d.mz_nm});
+      assembler_.add(to_sample(d));
     }
     ev4wd_AllocatorStatus a{};
     while (as_reader_.take_one(a) == 1) {
@@ -233,19 +222,7 @@ class Recorder {
         assembler_.reject();
         continue;
       }
-      AllocatorSample x;
-      x.step = a.step;
-      x.fx_unallocated_n = a.fx_unallocated_n;
-      x.mz_unallocated_nm = a.mz_unallocated_nm;
-      x.status = a.status;
-      x.wheels_alive_mask = a.wheels_alive_mask;
-      x.solve_time_us = a.solve_time_us;
-      x.iterations = static_cast<int>(a.iterations);
-      x.solved = a.solved || a.solve_time_us > 0.0;  // as Simulation::step
-      for (std::size_t w = 0; w < kWheels; ++w) {
-        x.torque_planned_nm[w] = a.torque_planned_nm[w];
-      }
-      assembler_.add(x);
+      assembler_.add(to_sample(a));
     }
     ev4wd_PlantStep p{};
     while (ps_reader_.take_one(p) == 1) {
@@ -253,23 +230,7 @@ class Recorder {
         assembler_.reject();
         continue;
       }
-      PlantSample x;
-      x.step = p.step;
-      for (std::size_t w = 0; w < kWheels; ++w) {
-        x.fz_n[w] = p.fz_n[w];
-        x.fx_n[w] = p.fx_n[w];
-        x.fy_n[w] = p.fy_n[w];
-        x.slip_ratio[w] = p.slip_ratio[w];
-        x.slip_angle_rad[w] = p.slip_angle_rad[w];
-      }
-      x.e_drive_j = p.e_drive_j;
-      x.e_slip_long_j = p.e_slip_long_j;
-      x.e_slip_lat_j = p.e_slip_lat_j;
-      x.e_drag_j = p.e_drag_j;
-      x.e_rolling_j = p.e_rolling_j;
-      x.kinetic_after_j = p.kinetic_after_j;
-      x.kinetic_start_j = p.kinetic_start_j;
-      assembler_.add(x);
+      assembler_.add(to_sample(p));
     }
     ev4wd_WheelState ws{};
     dds_sample_info_t info{};
@@ -278,24 +239,7 @@ class Recorder {
         assembler_.reject();
         continue;
       }
-      WheelSample x;
-      x.step = ws.step;
-      x.wheel = ws.wheel;
-      x.writer = info.publication_handle;  // a restarted wheel process has a new writer
-      x.torque_nm = ws.torque_nm;
-      x.i_d_a = ws.i_d_a;
-      x.i_q_a = ws.i_q_a;
-      x.u_d_v = ws.u_d_v;
-      x.u_q_v = ws.u_q_v;
-      x.health = ws.health;
-      x.e_in_j = ws.e_in_j;
-      x.e_copper_j = ws.e_copper_j;
-      x.e_series_j = ws.e_series_j;
-      x.e_iron_j = ws.e_iron_j;
-      x.e_mech_j = ws.e_mech_j;
-      x.e_magnetic_change_j = ws.e_magnetic_change_j;
-      x.e_inverter_j = ws.e_inverter_j;
-      assembler_.add(x);
+      assembler_.add(to_sample(ws, info.publication_handle));  // a restarted wheel process has a new writer
     }
     assembler_.emit_ready();
   }

@@ -1,0 +1,57 @@
+// IDL <-> component conversions, every one of them: what a service takes from DDS becomes a component's input
+// struct, what a component computed becomes the sample a service writes. Doubles pass unchanged; the fields a
+// service adds itself (stamps, its own counters, health bits from its own checks) are the caller's, said per
+// function. No allocation, never throws.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "control/wheel_unit.hpp"
+#include "dds/topics.hpp"
+#include "model/vehicle.hpp"
+#include "sim/record_assembler.hpp"
+
+namespace ev4wd {
+struct AllocationOutput;  // alloc/strategy.hpp (a plain struct: the runtime links no strategy)
+}
+
+namespace ev4wd::svc {
+
+// --- commands: allocator -> wheel ---
+
+[[nodiscard]] ev4wd_CommandMode to_idl(WheelMode m);
+/// TORQUE and VOLTAGE as such, anything else safe state.
+[[nodiscard]] WheelMode to_component(ev4wd_CommandMode m);
+[[nodiscard]] WheelCommandIn to_component(const ev4wd_WheelCommand& c);
+/// The command `c` of wheel `wheel` at `step`. The caller's: stamp_ns and state_stamp_ns.
+[[nodiscard]] ev4wd_WheelCommand to_idl(const WheelCommandIn& c, std::size_t wheel, std::uint64_t step);
+
+/// The status of the allocation `a` of `step`. The caller's: stamp_ns, wheels_alive_mask, rejected_inputs,
+/// deadline_misses and loop_latency_us.
+[[nodiscard]] ev4wd_AllocatorStatus to_idl(const AllocationOutput& a, std::uint64_t step);
+
+// --- wheel -> allocator, plant, recorder ---
+
+/// WheelState(step): `state`, the unit's state at the start of `step`, and `o`, what it did over step - 1 (at
+/// `omega_m_rad_s`, each step `ts_s` long), with the torque limits `limits`. Powers and energies from the DC bus,
+/// as Simulation::step books them: the motor's terminal energy plus the inverter's losses. The caller's: health
+/// bits beyond the unit's, loop_latency_us, deadline_misses, rejected_samples, stamp_ns.
+[[nodiscard]] ev4wd_WheelState to_idl(const WheelUnitState& state, const WheelStepOutput& o, const TorqueLimits& limits,
+                                      std::size_t wheel, std::uint64_t step, double omega_m_rad_s, double ts_s);
+
+// --- plant -> the others ---
+
+[[nodiscard]] VehicleState to_model(const ev4wd_VehicleState& s);
+
+// --- the recorder's samples (sim/record_assembler.hpp) ---
+
+[[nodiscard]] VehicleSample to_sample(const ev4wd_VehicleState& v);
+[[nodiscard]] DemandSample to_sample(const ev4wd_MotionDemand& d);
+/// `solved`: a solver ran, or a solve time was reported (as Simulation::step).
+[[nodiscard]] AllocatorSample to_sample(const ev4wd_AllocatorStatus& a);
+[[nodiscard]] PlantSample to_sample(const ev4wd_PlantStep& p);
+/// `writer`: the instance handle of the writer it came from (a restarted wheel process has a new one).
+[[nodiscard]] WheelSample to_sample(const ev4wd_WheelState& s, std::uint64_t writer);
+
+}  // namespace ev4wd::svc
