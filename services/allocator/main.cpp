@@ -11,7 +11,6 @@
 // realtime: own 1 kHz timer; at each tick waits (bounded by --input-wait-us) for the wheel states of this tick,
 //           then allocates over the wheels that are alive (WriterMonitor) and fresh (Staleness).
 #include <array>
-#include <bit>
 #include <mutex>
 
 #include "alloc/strategy.hpp"
@@ -19,6 +18,7 @@
 #include "runtime/realtime.hpp"
 #include "runtime/shell.hpp"
 #include "sim/summary.hpp"
+#include "wheelset/wheel_set.hpp"
 
 namespace {
 
@@ -26,196 +26,6 @@ using namespace ev4wd;
 using namespace ev4wd::svc;
 
 constexpr std::uint64_t kTelemetryBatch = 16;
-
-ev4wd_CommandMode to_idl(WheelMode m) {
-  switch (m) {
-    case WheelMode::kTorque:
-      return ev4wd_MODE_TORQUE;
-    case WheelMode::kVoltage:
-      return ev4wd_MODE_VOLTAGE;
-    case WheelMode::kSafe:
-      break;
-  }
-  return ev4wd_MODE_SAFE;
-}
-
-/// Real time: per wheel, when its liveliness was lost (WriterMonitor: the process is gone or hung, ~one 50 ms
-/// lease after the fact) and when it was left out of the allocation (not alive, or no fresh WheelState for 5
-/// periods: usually a few ms after the fact; not when every live wheel is stale at once, which is a stall of this
-/// process or the machine: then the previous set is kept); how many ticks allocated over 4, 3, ... wheels. Fixed size
-/// in the loop (a log line on a liveliness change only); JSON at the end.
-class WheelLossLog {
- public:
-  void tick(std::uint64_t k, int64_t now, std::uint32_t live, std::uint32_t allocated) {
-    for (std::size_t w = 0; w < kWheels; ++w) {
-      const std::uint32_t bit = 1U << w;
-      Wheel& x = wheels_[w];
-      if ((prev_live_ & bit) != 0 && (live & bit) == 0) {
-        ++x.losses;
-        x.lost_step = k;
-        x.lost_ns = now;
-        if (x.n_loss_events < x.loss_events.size()) {
-          x.loss_events[x.n_loss_events++] = Stamp{k, now};
-        }
-        if (own_stall_over_) {
-          spdlog::warn(
-              "wheel {} lost at step {} (WheelState writer's liveliness expired, and still not back {} ticks after "
-              "this process's own stall): allocating over {}",
-              kWheelNames[w], k, own_stall_over_ticks_, wheel_list(allocated));
-        } else {
-          spdlog::warn("wheel {} lost at step {} (WheelState writer's liveliness expired): allocating over {}",
-                       kWheelNames[w], k, wheel_list(allocated));
-        }
-      } else if ((prev_live_ & bit) == 0 && (live & bit) != 0) {
-        spdlog::warn("wheel {} alive again at step {}", kWheelNames[w], k);
-      }
-      if ((prev_allocated_ & bit) != 0 && (allocated & bit) == 0) {
-        ++x.exclusions;
-        x.excluded_since_step = k;
-        x.excluded_since_ns = now;
-        if (x.n_exclusion_events < x.exclusion_events.size()) {
-          x.exclusion_events[x.n_exclusion_events++] = Stamp{k, now};
-        }
-      }
-      x.ticks_excluded += (allocated & bit) == 0 ? 1U : 0U;
-    }
-    ++ticks_by_count_[static_cast<std::size_t>(std::popcount(allocated & 0xFU))];
-    prev_live_ = live;
-    prev_allocated_ = allocated;
-    own_stall_over_ = false;
-    ++ticks_;
-  }
-
-  /// Wheel w was taken back into the allocation at step k (after a loss or an exclusion: a restarted wheel).
-  void readmitted(std::size_t w, std::uint64_t k, int64_t now) {
-    Wheel& x = wheels_[w];
-    ++x.readmissions;
-    if (x.n_events < x.events.size()) {
-      x.events[x.n_events++] = Event{x.excluded_since_step, x.excluded_since_ns, k, now};
-    }
-    spdlog::warn("wheel {} taken back into the allocation at step {} (excluded since step {}): ramping its share",
-                 kWheelNames[w], k, x.excluded_since_step);
-  }
-
-  /// The first tick after a stall of this process (rt::OwnStallTracker): said in the log, with its steps.
-  void own_stall_began(const rt::OwnStall& s) {
-    own_kept_ = 0;
-    own_logged_ = own_log_.log(s,
-                               "; what its wheels' liveliness and states did inside it is its own: the wheels "
-                               "allocated before it stay allocated unless still lost after it");
-  }
-  /// Every tick: `kept`, the wheels allocated only because their lapse is this process's own; at the end of the
-  /// recovery of a stall that was logged, which wheels that was (the liveliness losses after it: tick()).
-  void own_stall_tick(std::uint64_t k, bool recovering, std::uint32_t kept, const rt::OwnStall& s) {
-    own_kept_ |= kept;
-    for (std::size_t w = 0; w < kWheels; ++w) {
-      own_kept_ticks_[w] += ((kept >> w) & 1U) != 0 ? 1U : 0U;
-    }
-    if (was_recovering_ && !recovering && own_logged_) {
-      spdlog::warn(
-          "own stall over at step {} (caught up at step {}, {:.1f} ms after it resumed): wheels whose liveliness or "
-          "states lapsed inside it, kept allocated: {}",
-          k, s.caught_up_step, static_cast<double>(s.caught_up_ns - s.end_ns) * 1e-6, wheel_list(own_kept_));
-      own_stall_over_ = true;
-      own_stall_over_ticks_ = k - s.step_resumed;
-    }
-    was_recovering_ = recovering;
-  }
-
-  /// A tick in which every live wheel was stale at once (a stall of this process or the machine): the previous
-  /// tick's wheel set was kept.
-  void stalled() { ++stall_ticks_; }
-  [[nodiscard]] std::uint64_t stall_ticks() const { return stall_ticks_; }
-
-  [[nodiscard]] nlohmann::json json() const {
-    nlohmann::json j;
-    j["ticks"] = ticks_;
-    j["stall_ticks"] = stall_ticks_;
-    for (std::size_t n = 0; n <= kWheels; ++n) {
-      j["ticks_by_wheels_allocated"][std::to_string(n)] = ticks_by_count_[n];
-    }
-    for (std::size_t w = 0; w < kWheels; ++w) {
-      const Wheel& x = wheels_[w];
-      const std::uint32_t bit = 1U << w;
-      nlohmann::json e = {{"liveliness_losses", x.losses},
-                          {"alive_at_end", (prev_live_ & bit) != 0},
-                          {"exclusions", x.exclusions},
-                          {"ticks_excluded", x.ticks_excluded},
-                          {"allocated_at_end", (prev_allocated_ & bit) != 0},
-                          {"own_stall_ticks_kept", own_kept_ticks_[w]}};
-      if (x.losses > 0) {
-        e["lost_step"] = x.lost_step;
-        e["lost_stamp_ns"] = x.lost_ns;
-      }
-      if (x.exclusions > 0) {
-        e["excluded_since_step"] = x.excluded_since_step;
-        e["excluded_since_stamp_ns"] = x.excluded_since_ns;
-      }
-      e["readmissions"] = x.readmissions;
-      e["rejoins"] = nlohmann::json::array();
-      for (std::size_t i = 0; i < x.n_events; ++i) {
-        const Event& v = x.events[i];
-        e["rejoins"].push_back({{"excluded_step", v.excluded_step},
-                                {"excluded_stamp_ns", v.excluded_ns},
-                                {"readmitted_step", v.readmitted_step},
-                                {"readmitted_stamp_ns", v.readmitted_ns}});
-      }
-      // every loss and exclusion (the first kEvents of each), for fault campaigns (ev4wd-chaos report)
-      e["loss_events"] = nlohmann::json::array();
-      for (std::size_t i = 0; i < x.n_loss_events; ++i) {
-        e["loss_events"].push_back({{"step", x.loss_events[i].step}, {"stamp_ns", x.loss_events[i].ns}});
-      }
-      e["exclusion_events"] = nlohmann::json::array();
-      for (std::size_t i = 0; i < x.n_exclusion_events; ++i) {
-        e["exclusion_events"].push_back({{"step", x.exclusion_events[i].step}, {"stamp_ns", x.exclusion_events[i].ns}});
-      }
-      j["wheels"][std::string(kWheelNames[w])] = e;
-    }
-    return j;
-  }
-
- private:
-  struct Event {
-    std::uint64_t excluded_step = 0;
-    int64_t excluded_ns = 0;
-    std::uint64_t readmitted_step = 0;
-    int64_t readmitted_ns = 0;
-  };
-  struct Stamp {
-    std::uint64_t step = 0;
-    int64_t ns = 0;
-  };
-  static constexpr std::size_t kEvents = 512;
-  struct Wheel {
-    std::array<Stamp, kEvents> loss_events{};  // fixed size: recorded in the loop
-    std::size_t n_loss_events = 0;
-    std::array<Stamp, kEvents> exclusion_events{};
-    std::size_t n_exclusion_events = 0;
-    std::uint64_t readmissions = 0;
-    std::array<Event, kEvents> events{};  // the first kEvents rejoins (fixed size: recorded in the loop)
-    std::size_t n_events = 0;
-    std::uint64_t losses = 0;
-    std::uint64_t lost_step = 0;  // the last loss
-    int64_t lost_ns = 0;
-    std::uint64_t exclusions = 0;
-    std::uint64_t excluded_since_step = 0;  // the start of the last exclusion
-    int64_t excluded_since_ns = 0;
-    std::uint64_t ticks_excluded = 0;
-  };
-  PerWheel<Wheel> wheels_{};
-  std::uint64_t stall_ticks_ = 0;
-  std::uint32_t own_kept_ = 0;  ///< wheels kept through the present (or last) own stall
-  bool was_recovering_ = false;
-  bool own_logged_ = false;
-  OwnStallLog own_log_;
-  bool own_stall_over_ = false;  ///< this tick ended a recovery (a loss now is a wheel lost inside the stall)
-  std::uint64_t own_stall_over_ticks_ = 0;
-  PerWheel<std::uint64_t> own_kept_ticks_{};
-  std::array<std::uint64_t, kWheels + 1> ticks_by_count_{};
-  std::uint32_t prev_live_ = 0xFU;  // the run starts with every wheel alive (the start barrier)
-  std::uint32_t prev_allocated_ = 0xFU;
-  std::uint64_t ticks_ = 0;
-};
 
 class AllocatorShell {
  public:
@@ -323,7 +133,7 @@ class AllocatorShell {
   /// launcher merges it into summary.json).
   void write_wheel_losses(const std::string& path) const {
     std::lock_guard lock(mutex_);
-    write_json_file(path, losses_.json());
+    write_json_file(path, wheel_set_.losses().json());
   }
 
   /// The strategy's run statistics (ev4wd-sim's "strategy_diagnostics"), as JSON, at the end of the run.
@@ -423,44 +233,28 @@ class AllocatorShell {
       const std::uint32_t seen_live = wheels_alive();
       const int64_t now = now_ns();
       if (stall_.tick(k, timer.due_ns(k), now)) {
-        losses_.own_stall_began(stall_.last());
+        wheel_set_.losses().own_stall_began(stall_.last());
       }
-      // After a stall of this process (its Cyclone threads included), the leases it watches expired and its inputs
-      // went stale in its own view: the wheels alive before the stall stay so while it catches up and for a grace
-      // after it (rt::OwnStallTracker); a wheel that really died in it is left out when stale and lost once the grace
-      // is over.
+      // Which wheels are allocated over (WheelSet: liveliness, freshness, own stalls, drive faults, rejoins).
       // Freshness is judged on this process's running time (the gap not counted): a wheel that died inside the
       // stall is stale 5 periods after it, as without one; a live one has sent states that are taken at once.
-      const bool recovering = stall_.recovering(now);
-      const std::uint32_t seen_fresh = staleness_.fresh_mask_by_time(now, 5 * timer.period_ns());
-      std::uint32_t fresh = 0;
+      WheelSighting seen;
+      seen.k = k;
+      seen.now_ns = now;
+      seen.seen_live = seen_live;
+      seen.recovering = stall_.recovering(now);
+      seen.seen_fresh = staleness_.fresh_mask_by_time(now, 5 * timer.period_ns());
       for (std::size_t w = 0; w < kWheels; ++w) {
         const bool f = staleness_.seen(w) && stall_.running_age_ns(staleness_.last_ns(w), now) <= 5 * timer.period_ns();
-        fresh |= f ? (1U << w) : 0U;
+        seen.fresh |= f ? (1U << w) : 0U;
+        seen.state_step[w] = ws_[w].step;
+        seen.state_health[w] = ws_[w].health;
       }
-      const std::uint32_t live = own_live_.filter(seen_live, recovering);
-      std::uint32_t alive = live & fresh;
-      losses_.own_stall_tick(k, recovering, alive & ~(seen_live & seen_fresh), stall_.last());
-      if (alive == 0 && live != 0) {
-        // Every live wheel stale at once: this process (or the whole machine) stalled, not four wheels. Keep the
-        // last set allocated over (its live members) rather than command zero torque everywhere; counted.
-        alive = live & last_alive_;
-        losses_.stalled();
-      }
-      last_alive_ = alive;
-      // Self-reported drive faults (wheel_health, control/wheel_fault.hpp): a wheel without torque is left out
-      // like a lost one; a stuck one is not allocated but given to the strategy as a known disturbance. Both
-      // must pass the rejoin rule once the fault clears.
-      std::uint32_t lost = 0;
-      std::uint32_t stuck = 0;
-      for (std::size_t w = 0; w < kWheels; ++w) {
-        lost |= (ws_[w].health & wheel_health::kTorqueLost) != 0 ? (1U << w) : 0U;
-        stuck |= (ws_[w].health & wheel_health::kTorqueStuck) != 0 ? (1U << w) : 0U;
-      }
-      const std::uint32_t usable = alive;
-      alive = admit(k, now, alive & ~lost & ~stuck, live, lost | stuck);
-      stuck &= usable;
-      losses_.tick(k, now, live, alive);
+      seen.last_stall = stall_.last();
+      const WheelChoice choice = wheel_set_.tick(seen);
+      const std::uint32_t alive = choice.alive;
+      const std::uint32_t stuck = choice.stuck;
+      ramp_ = wheel_set_.ramp();
       if (have_vs_ && have_md_) {
         compute(alive, stuck);
       } else {
@@ -473,50 +267,10 @@ class AllocatorShell {
     spdlog::info(
         "real time: {} ticks with wheel states incomplete after {:.0f} us; {} ticks with every wheel stale "
         "(stall: the previous wheel set kept)",
-        incomplete, input_wait_us_, losses_.stall_ticks());
+        incomplete, input_wait_us_, wheel_set_.losses().stall_ticks());
   }
 
  private:
-  // caller holds mutex_. Real time: which of the usable wheels (`usable`: alive and fresh) the allocation may use.
-  // A wheel that dropped out is taken back only after kRejoinStates consecutive fresh states without an unhealthy
-  // bit (a restarted process starts in safe state, with the run's step: services/wheel),
-  // and then with its torque limits ramped over kRejoinRampTicks, so that its share grows smoothly.
-  // A live wheel that was only late for a few ticks (stale states on a loaded machine) is taken back at once: the
-  // rejoin rule applies to a wheel whose liveliness was lost (its process died, hung or was restarted: a new
-  // process needs far longer than the 50 ms lease to start and be discovered).
-  std::uint32_t admit(std::uint64_t k, int64_t now, std::uint32_t usable, std::uint32_t live, std::uint32_t faulted) {
-    for (std::size_t w = 0; w < kWheels; ++w) {
-      const std::uint32_t bit = 1U << w;
-      if ((live & bit) == 0 || (faulted & bit) != 0) {
-        rejoining_ |= bit;
-      }
-      if ((usable & bit) == 0) {
-        admitted_ &= ~bit;
-        good_states_[w] = 0;
-      } else if ((admitted_ & bit) == 0 && (rejoining_ & bit) == 0) {
-        admitted_ |= bit;  // back from a short staleness: no ramp
-      } else if ((admitted_ & bit) == 0) {
-        // N distinct states, each healthy, while the wheel stays usable (fresh within 5 periods); on a loaded
-        // machine a tick may pass without a new state: it neither counts nor resets
-        if (ws_[w].step != counted_step_[w]) {
-          counted_step_[w] = ws_[w].step;
-          good_states_[w] = (ws_[w].health & kUnhealthy) == 0 ? good_states_[w] + 1 : 0;
-        }
-        if (good_states_[w] >= kRejoinStates) {
-          admitted_ |= bit;
-          rejoining_ &= ~bit;
-          ramping_[w] = true;
-          ramp_start_[w] = k;
-          losses_.readmitted(w, k, now);
-        }
-      }
-      ramping_[w] = ramping_[w] && (admitted_ & bit) != 0 && k - ramp_start_[w] + 1 < kRejoinRampTicks;
-      ramp_[w] =
-          !ramping_[w] ? 1.0 : static_cast<double>(k - ramp_start_[w] + 1) / static_cast<double>(kRejoinRampTicks);
-    }
-    return usable & admitted_;
-  }
-
   static void on_data(dds_entity_t /*reader*/, void* arg) {
     auto* self = static_cast<AllocatorShell*>(arg);
     if (!lockstep(self->o_)) {
@@ -679,14 +433,8 @@ class AllocatorShell {
     double latency_us = 0.0;
     std::uint32_t wheel_misses = 0;
     for (std::size_t w = 0; w < kWheels; ++w) {
-      ev4wd_WheelCommand c{};
-      c.wheel = static_cast<std::uint16_t>(w);
-      c.step = k_;
+      ev4wd_WheelCommand c = to_idl(a.commands[w], w, k_);
       c.stamp_ns = stamp;
-      c.mode = to_idl(a.commands[w].mode);
-      c.torque_nm = a.commands[w].torque_nm;
-      c.u_d_v = a.commands[w].u_d_v;
-      c.u_q_v = a.commands[w].u_q_v;
       c.state_stamp_ns = ws_[w].stamp_ns;
       const dds_return_t rc = cmd_writers_[w].write(c);
       if (rc < 0) {
@@ -705,22 +453,12 @@ class AllocatorShell {
       }
       budget_.command_write.add_ns(now_ns() - stamp);
     }
-    ev4wd_AllocatorStatus st{};
-    st.step = k_;
+    ev4wd_AllocatorStatus st = to_idl(a, k_);
     st.stamp_ns = stamp;
-    st.status = a.status;
-    st.solve_time_us = a.solve_time_us;
-    st.iterations = static_cast<std::uint32_t>(a.iterations);
-    st.fx_unallocated_n = a.fx_unallocated_n;
-    st.mz_unallocated_nm = a.mz_unallocated_nm;
     st.wheels_alive_mask = static_cast<std::uint16_t>(alive);
     st.rejected_inputs = static_cast<std::uint32_t>(rejected_);
     st.deadline_misses = static_cast<std::uint32_t>(deadline_misses_) + wheel_misses;
     st.loop_latency_us = latency_us;
-    for (std::size_t w = 0; w < kWheels; ++w) {
-      st.torque_planned_nm[w] = a.torque_planned_nm[w];
-    }
-    st.solved = a.solved;
     const dds_return_t rc = as_writer_.write(st);
     if (rc < 0) {
       log_.warn("AllocatorStatus write failed: {}", dds::retcode_name(rc));
@@ -746,7 +484,6 @@ class AllocatorShell {
   std::array<dds::Topic<ev4wd_WheelCommand>, kWheels> cmd_topics_;
   std::array<dds::Writer<ev4wd_WheelCommand>, kWheels> cmd_writers_;
   dds::Writer<ev4wd_AllocatorStatus> as_writer_;
-  std::uint32_t last_alive_ = 0;  ///< real time: the wheel set of the previous tick
   dds::Reader<ev4wd_VehicleState> vs_reader_;
   dds::Reader<ev4wd_MotionDemand> md_reader_;
   dds::Reader<ev4wd_WheelState> ws_reader_;
@@ -756,9 +493,8 @@ class AllocatorShell {
   bool started_ = false;
   dds::WriterMonitor monitor_;
   WheelLiveliness liveliness_;
-  WheelLossLog losses_;
+  WheelSet wheel_set_;         ///< real time: the wheels allocated over, their losses and rejoins
   rt::OwnStallTracker stall_;  ///< real time: this process's own stalls
-  rt::OwnLapses own_live_;     ///< the wheels' liveliness, with the lapses inside an own stall put back
   dds::Staleness<kWheels> staleness_;
   std::uint64_t k_ = 0;
   ev4wd_VehicleState vs_{};
@@ -771,20 +507,7 @@ class AllocatorShell {
   std::uint64_t deadline_misses_ = 0;
   std::uint64_t liveliness_lapses_ = 0;  ///< lockstep: liveliness lapses of live wheels (counted, not faults)
   std::uint32_t last_live_ = 0xFU;
-  /// Real time, taking a wheel back (a restarted wheel process): after kRejoinStates consecutive fresh, healthy
-  /// states, its torque limits given to the strategy ramp from 0 to full over kRejoinRampTicks.
-  static constexpr int kRejoinStates = 20;
-  static constexpr std::uint64_t kRejoinRampTicks = 100;
-  static constexpr std::uint32_t kUnhealthy = wheel_health::kCommandStale | wheel_health::kCommandRejected |
-                                              wheel_health::kOverCurrent | wheel_health::kTorqueLost |
-                                              wheel_health::kTorqueStuck;
-  std::uint32_t admitted_ = 0xFU;  ///< wheels the allocation may use (every wheel at the start barrier)
-  std::uint32_t rejoining_ = 0;    ///< wheels that must pass the rejoin rule before they are used again
-  PerWheel<int> good_states_{};
-  PerWheel<std::uint64_t> counted_step_{};
-  PerWheel<std::uint64_t> ramp_start_{};
-  PerWheel<bool> ramping_{};
-  PerWheel<double> ramp_{1.0, 1.0, 1.0, 1.0};
+  PerWheel<double> ramp_{1.0, 1.0, 1.0, 1.0};  ///< real time: the rejoin ramp (WheelAdmission::ramp)
   RateLimitedLog log_;
   /// Real time: the allocator's part of the loop budget (docs/summary-json.md, realtime.loop_budget); stamps on
   /// CLOCK_MONOTONIC, as the wheels' WheelState.stamp_ns.
