@@ -12,87 +12,25 @@
 // Self-reported drive faults (torque lost, stuck, derated): the queued signal SIGRTMIN+3 (ev4wd-chaos sends it;
 // control/wheel_fault.hpp) sets the fault; the inverter obeys it and reports it in WheelState.health
 // (docs/faults.md). Without the signal nothing changes.
-#include <signal.h>
-
 #include <array>
-#include <atomic>
 #include <mutex>
-#include <sstream>
 #include <thread>
 
-#include "control/wheel_fault.hpp"
 #include "runtime/realtime.hpp"
 #include "runtime/shell.hpp"
+#include "wheelhost/fault_signal.hpp"
+#include "wheelhost/wheel_host.hpp"
 
 namespace {
 
 using namespace ev4wd;
 using namespace ev4wd::svc;
 
-std::vector<std::size_t> parse_wheels(const std::string& list) {
-  std::vector<std::size_t> out;
-  std::stringstream ss(list);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    bool found = false;
-    for (std::size_t w = 0; w < kWheels; ++w) {
-      if (item == kWheelNames[w]) {
-        for (const std::size_t seen : out) {
-          if (seen == w) {
-            throw CLI::ValidationError("--wheel", "wheel '" + item + "' given twice");
-          }
-        }
-        out.push_back(w);
-        found = true;
-      }
-    }
-    if (!found) {
-      throw CLI::ValidationError("--wheel", "unknown wheel '" + item + "' (fl, fr, rl, rr)");
-    }
-  }
-  if (out.empty()) {
-    throw CLI::ValidationError("--wheel", "no wheel given");
-  }
-  return out;
-}
-
-/// Self-reported faults, per wheel, as set by the fault signal (wheel_fault_signal(); ev4wd-chaos sends it): the
-/// signal's value (encode_wheel_fault) for the wheels it names; 0 clears every wheel. Read by the loop each step.
-std::array<std::atomic<int>, 4> g_fault_value{};
-static_assert(std::atomic<int>::is_always_lock_free, "set from a signal handler");
-
-void on_fault_signal(int /*sig*/, siginfo_t* info, void* /*ctx*/) {
-  const int v = info->si_value.sival_int;
-  const std::uint32_t mask = v == 0 ? 0xFU : (static_cast<std::uint32_t>(v) >> 4) & 0xFU;
-  for (std::size_t w = 0; w < g_fault_value.size(); ++w) {
-    if (((mask >> w) & 1U) != 0) {
-      g_fault_value[w].store((static_cast<std::uint32_t>(v) & 0xFU) == 0 ? 0 : v, std::memory_order_relaxed);
-    }
-  }
-}
-
-void install_fault_signal() {
-  struct sigaction sa {};
-  sa.sa_sigaction = &on_fault_signal;
-  sa.sa_flags = SA_SIGINFO | SA_RESTART;
-  sigemptyset(&sa.sa_mask);
-  sigaction(wheel_fault_signal(), &sa, nullptr);
-}
-
-WheelCommandIn to_component(const ev4wd_WheelCommand& c) {
-  WheelCommandIn in;
-  in.mode = c.mode == ev4wd_MODE_TORQUE ? WheelMode::kTorque
-                                        : (c.mode == ev4wd_MODE_VOLTAGE ? WheelMode::kVoltage : WheelMode::kSafe);
-  in.torque_nm = c.torque_nm;
-  in.u_d_v = c.u_d_v;
-  in.u_q_v = c.u_q_v;
-  return in;
-}
-
+/// A hosted wheel's DDS side: its command topic and reader, its state writer, what it took and counted.
 struct HostedWheel {
+  HostedDrive& drive;  ///< the wheel's inverter backend and steps (WheelHost)
+  std::size_t slot = 0;  ///< its index in the WheelHost
   std::size_t w = 0;
-  WheelUnit unit;
-  WheelUnitState state{};
   dds::Topic<ev4wd_WheelCommand> cmd_topic;
   dds::Reader<ev4wd_WheelCommand> cmd_reader;
   dds::Writer<ev4wd_WheelState> own_writer;
@@ -101,24 +39,19 @@ struct HostedWheel {
   bool have_cmd = false;
   ev4wd_WheelCommand cmd{};
   int64_t cmd_arrival_ns = 0;
-  std::uint64_t k = 0;            // lockstep: next step to integrate
-  double omega_last_rad_s = 0.0;  // the speed of the last step integrated
   int64_t last_state_stamp_ns = 0;
   double last_latency_us = 0.0;
   std::uint32_t deadline_misses = 0;
   std::uint32_t rejected = 0;
   std::uint64_t stale_steps = 0;
   LatencyStats latency;
-  WheelFault fault{};            // the self-reported fault in force (none unless the fault signal came)
-  double stuck_torque_nm = 0.0;  // kTorqueStuck: the mean torque of the step before the fault struck
 
-  HostedWheel(std::size_t wheel, const SimConfig& cfg, const VehiclePlant& plant, const VehicleState& start,
-              ServiceShell& shell)
-      : w(wheel),
-        unit(cfg.vehicle.drives[wheel], cfg.wheel),
-        state(initial_wheel_state(unit, plant, cfg.vehicle, cfg.maneuver.initial_speed_m_s, wheel, start)),
+  HostedWheel(HostedDrive& d, std::size_t i, ServiceShell& shell)
+      : drive(d),
+        slot(i),
+        w(d.wheel),
         cmd_topic(shell.participant(), dds::qos_spec(dds::TopicKind::kWheelCommand, shell.clock()),
-                  wheel_command_topic_name(wheel).c_str()),
+                  wheel_command_topic_name(w).c_str()),
         cmd_reader(shell.participant(), cmd_topic, command_reader_spec(shell.clock())) {}
 
   /// The inverter obeys the allocator only: a command from any other writer (identity in USER_DATA) is dropped
@@ -189,29 +122,23 @@ class WheelShell {
         ws_topic_(shell.participant(), shell.clock()),
         vs_topic_(shell.participant(), shell.clock()),
         vs_reader_(shell.participant(), vs_topic_),
-        listener_(&WheelShell::on_data, this) {
-    const VehiclePlant plant(cfg_.vehicle);  // only for the initial steady state (same function as ev4wd-sim)
-    const VehicleState start = plant.rolling_state(cfg_.maneuver.initial_speed_m_s);
-    std::string shared_identity = "wheel=";
-    for (const std::size_t w : wheels) {
-      shared_identity += std::string(shared_identity.size() > 6 ? "," : "") + std::string(kWheelNames[w]);
-    }
+        listener_(&WheelShell::on_data, this),
+        host_(cfg_, wheels) {
     if (one_writer) {
       // One keyed writer for every hosted wheel: the states of a step travel in one packet per reader.
       shared_writer_ = dds::Writer<ev4wd_WheelState>(shell.participant(), ws_topic_,
                                                      recorded_writer_spec(dds::TopicKind::kWheelState, shell.clock()),
-                                                     shared_identity);
+                                                     WheelHost::identity(wheels));
     }
-    for (const std::size_t w : wheels) {
-      auto& h = wheels_.emplace_back(std::make_unique<HostedWheel>(w, cfg_, plant, start, shell));
+    for (std::size_t i = 0; i < host_.size(); ++i) {
+      auto& h = wheels_.emplace_back(std::make_unique<HostedWheel>(host_.drive(i), i, shell));
       if (one_writer) {
         h->state_writer = &shared_writer_;
       } else {
         h->own_writer = dds::Writer<ev4wd_WheelState>(shell.participant(), ws_topic_,
                                                       recorded_writer_spec(dds::TopicKind::kWheelState, shell.clock()),
-                                                      wheel_identity(w));
+                                                      wheel_identity(h->w));
       }
-      h->omega_last_rad_s = start.omega_rad_s[w];
     }
     if (!lockstep(o_)) {
       for (auto& h : wheels_) {
@@ -241,7 +168,7 @@ class WheelShell {
     const std::uint64_t k = step_locked();
     std::uint32_t m = 0;
     for (const auto& h : wheels_) {
-      m |= h->k == k && !h->have_cmd ? waiting::kWheelCommand : 0U;
+      m |= h->drive.k == k && !h->have_cmd ? waiting::kWheelCommand : 0U;
     }
     m |= have_omega_ && omega_step_ >= k ? 0U : waiting::kVehicleState;
     return k >= steps_ ? 0U : m;
@@ -265,13 +192,7 @@ class WheelShell {
     return s.empty() ? "nothing" : s;
   }
   // caller holds mutex_
-  [[nodiscard]] std::uint64_t step_locked() const {
-    std::uint64_t k = steps_;
-    for (const auto& h : wheels_) {
-      k = std::min(k, h->k);
-    }
-    return k;
-  }
+  [[nodiscard]] std::uint64_t step_locked() const { return host_.next_step(steps_); }
   [[nodiscard]] bool done() const { return step() >= steps_; }
   [[nodiscard]] std::uint64_t steps() const { return steps_; }
   /// Samples dropped as invalid (commands and vehicle states, all hosted wheels); read after the run.
@@ -359,9 +280,9 @@ class WheelShell {
           extra_health = wheel_health::kCommandStale;
           ++h->stale_steps;
         }
-        h->k = k;
+        h->drive.k = k;
         integrate(*h, c, omega_[h->w], extra_health);
-        h->k = k + 1;
+        h->drive.k = k + 1;
       }
       for (auto& h : wheels_) {
         h->state_writer->flush();
@@ -409,10 +330,10 @@ class WheelShell {
       take_vehicle_state(/*realtime=*/true);
     }
     for (auto& h : wheels_) {
-      h->state = WheelUnitState{};
-      h->omega_last_rad_s = have_omega_ ? omega_[h->w] : 0.0;
+      h->drive.inverter.reset(WheelUnitState{});  // a just-started inverter: bridge off, zero currents
+      h->drive.omega_last_rad_s = have_omega_ ? omega_[h->w] : 0.0;
       h->have_cmd = false;
-      h->k = k0;
+      h->drive.k = k0;
       publish(*h, WheelStepOutput{}, k0, wheel_health::kCommandStale);
       h->state_writer->flush();
     }
@@ -501,11 +422,11 @@ class WheelShell {
             h->last_latency_us = static_cast<double>(now - c.state_stamp_ns) * 1e-3;
             h->latency.add(h->last_latency_us);
           }
-        } else if (c.step == h->k) {
+        } else if (c.step == h->drive.k) {
           h->cmd = c;
           h->have_cmd = true;
         } else {
-          self->log_.warn("WheelCommand for {} step {} ignored (expecting {})", kWheelNames[h->w], c.step, h->k);
+          self->log_.warn("WheelCommand for {} step {} ignored (expecting {})", kWheelNames[h->w], c.step, h->drive.k);
         }
       }
     }
@@ -514,10 +435,10 @@ class WheelShell {
     }
     bool wrote = false;
     for (auto& h : self->wheels_) {
-      if (h->have_cmd && self->have_omega_ && self->omega_step_ == h->k && h->k < self->steps_) {
+      if (h->have_cmd && self->have_omega_ && self->omega_step_ == h->drive.k && h->drive.k < self->steps_) {
         self->integrate(*h, h->cmd, self->omega_[h->w], 0);
         h->have_cmd = false;
-        ++h->k;
+        ++h->drive.k;
         wrote = true;
       }
     }
@@ -557,61 +478,26 @@ class WheelShell {
   }
 
   // caller holds mutex_: exactly Simulation::step's wheel part (with no self-reported fault, which only the fault
-  // signal sets: then the inverter does what its failure mode makes it do, control/wheel_fault.hpp)
+  // signal sets: then the inverter does what its failure mode makes it do, control/inverter.hpp)
   void integrate(HostedWheel& h, const ev4wd_WheelCommand& c, double omega_rad_s, std::uint32_t extra_health) {
-    WheelCommandIn in = to_component(c);
-    const WheelFault f = decode_wheel_fault(g_fault_value[h.w].load(std::memory_order_relaxed));
-    if (f.kind != h.fault.kind || f.fraction != h.fault.fraction) {
-      h.stuck_torque_nm = h.state.torque_mean_nm;
+    FaultInjector& inverter = h.drive.inverter;
+    if (inverter.inject(WheelFaultSignal::process().fault(h.w))) {
+      const WheelFault& f = inverter.fault();
       spdlog::warn("wheel {}: self-reported fault {} (fraction {:.2f}) from step {}{}", kWheelNames[h.w],
-                   static_cast<int>(f.kind), f.fraction, h.k,
+                   static_cast<int>(f.kind), f.fraction, h.drive.k,
                    f.kind == WheelFaultKind::kTorqueStuck
-                       ? fmt::format(", torque stuck at {:.3f} N m", h.stuck_torque_nm)
+                       ? fmt::format(", torque stuck at {:.3f} N m", inverter.stuck_torque_nm())
                        : std::string());
-      h.fault = f;
     }
-    if (f.kind != WheelFaultKind::kNone) {
-      in = apply_wheel_fault(f, in, h.stuck_torque_nm, h.state.torque_mean_nm,
-                             h.unit.circuit().torque_limits(omega_rad_s));
-      extra_health |= wheel_fault_health(f);
-    }
-    const WheelStepOutput o = h.unit.step(h.state, in, omega_rad_s, cfg_.ts_s);
-    h.omega_last_rad_s = omega_rad_s;
-    publish(h, o, h.k + 1, extra_health);
+    const WheelStepOutput o = host_.step(h.slot, to_component(c), omega_rad_s);
+    publish(h, o, h.drive.k + 1, extra_health);
   }
 
   // caller holds mutex_: WheelState(step) = state at the start of `step`, with what step - 1 did
   void publish(HostedWheel& h, const WheelStepOutput& o, std::uint64_t step, std::uint32_t extra_health) {
-    const double ts = cfg_.ts_s;
-    ev4wd_WheelState s{};
-    s.wheel = static_cast<std::uint16_t>(h.w);
-    s.step = step;
-    s.i_d_a = h.state.i_d_meas_a;
-    s.i_q_a = h.state.i_q_meas_a;
-    s.i_dt_a = h.state.motor.i_dt_a;
-    s.i_qt_a = h.state.motor.i_qt_a;
-    s.torque_nm = h.state.torque_mean_nm;
-    s.omega_m_rad_s = h.omega_last_rad_s;
-    // From the DC bus, as Simulation::step books it: the motor's terminal energy plus the inverter's losses.
-    const double e_dc_j = o.motor.e_in_j + o.motor.e_inverter_j;
-    s.p_in_w = e_dc_j / ts;
-    s.p_copper_w = o.motor.e_copper_j / ts;
-    s.p_iron_w = o.motor.e_iron_j / ts;
-    s.p_series_w = o.motor.e_series_j / ts;
-    const TorqueLimits lim = step == 0 ? h.unit.circuit().torque_limits(h.omega_last_rad_s) : o.limits;
-    s.torque_max_nm = lim.max_nm;
-    s.torque_min_nm = lim.min_nm;
-    s.health = o.health | extra_health;
-    s.rejected_commands = static_cast<std::uint32_t>(h.state.rejected_commands);
-    s.u_d_v = o.applied.u_d_v;
-    s.u_q_v = o.applied.u_q_v;
-    s.e_in_j = e_dc_j;
-    s.e_inverter_j = o.motor.e_inverter_j;
-    s.e_copper_j = o.motor.e_copper_j;
-    s.e_series_j = o.motor.e_series_j;
-    s.e_iron_j = o.motor.e_iron_j;
-    s.e_mech_j = o.motor.e_mech_j;
-    s.e_magnetic_change_j = o.motor.e_magnetic_change_j;
+    ev4wd_WheelState s = to_idl(h.drive.inverter.state(), o, host_.reported_limits(h.slot, o, step), h.w, step,
+                                h.drive.omega_last_rad_s, cfg_.ts_s);
+    s.health |= extra_health;
     s.loop_latency_us = h.last_latency_us;
     s.deadline_misses = h.deadline_misses;
     s.rejected_samples = h.rejected + rejected_vs_;
@@ -635,6 +521,7 @@ class WheelShell {
   dds::Reader<ev4wd_VehicleState> vs_reader_;
   dds::DataListener listener_;
   dds::Writer<ev4wd_WheelState> shared_writer_;
+  WheelHost host_;
   std::vector<std::unique_ptr<HostedWheel>> wheels_;
   mutable std::mutex mutex_;
   PerWheel<double> omega_{};
@@ -685,17 +572,13 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   std::vector<std::size_t> wheels;
   try {
-    wheels = parse_wheels(wheel_list);
-  } catch (const CLI::Error& e) {
-    return app.exit(e);
+    wheels = WheelHost::parse(wheel_list);
+  } catch (const std::invalid_argument& e) {
+    return app.exit(CLI::ValidationError("--wheel", e.what()));
   }
-  std::string name = "wheel-";
-  std::vector<std::uint16_t> indices;
-  for (const std::size_t w : wheels) {
-    name += std::string(kWheelNames[w]);
-    indices.push_back(static_cast<std::uint16_t>(w));
-  }
-  install_fault_signal();
+  const std::string name = WheelHost::name(wheels);
+  const std::vector<std::uint16_t> indices = WheelHost::indices(wheels);
+  WheelFaultSignal::install();
   return serve(name, o, [&] {
     ServiceShell shell(name, ev4wd_ROLE_WHEEL, indices, o);
     WheelShell unit(o, shell, wheels, timeout_periods, one_writer);
