@@ -18,14 +18,6 @@
 
 namespace ev4wd {
 
- ///< e.g. mpc.horizon
-  std::string record_qps_path{};                     ///< non-empty: dump every QP the strategy solves
-  std::string map_path{};                            ///< optref map for strategies that need one (map-opt)
-  double ts_s = 1e-3;                                ///< control period (1 kHz)
-  MotionParams motion;
-  WheelUnitParams wheel;
-};
-
 /// The components and their states at one instant. Exposed so that services and tests can drive single steps.
 class Simulation {
  public:
