@@ -19,96 +19,13 @@
 #include "runtime/realtime.hpp"
 #include "runtime/shell.hpp"
 #include "wheelhost/fault_signal.hpp"
+#include "wheelhost/hosted_wheel.hpp"
 #include "wheelhost/wheel_host.hpp"
 
 namespace {
 
 using namespace ev4wd;
 using namespace ev4wd::svc;
-
-/// A hosted wheel's DDS side: its command topic and reader, its state writer, what it took and counted.
-struct HostedWheel {
-  HostedDrive& drive;  ///< the wheel's inverter backend and steps (WheelHost)
-  std::size_t slot = 0;  ///< its index in the WheelHost
-  std::size_t w = 0;
-  dds::Topic<ev4wd_WheelCommand> cmd_topic;
-  dds::Reader<ev4wd_WheelCommand> cmd_reader;
-  dds::Writer<ev4wd_WheelState> own_writer;
-  dds::Writer<ev4wd_WheelState>* state_writer = &own_writer;  // own, or the process's shared one
-  // inputs of the step in progress (lockstep) / latest (realtime)
-  bool have_cmd = false;
-  ev4wd_WheelCommand cmd{};
-  int64_t cmd_arrival_ns = 0;
-  int64_t last_state_stamp_ns = 0;
-  double last_latency_us = 0.0;
-  std::uint32_t deadline_misses = 0;
-  std::uint32_t rejected = 0;
-  std::uint64_t stale_steps = 0;
-  LatencyStats latency;
-
-  HostedWheel(HostedDrive& d, std::size_t i, ServiceShell& shell)
-      : drive(d),
-        slot(i),
-        w(d.wheel),
-        cmd_topic(shell.participant(), dds::qos_spec(dds::TopicKind::kWheelCommand, shell.clock()),
-                  wheel_command_topic_name(w).c_str()),
-        cmd_reader(shell.participant(), cmd_topic, command_reader_spec(shell.clock())) {}
-
-  /// The inverter obeys the allocator only: a command from any other writer (identity in USER_DATA) is dropped
-  /// and counted. The identity of a writer is resolved once (allocates; a new writer is rare) and then cached.
-  bool from_allocator(dds_instance_handle_t publication) {
-    for (std::size_t i = 0; i < n_writers; ++i) {
-      if (writers[i].first == publication) {
-        return writers[i].second;
-      }
-    }
-    bool is_allocator = false;
-    if (dds_builtintopic_endpoint_t* ep = dds_get_matched_publication_data(cmd_reader.handle(), publication)) {
-      void* ud = nullptr;
-      std::size_t sz = 0;
-      if (ep->qos != nullptr && dds_qget_userdata(ep->qos, &ud, &sz) && ud != nullptr) {
-        is_allocator = std::string_view(static_cast<const char*>(ud), sz) == "allocator";
-        dds_free(ud);
-      }
-      dds_builtintopic_free_endpoint(ep);
-    }
-    if (n_writers < writers.size()) {
-      writers[n_writers++] = {publication, is_allocator};
-    }
-    return is_allocator;
-  }
-
-  /// A bounded queue drained by listener on every arrival (real time: from construction on): a command that
-  /// reaches the wheel is taken and then used, overwritten by a newer one before a tick applied it, or dropped,
-  /// each counted. KEEP_ALL, not KEEP_LAST: all writers share the wheel's instance, so a KEEP_LAST history lets a
-  /// flood push the allocator's commands out uncounted (measured with depth 64: 8 % of a flood and 7 % of the
-  /// allocator's commands vanished). The bound keeps memory fixed; a reader at its bound makes Cyclone hold back
-  /// delivery (reliable back-pressure on every writer), so it is sized far above what a draining listener holds
-  /// (measured with a bound of 64 and no listener yet: a flood before the run kept RUN_START from the wheel).
-  /// On shared memory (--transport shm) the reader is KEEP_LAST kShmCommandDepth instead: Cyclone 0.10 carries no
-  /// KEEP_ALL reader over shared memory, and iceoryx's queue drops the oldest sample when full without telling the
-  /// reader, so there a flood is counted only as far as it reached the reader (a shm system runs without DDS
-  /// Security, whose access control is what keeps other writers off the topic: docs/dds.md, "Transport").
-  static dds::QosSpec command_reader_spec(dds::Clock clock) {
-    dds::QosSpec q = dds::qos_spec(dds::TopicKind::kWheelCommand, clock);
-    if (dds::process_transport() == dds::Transport::kShm) {
-      q.history_depth = kShmCommandDepth;
-      return q;
-    }
-    q.history_depth = 0;
-    q.max_samples = kCommandQueue;
-    return q;
-  }
-  static constexpr int32_t kCommandQueue = 4096;
-  static constexpr int32_t kShmCommandDepth = 16;
-
-  std::array<std::pair<dds_instance_handle_t, bool>, 16> writers{};
-  std::size_t n_writers = 0;
-  bool cmd_applied = true;        // real time: the latest command was used by a tick
-  std::uint64_t taken = 0;        // every command taken from the reader
-  std::uint64_t foreign = 0;      // of them: not from the allocator (dropped)
-  std::uint64_t overwritten = 0;  // of them: replaced by a newer one before any tick applied it
-};
 
 class WheelShell {
  public:
@@ -300,7 +217,7 @@ class WheelShell {
     }
     spdlog::info("real time: {} late ticks (> 1 period)", late_ticks);
     if (!stats_file_.empty()) {
-      write_stats();
+      write_wheel_stats(stats_file_, wheels_, steps_);
     }
   }
 
@@ -347,36 +264,6 @@ class WheelShell {
     for (auto& h : wheels_) {
       dds::DataListener::detach(h->cmd_reader);
     }
-  }
-
-  void write_stats() const {
-    std::FILE* f = std::fopen(stats_file_.c_str(), "w");
-    if (f == nullptr) {
-      spdlog::error("cannot write {}", stats_file_);
-      return;
-    }
-    std::fprintf(f, "{\n");
-    for (std::size_t i = 0; i < wheels_.size(); ++i) {
-      const auto& h = wheels_[i];
-      const LatencyStats::Summary s = h->latency.summary();
-      dds_sample_rejected_status_t rej{};
-      dds_sample_lost_status_t lost{};
-      static_cast<void>(dds_get_sample_rejected_status(h->cmd_reader.handle(), &rej));
-      static_cast<void>(dds_get_sample_lost_status(h->cmd_reader.handle(), &lost));
-      std::fprintf(f,
-                   "  \"%s\": {\"latency_us\": {\"p50\": %.3f, \"p99\": %.3f, \"p999\": %.3f, \"max\": %.3f, "
-                   "\"mean\": %.3f, \"n\": %llu}, \"deadline_misses\": %u, \"steps\": %llu, \"stale_steps\": %llu, "
-                   "\"rejected_samples\": %u, \"commands\": {\"taken\": %llu, \"not_from_allocator\": %llu, "
-                   "\"overwritten\": %llu, \"refused_by_dds\": %u, \"lost_in_transport\": %u}}%s\n",
-                   std::string(kWheelNames[h->w]).c_str(), s.p50, s.p99, s.p999, s.max, s.mean,
-                   static_cast<unsigned long long>(s.n), h->deadline_misses, static_cast<unsigned long long>(steps_),
-                   static_cast<unsigned long long>(h->stale_steps), h->rejected,
-                   static_cast<unsigned long long>(h->taken), static_cast<unsigned long long>(h->foreign),
-                   static_cast<unsigned long long>(h->overwritten), rej.total_count, lost.total_count,
-                   i + 1 < wheels_.size() ? "," : "");
-    }
-    std::fprintf(f, "}\n");
-    std::fclose(f);
   }
 
   static void on_data(dds_entity_t /*reader*/, void* arg) {
