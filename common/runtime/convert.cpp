@@ -17,7 +17,8 @@ ev4wd_CommandMode to_idl(WheelMode m) {
 }
 
 WheelMode to_component(ev4wd_CommandMode m) {
-  return m == ev4wd_MODE_TORQUE ? WheelMode::kTorque : (m == ev4wd_MODE_VOLTAGE ? WheelMode::kVoltage : WheelMode::kSafe);
+  return m == ev4wd_MODE_TORQUE ? WheelMode::kTorque
+                                : (m == ev4wd_MODE_VOLTAGE ? WheelMode::kVoltage : WheelMode::kSafe);
 }
 
 WheelCommandIn to_component(const ev4wd_WheelCommand& c) {

@@ -32,8 +32,7 @@ std::uint32_t WheelAdmission::admit(std::uint64_t k, std::uint32_t usable, std::
       }
     }
     ramping_[w] = ramping_[w] && (admitted_ & bit) != 0 && k - ramp_start_[w] + 1 < kRejoinRampTicks;
-    ramp_[w] =
-        !ramping_[w] ? 1.0 : static_cast<double>(k - ramp_start_[w] + 1) / static_cast<double>(kRejoinRampTicks);
+    ramp_[w] = !ramping_[w] ? 1.0 : static_cast<double>(k - ramp_start_[w] + 1) / static_cast<double>(kRejoinRampTicks);
   }
   return usable & admitted_;
 }

@@ -19,13 +19,13 @@ namespace ev4wd {
 /// What the allocator saw at tick k.
 struct WheelSighting {
   std::uint64_t k = 0;
-  int64_t now_ns = 0;               ///< CLOCK_MONOTONIC, read after the liveliness
-  std::uint32_t seen_live = 0;      ///< wheels with an alive WheelState writer (WriterMonitor)
-  std::uint32_t seen_fresh = 0;     ///< wheels with a state within 5 periods of wall time
-  std::uint32_t fresh = 0;          ///< the same on this process's running time (its own stall's gap not counted)
-  bool recovering = false;          ///< inside the recovery of an own stall (rt::OwnStallTracker::recovering)
-  rt::OwnStall last_stall{};        ///< the last own stall (rt::OwnStallTracker::last)
-  PerWheel<std::uint64_t> state_step{};    ///< the step of each wheel's latest WheelState
+  int64_t now_ns = 0;                    ///< CLOCK_MONOTONIC, read after the liveliness
+  std::uint32_t seen_live = 0;           ///< wheels with an alive WheelState writer (WriterMonitor)
+  std::uint32_t seen_fresh = 0;          ///< wheels with a state within 5 periods of wall time
+  std::uint32_t fresh = 0;               ///< the same on this process's running time (its own stall's gap not counted)
+  bool recovering = false;               ///< inside the recovery of an own stall (rt::OwnStallTracker::recovering)
+  rt::OwnStall last_stall{};             ///< the last own stall (rt::OwnStallTracker::last)
+  PerWheel<std::uint64_t> state_step{};  ///< the step of each wheel's latest WheelState
   PerWheel<std::uint32_t> state_health{};  ///< its health bits (wheel_health)
 };
 
