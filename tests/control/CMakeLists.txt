@@ -1,2 +1,2 @@
-ev4wd_add_gtest(test_control test_foc.cpp test_drive_limits.cpp)
+ev4wd_add_gtest(test_control test_foc.cpp test_drive_limits.cpp test_inverter.cpp)
 target_link_libraries(test_control PRIVATE ev4wd_control ev4wd_params)
