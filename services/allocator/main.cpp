@@ -9,7 +9,8 @@
 // lockstep: woken by listener; acts on step k once all inputs for k are in. Wheels are always counted alive (a
 //           lost wheel is a fault injected as scenario data; a liveliness loss is reported as a run fault).
 // realtime: own 1 kHz timer; at each tick waits (bounded by --input-wait-us) for the wheel states of this tick,
-//           then allocates over the wheels that are alive (WriterMonitor) and fresh (Staleness).
+//           then allocates over the wheels that are alive (WriterMonitor), fresh (Staleness) and admitted
+//           (wheelset/wheel_set.hpp: the rejoin rule, own stalls, drive faults, the wheel-loss log).
 #include <array>
 #include <mutex>
 

@@ -1,6 +1,7 @@
 // ev4wd-wheel --wheel fl|fr|rl|rr (or a list, e.g. fl,fr,rl,rr: several wheels hosted in one process, one writer
-// and identity per wheel): the inverter proxy of one wheel as a DDS service. A thin shell over WheelUnit
-// (control/wheel_unit.hpp). Inputs: its own WheelCommand topic (ev4wd_WheelCommand_<wheel>) and VehicleState
+// and identity per wheel): the inverter proxy of one wheel as a DDS service. A thin shell over the wheel host
+// (wheelhost/wheel_host.hpp: per wheel an inverter backend, control/inverter.hpp, the simulated PMSM drive behind
+// a fault injector) and its wheels' DDS endpoints (wheelhost/hosted_wheel.hpp). Inputs: its own WheelCommand topic (ev4wd_WheelCommand_<wheel>) and VehicleState
 // (the wheel speed it integrates at, measured at the start of the step). Output: WheelState.
 //
 // lockstep: publishes WheelState(0) on RUN_START; once WheelCommand(k) and VehicleState(k) are in, steps the unit
@@ -10,8 +11,8 @@
 //           ramp to zero torque, flagged in health. Measures the loop latency (its state published -> the command
 //           computed from it back here) and counts deadline misses (the loop did not close within one period).
 // Self-reported drive faults (torque lost, stuck, derated): the queued signal SIGRTMIN+3 (ev4wd-chaos sends it;
-// control/wheel_fault.hpp) sets the fault; the inverter obeys it and reports it in WheelState.health
-// (docs/faults.md). Without the signal nothing changes.
+// wheelhost/fault_signal.hpp, control/wheel_fault.hpp) sets the fault; the inverter's FaultInjector obeys it and
+// reports it in WheelState.health (docs/faults.md). Without the signal nothing changes.
 #include <array>
 #include <mutex>
 #include <thread>

@@ -1,0 +1,101 @@
+// The IDL <-> component conversions (runtime/convert.hpp): doubles pass unchanged, modes map both ways, the wheel's
+// powers are its step's energies over the period, from the DC bus (terminal energy plus inverter losses).
+#include <gtest/gtest.h>
+
+#include "alloc/strategy.hpp"
+#include "runtime/convert.hpp"
+
+namespace ev4wd::svc {
+namespace {
+
+constexpr double kTs = 1e-3;
+
+TEST(Convert, AWheelCommandRoundTripsThroughTheIdl) {
+  for (const WheelMode m : {WheelMode::kTorque, WheelMode::kVoltage, WheelMode::kSafe}) {
+    const WheelCommandIn c{m, 12.5, -3.25, 7.0};
+    const ev4wd_WheelCommand s = to_idl(c, 2, 41);
+    EXPECT_EQ(s.wheel, 2);
+    EXPECT_EQ(s.step, 41U);
+    const WheelCommandIn back = to_component(s);
+    EXPECT_EQ(back.mode, m);
+    EXPECT_EQ(back.torque_nm, c.torque_nm);
+    EXPECT_EQ(back.u_d_v, c.u_d_v);
+    EXPECT_EQ(back.u_q_v, c.u_q_v);
+  }
+}
+
+TEST(Convert, TheAllocatorStatusCarriesTheAllocation) {
+  AllocationOutput a;
+  a.status = alloc_status::kSaturated;
+  a.solve_time_us = 42.0;
+  a.iterations = 3;
+  a.fx_unallocated_n = 100.0;
+  a.mz_unallocated_nm = -20.0;
+  a.torque_planned_nm = {1.0, 2.0, 3.0, 4.0};
+  a.solved = true;
+  const ev4wd_AllocatorStatus s = to_idl(a, 9);
+  EXPECT_EQ(s.step, 9U);
+  EXPECT_EQ(s.status, alloc_status::kSaturated);
+  EXPECT_EQ(s.iterations, 3U);
+  EXPECT_EQ(s.fx_unallocated_n, 100.0);
+  EXPECT_EQ(s.mz_unallocated_nm, -20.0);
+  EXPECT_EQ(s.torque_planned_nm[3], 4.0);
+  EXPECT_TRUE(s.solved);
+  const AllocatorSample x = to_sample(s);
+  EXPECT_EQ(x.step, 9U);
+  EXPECT_EQ(x.iterations, 3);
+  EXPECT_TRUE(x.solved);
+  EXPECT_EQ(x.torque_planned_nm[2], 3.0);
+}
+
+TEST(Convert, AWheelStatesPowersAreItsEnergiesOverThePeriodFromTheDcBus) {
+  WheelUnitState st;
+  st.i_d_meas_a = -5.0;
+  st.i_q_meas_a = 80.0;
+  st.torque_mean_nm = 61.0;
+  st.rejected_commands = 2;
+  WheelStepOutput o;
+  o.motor.e_in_j = 0.9;
+  o.motor.e_inverter_j = 0.1;
+  o.motor.e_copper_j = 0.05;
+  o.motor.e_iron_j = 0.02;
+  o.motor.e_series_j = 0.01;
+  o.health = wheel_health::kTorqueLimited;
+  const TorqueLimits lim{300.0, -250.0};
+  const ev4wd_WheelState s = to_idl(st, o, lim, 3, 17, 55.0, kTs);
+  EXPECT_EQ(s.wheel, 3);
+  EXPECT_EQ(s.step, 17U);
+  EXPECT_EQ(s.torque_nm, 61.0);
+  EXPECT_EQ(s.omega_m_rad_s, 55.0);
+  EXPECT_EQ(s.e_in_j, 0.9 + 0.1);  // terminal energy plus the inverter's losses
+  EXPECT_EQ(s.p_in_w, (0.9 + 0.1) / kTs);
+  EXPECT_EQ(s.p_copper_w, 0.05 / kTs);
+  EXPECT_EQ(s.torque_max_nm, 300.0);
+  EXPECT_EQ(s.health, wheel_health::kTorqueLimited);
+  EXPECT_EQ(s.rejected_commands, 2U);
+  const WheelSample x = to_sample(s, 77);
+  EXPECT_EQ(x.writer, 77U);
+  EXPECT_EQ(x.e_in_j, s.e_in_j);
+  EXPECT_EQ(x.e_inverter_j, 0.1);
+  EXPECT_EQ(x.i_q_a, 80.0);
+}
+
+TEST(Convert, TheVehicleStateReachesTheModelAndTheRecorderUnchanged) {
+  ev4wd_VehicleState v{};
+  v.step = 5;
+  v.vx_m_s = 22.2;
+  v.yaw_rate_rad_s = 0.1;
+  v.omega_rad_s[1] = 70.0;
+  v.ax_m_s2 = 1.5;
+  const VehicleState m = to_model(v);
+  EXPECT_EQ(m.vx_m_s, 22.2);
+  EXPECT_EQ(m.omega_rad_s[1], 70.0);
+  EXPECT_EQ(m.ax_m_s2, 1.5);
+  const VehicleSample x = to_sample(v);
+  EXPECT_EQ(x.step, 5U);
+  EXPECT_EQ(x.yaw_rate_rad_s, 0.1);
+  EXPECT_EQ(x.omega_rad_s[1], 70.0);
+}
+
+}  // namespace
+}  // namespace ev4wd::svc
