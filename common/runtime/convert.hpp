@@ -11,6 +11,7 @@
 #include "dds/topics.hpp"
 #include "model/vehicle.hpp"
 #include "sim/record_assembler.hpp"
+#include "sim/stages.hpp"
 
 namespace ev4wd {
 struct AllocationOutput;  // alloc/strategy.hpp (a plain struct: the runtime links no strategy)
@@ -43,6 +44,18 @@ namespace ev4wd::svc {
 // --- plant -> the others ---
 
 [[nodiscard]] VehicleState to_model(const ev4wd_VehicleState& s);
+/// The allocator's view of VehicleState: the state, the vertical loads and the last step's tire quantities.
+[[nodiscard]] stage::VehicleMeasurement to_measurement(const ev4wd_VehicleState& s);
+
+// --- motion -> allocator, plant ---
+
+/// The part of MotionDemand the allocator uses (the demanded force and moment, the steering) and the references.
+[[nodiscard]] MotionDemandOut to_demand(const ev4wd_MotionDemand& m);
+
+// --- wheel -> allocator ---
+
+/// What a wheel said of itself (WheelState): measured currents and mean torque.
+[[nodiscard]] stage::WheelReport to_report(const ev4wd_WheelState& s);
 
 // --- the recorder's samples (sim/record_assembler.hpp) ---
 

@@ -24,6 +24,7 @@
 #include "runtime/convert.hpp"
 #include "runtime/options.hpp"
 #include "runtime/realtime.hpp"
+#include "sim/stages.hpp"
 
 namespace ev4wd::svc {
 

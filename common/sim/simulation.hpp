@@ -13,8 +13,8 @@
 #include "control/wheel_unit.hpp"
 #include "model/vehicle.hpp"
 #include "sim/ledger.hpp"
-#include "sim/sim_config.hpp"
 #include "sim/record.hpp"
+#include "sim/sim_config.hpp"
 
 namespace ev4wd {
 
@@ -50,7 +50,7 @@ class Simulation {
   VehicleState vehicle_state_;
   MotionState motion_state_;
   PerWheel<WheelUnitState> wheel_states_{};
-  PerWheel<double> last_fy_n_{};  ///< lateral tire forces of the last step (the allocator's measurement)
+  WheelContact last_contact_{};  ///< of the last step (the allocator's measurement of the lateral forces)
   PerWheel<std::uint64_t> plant_torque_clamped_{};
   Ledger ledger_;
   StepRecord record_;

@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "model/vehicle.hpp"
+#include "sim/stages.hpp"
 
 namespace ev4wd {
 

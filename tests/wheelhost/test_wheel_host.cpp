@@ -9,6 +9,7 @@
 #include "model/vehicle.hpp"
 #include "params/presets.hpp"
 #include "scenario/maneuver.hpp"
+#include "sim/stages.hpp"
 #include "wheelhost/wheel_host.hpp"
 
 namespace ev4wd {
