@@ -67,7 +67,7 @@ ev4wd_WheelState to_idl(const WheelUnitState& state, const WheelStepOutput& o, c
   s.i_qt_a = state.motor.i_qt_a;
   s.torque_nm = state.torque_mean_nm;
   s.omega_m_rad_s = omega_m_rad_s;
-  const double e_dc_j = o.motor.e_in_j + o.motor.e_inverter_j;
+  const double e_dc_j = stage::dc_bus_energy_j(o);  // as Simulation::step books it
   s.p_in_w = e_dc_j / ts_s;
   s.p_copper_w = o.motor.e_copper_j / ts_s;
   s.p_iron_w = o.motor.e_iron_j / ts_s;

@@ -53,37 +53,14 @@ void write_status(dds::Writer<ev4wd_ServiceStatus>& writer, const ev4wd_ServiceS
 }
 }  // namespace
 
-void ServiceShell::publish(ev4wd_ServiceState state, std::uint64_t last_step_done, std::uint32_t fault_code) {
-  std::lock_guard lock(publish_mutex_);
-  state_ = state;
-  fault_code_ = fault_code;
-  last_step_ = last_step_done;
+void ServiceShell::write_statuses(std::uint32_t waiting_for) {
   for (const std::uint16_t index : indices_) {
     ev4wd_ServiceStatus s{};
     s.role = role_;
     s.index = index;
     s.run_id = run_id_;
     s.stamp_ns = now_ns();
-    s.state = state;
-    s.last_step_done = last_step_done;
-    s.fault_code = fault_code;
-    s.joined_at_step = joined_at_step_;
-    s.pid = static_cast<std::int32_t>(getpid());
-    write_status(status_writer_, s);
-  }
-  status_writer_.flush();
-}
-
-void ServiceShell::heartbeat(std::uint64_t last_step_done, std::uint32_t waiting_for) {
-  std::lock_guard lock(publish_mutex_);
-  last_step_ = std::max<std::uint64_t>(last_step_, last_step_done);
-  for (const std::uint16_t index : indices_) {
-    ev4wd_ServiceStatus s{};
-    s.role = role_;
-    s.index = index;
-    s.run_id = run_id_;
-    s.stamp_ns = now_ns();
-    s.state = state_;  // a heartbeat repeats the state: FAULT and DONE stay
+    s.state = state_;
     s.last_step_done = last_step_;
     s.fault_code = fault_code_;
     s.waiting_for = waiting_for;
@@ -92,6 +69,20 @@ void ServiceShell::heartbeat(std::uint64_t last_step_done, std::uint32_t waiting
     write_status(status_writer_, s);
   }
   status_writer_.flush();
+}
+
+void ServiceShell::publish(ev4wd_ServiceState state, std::uint64_t last_step_done, std::uint32_t fault_code) {
+  std::lock_guard lock(publish_mutex_);
+  state_ = state;
+  fault_code_ = fault_code;
+  last_step_ = last_step_done;
+  write_statuses(0);
+}
+
+void ServiceShell::heartbeat(std::uint64_t last_step_done, std::uint32_t waiting_for) {
+  std::lock_guard lock(publish_mutex_);
+  last_step_ = std::max<std::uint64_t>(last_step_, last_step_done);
+  write_statuses(waiting_for);  // a heartbeat repeats the state: FAULT and DONE stay
 }
 
 void ServiceShell::stay_until_released() {

@@ -133,6 +133,8 @@ class ServiceShell {
   dds::Writer<ev4wd_ServiceStatus> status_writer_;
   dds::Reader<ev4wd_RunControl> run_reader_;
   std::uint64_t run_id_ = 0;
+  /// caller holds publish_mutex_: one ServiceStatus per hosted index with the state, step and fault held now.
+  void write_statuses(std::uint32_t waiting_for);
   std::mutex publish_mutex_;  // publish() runs on the main thread, the heartbeat thread and listener threads
   std::atomic<ev4wd_ServiceState> state_{ev4wd_SERVICE_STARTING};
   std::atomic<std::uint32_t> fault_code_{0};
