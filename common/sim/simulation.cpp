@@ -56,8 +56,8 @@ const StepRecord& Simulation::step() {
   for (std::size_t w = 0; w < kWheels; ++w) {
     reports[w] = stage::wheel_report(wheel_states_[w]);
   }
-  alloc_in_ = stage::allocation_input(k_, ts, cfg_.maneuver.mu, d, stage::measure(plant_, s, last_contact_), reports,
-                                      wheels_);
+  alloc_in_ =
+      stage::allocation_input(k_, ts, cfg_.maneuver.mu, d, stage::measure(plant_, s, last_contact_), reports, wheels_);
   r.mu = cfg_.maneuver.mu;
   const AllocationOutput a = strategy_->allocate(alloc_in_);
   r.fx_unallocated_n = a.fx_unallocated_n;

@@ -70,8 +70,7 @@ namespace ev4wd {
 /// The state of wheel `w` at the start of a run: at rest it is zero; rolling at v0 it is the steady state that
 /// holds the speed (each wheel carries a quarter of the resistances). ev4wd-sim and the wheel service use it.
 [[nodiscard]] WheelUnitState initial_wheel_state(const WheelUnit& unit, const VehiclePlant& plant,
-                                                 const VehicleParams& vehicle, double initial_speed_m_s,
-                                                 std::size_t w, const VehicleState& start);
-
+                                                 const VehicleParams& vehicle, double initial_speed_m_s, std::size_t w,
+                                                 const VehicleState& start);
 
 }  // namespace ev4wd

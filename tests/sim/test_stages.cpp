@@ -58,8 +58,7 @@ TEST_F(Stages, TheAllocationInputTakesTheDemandTheMeasurementAndTheLimitsAtTheMe
   for (std::size_t w = 0; w < kWheels; ++w) {
     reports[w] = stage::WheelReport{-1.0 - static_cast<double>(w), 2.0 + static_cast<double>(w), 3.0};
   }
-  const AllocationInput in =
-      stage::allocation_input(7, 1e-3, 0.4, d, stage::measure(plant_, s, last), reports, units_);
+  const AllocationInput in = stage::allocation_input(7, 1e-3, 0.4, d, stage::measure(plant_, s, last), reports, units_);
   EXPECT_EQ(in.step, 7U);
   EXPECT_DOUBLE_EQ(in.t_s, 7e-3);
   EXPECT_EQ(in.fx_demand_n, 1234.0);

@@ -2,6 +2,8 @@
 # core (docs/spy.md). The core is a library so that the tests can exercise its decoding and counting without DDS.
 add_library(ev4wd_spy STATIC
   spy.cpp         # top's observer of an ev4wd system
+  names.cpp       # the groups, the names of bits, states and modes; step streams
+  render.cpp      # the text of a report
   cli.cpp         # common options, session
   discovery.cpp   # built-in topics: participants, writers, readers
   qos_view.cpp    # QoS summaries, request-versus-offer check
