@@ -1,13 +1,9 @@
 // The text of a report (top's screen): render_text over the JSON report.
 #include <fmt/format.h>
 
-#include <algorithm>
 #include <cmath>
 #include <limits>
-#include <stdexcept>
 
-#include "alloc/status_bits.hpp"
-#include "runtime/shell.hpp"
 #include "spy.hpp"
 
 namespace ev4wd::spy {
