@@ -1,5 +1,6 @@
 """Helpers of the install and deployment tests: unit files, summaries, processes reaped by PID."""
 
+import fcntl
 import json
 import os
 import re
@@ -126,9 +127,29 @@ def read_json(path):
         return json.load(f)
 
 
+_claimed_domain = []
+
+
 def private_domain():
-    """A domain id of this test's own (as tests/services/process.hpp: 1..99; launchers default to 100..199)."""
-    return 1 + os.getpid() % 99
+    """A domain id of this test's own (as tests/services/process.hpp: 1..99, claimed by the same lock files for the
+    process's lifetime, so that two tests running at once never share one; launchers default to 100..199)."""
+    if _claimed_domain:
+        return _claimed_domain[0][0]
+    first = os.getpid() % 99
+    for i in range(99):
+        candidate = 1 + (first + i) % 99
+        try:
+            fd = os.open("/tmp/ev4wd-test-domain-%d.lock" % candidate, os.O_CREAT | os.O_RDWR | os.O_CLOEXEC, 0o666)
+        except OSError:
+            continue
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            os.close(fd)
+            continue
+        _claimed_domain.append((candidate, fd))  # fd stays open: the claim lasts as long as this process
+        return candidate
+    return 1 + first
 
 
 class Processes:

@@ -22,3 +22,9 @@ foreach(target test_services test_services_rt)
     EV4WD_BIN_DIR="$<TARGET_FILE_DIR:ev4wd-launch>"
     EV4WD_CYCLONEDDS_DIR="${PROJECT_SOURCE_DIR}/deploy/cyclonedds")
 endforeach()
+
+# The private domain's claim (process.hpp): no processes started.
+ev4wd_add_gtest(test_private_domain test_private_domain.cpp)
+target_link_libraries(test_private_domain PRIVATE ev4wd_launch nlohmann_json::nlohmann_json)
+target_compile_definitions(test_private_domain PRIVATE EV4WD_BIN_DIR="$<TARGET_FILE_DIR:ev4wd-launch>"
+                                                       EV4WD_CYCLONEDDS_DIR="${PROJECT_SOURCE_DIR}/deploy/cyclonedds")

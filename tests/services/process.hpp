@@ -2,7 +2,9 @@
 // killed together), killed and reaped by PID in the destructor whatever the test did; a private domain id.
 #pragma once
 
+#include <fcntl.h>
 #include <signal.h>
+#include <sys/file.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -23,9 +25,28 @@
 namespace ev4wd::testing {
 
 /// A domain id of this test process's own (the launcher refuses a domain another system is live on; Cyclone's
-/// domain ids are 0..232; the launcher's default domains are 100..199).
+/// domain ids are 0..232; the launcher's default domains are 100..199). Claimed for the process's lifetime by a lock
+/// file (/tmp/ev4wd-test-domain-N.lock, flock: released when the process ends, however it ends), so two tests that
+/// run at once never share one; tests/install/common.py claims from the same files. The search starts at
+/// 1 + pid % 99; if all 99 are held, that one is taken unclaimed.
 inline int private_domain() {
-  return 1 + static_cast<int>(getpid() % 99);
+  static const int domain = [] {
+    const int first = static_cast<int>(getpid() % 99);
+    for (int i = 0; i < 99; ++i) {
+      const int candidate = 1 + (first + i) % 99;
+      const std::string path = "/tmp/ev4wd-test-domain-" + std::to_string(candidate) + ".lock";
+      const int fd = ::open(path.c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0666);
+      if (fd < 0) {
+        continue;
+      }
+      if (::flock(fd, LOCK_EX | LOCK_NB) == 0) {
+        return candidate;  // fd stays open: the claim lasts as long as this process
+      }
+      ::close(fd);
+    }
+    return 1 + first;
+  }();
+  return domain;
 }
 
 inline std::string bin(const std::string& exe) {
