@@ -14,12 +14,13 @@ add_library(ev4wd_dds STATIC
   qos.cpp
   roudi.cpp
   security.cpp
+  thread_config.cpp
   transport.cpp
   wheel_writers.cpp
   writer_monitor.cpp
 )
 target_include_directories(ev4wd_dds PUBLIC ${EV4WD_COMMON_DIR})
-target_link_libraries(ev4wd_dds PUBLIC ev4wd_idl_c CycloneDDS::ddsc spdlog::spdlog Threads::Threads)
+target_link_libraries(ev4wd_dds PUBLIC ev4wd_idl_c CycloneDDS::ddsc spdlog::spdlog Threads::Threads PRIVATE pugixml::pugixml)
 ev4wd_target_defaults(ev4wd_dds)
 
 # Cyclone's DDS Security plugins (loaded at run time by path): Debian ships them in libddsc0debian's own folder.

@@ -6,6 +6,8 @@
 #include <filesystem>
 #include <stdexcept>
 
+#include "dds/thread_config.hpp"
+
 namespace ev4wd::dds {
 
 namespace fs = std::filesystem;
@@ -77,6 +79,7 @@ Qos security_qos(const std::string& dir, std::string_view identity) {
 }
 
 Participant make_participant(dds_domainid_t domain_id, const std::string& dir, std::string_view identity) {
+  require_valid_thread_settings(domain_id);
   if (dir.empty()) {
     return Participant(domain_id);
   }

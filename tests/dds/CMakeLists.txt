@@ -14,3 +14,7 @@ target_compile_definitions(test_dds PRIVATE
 # No allocation on the control path: malloc is interposed, so this test has its own executable.
 ev4wd_add_gtest(test_dds_alloc test_no_alloc.cpp)
 target_link_libraries(test_dds_alloc PRIVATE ev4wd_dds ev4wd_test_alloc_counter)
+
+# Cyclone's thread settings checked before a participant (one process; the death test re-executes itself).
+ev4wd_add_gtest(test_dds_thread_config test_thread_config.cpp)
+target_link_libraries(test_dds_thread_config PRIVATE ev4wd_dds)
