@@ -80,12 +80,17 @@ Qos security_qos(const std::string& dir, std::string_view identity) {
 
 Participant make_participant(dds_domainid_t domain_id, const std::string& dir, std::string_view identity) {
   require_valid_thread_settings(domain_id);
+  const std::vector<ProcessThread> before = process_threads();
+  const auto named = [&before](Participant p) {
+    name_transport_threads(before, process_threads());
+    return p;
+  };
   if (dir.empty()) {
-    return Participant(domain_id);
+    return named(Participant(domain_id));
   }
   const Qos q = security_qos(dir, identity);
   try {
-    return Participant(domain_id, q.get());
+    return named(Participant(domain_id, q.get()));
   } catch (const DdsError& e) {
     throw DdsError("dds_create_participant: DDS Security refused identity " + std::string(identity) + " of " + dir +
                        " (Cyclone's log says why: expired permissions, a certificate of another CA, a bad signature)",

@@ -38,7 +38,8 @@ Qos security_qos(const std::string& dir, std::string_view identity);
 /// A participant on `domain_id`: plain if `dir` is empty, else secured as `identity`. Throws DdsError (with the
 /// identity and directory in the message) if DDS Security refuses it: an expired or badly signed permissions
 /// document, a certificate not from the identity CA (Cyclone's log says which). First refuses, with the file and
-/// thread named, a $CYCLONEDDS_URI whose thread settings Cyclone would abort on (dds/thread_config.hpp).
+/// thread named, a $CYCLONEDDS_URI whose thread settings Cyclone would abort on (dds/thread_config.hpp); names
+/// the threads the participant's creation started without a name (iceoryx's listener on shared memory).
 Participant make_participant(dds_domainid_t domain_id, const std::string& dir, std::string_view identity);
 
 }  // namespace ev4wd::dds

@@ -1,13 +1,16 @@
 #include "dds/thread_config.hpp"
 
+#include <dirent.h>
 #include <pthread.h>
 #include <sched.h>
 #include <strings.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
 #include <cstdlib>
+#include <fstream>
 #include <pugixml.hpp>
 
 #include "dds/error.hpp"
@@ -232,6 +235,42 @@ std::vector<std::string> thread_setting_problems(const std::vector<CycloneThread
     }
   }
   return problems;
+}
+
+std::vector<ProcessThread> process_threads() {
+  std::vector<ProcessThread> out;
+  DIR* d = opendir("/proc/self/task");
+  if (d == nullptr) {
+    return out;
+  }
+  while (const dirent* e = readdir(d)) {
+    if (e->d_name[0] == '.') {
+      continue;
+    }
+    ProcessThread t;
+    t.tid = static_cast<pid_t>(std::atoi(e->d_name));
+    std::ifstream(std::string("/proc/self/task/") + e->d_name + "/comm") >> t.name;
+    out.push_back(t);
+  }
+  closedir(d);
+  return out;
+}
+
+int name_transport_threads(const std::vector<ProcessThread>& before, const std::vector<ProcessThread>& now) {
+  std::string own;
+  std::ifstream("/proc/self/comm") >> own;
+  int named = 0;
+  for (const ProcessThread& t : now) {
+    const bool old = std::any_of(before.begin(), before.end(), [&](const ProcessThread& b) { return b.tid == t.tid; });
+    if (old || t.tid == getpid() || t.name != own) {
+      continue;
+    }
+    std::ofstream comm("/proc/self/task/" + std::to_string(t.tid) + "/comm");
+    comm << kIoxListenerThread;
+    comm.flush();
+    named += comm ? 1 : 0;
+  }
+  return named;
 }
 
 void require_valid_thread_settings(dds_domainid_t domain_id) {

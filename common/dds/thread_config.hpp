@@ -8,6 +8,8 @@
 
 #include <dds/dds.h>
 
+#include <sys/types.h>
+
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -42,6 +44,22 @@ bool fifo_thread_permitted(int priority);
 /// (Linux's SCHED_OTHER has only 0); "realtime" without a priority, out of SCHED_FIFO's range, or not permitted.
 std::vector<std::string> thread_setting_problems(const std::vector<CycloneThreadSetting>& settings,
                                                  const std::function<bool(int)>& fifo_permitted);
+
+/// A thread of this process: its id and its name (/proc/self/task/TID/comm).
+struct ProcessThread {
+  pid_t tid = 0;
+  std::string name;
+};
+std::vector<ProcessThread> process_threads();
+
+/// The name given to iceoryx's listener thread (kIoxListenerThread): on shared memory Cyclone 0.10 receives every
+/// sample through an iceoryx listener, a thread iceoryx starts under the process's own name while the participant
+/// is created. make_participant names it, so that it can be raised and reported like Cyclone's own threads.
+inline constexpr const char* kIoxListenerThread = "iox.listener";
+
+/// Names kIoxListenerThread every thread of `now` that is not in `before` and still carries the process's own name
+/// (the threads the participant's creation started without a name of their own). Returns how many it named.
+int name_transport_threads(const std::vector<ProcessThread>& before, const std::vector<ProcessThread>& now);
 
 /// Throws DdsError listing every problem of the configuration in $CYCLONEDDS_URI for `domain_id` (nothing when the
 /// variable is unset or names no thread).

@@ -34,14 +34,17 @@ void add_launch_options(CLI::App& app, LaunchOptions& o) {
                  "give up after S seconds of run (default: 900 lockstep, duration+60 realtime)");
   app.add_option("--stop-grace", o.stop_grace_s, "seconds between SIGTERM and SIGKILL")->capture_default_str();
   app.add_option("--rt-priority", s.rt_priority, "real time: SCHED_FIFO priority for the services (when permitted)");
-  app.add_option("--dds-rt-priority", s.dds_rt_priority,
-                 "real time: SCHED_FIFO priority for every service's Cyclone DDS receive and delivery threads "
-                 "(recv, recvUC, recvMC, dq.user; the recorder's stay as they are; 0: none; default: --rt-priority's)")
+  app.add_option(
+         "--dds-rt-priority", s.dds_rt_priority,
+         "real time: SCHED_FIFO priority for every service's Cyclone DDS receive and delivery threads "
+         "(recv, recvUC, recvMC, dq.user, and iox.listener on shared memory; the recorder's stay as they are; 0: "
+         "none; default: --rt-priority's)")
       ->check(CLI::Range(0, 99));
   app.add_option("--dds-rt-threads", o.dds_rt_threads,
                  "real time: the Cyclone DDS threads --dds-rt-priority raises in every service (default: recv, "
-                 "recvUC, recvMC, dq.user)")
-      ->check(CLI::IsMember({"recv", "recvUC", "recvMC", "dq.user", "dq.builtins", "tev", "gc", "lease"}))
+                 "recvUC, recvMC, dq.user, iox.listener)")
+      ->check(
+          CLI::IsMember({"recv", "recvUC", "recvMC", "dq.user", "iox.listener", "dq.builtins", "tev", "gc", "lease"}))
       ->delimiter(',');
   app.add_option("--allocator-wake", o.allocator_wake,
                  "real time: what starts the allocator's tick: timer, or states (the fourth WheelState of the tick)")

@@ -96,7 +96,8 @@ void add_common_options(CLI::App& app, ServiceOptions& o) {
                  "default: --rt-priority's)")
       ->check(CLI::Range(0, 99));
   app.add_option("--dds-rt-threads", o.dds_rt_threads, "real time: the Cyclone DDS threads --dds-rt-priority raises")
-      ->check(CLI::IsMember({"recv", "recvUC", "recvMC", "dq.user", "dq.builtins", "tev", "gc", "lease"}))
+      ->check(
+          CLI::IsMember({"recv", "recvUC", "recvMC", "dq.user", "iox.listener", "dq.builtins", "tev", "gc", "lease"}))
       ->delimiter(',')
       ->capture_default_str();
   app.add_option("--rt-report-file", o.rt_report_file,

@@ -30,7 +30,9 @@ struct ServiceOptions {
   double phase_us = 0.0;  ///< real time: offset of this service's tick within the period
   /// real time: SCHED_FIFO priority for Cyclone's threads in dds_rt_threads (0: leave them; -1: rt_priority's)
   int dds_rt_priority = -1;
-  std::vector<std::string> dds_rt_threads{"recv", "recvUC", "recvMC", "dq.user"};  ///< Cyclone threads to raise
+  /// Cyclone threads to raise: its receive threads, its delivery queue and, on shared memory, iceoryx's listener
+  /// (named iox.listener by dds::make_participant), through which every sample arrives there
+  std::vector<std::string> dds_rt_threads{"recv", "recvUC", "recvMC", "dq.user", "iox.listener"};
   std::string rt_report_file;  ///< real time: scheduling, resource usage and loop budget (JSON) at the end
   std::vector<std::string> strategy_options;  ///< KEY=VALUE, as ev4wd-sim --option
   std::string map_path;                       ///< optref map for strategies that use one (map-opt), as ev4wd-sim --map

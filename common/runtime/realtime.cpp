@@ -16,6 +16,7 @@
 #include <ctime>
 #include <fstream>
 
+#include "dds/thread_config.hpp"
 #include "runtime/shell.hpp"
 #include "sim/summary.hpp"
 
@@ -49,28 +50,10 @@ std::size_t prefault_heap(std::size_t bytes) {
   return bytes;
 }
 
-/// Calls f(tid, name) for every thread of this process.
-template <typename F>
-void for_each_thread(F f) {
-  DIR* d = opendir("/proc/self/task");
-  if (d == nullptr) {
-    return;
-  }
-  while (const dirent* e = readdir(d)) {
-    if (e->d_name[0] == '.') {
-      continue;
-    }
-    std::string name;
-    std::ifstream(std::string("/proc/self/task/") + e->d_name + "/comm") >> name;
-    f(static_cast<pid_t>(std::atoi(e->d_name)), name);
-  }
-  closedir(d);
-}
-
 void raise_dds_threads(const ServiceOptions& o, int priority, RealtimeGrant& g) {
-  for_each_thread([&](pid_t tid, const std::string& name) {
+  for (const auto& [tid, name] : dds::process_threads()) {
     if (std::find(o.dds_rt_threads.begin(), o.dds_rt_threads.end(), name) == o.dds_rt_threads.end()) {
-      return;
+      continue;
     }
     RealtimeGrant::DdsThread t;
     t.name = name;
@@ -83,7 +66,7 @@ void raise_dds_threads(const ServiceOptions& o, int priority, RealtimeGrant& g) 
       t.error = std::strerror(errno);
     }
     g.dds_threads.push_back(t);
-  });
+  }
   std::string granted;
   std::string refused;
   for (const auto& t : g.dds_threads) {
@@ -197,7 +180,7 @@ std::string policy_name(int policy) {
 
 nlohmann::json thread_scheduling(const RealtimeGrant& grant) {
   nlohmann::json out = nlohmann::json::array();
-  for_each_thread([&](pid_t tid, const std::string& name) {
+  for (const auto& [tid, name] : dds::process_threads()) {
     sched_param sp{};
     const int policy = sched_getscheduler(tid);
     sched_getparam(tid, &sp);
@@ -211,7 +194,7 @@ nlohmann::json thread_scheduling(const RealtimeGrant& grant) {
       }
     }
     out.push_back(t);
-  });
+  }
   return out;
 }
 

@@ -5,10 +5,15 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <pthread.h>
+
+#include <atomic>
+#include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "dds/error.hpp"
@@ -111,6 +116,56 @@ TEST_F(ThreadConfig, ARealtimeThreadThisProcessMayNotCreateIsRefusedAndAPermitte
   EXPECT_EQ(asked, 20);
   ASSERT_EQ(p.size(), 1U);
   EXPECT_NE(p[0].find("SCHED_FIFO 20 is not permitted to this process"), std::string::npos) << p[0];
+}
+
+std::string name_of(pid_t tid) {
+  for (const ProcessThread& t : process_threads()) {
+    if (t.tid == tid) {
+      return t.name;
+    }
+  }
+  return {};
+}
+
+// The threads a participant's creation starts under the process's own name (iceoryx's listener on shared memory)
+// are named iox.listener; a thread that was there before, or that has a name of its own, keeps its name.
+TEST(TransportThreads, OnlyNewThreadsWithTheProcesssOwnNameAreNamed) {
+  std::atomic<bool> stop{false};
+  std::atomic<pid_t> old_tid{0};
+  std::atomic<pid_t> new_tid{0};
+  std::atomic<pid_t> own_tid{0};
+  const auto park = [&stop](std::atomic<pid_t>& tid, const char* name) {
+    if (name != nullptr) {
+      pthread_setname_np(pthread_self(), name);
+    }
+    tid = gettid();
+    while (!stop) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+  };
+  const auto started = [](const std::atomic<pid_t>& tid, const char* name) {
+    while (tid == 0 || (name != nullptr && name_of(tid) != name)) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+  };
+  std::thread old_thread(park, std::ref(old_tid), nullptr);
+  started(old_tid, nullptr);
+  const std::vector<ProcessThread> before = process_threads();
+  std::thread new_thread(park, std::ref(new_tid), nullptr);
+  std::thread own_thread(park, std::ref(own_tid), "own-name");
+  started(new_tid, nullptr);
+  started(own_tid, "own-name");
+  const std::string process_name = name_of(getpid());
+
+  EXPECT_EQ(name_transport_threads(before, process_threads()), 1);
+  EXPECT_EQ(name_of(new_tid), kIoxListenerThread);
+  EXPECT_EQ(name_of(old_tid), process_name);
+  EXPECT_EQ(name_of(own_tid), "own-name");
+  EXPECT_EQ(name_of(getpid()), process_name);
+  stop = true;
+  old_thread.join();
+  new_thread.join();
+  own_thread.join();
 }
 
 // The premise, and the fix: Cyclone itself aborts the process on a priority out of range; make_participant refuses

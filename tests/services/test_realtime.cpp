@@ -97,6 +97,19 @@ TEST_P(DistributedRealtime, ShortRunCompletesAndReportsLatency) {
       EXPECT_EQ(w["liveliness_losses"].get<int>(), 0) << name;
       EXPECT_TRUE(w["alive_at_end"].get<bool>()) << name;
     }
+    // Every sample arrives through iceoryx's listener thread: each service on shm (all but the recorder, a udp
+    // process) has it under its own name, so that --rt-priority can raise it (before, it bore the process's name
+    // and stayed SCHED_OTHER).
+    for (const auto& name : services) {
+      if (name == "recorder") {
+        continue;
+      }
+      int listeners = 0;
+      for (const auto& t : j["realtime"]["scheduling"][name]["threads"]) {
+        listeners += t["name"] == "iox.listener" ? 1 : 0;
+      }
+      EXPECT_EQ(listeners, 1) << name << ": " << j["realtime"]["scheduling"][name]["threads"].dump();
+    }
   }
 }
 
