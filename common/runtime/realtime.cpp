@@ -101,6 +101,12 @@ RealtimeGrant lock_memory(const ServiceOptions& o) {
   return g;
 }
 
+void use_one_heap(const ServiceOptions& o) {
+  if (o.rt_priority > 0) {
+    mallopt(M_ARENA_MAX, 1);
+  }
+}
+
 RealtimeGrant apply_realtime(const ServiceOptions& o, RealtimeGrant g) {
   g.priority_asked = o.rt_priority;
   g.cpu_asked = o.cpu;

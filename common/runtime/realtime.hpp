@@ -51,6 +51,13 @@ RealtimeGrant apply_realtime(const ServiceOptions& o, RealtimeGrant memory);
 /// which after RUN_START would make the service join its own run late): with o.rt_priority > 0, mlockall (current
 /// and future), no heap trimming, kPrefaultHeapBytes of heap pre-faulted. Its result goes to apply_realtime.
 RealtimeGrant lock_memory(const ServiceOptions& o);
+
+/// With o.rt_priority > 0: one malloc arena for the whole process (M_ARENA_MAX 1), set before the first thread
+/// exists, so that the heap lock_memory pre-faults serves every thread, the loop's own allocations (the serdata of
+/// the samples it writes) included. With glibc's per-thread arenas, a thread that once met a locked arena moved to
+/// an arena of its own, which then grew a page at a time inside the loop (mprotect, a fault each: 2,000-3,600 per
+/// run in the plant's loop and one random wheel's, docs/services.md "Loop budget").
+void use_one_heap(const ServiceOptions& o);
 inline constexpr std::size_t kPrefaultStackBytes = 256 * 1024;
 inline constexpr std::size_t kPrefaultHeapBytes = 32 * 1024 * 1024;
 

@@ -276,6 +276,7 @@ void select_transport(const ServiceOptions& o);
 /// gives exit code 1.
 template <typename Body>
 int serve(const std::string& name, const ServiceOptions& o, Body body) {
+  use_one_heap(o);
   setup_logging(name, o);
   dds::route_cyclone_log();
   dds::ShutdownSignal shutdown;

@@ -195,3 +195,24 @@ INSTANTIATE_TEST_SUITE_P(Transport, DistributedRealtime, ::testing::Values("udp"
                          [](const ::testing::TestParamInfo<std::string>& i) { return i.param; });
 
 }  // namespace
+
+// Locked and pre-faulted memory serves every allocation of the control loops: after its first tick no control
+// service's loop thread takes a page fault (minor or major). Before one heap arena per process, the loop of the
+// plant and of one wheel or another grew an arena of its own a page at a time (2,000-3,600 faults a run).
+TEST(DistributedRealtimeMemory, NoControlLoopFaultsInAPageAfterItsStart) {
+  const std::string dir = temp_dir("realtime-faults");
+  std::vector<std::string> argv = launcher_args("realtime", "nedc", "mpc-motor", "4", dir + "/up", "single-host.xml");
+  argv.insert(argv.end(), {"--no-trace", "--rt-priority", "50"});
+  ProcessGroup up(argv, dir + "/up.log");
+  ASSERT_EQ(up.wait(std::chrono::seconds(90)), 0) << "see " << dir;
+  const auto j = read_json(dir + "/up/summary.json");
+  for (const auto& name : {"allocator", "motion", "plant", "wheel-fl", "wheel-fr", "wheel-rl", "wheel-rr"}) {
+    const auto& granted = j["realtime"]["scheduling"][name]["granted"];
+    if (!granted["memory_lock"].get<bool>()) {
+      GTEST_SKIP() << name << ": mlockall was refused here (no privilege), so its memory is not locked";
+    }
+    const auto& loop = j["realtime"]["resources"][name]["loop_thread"];
+    EXPECT_EQ(loop["minor_faults"].get<int>(), 0) << name << ": " << loop.dump();
+    EXPECT_EQ(loop["major_faults"].get<int>(), 0) << name << ": " << loop.dump();
+  }
+}
