@@ -259,18 +259,28 @@ std::vector<ProcessThread> process_threads() {
 int name_transport_threads(const std::vector<ProcessThread>& before, const std::vector<ProcessThread>& now) {
   std::string own;
   std::ifstream("/proc/self/comm") >> own;
-  int named = 0;
+  const auto keep_alive =
+      std::find_if(now.begin(), now.end(), [](const ProcessThread& t) { return t.name == "KeepAlive"; });
+  if (keep_alive == now.end()) {
+    return 0;
+  }
+  const ProcessThread* listener = nullptr;
   for (const ProcessThread& t : now) {
     const bool old = std::any_of(before.begin(), before.end(), [&](const ProcessThread& b) { return b.tid == t.tid; });
-    if (old || t.tid == getpid() || t.name != own) {
+    if (old || t.tid == getpid() || t.tid < keep_alive->tid || t.name != own) {
       continue;
     }
-    std::ofstream comm("/proc/self/task/" + std::to_string(t.tid) + "/comm");
-    comm << kIoxListenerThread;
-    comm.flush();
-    named += comm ? 1 : 0;
+    if (listener == nullptr || t.tid < listener->tid) {
+      listener = &t;
+    }
   }
-  return named;
+  if (listener == nullptr) {
+    return 0;
+  }
+  std::ofstream comm("/proc/self/task/" + std::to_string(listener->tid) + "/comm");
+  comm << kIoxListenerThread;
+  comm.flush();
+  return comm ? 1 : 0;
 }
 
 void require_valid_thread_settings(dds_domainid_t domain_id) {

@@ -52,13 +52,16 @@ struct ProcessThread {
 };
 std::vector<ProcessThread> process_threads();
 
-/// The name given to iceoryx's listener thread (kIoxListenerThread): on shared memory Cyclone 0.10 receives every
-/// sample through an iceoryx listener, a thread iceoryx starts under the process's own name while the participant
-/// is created. make_participant names it, so that it can be raised and reported like Cyclone's own threads.
+/// The name given to iceoryx's listener thread: on shared memory Cyclone 0.10 receives every sample through an
+/// iceoryx listener, a thread iceoryx starts under the process's own name while the participant is created.
+/// make_participant names it, so that it can be raised and reported like Cyclone's own threads.
 inline constexpr const char* kIoxListenerThread = "iox.listener";
 
-/// Names kIoxListenerThread every thread of `now` that is not in `before` and still carries the process's own name
-/// (the threads the participant's creation started without a name of their own). Returns how many it named.
+/// Names kIoxListenerThread the listener among the threads of `now` that are not in `before`: when iceoryx's
+/// runtime runs in this process (its thread "KeepAlive" exists), the first new thread after KeepAlive, in creation
+/// (tid) order, that bears the process's own name. Cyclone 0.10.2 creates the iceoryx runtime, then the listener,
+/// then its own threads (dds_domain.c); those name themselves once they first run, so a later thread may still
+/// bear the process's name and is left alone. Returns how many it named (0 or 1).
 int name_transport_threads(const std::vector<ProcessThread>& before, const std::vector<ProcessThread>& now);
 
 /// Throws DdsError listing every problem of the configuration in $CYCLONEDDS_URI for `domain_id` (nothing when the

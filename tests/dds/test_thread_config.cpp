@@ -127,13 +127,11 @@ std::string name_of(pid_t tid) {
   return {};
 }
 
-// The threads a participant's creation starts under the process's own name (iceoryx's listener on shared memory)
-// are named iox.listener; a thread that was there before, or that has a name of its own, keeps its name.
-TEST(TransportThreads, OnlyNewThreadsWithTheProcesssOwnNameAreNamed) {
+// iceoryx's listener, the first thread after iceoryx's KeepAlive that bears the process's own name, is named
+// iox.listener; a thread that was there before, one with a name of its own, and a later one that has not named
+// itself yet (as Cyclone's threads before they first run) keep their names. Without iceoryx nothing is named.
+TEST(TransportThreads, OnlyTheFirstUnnamedThreadAfterIceoryxsKeepAliveIsNamed) {
   std::atomic<bool> stop{false};
-  std::atomic<pid_t> old_tid{0};
-  std::atomic<pid_t> new_tid{0};
-  std::atomic<pid_t> own_tid{0};
   const auto park = [&stop](std::atomic<pid_t>& tid, const char* name) {
     if (name != nullptr) {
       pthread_setname_np(pthread_self(), name);
@@ -143,29 +141,42 @@ TEST(TransportThreads, OnlyNewThreadsWithTheProcesssOwnNameAreNamed) {
       std::this_thread::sleep_for(std::chrono::milliseconds(1));
     }
   };
-  const auto started = [](const std::atomic<pid_t>& tid, const char* name) {
+  std::vector<std::thread> threads;
+  // Starts one thread and waits until it runs (and bears `name`, if given): tids then follow creation order.
+  const auto start = [&](std::atomic<pid_t>& tid, const char* name) {
+    threads.emplace_back(park, std::ref(tid), name);
     while (tid == 0 || (name != nullptr && name_of(tid) != name)) {
       std::this_thread::sleep_for(std::chrono::milliseconds(1));
     }
   };
-  std::thread old_thread(park, std::ref(old_tid), nullptr);
-  started(old_tid, nullptr);
+  std::atomic<pid_t> old_tid{0};
+  start(old_tid, nullptr);
   const std::vector<ProcessThread> before = process_threads();
-  std::thread new_thread(park, std::ref(new_tid), nullptr);
-  std::thread own_thread(park, std::ref(own_tid), "own-name");
-  started(new_tid, nullptr);
-  started(own_tid, "own-name");
+  std::atomic<pid_t> unnamed_tid{0};
+  start(unnamed_tid, nullptr);  // before KeepAlive: not iceoryx's
+  EXPECT_EQ(name_transport_threads(before, process_threads()), 0) << "no iceoryx runtime, nothing is named";
+
+  std::atomic<pid_t> keep_alive_tid{0};
+  std::atomic<pid_t> listener_tid{0};
+  std::atomic<pid_t> own_tid{0};
+  std::atomic<pid_t> later_tid{0};
+  start(keep_alive_tid, "KeepAlive");
+  start(own_tid, "own-name");
+  start(listener_tid, nullptr);
+  start(later_tid, nullptr);
   const std::string process_name = name_of(getpid());
 
   EXPECT_EQ(name_transport_threads(before, process_threads()), 1);
-  EXPECT_EQ(name_of(new_tid), kIoxListenerThread);
+  EXPECT_EQ(name_of(listener_tid), kIoxListenerThread);
+  EXPECT_EQ(name_of(later_tid), process_name);
+  EXPECT_EQ(name_of(unnamed_tid), process_name);
   EXPECT_EQ(name_of(old_tid), process_name);
   EXPECT_EQ(name_of(own_tid), "own-name");
   EXPECT_EQ(name_of(getpid()), process_name);
   stop = true;
-  old_thread.join();
-  new_thread.join();
-  own_thread.join();
+  for (std::thread& t : threads) {
+    t.join();
+  }
 }
 
 // The premise, and the fix: Cyclone itself aborts the process on a priority out of range; make_participant refuses
