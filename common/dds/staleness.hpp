@@ -48,6 +48,8 @@ class Staleness {
   /// When the last sample of `slot` was recorded (0 if none).
   [[nodiscard]] int64_t last_ns(std::size_t slot) const noexcept { return slot < N ? last_ns_[slot] : 0; }
   [[nodiscard]] bool seen(std::size_t slot) const noexcept { return slot < N && seen_[slot]; }
+  /// When each slot's last sample was recorded (0 if none; a clock that reads 0 would make a sample unseen here).
+  [[nodiscard]] const std::array<int64_t, N>& taken_ns() const noexcept { return last_ns_; }
   void reset() noexcept { *this = Staleness{}; }
 
  private:

@@ -61,6 +61,18 @@ bool OwnStallTracker::recovering(std::int64_t now_ns) const noexcept {
   return catching_up_ || (count_ > 0 && now_ns - last_.caught_up_ns <= cfg_.grace_ns);
 }
 
+Freshness OwnStallTracker::freshness(std::span<const std::int64_t> taken_ns, std::int64_t now_ns,
+                                     std::int64_t max_age_ns) const noexcept {
+  Freshness f;
+  for (std::size_t i = 0; i < taken_ns.size() && i < 32; ++i) {
+    if (taken_ns[i] != 0) {
+      f.seen |= 1U << i;
+      f.fresh |= running_age_ns(taken_ns[i], now_ns) <= max_age_ns ? (1U << i) : 0U;
+    }
+  }
+  return f;
+}
+
 nlohmann::json OwnStallTracker::json() const {
   std::vector<OwnStall> kept(stalls_.begin(), stalls_.begin() + static_cast<std::ptrdiff_t>(n_kept_));
   std::sort(kept.begin(), kept.end(), [](const OwnStall& a, const OwnStall& b) { return a.start_ns < b.start_ns; });

@@ -12,6 +12,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <nlohmann/json_fwd.hpp>
+#include <span>
 
 namespace ev4wd::rt {
 
@@ -32,6 +33,14 @@ struct OwnStall {
   std::uint64_t caught_up_step = 0;  ///< the first tick back on time (0 while catching up)
   std::int64_t caught_up_ns = 0;
   [[nodiscard]] std::int64_t gap_ns() const noexcept { return end_ns - start_ns; }
+};
+
+/// Which inputs have a sample (`seen`) and which of them are fresh (OwnStallTracker::freshness); stale(): seen and
+/// too old.
+struct Freshness {
+  std::uint32_t seen = 0;
+  std::uint32_t fresh = 0;
+  [[nodiscard]] std::uint32_t stale() const noexcept { return seen & ~fresh; }
 };
 
 /// One input mask with the lapses that are the loop's own put back: outside a recovery the mask itself (and it is
@@ -87,6 +96,13 @@ class OwnStallTracker {
     }
     return age;
   }
+
+  /// Freshness judged on the loop's running time: input i (bit i) is seen if its last sample was taken at
+  /// taken_ns[i] != 0 (0: none yet), and fresh if that sample's running_age_ns is at most max_age_ns. An input whose
+  /// writer died inside a stall is stale as soon after it as without one; a live one is fresh again at once (the
+  /// allocator's wheel states, the plant's silent wheels).
+  [[nodiscard]] Freshness freshness(std::span<const std::int64_t> taken_ns, std::int64_t now_ns,
+                                    std::int64_t max_age_ns) const noexcept;
 
   /// An input mask (bit i: input i alive or fresh) with the lapses that are this loop's own put back (OwnLapses,
   /// for a loop that judges one mask).

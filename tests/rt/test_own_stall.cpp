@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
+
 #include <nlohmann/json.hpp>
 
 namespace {
@@ -129,6 +131,28 @@ TEST(OwnStall, TheRunningAgeOfASampleLeavesTheGapOut) {
   EXPECT_EQ(t.running_age_ns(before, resume), 100'000) << "the 150 ms gap is not the sample's age";
   EXPECT_EQ(t.running_age_ns(before, resume + 6 * kMs), 6 * kMs + 100'000) << "stale 5 periods after it, as always";
   EXPECT_EQ(t.running_age_ns(resume + kMs, resume + 3 * kMs), 2 * kMs) << "a sample taken after it: its own age";
+}
+
+TEST(OwnStall, FreshnessIsJudgedOnRunningTimeAndNeverSeenIsNeitherFreshNorStale) {
+  OwnStallTracker t;
+  on_time(t, 0, 1000);
+  const std::int64_t resume = due(999) + 100'000 + 150 * kMs;
+  t.tick(1000, due(1000), resume);
+  // fl: taken just before the stall; fr: 7 ms before it; rl: never; rr: after the stall, 1 ms ago
+  const std::array<std::int64_t, 4> taken{due(999), due(999) + 100'000 - 7 * kMs, 0, resume + kMs};
+  const std::int64_t max_age = 5 * kPeriod;
+  const ev4wd::rt::Freshness f = t.freshness(taken, resume + 2 * kMs, max_age);
+  EXPECT_EQ(f.seen, 0xBU) << "rl sent nothing: not seen";
+  EXPECT_EQ(f.fresh, 0x9U) << "fl fresh (the gap is not its age), fr stale (older than 5 periods before it)";
+  EXPECT_EQ(f.stale(), 0x2U);
+  // 6 ms of running time after the stall fl is stale too, as it would be without the stall
+  const ev4wd::rt::Freshness later = t.freshness(taken, resume + 6 * kMs, max_age);
+  EXPECT_EQ(later.fresh, 0x8U);
+  EXPECT_EQ(later.stale(), 0x3U);
+  // the bound is inclusive: a sample exactly max_age old is fresh
+  const std::array<std::int64_t, 1> one{resume + kMs};
+  EXPECT_EQ(t.freshness(one, resume + kMs + max_age, max_age).fresh, 0x1U);
+  EXPECT_EQ(t.freshness(one, resume + kMs + max_age + 1, max_age).fresh, 0x0U);
 }
 
 TEST(OwnStall, AnOverloadedCatchUpEndsAfterItsBound) {
