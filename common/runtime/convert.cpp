@@ -88,6 +88,50 @@ ev4wd_WheelState to_idl(const WheelUnitState& state, const WheelStepOutput& o, c
   return s;
 }
 
+ev4wd_VehicleState to_idl(const stage::VehicleMeasurement& m, std::uint64_t step, double t_s, double steer_rad) {
+  ev4wd_VehicleState v{};
+  v.step = step;
+  v.t_s = t_s;
+  v.x_m = m.state.x_m;
+  v.y_m = m.state.y_m;
+  v.yaw_rad = m.state.yaw_rad;
+  v.vx_m_s = m.state.vx_m_s;
+  v.vy_m_s = m.state.vy_m_s;
+  v.yaw_rate_rad_s = m.state.yaw_rate_rad_s;
+  v.ax_m_s2 = m.state.ax_m_s2;
+  v.ay_m_s2 = m.state.ay_m_s2;
+  v.steer_rad = steer_rad;
+  for (std::size_t w = 0; w < kWheels; ++w) {
+    v.omega_rad_s[w] = m.state.omega_rad_s[w];
+    v.fz_n[w] = m.fz_n[w];
+    v.fx_n[w] = m.last_contact.fx_n[w];
+    v.fy_n[w] = m.last_contact.fy_n[w];
+    v.slip_ratio[w] = m.last_contact.kappa[w];
+    v.slip_angle_rad[w] = m.last_contact.alpha_rad[w];
+  }
+  return v;
+}
+
+ev4wd_PlantStep to_idl(const VehicleStepResult& p, std::uint64_t step, double kinetic_after_j, double kinetic_start_j) {
+  ev4wd_PlantStep ps{};
+  ps.step = step;
+  for (std::size_t w = 0; w < kWheels; ++w) {
+    ps.fz_n[w] = p.contact.fz_n[w];
+    ps.fx_n[w] = p.contact.fx_n[w];
+    ps.fy_n[w] = p.contact.fy_n[w];
+    ps.slip_ratio[w] = p.contact.kappa[w];
+    ps.slip_angle_rad[w] = p.contact.alpha_rad[w];
+  }
+  ps.e_drive_j = p.e_drive_j;
+  ps.e_slip_long_j = p.e_slip_long_j;
+  ps.e_slip_lat_j = p.e_slip_lat_j;
+  ps.e_drag_j = p.e_drag_j;
+  ps.e_rolling_j = p.e_rolling_j;
+  ps.kinetic_after_j = kinetic_after_j;
+  ps.kinetic_start_j = kinetic_start_j;
+  return ps;
+}
+
 VehicleState to_model(const ev4wd_VehicleState& s) {
   VehicleState m;
   m.x_m = s.x_m;

@@ -43,6 +43,15 @@ namespace ev4wd::svc {
 
 // --- plant -> the others ---
 
+/// VehicleState(step): the measurement `m` of the state at the start of `step` (the state, the quasi-static loads,
+/// the last step's tire quantities; stage::measure), at t = `t_s`, with the steering `steer_rad` the plant was last
+/// given. The caller's: stamp_ns.
+[[nodiscard]] ev4wd_VehicleState to_idl(const stage::VehicleMeasurement& m, std::uint64_t step, double t_s,
+                                        double steer_rad);
+/// PlantStep(step): what the plant's step `p` did (tire forces and slips as applied, energies), with the kinetic
+/// energy after it and at the start of the run. The caller's: stamp_ns.
+[[nodiscard]] ev4wd_PlantStep to_idl(const VehicleStepResult& p, std::uint64_t step, double kinetic_after_j,
+                                     double kinetic_start_j);
 [[nodiscard]] VehicleState to_model(const ev4wd_VehicleState& s);
 /// The allocator's view of VehicleState: the state, the vertical loads and the last step's tire quantities.
 [[nodiscard]] stage::VehicleMeasurement to_measurement(const ev4wd_VehicleState& s);

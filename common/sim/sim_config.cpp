@@ -3,6 +3,7 @@
 #include <stdexcept>
 
 #include "params/params_io.hpp"
+#include "params/presets.hpp"
 #include "scenario/maneuver.hpp"
 
 namespace ev4wd {
@@ -43,6 +44,17 @@ void add_strategy_option(std::map<std::string, double>& options, const std::stri
     throw std::invalid_argument("--option '" + key_value + "': value is not a number");
   }
   options[key_value.substr(0, eq)] = v;
+}
+
+SummaryMeta summary_meta(const SimConfig& cfg, const std::string& strategy, double wall_s) {
+  SummaryMeta meta;
+  meta.scenario = cfg.maneuver.name;
+  meta.strategy = strategy;
+  meta.vehicle = cfg.vehicle_source;
+  meta.vehicle_fingerprint = params_fingerprint(cfg.vehicle);
+  meta.ts_s = cfg.ts_s;
+  meta.wall_s = wall_s;
+  return meta;
 }
 
 }  // namespace ev4wd

@@ -12,6 +12,7 @@
 #include "control/wheel_unit.hpp"
 #include "model/vehicle_params.hpp"
 #include "scenario/maneuver.hpp"
+#include "sim/summary.hpp"
 
 namespace ev4wd {
 
@@ -44,6 +45,9 @@ struct RunSetup {
 
 /// The SimConfig of `setup`: loads the maneuver and the vehicle; throws std::invalid_argument naming a bad option.
 SimConfig make_sim_config(const RunSetup& setup);
+
+/// summary.json's meta of a run of `cfg` with strategy `strategy` that took `wall_s` (mode: the caller's).
+SummaryMeta summary_meta(const SimConfig& cfg, const std::string& strategy, double wall_s);
 
 /// Parse "KEY=VALUE" (a command-line --option) into options; throws std::invalid_argument naming the text if the
 /// form is wrong or the value is not a number.

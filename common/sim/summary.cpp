@@ -78,6 +78,14 @@ nlohmann::json make_summary(const SummaryMeta& meta, const Ledger& ledger) {
   return j;
 }
 
+nlohmann::json diagnostics_json(const std::vector<std::pair<std::string, double>>& diagnostics) {
+  nlohmann::json j = nlohmann::json::object();
+  for (const auto& [key, value] : diagnostics) {
+    j[key] = value;
+  }
+  return j;
+}
+
 void write_json_file(const std::string& path, const nlohmann::json& j) {
   // Same folder (rename is atomic only within one file system), a name of this process's own (two processes may
   // write the same summary: the recorder and the launcher), synced before the rename so that the new name never

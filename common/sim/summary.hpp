@@ -6,6 +6,8 @@
 
 #include <nlohmann/json.hpp>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "sim/ledger.hpp"
 
@@ -22,6 +24,10 @@ struct SummaryMeta {
 };
 
 nlohmann::json make_summary(const SummaryMeta& meta, const Ledger& ledger);
+
+/// A strategy's run statistics (AllocationStrategy::diagnostics: name, value) as summary.json's
+/// "strategy_diagnostics" object.
+nlohmann::json diagnostics_json(const std::vector<std::pair<std::string, double>>& diagnostics);
 
 /// Write JSON to path atomically (temporary file + rename), so a reader never sees half a file.
 void write_json_file(const std::string& path, const nlohmann::json& j);

@@ -6,8 +6,10 @@
 
 #include "alloc/strategy.hpp"
 #include "control/motion.hpp"
+#include "runtime/intake.hpp"
 #include "runtime/realtime.hpp"
 #include "runtime/shell.hpp"
+#include "runtime/ticks.hpp"
 #include "sim/stages.hpp"
 
 namespace {
@@ -55,23 +57,13 @@ class MotionShell {
   void run_realtime(const ev4wd_RunControl& start, RealtimeReport& report) {
     report.add_hop("wake_late", &wake_late_);
     report.set_own_stalls(&stall_);
-    const PeriodicTimer timer(start.stamp_ns, static_cast<int64_t>(std::llround(cfg_.ts_s * 1e9)),
-                              static_cast<int64_t>(o_.phase_us * 1e3));
+    LoopTicks ticks(start, cfg_.ts_s, o_, wake_late_);
+    const PeriodicTimer& timer = ticks.timer();
     stall_ = rt::OwnStallTracker(own_stall_config(timer.period_ns()));
-    std::uint64_t misses = 0;
-    const std::uint64_t k0 = std::min(timer.next_tick(now_ns()), steps_);
-    if (k0 > 0) {
-      // A restarted motion process joins at the run's current step (its reference model starts anew from there).
-      shell_.set_joined_at_step(k0);
-      spdlog::warn("joined the real-time run in progress at step {}", k0);
-    }
-    for (std::uint64_t k = k0; k < steps_; ++k) {
-      const int64_t late_ns = timer.sleep_until_tick(k);
-      wake_late_.add_ns(late_ns);
-      if (late_ns > timer.period_ns()) {
-        ++misses;
-      }
-      if ((k & 127U) == 0 && shell_.stop_requested()) {
+    // A restarted motion process joins at the run's current step (its reference model starts anew from there).
+    for (std::uint64_t k = ticks.join(steps_, shell_); k < steps_; ++k) {
+      ticks.sleep_until(k);
+      if (stop_due(k, shell_)) {
         break;
       }
       // Motion judges no liveliness: its own stalls are measured and reported (the demand it missed is caught up).
@@ -79,16 +71,10 @@ class MotionShell {
         stall_log_.log(stall_.last(), "");
       }
       std::lock_guard lock(mutex_);
-      ev4wd_VehicleState v{};
-      while (vs_reader_.take_one(v) == 1) {
-        if (!valid(v)) {
-          ++rejected_;
-          log_.warn("VehicleState step {} dropped: non-finite field", v.step);
-          continue;
-        }
+      take_valid(vs_reader_, log_, rejected_, [&](const ev4wd_VehicleState& v) {
         latest_ = v;
         have_state_ = true;
-      }
+      });
       // The allocator's word on its last step: a new status that says degraded and saturated governs the speed
       // reference (an old one, or none, does not: a dead allocator is the wheels' and the launcher's business).
       ev4wd_AllocatorStatus a{};
@@ -114,27 +100,21 @@ class MotionShell {
     report.stop();
     spdlog::info(
         "real time: {} late ticks (> 1 period); speed reference governed in {} steps, largest offset {:.3f} m/s",
-        misses, governed_steps_, max_offset_m_s_);
+        ticks.late_ticks(), governed_steps_, max_offset_m_s_);
   }
 
  private:
   static void on_data(dds_entity_t /*reader*/, void* arg) {
     auto* self = static_cast<MotionShell*>(arg);
     std::lock_guard lock(self->mutex_);
-    ev4wd_VehicleState v{};
-    while (self->vs_reader_.take_one(v) == 1) {
-      if (!valid(v)) {
-        ++self->rejected_;
-        self->log_.warn("VehicleState step {} dropped: non-finite field", v.step);
-        continue;
-      }
+    take_valid(self->vs_reader_, self->log_, self->rejected_, [self](const ev4wd_VehicleState& v) {
       if (v.step != self->k_) {
         self->log_.warn("VehicleState step {} ignored (expecting {})", v.step, self->k_);
-        continue;
+        return;
       }
       self->compute(v);
       ++self->k_;
-    }
+    });
   }
 
   // caller holds mutex_: the motion stage Simulation::step runs (sim/stages.hpp)
@@ -150,10 +130,7 @@ class MotionShell {
     m.steer_rad = d.steer_rad;
     m.finished = k_ + 1 >= steps_;
     m.stamp_ns = now_ns();
-    const dds_return_t rc = md_writer_.write(m);
-    if (rc < 0) {
-      log_.warn("MotionDemand write failed: {}", dds::retcode_name(rc));
-    }
+    write_logged(md_writer_, m, log_);
     md_writer_.flush();
   }
 

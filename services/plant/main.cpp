@@ -13,8 +13,10 @@
 #include <optional>
 #include <vector>
 
+#include "runtime/intake.hpp"
 #include "runtime/realtime.hpp"
 #include "runtime/shell.hpp"
+#include "runtime/ticks.hpp"
 #include "sim/stages.hpp"
 
 namespace {
@@ -113,8 +115,8 @@ class PlantShell {
   void run_realtime(const ev4wd_RunControl& start, RealtimeReport& report) {
     report.add_hop("wake_late", &wake_late_);
     report.set_own_stalls(&stall_);
-    const PeriodicTimer timer(start.stamp_ns, static_cast<int64_t>(std::llround(cfg_.ts_s * 1e9)),
-                              static_cast<int64_t>(o_.phase_us * 1e3));
+    LoopTicks ticks(start, cfg_.ts_s, o_, wake_late_);
+    const PeriodicTimer& timer = ticks.timer();
     period_ns_ = timer.period_ns();
     stall_ = rt::OwnStallTracker(own_stall_config(period_ns_));
     if (timer.next_tick(now_ns()) > 0) {
@@ -128,14 +130,9 @@ class PlantShell {
       std::lock_guard lock(mutex_);
       publish_state();
     }
-    std::uint64_t misses = 0;
     for (std::uint64_t k = 0; k < steps_; ++k) {
-      const int64_t late_ns = timer.sleep_until_tick(k);
-      wake_late_.add_ns(late_ns);
-      if (late_ns > timer.period_ns()) {
-        ++misses;
-      }
-      if ((k & 127U) == 0 && shell_.stop_requested()) {
+      ticks.sleep_until(k);
+      if (stop_due(k, shell_)) {
         break;
       }
       std::lock_guard lock(mutex_);
@@ -145,7 +142,7 @@ class PlantShell {
     }
     report.stop();
     spdlog::info("real time: {} steps, {} late ticks (> 1 period); {} wheel-steps at zero torque (wheel lost)", step(),
-                 misses, lost_wheel_steps_);
+                 ticks.late_ticks(), lost_wheel_steps_);
   }
 
  private:
@@ -160,38 +157,19 @@ class PlantShell {
 
   // caller holds mutex_
   void take_inputs(bool realtime) {
-    ev4wd_MotionDemand d{};
-    while (md_reader_.take_one(d) == 1) {
-      if (!valid(d)) {
-        ++rejected_;
-        log_.warn("MotionDemand step {} dropped: non-finite field", d.step);
-        continue;
-      }
+    take_valid(md_reader_, log_, rejected_, [&](const ev4wd_MotionDemand& d) {
       if (realtime || d.step == k_) {
         steer_rad_ = d.steer_rad;
         have_demand_ = true;
       }
-    }
-    ev4wd_WheelState s{};
-    dds_sample_info_t info{};
-    while (ws_reader_.take_one(s, &info) == 1) {
-      if (!valid(s)) {
-        ++rejected_;
-        log_.warn("WheelState (wheel {}) step {} dropped: non-finite field or wheel out of range", s.wheel, s.step);
-        continue;
-      }
-      if (!ws_writers_.speaks_for(info.publication_handle, s.wheel)) {
-        ++rejected_;
-        log_.warn("WheelState (wheel {}) step {} dropped: its writer does not write that wheel's partition", s.wheel,
-                  s.step);
-        continue;
-      }
+    });
+    take_valid_states(ws_reader_, ws_writers_, log_, rejected_, [&](const ev4wd_WheelState& s) {
       if (realtime || s.step == k_ + 1) {  // the state after step k carries the mean torque of step k
         torque_nm_[s.wheel] = s.torque_nm;
         have_torque_ |= 1U << s.wheel;
         state_rx_ns_[s.wheel] = now_ns();
       }
-    }
+    });
   }
 
   // caller holds mutex_. Real time: a wheel whose WheelState writer lost its liveliness (process killed or hung,
@@ -211,12 +189,8 @@ class PlantShell {
                      "are still lost after it");
     }
     live = stall_.mask_own_lapses(live, now);  // the lease lapses inside the stall put back
-    std::uint32_t silent = 0;  // on this process's running time: the stall's gap is not a wheel's silence
-    for (std::size_t w = 0; w < kWheels; ++w) {
-      silent |= state_rx_ns_[w] != 0 && stall_.running_age_ns(state_rx_ns_[w], now) > kSilentPeriods * period_ns_
-                    ? (1U << w)
-                    : 0U;
-    }
+    // on this process's running time: the stall's gap is not a wheel's silence
+    const std::uint32_t silent = stall_.freshness(state_rx_ns_, now, kSilentPeriods * period_ns_).stale();
     if ((silent & live) != live) {
       live &= ~silent;
     }
@@ -251,23 +225,8 @@ class PlantShell {
       }
     }
     const VehicleStepResult p = plant_.step(state_, pin.vehicle, cfg_.ts_s);
-    ev4wd_PlantStep ps{};
-    ps.step = k_;
-    for (std::size_t w = 0; w < kWheels; ++w) {
-      ps.fz_n[w] = p.contact.fz_n[w];
-      ps.fx_n[w] = p.contact.fx_n[w];
-      ps.fy_n[w] = p.contact.fy_n[w];
-      ps.slip_ratio[w] = p.contact.kappa[w];
-      ps.slip_angle_rad[w] = p.contact.alpha_rad[w];
-    }
-    ps.e_drive_j = p.e_drive_j;
-    ps.e_slip_long_j = p.e_slip_long_j;
-    ps.e_slip_lat_j = p.e_slip_lat_j;
-    ps.e_drag_j = p.e_drag_j;
-    ps.e_rolling_j = p.e_rolling_j;
     state_ = p.next;
-    ps.kinetic_after_j = plant_.kinetic_energy_j(state_);
-    ps.kinetic_start_j = kinetic_start_j_;
+    ev4wd_PlantStep ps = to_idl(p, k_, plant_.kinetic_energy_j(state_), kinetic_start_j_);
     last_contact_ = p.contact;
     have_demand_ = false;
     have_torque_ = 0;
@@ -276,7 +235,7 @@ class PlantShell {
       publish_state();
     }
     ps.stamp_ns = now_ns();
-    write_checked(ps_writer_, ps, "PlantStep");
+    write_logged(ps_writer_, ps, log_);
     // Recorder-only telemetry: with batched writes (lockstep) sent every kTelemetryBatch steps, in one packet.
     if (k_ % kTelemetryBatch == 0 || k_ >= steps_) {
       ps_writer_.flush();
@@ -285,40 +244,13 @@ class PlantShell {
 
   // caller holds mutex_: VehicleState(k_) = state at the start of step k_
   void publish_state() {
-    ev4wd_VehicleState v{};
-    v.step = k_;
-    v.t_s = static_cast<double>(k_) * cfg_.ts_s;
-    v.x_m = state_.x_m;
-    v.y_m = state_.y_m;
-    v.yaw_rad = state_.yaw_rad;
-    v.vx_m_s = state_.vx_m_s;
-    v.vy_m_s = state_.vy_m_s;
-    v.yaw_rate_rad_s = state_.yaw_rate_rad_s;
-    v.ax_m_s2 = state_.ax_m_s2;
-    v.ay_m_s2 = state_.ay_m_s2;
-    v.steer_rad = steer_rad_;
     // The measurement Simulation::step gives its allocator: the quasi-static loads at the present accelerations and
     // the last step's tire quantities.
-    const stage::VehicleMeasurement m = stage::measure(plant_, state_, last_contact_);
-    for (std::size_t w = 0; w < kWheels; ++w) {
-      v.omega_rad_s[w] = state_.omega_rad_s[w];
-      v.fz_n[w] = m.fz_n[w];
-      v.fx_n[w] = m.last_contact.fx_n[w];
-      v.fy_n[w] = m.last_contact.fy_n[w];
-      v.slip_ratio[w] = m.last_contact.kappa[w];
-      v.slip_angle_rad[w] = m.last_contact.alpha_rad[w];
-    }
+    ev4wd_VehicleState v =
+        to_idl(stage::measure(plant_, state_, last_contact_), k_, static_cast<double>(k_) * cfg_.ts_s, steer_rad_);
     v.stamp_ns = now_ns();
-    write_checked(vs_writer_, v, "VehicleState");
+    write_logged(vs_writer_, v, log_);
     vs_writer_.flush();
-  }
-
-  template <typename W, typename T>
-  void write_checked(W& writer, const T& sample, const char* what) {
-    const dds_return_t rc = writer.write(sample);
-    if (rc < 0) {
-      log_.warn("{} write failed: {}", what, dds::retcode_name(rc));
-    }
   }
 
   const ServiceOptions& o_;

@@ -97,5 +97,82 @@ TEST(Convert, TheVehicleStateReachesTheModelAndTheRecorderUnchanged) {
   EXPECT_EQ(x.omega_rad_s[1], 70.0);
 }
 
+TEST(Convert, ThePlantsVehicleStateIsItsMeasurementAndComesBackUnchanged) {
+  stage::VehicleMeasurement m;
+  m.state.x_m = 12.5;
+  m.state.y_m = -0.25;
+  m.state.yaw_rad = 0.01;
+  m.state.vx_m_s = 22.2;
+  m.state.vy_m_s = 0.3;
+  m.state.yaw_rate_rad_s = 0.1;
+  m.state.ax_m_s2 = 1.5;
+  m.state.ay_m_s2 = -2.0;
+  for (std::size_t w = 0; w < kWheels; ++w) {
+    m.state.omega_rad_s[w] = 70.0 + static_cast<double>(w);
+    m.fz_n[w] = 4000.0 + static_cast<double>(w);
+    m.last_contact.fx_n[w] = 100.0 * static_cast<double>(w + 1);
+    m.last_contact.fy_n[w] = -10.0 * static_cast<double>(w + 1);
+    m.last_contact.kappa[w] = 0.01 * static_cast<double>(w + 1);
+    m.last_contact.alpha_rad[w] = -0.002 * static_cast<double>(w + 1);
+  }
+  const ev4wd_VehicleState v = to_idl(m, 7, 7 * kTs, 0.05);
+  EXPECT_EQ(v.step, 7U);
+  EXPECT_EQ(v.t_s, 7 * kTs);
+  EXPECT_EQ(v.steer_rad, 0.05);
+  EXPECT_EQ(v.stamp_ns, 0) << "the stamp is the caller's";
+  const stage::VehicleMeasurement back = to_measurement(v);
+  EXPECT_EQ(back.state.x_m, 12.5);
+  EXPECT_EQ(back.state.y_m, -0.25);
+  EXPECT_EQ(back.state.yaw_rad, 0.01);
+  EXPECT_EQ(back.state.vx_m_s, 22.2);
+  EXPECT_EQ(back.state.vy_m_s, 0.3);
+  EXPECT_EQ(back.state.yaw_rate_rad_s, 0.1);
+  EXPECT_EQ(back.state.ax_m_s2, 1.5);
+  EXPECT_EQ(back.state.ay_m_s2, -2.0);
+  for (std::size_t w = 0; w < kWheels; ++w) {
+    EXPECT_EQ(back.state.omega_rad_s[w], m.state.omega_rad_s[w]) << w;
+    EXPECT_EQ(back.fz_n[w], m.fz_n[w]) << w;
+    EXPECT_EQ(back.last_contact.fx_n[w], m.last_contact.fx_n[w]) << w;
+    EXPECT_EQ(back.last_contact.fy_n[w], m.last_contact.fy_n[w]) << w;
+    EXPECT_EQ(back.last_contact.kappa[w], m.last_contact.kappa[w]) << w;
+    EXPECT_EQ(back.last_contact.alpha_rad[w], m.last_contact.alpha_rad[w]) << w;
+  }
+}
+
+TEST(Convert, ThePlantStepCarriesTheStepsContactAndEnergiesToTheRecorder) {
+  VehicleStepResult p;
+  for (std::size_t w = 0; w < kWheels; ++w) {
+    p.contact.fz_n[w] = 4000.0 + static_cast<double>(w);
+    p.contact.fx_n[w] = 100.0 * static_cast<double>(w + 1);
+    p.contact.fy_n[w] = -10.0 * static_cast<double>(w + 1);
+    p.contact.kappa[w] = 0.01 * static_cast<double>(w + 1);
+    p.contact.alpha_rad[w] = -0.002 * static_cast<double>(w + 1);
+  }
+  p.e_drive_j = 11.0;
+  p.e_slip_long_j = 0.5;
+  p.e_slip_lat_j = 0.25;
+  p.e_drag_j = 2.0;
+  p.e_rolling_j = 1.0;
+  const ev4wd_PlantStep ps = to_idl(p, 9, 5000.0, 4000.0);
+  EXPECT_EQ(ps.step, 9U);
+  EXPECT_EQ(ps.stamp_ns, 0) << "the stamp is the caller's";
+  const PlantSample x = to_sample(ps);
+  EXPECT_EQ(x.step, 9U);
+  for (std::size_t w = 0; w < kWheels; ++w) {
+    EXPECT_EQ(x.fz_n[w], p.contact.fz_n[w]) << w;
+    EXPECT_EQ(x.fx_n[w], p.contact.fx_n[w]) << w;
+    EXPECT_EQ(x.fy_n[w], p.contact.fy_n[w]) << w;
+    EXPECT_EQ(x.slip_ratio[w], p.contact.kappa[w]) << w;
+    EXPECT_EQ(x.slip_angle_rad[w], p.contact.alpha_rad[w]) << w;
+  }
+  EXPECT_EQ(x.e_drive_j, 11.0);
+  EXPECT_EQ(x.e_slip_long_j, 0.5);
+  EXPECT_EQ(x.e_slip_lat_j, 0.25);
+  EXPECT_EQ(x.e_drag_j, 2.0);
+  EXPECT_EQ(x.e_rolling_j, 1.0);
+  EXPECT_EQ(x.kinetic_after_j, 5000.0);
+  EXPECT_EQ(x.kinetic_start_j, 4000.0);
+}
+
 }  // namespace
 }  // namespace ev4wd::svc

@@ -147,19 +147,8 @@ int main(int argc, char** argv) {
       spdlog::warn("wheel torques clamped by the plant to the drive's limits (steps): fl {}, fr {}, rl {}, rr {}",
                    clamped[0], clamped[1], clamped[2], clamped[3]);
     }
-    ev4wd::SummaryMeta meta;
-    meta.scenario = cfg.maneuver.name;
-    meta.strategy = strategy;
-    meta.vehicle = cfg.vehicle_source;
-    meta.vehicle_fingerprint = ev4wd::params_fingerprint(cfg.vehicle);
-    meta.ts_s = cfg.ts_s;
-    meta.wall_s = wall;
-    nlohmann::json summary = ev4wd::make_summary(meta, sim.ledger());
-    nlohmann::json diagnostics = nlohmann::json::object();
-    for (const auto& [key, value] : sim.strategy().diagnostics()) {
-      diagnostics[key] = value;
-    }
-    summary["strategy_diagnostics"] = diagnostics;
+    nlohmann::json summary = ev4wd::make_summary(ev4wd::summary_meta(cfg, strategy, wall), sim.ledger());
+    summary["strategy_diagnostics"] = ev4wd::diagnostics_json(sim.strategy().diagnostics());
     ev4wd::write_json_file(out_dir + "/summary.json", summary);
     spdlog::info("energy {:.3f} kJ, balance error {:.2e}, vx max error {:.3f} km/h, wall {:.2f} s ({:.0f}x real time)",
                  summary["energy_kj"].get<double>(), summary["energy_balance_rel_error"].get<double>(),
