@@ -1,5 +1,6 @@
 #include "wheelhost/hosted_wheel.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <string_view>
 
@@ -38,6 +39,18 @@ dds::QosSpec HostedWheel::command_reader_spec(dds::Clock clock) {
   return q;
 }
 
+void log_wheel_summary(const std::vector<std::unique_ptr<HostedWheel>>& wheels, std::uint64_t steps) {
+  for (const auto& h : wheels) {
+    const CommandIntake& in = h->intake;
+    const LatencyStats::Summary s = in.latency.summary();
+    spdlog::info(
+        "wheel {} real time: loop latency p50 {:.1f} us, p99 {:.1f} us, p99.9 {:.1f} us, max {:.1f} us "
+        "over {} commands; deadline misses {} of {} steps ({:.3f} %); {} steps in safe state (stale)",
+        kWheelNames[h->w], s.p50, s.p99, s.p999, s.max, s.n, in.deadline_misses, steps,
+        100.0 * in.deadline_misses / static_cast<double>(std::max<std::uint64_t>(steps, 1)), in.stale_steps);
+  }
+}
+
 void write_wheel_stats(const std::string& path, const std::vector<std::unique_ptr<HostedWheel>>& wheels,
                        std::uint64_t steps) {
   std::FILE* f = std::fopen(path.c_str(), "w");
@@ -48,7 +61,8 @@ void write_wheel_stats(const std::string& path, const std::vector<std::unique_pt
   std::fprintf(f, "{\n");
   for (std::size_t i = 0; i < wheels.size(); ++i) {
     const auto& h = wheels[i];
-    const LatencyStats::Summary s = h->latency.summary();
+    const CommandIntake& in = h->intake;
+    const LatencyStats::Summary s = in.latency.summary();
     dds_sample_rejected_status_t rej{};
     dds_sample_lost_status_t lost{};
     static_cast<void>(dds_get_sample_rejected_status(h->cmd_reader.handle(), &rej));
@@ -59,10 +73,10 @@ void write_wheel_stats(const std::string& path, const std::vector<std::unique_pt
                  "\"rejected_samples\": %u, \"commands\": {\"taken\": %llu, \"not_from_allocator\": %llu, "
                  "\"overwritten\": %llu, \"refused_by_dds\": %u, \"lost_in_transport\": %u}}%s\n",
                  std::string(kWheelNames[h->w]).c_str(), s.p50, s.p99, s.p999, s.max, s.mean,
-                 static_cast<unsigned long long>(s.n), h->deadline_misses, static_cast<unsigned long long>(steps),
-                 static_cast<unsigned long long>(h->stale_steps), h->rejected,
-                 static_cast<unsigned long long>(h->taken), static_cast<unsigned long long>(h->foreign),
-                 static_cast<unsigned long long>(h->overwritten), rej.total_count, lost.total_count,
+                 static_cast<unsigned long long>(s.n), in.deadline_misses, static_cast<unsigned long long>(steps),
+                 static_cast<unsigned long long>(in.stale_steps), in.rejected,
+                 static_cast<unsigned long long>(in.taken), static_cast<unsigned long long>(in.foreign),
+                 static_cast<unsigned long long>(in.overwritten), rej.total_count, lost.total_count,
                  i + 1 < wheels.size() ? "," : "");
   }
   std::fprintf(f, "}\n");

@@ -1,5 +1,5 @@
 // The DDS side of a wheel hosted by a wheel process (services/wheel): its command topic and reader, its state
-// writer (its own, or the process's shared one), the command it holds and what it took and counted, next to its
+// writer (its own, or the process's shared one) and its command intake (what it holds, took and counted), next to its
 // drive (WheelHost). The wheel service's listener and loop fill it under the service's mutex.
 #pragma once
 
@@ -13,11 +13,12 @@
 
 #include "runtime/realtime.hpp"
 #include "runtime/shell.hpp"
+#include "wheelhost/command_intake.hpp"
 #include "wheelhost/wheel_host.hpp"
 
 namespace ev4wd::svc {
 
-/// A hosted wheel's DDS side: its command topic and reader, its state writer, what it took and counted.
+/// A hosted wheel's DDS side: its command topic and reader, its state writer, its command intake.
 struct HostedWheel {
   HostedDrive& drive;    ///< the wheel's inverter backend and steps (WheelHost)
   std::size_t slot = 0;  ///< its index in the WheelHost
@@ -26,16 +27,7 @@ struct HostedWheel {
   dds::Reader<ev4wd_WheelCommand> cmd_reader;
   dds::Writer<ev4wd_WheelState> own_writer;
   dds::Writer<ev4wd_WheelState>* state_writer = &own_writer;  // own, or the process's shared one
-  // inputs of the step in progress (lockstep) / latest (realtime)
-  bool have_cmd = false;
-  ev4wd_WheelCommand cmd{};
-  int64_t cmd_arrival_ns = 0;
-  int64_t last_state_stamp_ns = 0;
-  double last_latency_us = 0.0;
-  std::uint32_t deadline_misses = 0;
-  std::uint32_t rejected = 0;
-  std::uint64_t stale_steps = 0;
-  LatencyStats latency;
+  CommandIntake intake;  ///< the command of the step in progress (lockstep) / the latest (real time), the counts
 
   HostedWheel(HostedDrive& d, std::size_t i, ServiceShell& shell)
       : drive(d),
@@ -66,11 +58,11 @@ struct HostedWheel {
 
   std::array<std::pair<dds_instance_handle_t, bool>, 16> writers{};
   std::size_t n_writers = 0;
-  bool cmd_applied = true;        // real time: the latest command was used by a tick
-  std::uint64_t taken = 0;        // every command taken from the reader
-  std::uint64_t foreign = 0;      // of them: not from the allocator (dropped)
-  std::uint64_t overwritten = 0;  // of them: replaced by a newer one before any tick applied it
 };
+
+/// Real time, at the end of the run: per hosted wheel its loop latency, deadline misses (of `steps`) and steps in the
+/// safe state, in the log.
+void log_wheel_summary(const std::vector<std::unique_ptr<HostedWheel>>& wheels, std::uint64_t steps);
 
 /// Real time: the hosted wheels' latency and deadline statistics, their command counts and what the DDS reader
 /// refused or lost, as JSON in `path` (`--stats-file`); `steps`, the run's.

@@ -4,6 +4,9 @@
 #include <sstream>
 #include <stdexcept>
 
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
 #include "model/vehicle.hpp"
 #include "sim/stages.hpp"
 
@@ -90,6 +93,20 @@ WheelStepOutput WheelHost::step(std::size_t i, const WheelCommandIn& cmd, double
 TorqueLimits WheelHost::reported_limits(std::size_t i, const WheelStepOutput& o, std::uint64_t step) const {
   const HostedDrive& d = *drives_[i];
   return step == 0 ? d.inverter.torque_limits(d.omega_last_rad_s) : o.limits;
+}
+
+bool WheelHost::inject_fault(std::size_t i, const WheelFault& f) {
+  HostedDrive& d = *drives_[i];
+  if (!d.inverter.inject(f)) {
+    return false;
+  }
+  const WheelFault& now = d.inverter.fault();
+  spdlog::warn("wheel {}: self-reported fault {} (fraction {:.2f}) from step {}{}", kWheelNames[d.wheel],
+               static_cast<int>(now.kind), now.fraction, d.k,
+               now.kind == WheelFaultKind::kTorqueStuck
+                   ? fmt::format(", torque stuck at {:.3f} N m", d.inverter.stuck_torque_nm())
+                   : std::string());
+  return true;
 }
 
 }  // namespace ev4wd

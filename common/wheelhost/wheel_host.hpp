@@ -50,6 +50,10 @@ class WheelHost {
   /// omega_last_rad_s) for the run's period. Its step counter is the caller's.
   WheelStepOutput step(std::size_t i, const WheelCommandIn& cmd, double omega_m_rad_s);
 
+  /// Hosted wheel i takes the self-reported fault `f` in force (the fault signal's; FaultInjector::inject) from its
+  /// next step on; a change is logged with that step. Returns true if the fault changed.
+  bool inject_fault(std::size_t i, const WheelFault& f);
+
   /// The torque limits wheel i reports at step `step` for a step that did `o`: at step 0 (nothing integrated yet)
   /// those at its speed, later those of the step (WheelStepOutput::limits).
   [[nodiscard]] TorqueLimits reported_limits(std::size_t i, const WheelStepOutput& o, std::uint64_t step) const;

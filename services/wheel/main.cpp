@@ -1,7 +1,8 @@
 // ev4wd-wheel --wheel fl|fr|rl|rr (or a list, e.g. fl,fr,rl,rr: several wheels hosted in one process, one writer
 // and identity per wheel): the inverter proxy of one wheel as a DDS service. A thin shell over the wheel host
 // (wheelhost/wheel_host.hpp: per wheel an inverter backend, control/inverter.hpp, the simulated PMSM drive behind
-// a fault injector) and its wheels' DDS endpoints (wheelhost/hosted_wheel.hpp). Inputs: its own WheelCommand topic (ev4wd_WheelCommand_<wheel>) and VehicleState
+// a fault injector), its wheels' DDS endpoints (wheelhost/wheel_endpoints.hpp) and their command intake
+// (wheelhost/command_intake.hpp). Inputs: its own WheelCommand topic (ev4wd_WheelCommand_<wheel>) and VehicleState
 // (the wheel speed it integrates at, measured at the start of the step). Output: WheelState.
 //
 // lockstep: publishes WheelState(0) on RUN_START; once WheelCommand(k) and VehicleState(k) are in, steps the unit
@@ -13,14 +14,18 @@
 // Self-reported drive faults (torque lost, stuck, derated): the queued signal SIGRTMIN+3 (ev4wd-chaos sends it;
 // wheelhost/fault_signal.hpp, control/wheel_fault.hpp) sets the fault; the inverter's FaultInjector obeys it and
 // reports it in WheelState.health (docs/faults.md). Without the signal nothing changes.
-#include <array>
 #include <mutex>
 #include <thread>
 
+#include "runtime/intake.hpp"
 #include "runtime/realtime.hpp"
 #include "runtime/shell.hpp"
+#include "runtime/ticks.hpp"
+#include "wheelhost/command_intake.hpp"
 #include "wheelhost/fault_signal.hpp"
 #include "wheelhost/hosted_wheel.hpp"
+#include "wheelhost/options.hpp"
+#include "wheelhost/wheel_endpoints.hpp"
 #include "wheelhost/wheel_host.hpp"
 
 namespace {
@@ -37,45 +42,17 @@ class WheelShell {
         cfg_(make_sim_config(o)),
         steps_(steps_total(cfg_)),
         timeout_periods_(timeout_periods),
-        ws_topic_(shell.participant(), shell.clock()),
-        vs_topic_(shell.participant(), shell.clock()),
-        vs_reader_(shell.participant(), vs_topic_),
         listener_(&WheelShell::on_data, this),
-        host_(cfg_, wheels) {
-    if (one_writer) {
-      // One keyed writer for every hosted wheel: the states of a step travel in one packet per reader.
-      shared_writer_ = dds::Writer<ev4wd_WheelState>(shell.participant(), ws_topic_,
-                                                     recorded_writer_spec(dds::TopicKind::kWheelState, shell.clock()),
-                                                     WheelHost::identity(wheels));
-    }
-    for (std::size_t i = 0; i < host_.size(); ++i) {
-      auto& h = wheels_.emplace_back(std::make_unique<HostedWheel>(host_.drive(i), i, shell));
-      if (one_writer) {
-        h->state_writer = &shared_writer_;
-      } else {
-        h->own_writer = dds::Writer<ev4wd_WheelState>(shell.participant(), ws_topic_,
-                                                      recorded_writer_spec(dds::TopicKind::kWheelState, shell.clock()),
-                                                      wheel_identity(h->w));
-      }
-    }
+        host_(cfg_, wheels),
+        io_(shell, host_, one_writer) {
     if (!lockstep(o_)) {
-      for (auto& h : wheels_) {
-        listener_.attach(h->cmd_reader);  // real time: commands are drained (and counted) from the start
-      }
+      io_.attach_commands(listener_);  // real time: commands are drained (and counted) from the start
     }
   }
 
-  [[nodiscard]] bool matched() const {
-    if (vs_reader_.matched_writers() < 1) {
-      return false;
-    }
-    for (const auto& h : wheels_) {
-      if (h->cmd_reader.matched_writers() < 1 || h->state_writer->matched_peer_readers() < 2 + (o_.recorder ? 1 : 0)) {
-        return false;
-      }
-    }
-    return true;
-  }
+  [[nodiscard]] bool matched() const { return io_.matched(o_); }
+  /// Discovery: what is not matched yet (start-up log).
+  [[nodiscard]] std::string pending() const { return io_.pending(o_); }
   [[nodiscard]] std::uint64_t step() const {
     std::lock_guard lock(mutex_);
     return step_locked();
@@ -85,29 +62,11 @@ class WheelShell {
     std::lock_guard lock(mutex_);
     const std::uint64_t k = step_locked();
     std::uint32_t m = 0;
-    for (const auto& h : wheels_) {
-      m |= h->drive.k == k && !h->have_cmd ? waiting::kWheelCommand : 0U;
+    for (const auto& h : io_.wheels) {
+      m |= h->drive.k == k && !h->intake.have_cmd ? waiting::kWheelCommand : 0U;
     }
     m |= have_omega_ && omega_step_ >= k ? 0U : waiting::kVehicleState;
     return k >= steps_ ? 0U : m;
-  }
-  /// Discovery: what is not matched yet (start-up log).
-  [[nodiscard]] std::string pending() const {
-    std::string s;
-    if (vs_reader_.matched_writers() < 1) {
-      s += " VehicleState writer (plant);";
-    }
-    for (const auto& h : wheels_) {
-      if (h->cmd_reader.matched_writers() < 1) {
-        s += fmt::format(" {} writer (allocator);", wheel_command_topic_name(h->w));
-      }
-      const int need = 2 + (o_.recorder ? 1 : 0);
-      if (h->state_writer->matched_peer_readers() < need) {
-        s += fmt::format(" WheelState {} readers: {} of {} (allocator, plant{});", kWheelNames[h->w],
-                         h->state_writer->matched_peer_readers(), need, o_.recorder ? ", recorder" : "");
-      }
-    }
-    return s.empty() ? "nothing" : s;
   }
   // caller holds mutex_
   [[nodiscard]] std::uint64_t step_locked() const { return host_.next_step(steps_); }
@@ -117,8 +76,8 @@ class WheelShell {
   [[nodiscard]] std::uint64_t rejected() const {
     std::lock_guard lock(mutex_);
     std::uint64_t n = rejected_vs_;
-    for (const auto& h : wheels_) {
-      n += h->rejected;
+    for (const auto& h : io_.wheels) {
+      n += h->intake.rejected;
     }
     return n;
   }
@@ -126,49 +85,37 @@ class WheelShell {
   void start_lockstep() {
     {
       std::lock_guard lock(mutex_);
-      for (auto& h : wheels_) {
+      for (auto& h : io_.wheels) {
         publish(*h, WheelStepOutput{}, 0, 0);
         h->state_writer->flush();
       }
     }
-    listener_.attach(vs_reader_);
-    for (auto& h : wheels_) {
-      listener_.attach(h->cmd_reader);
-    }
+    listener_.attach(io_.vs_reader);
+    io_.attach_commands(listener_);
     on_data(0, this);  // inputs that arrived before the listeners were attached
   }
 
   void stop_listening() {
-    dds::DataListener::detach(vs_reader_);
-    for (auto& h : wheels_) {
-      dds::DataListener::detach(h->cmd_reader);
-    }
+    dds::DataListener::detach(io_.vs_reader);
+    io_.detach_commands();
   }
 
   void run_realtime(const ev4wd_RunControl& start, RealtimeReport& report) {
-    report.add_hop("command_to_wheel", &budget_.command_to_wheel);
-    report.add_hop("command_to_apply", &budget_.command_to_apply);
-    report.add_hop("state_to_command", &budget_.state_to_command);
-    report.add_hop("state_to_apply", &budget_.state_to_apply);
-    report.add_hop("wake_late", &budget_.wake_late);
+    budget_.add_hops(report);
+    report.add_hop("wake_late", &wake_late_);
     report.set_own_stalls(&stall_);
     // Commands are taken by listener (attached at construction), so their arrival (and the loop latency) is seen
     // when it happens.
-    const PeriodicTimer timer(start.stamp_ns, static_cast<int64_t>(std::llround(cfg_.ts_s * 1e9)),
-                              static_cast<int64_t>(o_.phase_us * 1e3));
+    LoopTicks ticks(start, cfg_.ts_s, o_, wake_late_);
+    const PeriodicTimer& timer = ticks.timer();
     const std::uint64_t k0 = std::min(timer.next_tick(now_ns()), steps_);
     if (k0 > 0) {
       rejoin(k0);
     }
     stall_ = rt::OwnStallTracker(own_stall_config(timer.period_ns()));
-    std::uint64_t late_ticks = 0;
     for (std::uint64_t k = k0; k < steps_; ++k) {
-      const int64_t late_ns = timer.sleep_until_tick(k);
-      budget_.wake_late.add_ns(late_ns);
-      if (late_ns > timer.period_ns()) {
-        ++late_ticks;
-      }
-      if ((k & 127U) == 0 && shell_.stop_requested()) {
+      ticks.sleep_until(k);
+      if (stop_due(k, shell_)) {
         break;
       }
       std::lock_guard lock(mutex_);
@@ -178,47 +125,20 @@ class WheelShell {
       if (stall_.tick(k, timer.due_ns(k), now)) {
         stall_log_.log(stall_.last(), "");
       }
-      for (auto& h : wheels_) {
-        if (k > k0 && (!h->have_cmd || h->cmd.state_stamp_ns != h->last_state_stamp_ns)) {
-          ++h->deadline_misses;  // no command computed from our last state arrived within the period
-        }
-        const bool fresh = h->have_cmd && now - h->cmd_arrival_ns <= timeout_periods_ * timer.period_ns();
-        std::uint32_t extra_health = 0;
-        ev4wd_WheelCommand c = h->cmd;
-        if (fresh && !h->cmd_applied) {
-          // the loop budget's last stamp: this command is applied now (its first tick)
-          budget_.command_to_apply.add_ns(now - h->cmd_arrival_ns);
-          if (c.state_stamp_ns != 0) {
-            budget_.state_to_apply.add_interval_ns(c.state_stamp_ns, now);
-          }
-        }
-        h->cmd_applied = true;
-        if (!fresh) {
-          c.mode = ev4wd_MODE_SAFE;
-          extra_health = wheel_health::kCommandStale;
-          ++h->stale_steps;
-        }
+      for (auto& h : io_.wheels) {
+        const CommandIntake::Applied a = h->intake.at_tick(k, k0, now, timeout_periods_ * timer.period_ns(), budget_);
         h->drive.k = k;
-        integrate(*h, c, omega_[h->w], extra_health);
+        integrate(*h, a.cmd, omega_[h->w], a.extra_health);
         h->drive.k = k + 1;
       }
-      for (auto& h : wheels_) {
-        h->state_writer->flush();
-      }
+      io_.flush_states();
     }
     report.stop();
-    detach_commands();
-    for (const auto& h : wheels_) {
-      const LatencyStats::Summary s = h->latency.summary();
-      spdlog::info(
-          "wheel {} real time: loop latency p50 {:.1f} us, p99 {:.1f} us, p99.9 {:.1f} us, max {:.1f} us "
-          "over {} commands; deadline misses {} of {} steps ({:.3f} %); {} steps in safe state (stale)",
-          kWheelNames[h->w], s.p50, s.p99, s.p999, s.max, s.n, h->deadline_misses, steps_,
-          100.0 * h->deadline_misses / static_cast<double>(std::max<std::uint64_t>(steps_, 1)), h->stale_steps);
-    }
-    spdlog::info("real time: {} late ticks (> 1 period)", late_ticks);
+    io_.detach_commands();
+    log_wheel_summary(io_.wheels, steps_);
+    spdlog::info("real time: {} late ticks (> 1 period)", ticks.late_ticks());
     if (!stats_file_.empty()) {
-      write_wheel_stats(stats_file_, wheels_, steps_);
+      write_wheel_stats(stats_file_, io_.wheels, steps_);
     }
   }
 
@@ -228,7 +148,11 @@ class WheelShell {
     return joined_late_;
   }
   /// Bit per ev4wd_CommandMode this wheel accepts; a command in another mode is dropped and counted.
-  void set_accepted_modes(std::uint32_t mask) { accepted_modes_ = mask; }
+  void set_accepted_modes(std::uint32_t mask) {
+    for (auto& h : io_.wheels) {
+      h->intake.accepted_modes = mask;
+    }
+  }
 
  private:
   // Real time: this process started while the run was going on (a restart, by hand or by systemd): it joins at
@@ -247,24 +171,18 @@ class WheelShell {
       mutex_.lock();
       take_vehicle_state(/*realtime=*/true);
     }
-    for (auto& h : wheels_) {
+    for (auto& h : io_.wheels) {
       h->drive.inverter.reset(WheelUnitState{});  // a just-started inverter: bridge off, zero currents
       h->drive.omega_last_rad_s = have_omega_ ? omega_[h->w] : 0.0;
-      h->have_cmd = false;
+      h->intake.have_cmd = false;
       h->drive.k = k0;
       publish(*h, WheelStepOutput{}, k0, wheel_health::kCommandStale);
       h->state_writer->flush();
     }
     spdlog::warn("joined the real-time run in progress at step {} ({}; wheel speed {} rad/s)", k0,
                  have_omega_ ? "speed from VehicleState" : "no VehicleState within 100 ms: speed 0",
-                 have_omega_ ? omega_[wheels_.front()->w] : 0.0);
+                 have_omega_ ? omega_[io_.wheels.front()->w] : 0.0);
     shell_.publish(ev4wd_SERVICE_RUNNING, k0);
-  }
-
-  void detach_commands() {
-    for (auto& h : wheels_) {
-      dds::DataListener::detach(h->cmd_reader);
-    }
   }
 
   static void on_data(dds_entity_t /*reader*/, void* arg) {
@@ -275,77 +193,34 @@ class WheelShell {
       self->take_vehicle_state(false);
     }
     const int64_t now = now_ns();
-    for (auto& h : self->wheels_) {
+    for (auto& h : self->io_.wheels) {
       ev4wd_WheelCommand c{};
       dds_sample_info_t info{};
       while (h->cmd_reader.take_one(c, &info) == 1) {
-        ++h->taken;
-        if (!h->from_allocator(info.publication_handle)) {
-          ++h->foreign;
-          ++h->rejected;
-          self->log_.warn("WheelCommand for {} step {} dropped: not from the allocator (an unknown writer)",
-                          kWheelNames[h->w], c.step);
-          continue;
-        }
-        const bool mode_accepted = c.mode >= 0 && c.mode < 3 && ((self->accepted_modes_ >> c.mode) & 1U) != 0;
-        if (!valid(c) || c.wheel != h->w || !mode_accepted) {
-          ++h->rejected;
-          self->log_.warn("WheelCommand for {} step {} dropped: non-finite field, wrong wheel ({}) or bad mode ({})",
-                          kWheelNames[h->w], c.step, c.wheel, static_cast<int>(c.mode));
-          continue;
-        }
-        if (realtime) {
-          h->overwritten += h->have_cmd && !h->cmd_applied ? 1U : 0U;
-          h->cmd = c;
-          h->have_cmd = true;
-          h->cmd_applied = false;
-          h->cmd_arrival_ns = now;
-          self->budget_.command_to_wheel.add_interval_ns(c.stamp_ns, now);
-          if (c.state_stamp_ns != 0) {
-            self->budget_.state_to_command.add_interval_ns(c.state_stamp_ns, now);  // every command, however late
-          }
-          // A command computed from this wheel's last state (a stamp of 0: none yet, e.g. a command sent before the
-          // first state, which would otherwise match the initial 0 and count the uptime as a latency).
-          if (c.state_stamp_ns != 0 && c.state_stamp_ns == h->last_state_stamp_ns) {
-            h->last_latency_us = static_cast<double>(now - c.state_stamp_ns) * 1e-3;
-            h->latency.add(h->last_latency_us);
-          }
-        } else if (c.step == h->drive.k) {
-          h->cmd = c;
-          h->have_cmd = true;
-        } else {
-          self->log_.warn("WheelCommand for {} step {} ignored (expecting {})", kWheelNames[h->w], c.step, h->drive.k);
-        }
+        h->intake.offer(c, h->from_allocator(info.publication_handle), h->w, h->drive.k, realtime, now, self->budget_,
+                        self->log_);
       }
     }
     if (realtime) {
       return;
     }
     bool wrote = false;
-    for (auto& h : self->wheels_) {
-      if (h->have_cmd && self->have_omega_ && self->omega_step_ == h->drive.k && h->drive.k < self->steps_) {
-        self->integrate(*h, h->cmd, self->omega_[h->w], 0);
-        h->have_cmd = false;
+    for (auto& h : self->io_.wheels) {
+      if (h->intake.have_cmd && self->have_omega_ && self->omega_step_ == h->drive.k && h->drive.k < self->steps_) {
+        self->integrate(*h, h->intake.cmd, self->omega_[h->w], 0);
+        h->intake.have_cmd = false;
         ++h->drive.k;
         wrote = true;
       }
     }
     if (wrote) {
-      for (auto& h : self->wheels_) {
-        h->state_writer->flush();
-      }
+      self->io_.flush_states();
     }
   }
 
   // caller holds mutex_
   void take_vehicle_state(bool realtime) {
-    ev4wd_VehicleState v{};
-    while (vs_reader_.take_one(v) == 1) {
-      if (!valid(v)) {
-        ++rejected_vs_;
-        log_.warn("VehicleState step {} dropped: non-finite field", v.step);
-        continue;
-      }
+    take_valid(io_.vs_reader, log_, rejected_vs_, [&](const ev4wd_VehicleState& v) {
       for (std::size_t w = 0; w < kWheels; ++w) {
         omega_[w] = v.omega_rad_s[w];
       }
@@ -362,21 +237,13 @@ class WheelShell {
             v.step, step_locked());
         shell_.publish(ev4wd_SERVICE_FAULT, step_locked(), 3);
       }
-    }
+    });
   }
 
   // caller holds mutex_: exactly Simulation::step's wheel part (with no self-reported fault, which only the fault
   // signal sets: then the inverter does what its failure mode makes it do, control/inverter.hpp)
   void integrate(HostedWheel& h, const ev4wd_WheelCommand& c, double omega_rad_s, std::uint32_t extra_health) {
-    FaultInjector& inverter = h.drive.inverter;
-    if (inverter.inject(WheelFaultSignal::process().fault(h.w))) {
-      const WheelFault& f = inverter.fault();
-      spdlog::warn("wheel {}: self-reported fault {} (fraction {:.2f}) from step {}{}", kWheelNames[h.w],
-                   static_cast<int>(f.kind), f.fraction, h.drive.k,
-                   f.kind == WheelFaultKind::kTorqueStuck
-                       ? fmt::format(", torque stuck at {:.3f} N m", inverter.stuck_torque_nm())
-                       : std::string());
-    }
+    host_.inject_fault(h.slot, WheelFaultSignal::process().fault(h.w));
     const WheelStepOutput o = host_.step(h.slot, to_component(c), omega_rad_s);
     publish(h, o, h.drive.k + 1, extra_health);
   }
@@ -386,15 +253,12 @@ class WheelShell {
     ev4wd_WheelState s = to_idl(h.drive.inverter.state(), o, host_.reported_limits(h.slot, o, step), h.w, step,
                                 h.drive.omega_last_rad_s, cfg_.ts_s);
     s.health |= extra_health;
-    s.loop_latency_us = h.last_latency_us;
-    s.deadline_misses = h.deadline_misses;
-    s.rejected_samples = h.rejected + rejected_vs_;
+    s.loop_latency_us = h.intake.last_latency_us;
+    s.deadline_misses = h.intake.deadline_misses;
+    s.rejected_samples = h.intake.rejected + rejected_vs_;
     s.stamp_ns = now_ns();
-    h.last_state_stamp_ns = s.stamp_ns;
-    const dds_return_t rc = h.state_writer->write(s);
-    if (rc < 0) {
-      log_.warn("WheelState write failed: {}", dds::retcode_name(rc));
-    }
+    h.intake.last_state_stamp_ns = s.stamp_ns;
+    write_logged(*h.state_writer, s, log_);
   }
 
   const ServiceOptions& o_;
@@ -404,33 +268,19 @@ class WheelShell {
   int timeout_periods_;
   rt::OwnStallTracker stall_;  ///< real time: this process's own stalls
   OwnStallLog stall_log_;
-  dds::Topic<ev4wd_WheelState> ws_topic_;
-  dds::Topic<ev4wd_VehicleState> vs_topic_;
-  dds::Reader<ev4wd_VehicleState> vs_reader_;
   dds::DataListener listener_;
-  dds::Writer<ev4wd_WheelState> shared_writer_;
   WheelHost host_;
-  std::vector<std::unique_ptr<HostedWheel>> wheels_;
+  WheelEndpoints io_;
   mutable std::mutex mutex_;
   PerWheel<double> omega_{};
   std::uint64_t omega_step_ = 0;
   bool have_omega_ = false;
   std::uint32_t rejected_vs_ = 0;
   std::string stats_file_;
-  std::uint32_t accepted_modes_ = 0x7U;
   bool joined_late_ = false;  ///< lockstep: this process appeared in a run in progress (a FAULT)
   RateLimitedLog log_;
-  /// Real time: the wheel's part of the loop budget (docs/summary-json.md, realtime.loop_budget), every hosted
-  /// wheel in one histogram per hop. Stamps: the WheelState's stamp_ns (written), the WheelCommand's stamp_ns
-  /// (written by the allocator) and state_stamp_ns (the state it was computed from), its arrival here (taken by
-  /// the listener) and the tick that applies it; CLOCK_MONOTONIC in every process.
-  struct Budget {
-    rt::LatencyHistogram command_to_wheel;  ///< WheelCommand written -> taken here
-    rt::LatencyHistogram command_to_apply;  ///< taken -> applied by a tick
-    rt::LatencyHistogram state_to_command;  ///< WheelState written -> the command computed from it taken here
-    rt::LatencyHistogram state_to_apply;    ///< WheelState written -> that command applied
-    rt::LatencyHistogram wake_late;         ///< tick due -> woken
-  } budget_;
+  CommandBudget budget_;            ///< real time: the wheel's part of the loop budget (its commands' hops)
+  rt::LatencyHistogram wake_late_;  ///< real time: tick due -> woken
 };
 
 }  // namespace
@@ -438,29 +288,13 @@ class WheelShell {
 int main(int argc, char** argv) {
   CLI::App app{"ev4wd-wheel: one wheel's inverter proxy (PMSM circuit, FOC, safe state) as a DDS service"};
   ServiceOptions o;
-  std::string wheel_list;
-  int timeout_periods = 5;
-  std::string stats_file;
-  bool one_writer = false;
-  std::vector<std::string> modes{"torque", "voltage", "safe"};
+  WheelOptions wo;
   add_common_options(app, o);
-  app.add_option("--command-modes", modes, "command modes this inverter accepts (others are dropped and counted)")
-      ->check(CLI::IsMember({"torque", "voltage", "safe"}))
-      ->delimiter(',')
-      ->capture_default_str();
-  app.add_option("--wheel", wheel_list, "fl, fr, rl or rr; a comma list hosts several wheels in this process")
-      ->required();
-  app.add_option("--command-timeout", timeout_periods,
-                 "real time: control periods without a fresh command before the safe ramp to zero torque")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
-  app.add_flag("--one-writer", one_writer,
-               "hosted wheels: one keyed WheelState writer (identity wheel=fl,fr,...) instead of one per wheel");
-  app.add_option("--stats-file", stats_file, "real time: write latency and deadline statistics (JSON) at exit");
+  add_wheel_options(app, wo);
   CLI11_PARSE(app, argc, argv);
   std::vector<std::size_t> wheels;
   try {
-    wheels = WheelHost::parse(wheel_list);
+    wheels = WheelHost::parse(wo.wheels);
   } catch (const std::invalid_argument& e) {
     return app.exit(CLI::ValidationError("--wheel", e.what()));
   }
@@ -469,15 +303,10 @@ int main(int argc, char** argv) {
   WheelFaultSignal::install();
   return serve(name, o, [&] {
     ServiceShell shell(name, ev4wd_ROLE_WHEEL, indices, o);
-    WheelShell unit(o, shell, wheels, timeout_periods, one_writer);
-    unit.set_stats_file(stats_file);
-    std::uint32_t mask = 0;
-    for (const auto& m : modes) {
-      mask |=
-          m == "torque" ? 1U << ev4wd_MODE_TORQUE : (m == "voltage" ? 1U << ev4wd_MODE_VOLTAGE : 1U << ev4wd_MODE_SAFE);
-    }
-    unit.set_accepted_modes(mask);
-    spdlog::info("wheels {}, scenario {}, {} steps, mode {}, domain {}", wheel_list, o.scenario, unit.steps(), o.mode,
+    WheelShell unit(o, shell, wheels, wo.command_timeout_periods, wo.one_writer);
+    unit.set_stats_file(wo.stats_file);
+    unit.set_accepted_modes(command_mode_mask(wo.modes));
+    spdlog::info("wheels {}, scenario {}, {} steps, mode {}, domain {}", wo.wheels, o.scenario, unit.steps(), o.mode,
                  o.domain_id);
     const RunOutcome run = run_steps(shell, unit, o);
     return finish_run(shell, run, unit.step(), unit.rejected(), unit.joined_late());

@@ -117,6 +117,20 @@ TEST(WheelHost, AFaultStrikesOnlyTheWheelItIsInjectedInto) {
   EXPECT_LT(std::abs(faulty.drive(2).inverter.state().torque_mean_nm), 1.0);
 }
 
+TEST(WheelHost, AFaultInForceIsTakenOnceAndOnlyByItsWheel) {
+  WheelHost host(rolling_config(), {1, 3});
+  WheelFault derated;
+  derated.kind = WheelFaultKind::kDerated;
+  derated.fraction = 0.5;
+  EXPECT_TRUE(host.inject_fault(1, derated)) << "a new fault";
+  EXPECT_FALSE(host.inject_fault(1, derated)) << "the fault in force, signalled again: no change";
+  EXPECT_EQ(host.drive(1).inverter.fault().kind, WheelFaultKind::kDerated);
+  EXPECT_EQ(host.drive(1).inverter.fault().fraction, 0.5);
+  EXPECT_EQ(host.drive(0).inverter.fault().kind, WheelFaultKind::kNone) << "the other hosted wheel is untouched";
+  EXPECT_TRUE(host.inject_fault(1, WheelFault{})) << "cleared";
+  EXPECT_EQ(host.drive(1).inverter.fault().kind, WheelFaultKind::kNone);
+}
+
 TEST(WheelHost, TheProcessStepIsTheLeastOfItsWheelsAndTheLimitsAtStepZeroAreAtTheStartSpeed) {
   const SimConfig cfg = rolling_config();
   WheelHost host(cfg, {0, 3});
