@@ -57,6 +57,15 @@ bool process_alive(pid_t pid) {
   return st != '?' && st != 'Z' && st != 'X';
 }
 
+std::vector<std::string> read_nul_list(const std::string& path) {
+  std::ifstream f(path);
+  std::vector<std::string> out;
+  for (std::string a; std::getline(f, a, '\0');) {
+    out.push_back(a);
+  }
+  return out;
+}
+
 Process Process::spawn(const SpawnSpec& spec) {
   Process p;
   if (spec.argv.empty()) {

@@ -42,6 +42,10 @@ enum class SignalNames { kDescription, kAbbreviation };
 /// True if `pid` is a live process (not gone, not a zombie).
 [[nodiscard]] bool process_alive(pid_t pid);
 
+/// A NUL-separated list as /proc gives it (/proc/PID/cmdline, /proc/PID/environ): one string per entry, in order
+/// (what a supervisor restarting the process would use); empty if the file cannot be read.
+[[nodiscard]] std::vector<std::string> read_nul_list(const std::string& path);
+
 /// A child process, owned by PID: not copyable; the owner that drops it running kills (SIGKILL) and reaps it, so
 /// that nothing outlives its supervisor by accident (release() hands it over on purpose).
 class Process {

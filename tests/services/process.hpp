@@ -191,11 +191,7 @@ inline pid_t pid_in_group(pid_t pgid, const std::string& exe, const std::string&
     if (pgrp != pgid || state == "Z") {
       continue;
     }
-    std::ifstream cmd(e.path() / "cmdline");
-    std::vector<std::string> argv;
-    for (std::string a; std::getline(cmd, a, '\0');) {
-      argv.push_back(a);
-    }
+    const std::vector<std::string> argv = ev4wd::launch::read_nul_list((e.path() / "cmdline").string());
     if (argv.empty() || !argv[0].ends_with(exe)) {
       continue;
     }

@@ -28,15 +28,6 @@ int64_t monotonic_ns() {
   return static_cast<int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
 }
 
-std::vector<std::string> read_nul_list(const std::string& path) {
-  std::ifstream f(path);
-  std::vector<std::string> out;
-  for (std::string a; std::getline(f, a, '\0');) {
-    out.push_back(a);
-  }
-  return out;
-}
-
 /// Starts `argv` with environment `env` (both as /proc gave them: what a supervisor restarting the service would
 /// use) in process group `pgid` (so that the test's ProcessGroup kills it too), output appended to `log`. The test
 /// owns it: killed and reaped by PID at the end whatever happened.
@@ -68,8 +59,8 @@ TEST(Lifecycle, RealtimeWheelRestartedTenTimesRejoinsWithinOneSecond) {
     const pid_t rl = wheel_pid_in_group(up.pid(), "rl");
     ASSERT_GT(rl, 0) << "cycle " << cycle << ": no wheel-rl process";
     const std::string proc = "/proc/" + std::to_string(rl);
-    const std::vector<std::string> argv = read_nul_list(proc + "/cmdline");
-    const std::vector<std::string> env = read_nul_list(proc + "/environ");
+    const std::vector<std::string> argv = ev4wd::launch::read_nul_list(proc + "/cmdline");
+    const std::vector<std::string> env = ev4wd::launch::read_nul_list(proc + "/environ");
     ASSERT_FALSE(argv.empty());
     ASSERT_EQ(kill(rl, SIGKILL), 0);
     std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the supervisor's restart delay

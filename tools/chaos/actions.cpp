@@ -14,15 +14,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::vector<std::string> read_nul_list(const std::string& path) {
-  std::ifstream f(path);
-  std::vector<std::string> out;
-  for (std::string a; std::getline(f, a, '\0');) {
-    out.push_back(a);
-  }
-  return out;
-}
-
 int64_t after(int64_t now, double s) {
   return now + static_cast<int64_t>(s * 1e9);
 }
@@ -78,8 +69,8 @@ void inject(CampaignState& st, std::size_t i, int64_t now) {
     case FaultKind::kRestart: {
       const std::string proc = "/proc/" + std::to_string(pid);
       Pending p = make_pending(after(now, f.duration_s), i, Pending::What::kSpawn, pid);
-      p.argv = read_nul_list(proc + "/cmdline");
-      p.env = read_nul_list(proc + "/environ");
+      p.argv = launch::read_nul_list(proc + "/cmdline");
+      p.env = launch::read_nul_list(proc + "/environ");
       std::error_code ec;
       p.cwd = fs::read_symlink(proc + "/cwd", ec).string();
       rc = kill(pid, SIGKILL);
