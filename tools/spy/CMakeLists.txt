@@ -7,7 +7,8 @@ add_library(ev4wd_spy STATIC
   cli.cpp         # common options, session
   discovery.cpp   # built-in topics: participants, writers, readers
   qos_view.cpp    # QoS summaries, request-versus-offer check
-  xtypes.cpp      # type trees from TypeObjects, the CDR decoder
+  xtypes.cpp      # type trees from TypeObjects
+  cdr_decoder.cpp # serialized samples over a type tree into JSON
   any_reader.cpp  # a reader of any topic (type lookup, serialized samples)
   raw_type.cpp    # a reader type for writers without type information
   rate.cpp        # hz / bw

@@ -1,7 +1,7 @@
 // Any type, with field names: a type tree built from XTypes complete TypeObjects (Cyclone's type lookup,
-// dds_get_typeobj) and a decoder of serialized samples (XCDR1 and XCDR2, either byte order) over that tree into
-// JSON. What the decoder cannot read (unions, maps, 128-bit floats, XCDR1 parameter lists) is refused with a
-// reason, and the caller shows the sample as hex. docs/spy.md, "echo".
+// dds_get_typeobj; xtypes.cpp) and a decoder of serialized samples (XCDR1 and XCDR2, either byte order) over that
+// tree into JSON (cdr_decoder.cpp). What the decoder cannot read (unions, maps, 128-bit floats, XCDR1 parameter lists)
+// is refused with a reason, and the caller shows the sample as hex. docs/spy.md, "echo".
 #pragma once
 
 #include <dds/dds.h>
@@ -31,6 +31,9 @@ class CdrError : public std::runtime_error {
 };
 
 struct TypeNode;
+
+/// Nesting of types (and of values) refused beyond this depth: a recursive type.
+inline constexpr int kMaxTypeDepth = 32;
 
 struct MemberNode {
   std::string name;
@@ -81,6 +84,8 @@ struct TypeNode {
   [[nodiscard]] std::string describe(int indent = 0) const;
   /// The first unsupported type in the tree ("" if every part can be decoded).
   [[nodiscard]] std::string unsupported() const;
+  /// A primitive (bool up to char8): no DHEADER before a collection of them (XCDR2).
+  [[nodiscard]] bool is_primitive() const { return kind <= Kind::kChar8 && kind != Kind::kString; }
 };
 
 /// Resolves TypeIdentifiers into TypeNodes through `entity`'s domain (local type library first, then type lookup
