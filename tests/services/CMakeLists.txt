@@ -28,3 +28,10 @@ ev4wd_add_gtest(test_private_domain test_private_domain.cpp)
 target_link_libraries(test_private_domain PRIVATE ev4wd_launch nlohmann_json::nlohmann_json)
 target_compile_definitions(test_private_domain PRIVATE EV4WD_BIN_DIR="$<TARGET_FILE_DIR:ev4wd-launch>"
                                                        EV4WD_CYCLONEDDS_DIR="${PROJECT_SOURCE_DIR}/deploy/cyclonedds")
+
+# The services' DDS endpoint bundles (allocator, wheel process, recorder) matching one another in one process, and
+# a command and a sample carried: no process started, a private domain.
+ev4wd_add_gtest(test_endpoints LABEL process test_endpoints.cpp)
+target_link_libraries(test_endpoints PRIVATE ev4wd_allocator ev4wd_wheelhost ev4wd_recorder ev4wd_launch)
+target_compile_definitions(test_endpoints PRIVATE EV4WD_BIN_DIR="$<TARGET_FILE_DIR:ev4wd-launch>"
+                                                  EV4WD_CYCLONEDDS_DIR="${PROJECT_SOURCE_DIR}/deploy/cyclonedds")
