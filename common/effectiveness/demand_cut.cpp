@@ -1,26 +1,28 @@
 #include "effectiveness/demand_cut.hpp"
 
+#include <array>
+#include <optional>
 #include <stdexcept>
+
+#include "core/names.hpp"
 
 namespace ev4wd {
 
+namespace {
+
+constexpr std::array<NamedValue<DegradedPolicy>, 3> kPolicies{{{DegradedPolicy::kMzFirst, "mz-first"},
+                                                               {DegradedPolicy::kFxFirst, "fx-first"},
+                                                               {DegradedPolicy::kProportional, "proportional"}}};
+
+}  // namespace
+
 const char* degraded_policy_name(DegradedPolicy p) {
-  switch (p) {
-    case DegradedPolicy::kFxFirst:
-      return "fx-first";
-    case DegradedPolicy::kProportional:
-      return "proportional";
-    case DegradedPolicy::kMzFirst:
-      break;
-  }
-  return "mz-first";
+  return name_of(kPolicies, p, "mz-first").data();  // the table's names are literals: NUL-terminated
 }
 
 DegradedPolicy parse_degraded_policy(const std::string& text) {
-  for (const DegradedPolicy p : {DegradedPolicy::kMzFirst, DegradedPolicy::kFxFirst, DegradedPolicy::kProportional}) {
-    if (text == degraded_policy_name(p)) {
-      return p;
-    }
+  if (const std::optional<DegradedPolicy> p = parse_name(kPolicies, text)) {
+    return *p;
   }
   throw std::invalid_argument("degraded-mode policy '" + text + "': expected mz-first, fx-first or proportional");
 }

@@ -11,35 +11,28 @@
 
 #include <Eigen/LU>
 
+#include "core/names.hpp"
 #include "effectiveness/eq7.hpp"
 #include "solver/ipopt_headers.hpp"
 
 namespace ev4wd::optref {
 
+namespace {
+
+constexpr std::array<NamedValue<SolveStatus>, 5> kSolveStatuses{{{SolveStatus::optimal, "optimal"},
+                                                                 {SolveStatus::acceptable, "acceptable"},
+                                                                 {SolveStatus::infeasible, "infeasible"},
+                                                                 {SolveStatus::iteration_limit, "iteration_limit"},
+                                                                 {SolveStatus::failed, "failed"}}};
+
+}  // namespace
+
 std::string_view to_string(SolveStatus s) {
-  switch (s) {
-    case SolveStatus::optimal:
-      return "optimal";
-    case SolveStatus::acceptable:
-      return "acceptable";
-    case SolveStatus::infeasible:
-      return "infeasible";
-    case SolveStatus::iteration_limit:
-      return "iteration_limit";
-    case SolveStatus::failed:
-      return "failed";
-  }
-  return "failed";
+  return name_of(kSolveStatuses, s, "failed");
 }
 
 std::optional<SolveStatus> solve_status_from_string(std::string_view s) {
-  for (const SolveStatus st : {SolveStatus::optimal, SolveStatus::acceptable, SolveStatus::infeasible,
-                               SolveStatus::iteration_limit, SolveStatus::failed}) {
-    if (to_string(st) == s) {
-      return st;
-    }
-  }
-  return std::nullopt;
+  return parse_name(kSolveStatuses, s);
 }
 
 namespace {

@@ -171,6 +171,18 @@ MotionDemandOut to_demand(const ev4wd_MotionDemand& m) {
   return d;
 }
 
+ev4wd_MotionDemand to_idl(const MotionDemandOut& d, std::uint64_t step, bool finished) {
+  ev4wd_MotionDemand m{};
+  m.step = step;
+  m.fx_total_n = d.fx_total_n;
+  m.mz_nm = d.mz_nm;
+  m.vx_ref_m_s = d.vx_ref_m_s;
+  m.yaw_rate_ref_rad_s = d.yaw_rate_ref_rad_s;
+  m.steer_rad = d.steer_rad;
+  m.finished = finished;
+  return m;
+}
+
 stage::WheelReport to_report(const ev4wd_WheelState& s) {
   return stage::WheelReport{s.i_d_a, s.i_q_a, s.torque_nm};
 }

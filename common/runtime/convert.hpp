@@ -4,10 +4,12 @@
 // function. No allocation, never throws.
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 
 #include "control/wheel_unit.hpp"
+#include "core/names.hpp"
 #include "dds/topics.hpp"
 #include "model/vehicle.hpp"
 #include "sim/record_assembler.hpp"
@@ -20,6 +22,10 @@ struct AllocationOutput;  // alloc/strategy.hpp (a plain struct: the runtime lin
 namespace ev4wd::svc {
 
 // --- commands: allocator -> wheel ---
+
+/// The command modes' names (--command-modes, the spy): "torque", "voltage", "safe".
+inline constexpr std::array<NamedValue<ev4wd_CommandMode>, 3> kCommandModeNames{
+    {{ev4wd_MODE_TORQUE, "torque"}, {ev4wd_MODE_VOLTAGE, "voltage"}, {ev4wd_MODE_SAFE, "safe"}}};
 
 [[nodiscard]] ev4wd_CommandMode to_idl(WheelMode m);
 /// TORQUE and VOLTAGE as such, anything else safe state.
@@ -60,6 +66,8 @@ namespace ev4wd::svc {
 
 /// The part of MotionDemand the allocator uses (the demanded force and moment, the steering) and the references.
 [[nodiscard]] MotionDemandOut to_demand(const ev4wd_MotionDemand& m);
+/// MotionDemand(step): motion's demand `d`; `finished` on the run's last step. The caller's: stamp_ns.
+[[nodiscard]] ev4wd_MotionDemand to_idl(const MotionDemandOut& d, std::uint64_t step, bool finished);
 
 // --- wheel -> allocator ---
 

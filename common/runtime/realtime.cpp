@@ -10,12 +10,14 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
 #include <ctime>
 #include <fstream>
 
+#include "core/names.hpp"
 #include "runtime/shell.hpp"
 #include "sim/summary.hpp"
 
@@ -179,20 +181,13 @@ nlohmann::json to_json(const ResourceUsage& u) {
 }
 
 std::string policy_name(int policy) {
-  switch (policy) {
-    case SCHED_OTHER:
-      return "SCHED_OTHER";
-    case SCHED_FIFO:
-      return "SCHED_FIFO";
-    case SCHED_RR:
-      return "SCHED_RR";
-    case SCHED_BATCH:
-      return "SCHED_BATCH";
-    case SCHED_IDLE:
-      return "SCHED_IDLE";
-    default:
-      return "policy " + std::to_string(policy);
-  }
+  constexpr std::array<NamedValue<int>, 5> kPolicies{{{SCHED_OTHER, "SCHED_OTHER"},
+                                                      {SCHED_FIFO, "SCHED_FIFO"},
+                                                      {SCHED_RR, "SCHED_RR"},
+                                                      {SCHED_BATCH, "SCHED_BATCH"},
+                                                      {SCHED_IDLE, "SCHED_IDLE"}}};
+  const std::string_view name = name_of(kPolicies, policy);
+  return name.empty() ? "policy " + std::to_string(policy) : std::string(name);
 }
 
 nlohmann::json thread_scheduling(const RealtimeGrant& grant) {

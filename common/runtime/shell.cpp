@@ -6,6 +6,8 @@
 #include <cmath>
 #include <thread>
 
+#include "core/names.hpp"
+
 namespace ev4wd::svc {
 
 ServiceShell::ServiceShell(std::string name, ev4wd_ServiceRole role, std::vector<std::uint16_t> indices,
@@ -22,19 +24,13 @@ ServiceShell::ServiceShell(std::string name, ev4wd_ServiceRole role, std::vector
       run_id_(o.run_id) {}
 
 std::string role_name(ev4wd_ServiceRole role) {
-  switch (role) {
-    case ev4wd_ROLE_PLANT:
-      return "plant";
-    case ev4wd_ROLE_MOTION:
-      return "motion";
-    case ev4wd_ROLE_ALLOCATOR:
-      return "allocator";
-    case ev4wd_ROLE_WHEEL:
-      return "wheel";
-    case ev4wd_ROLE_TOOL:
-      return "tool";
-  }
-  return "role " + std::to_string(static_cast<int>(role));
+  constexpr std::array<NamedValue<ev4wd_ServiceRole>, 5> kRoles{{{ev4wd_ROLE_PLANT, "plant"},
+                                                                 {ev4wd_ROLE_MOTION, "motion"},
+                                                                 {ev4wd_ROLE_ALLOCATOR, "allocator"},
+                                                                 {ev4wd_ROLE_WHEEL, "wheel"},
+                                                                 {ev4wd_ROLE_TOOL, "tool"}}};
+  const std::string_view name = name_of(kRoles, role);
+  return name.empty() ? "role " + std::to_string(static_cast<int>(role)) : std::string(name);
 }
 
 std::string security_identity(ev4wd_ServiceRole role, const std::vector<std::uint16_t>& indices) {

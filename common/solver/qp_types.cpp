@@ -1,6 +1,10 @@
 #include "solver/qp_types.hpp"
 
+#include <array>
 #include <cmath>
+#include <optional>
+
+#include "core/names.hpp"
 
 namespace ev4wd::qp {
 
@@ -16,55 +20,39 @@ Problem Problem::zeros(Eigen::Index n, Eigen::Index m) {
   return p;
 }
 
+namespace {
+
+constexpr std::array<NamedValue<Error>, 9> kErrors{{{Error::kOk, "ok"},
+                                                    {Error::kInvalidSettings, "invalid_settings"},
+                                                    {Error::kInvalidDimension, "invalid_dimension"},
+                                                    {Error::kNotSetUp, "not_set_up"},
+                                                    {Error::kDimensionMismatch, "dimension_mismatch"},
+                                                    {Error::kNonFiniteData, "non_finite_data"},
+                                                    {Error::kInvalidBounds, "invalid_bounds"},
+                                                    {Error::kNotSymmetric, "not_symmetric"},
+                                                    {Error::kNotPositiveDefinite, "not_positive_definite"}}};
+constexpr std::array<NamedValue<Status>, 5> kStatuses{{{Status::kSolved, "solved"},
+                                                       {Status::kInaccurate, "inaccurate"},
+                                                       {Status::kInfeasible, "infeasible"},
+                                                       {Status::kMaxIterations, "max_iterations"},
+                                                       {Status::kTimeLimit, "time_limit"}}};
+
+}  // namespace
+
 std::string_view to_string(Error error) {
-  switch (error) {
-    case Error::kOk:
-      return "ok";
-    case Error::kInvalidSettings:
-      return "invalid_settings";
-    case Error::kInvalidDimension:
-      return "invalid_dimension";
-    case Error::kNotSetUp:
-      return "not_set_up";
-    case Error::kDimensionMismatch:
-      return "dimension_mismatch";
-    case Error::kNonFiniteData:
-      return "non_finite_data";
-    case Error::kInvalidBounds:
-      return "invalid_bounds";
-    case Error::kNotSymmetric:
-      return "not_symmetric";
-    case Error::kNotPositiveDefinite:
-      return "not_positive_definite";
-  }
-  return "unknown";
+  return name_of(kErrors, error, "unknown");
 }
 
 std::string_view to_string(Status status) {
-  switch (status) {
-    case Status::kSolved:
-      return "solved";
-    case Status::kInaccurate:
-      return "inaccurate";
-    case Status::kInfeasible:
-      return "infeasible";
-    case Status::kMaxIterations:
-      return "max_iterations";
-    case Status::kTimeLimit:
-      return "time_limit";
-  }
-  return "unknown";
+  return name_of(kStatuses, status, "unknown");
 }
 
 bool status_from_string(std::string_view text, Status* status) {
-  for (Status s :
-       {Status::kSolved, Status::kInaccurate, Status::kInfeasible, Status::kMaxIterations, Status::kTimeLimit}) {
-    if (to_string(s) == text) {
-      *status = s;
-      return true;
-    }
+  const std::optional<Status> s = parse_name(kStatuses, text);
+  if (s) {
+    *status = *s;
   }
-  return false;
+  return s.has_value();
 }
 
 Error validate(const Settings& s) {

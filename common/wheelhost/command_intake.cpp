@@ -1,5 +1,6 @@
 #include "wheelhost/command_intake.hpp"
 
+#include <optional>
 #include <stdexcept>
 
 #include "control/wheel_unit.hpp"
@@ -10,15 +11,11 @@ namespace ev4wd::svc {
 std::uint32_t command_mode_mask(const std::vector<std::string>& names) {
   std::uint32_t mask = 0;
   for (const auto& m : names) {
-    if (m == "torque") {
-      mask |= 1U << ev4wd_MODE_TORQUE;
-    } else if (m == "voltage") {
-      mask |= 1U << ev4wd_MODE_VOLTAGE;
-    } else if (m == "safe") {
-      mask |= 1U << ev4wd_MODE_SAFE;
-    } else {
+    const std::optional<ev4wd_CommandMode> mode = parse_name(kCommandModeNames, m);
+    if (!mode) {
       throw std::invalid_argument("unknown command mode '" + m + "' (torque, voltage or safe)");
     }
+    mask |= 1U << *mode;
   }
   return mask;
 }

@@ -121,14 +121,7 @@ class MotionShell {
   void compute(const ev4wd_VehicleState& v) {
     const MotionDemandOut d = stage::motion(motion_, state_, k_, cfg_.ts_s, to_model(v), feedback_);
     max_offset_m_s_ = std::max(max_offset_m_s_, std::abs(state_.speed_ref_offset_m_s));
-    ev4wd_MotionDemand m{};
-    m.step = k_;
-    m.fx_total_n = d.fx_total_n;
-    m.mz_nm = d.mz_nm;
-    m.vx_ref_m_s = d.vx_ref_m_s;
-    m.yaw_rate_ref_rad_s = d.yaw_rate_ref_rad_s;
-    m.steer_rad = d.steer_rad;
-    m.finished = k_ + 1 >= steps_;
+    ev4wd_MotionDemand m = to_idl(d, k_, k_ + 1 >= steps_);
     m.stamp_ns = now_ns();
     write_logged(md_writer_, m, log_);
     md_writer_.flush();

@@ -139,6 +139,26 @@ TEST(Convert, ThePlantsVehicleStateIsItsMeasurementAndComesBackUnchanged) {
   }
 }
 
+TEST(Convert, MotionsDemandReachesTheAllocatorUnchanged) {
+  MotionDemandOut d;
+  d.fx_total_n = 1200.0;
+  d.mz_nm = -350.0;
+  d.vx_ref_m_s = 22.2;
+  d.yaw_rate_ref_rad_s = 0.15;
+  d.steer_rad = 0.02;
+  const ev4wd_MotionDemand m = to_idl(d, 41, true);
+  EXPECT_EQ(m.step, 41U);
+  EXPECT_TRUE(m.finished);
+  EXPECT_EQ(m.stamp_ns, 0) << "the stamp is the caller's";
+  EXPECT_FALSE(to_idl(d, 40, false).finished);
+  const MotionDemandOut back = to_demand(m);
+  EXPECT_EQ(back.fx_total_n, 1200.0);
+  EXPECT_EQ(back.mz_nm, -350.0);
+  EXPECT_EQ(back.vx_ref_m_s, 22.2);
+  EXPECT_EQ(back.yaw_rate_ref_rad_s, 0.15);
+  EXPECT_EQ(back.steer_rad, 0.02);
+}
+
 TEST(Convert, ThePlantStepCarriesTheStepsContactAndEnergiesToTheRecorder) {
   VehicleStepResult p;
   for (std::size_t w = 0; w < kWheels; ++w) {

@@ -3,9 +3,11 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <stdexcept>
 
 #include "alloc/status_bits.hpp"
+#include "core/names.hpp"
 #include "runtime/shell.hpp"
 #include "spy.hpp"
 
@@ -90,54 +92,40 @@ std::string role_name(ev4wd_ServiceRole role) {
   return svc::role_name(role);
 }
 
+namespace {
+
+/// The name of `value` in `table`, or "<what> N" for a value the table does not name (a newer peer's).
+template <typename E, std::size_t N>
+std::string named(const std::array<NamedValue<E>, N>& table, E value, std::string_view what) {
+  const std::string_view name = name_of(table, value);
+  return name.empty() ? fmt::format("{} {}", what, static_cast<int>(value)) : std::string(name);
+}
+
+}  // namespace
+
 std::string state_name(ev4wd_ServiceState state) {
-  switch (state) {
-    case ev4wd_SERVICE_STARTING:
-      return "STARTING";
-    case ev4wd_SERVICE_READY:
-      return "READY";
-    case ev4wd_SERVICE_RUNNING:
-      return "RUNNING";
-    case ev4wd_SERVICE_DONE:
-      return "DONE";
-    case ev4wd_SERVICE_FAULT:
-      return "FAULT";
-  }
-  return fmt::format("state {}", static_cast<int>(state));
+  constexpr std::array<NamedValue<ev4wd_ServiceState>, 5> kStates{{{ev4wd_SERVICE_STARTING, "STARTING"},
+                                                                   {ev4wd_SERVICE_READY, "READY"},
+                                                                   {ev4wd_SERVICE_RUNNING, "RUNNING"},
+                                                                   {ev4wd_SERVICE_DONE, "DONE"},
+                                                                   {ev4wd_SERVICE_FAULT, "FAULT"}}};
+  return named(kStates, state, "state");
 }
 
 std::string command_name(ev4wd_RunCommand command) {
-  switch (command) {
-    case ev4wd_RUN_PREPARE:
-      return "RUN_PREPARE";
-    case ev4wd_RUN_START:
-      return "RUN_START";
-    case ev4wd_RUN_STOP:
-      return "RUN_STOP";
-  }
-  return fmt::format("command {}", static_cast<int>(command));
+  constexpr std::array<NamedValue<ev4wd_RunCommand>, 3> kCommands{
+      {{ev4wd_RUN_PREPARE, "RUN_PREPARE"}, {ev4wd_RUN_START, "RUN_START"}, {ev4wd_RUN_STOP, "RUN_STOP"}}};
+  return named(kCommands, command, "command");
 }
 
 std::string clock_name(ev4wd_ClockMode clock) {
-  switch (clock) {
-    case ev4wd_LOCKSTEP_CLOCK:
-      return "lockstep";
-    case ev4wd_REALTIME_CLOCK:
-      return "realtime";
-  }
-  return fmt::format("clock {}", static_cast<int>(clock));
+  constexpr std::array<NamedValue<ev4wd_ClockMode>, 2> kClocks{
+      {{ev4wd_LOCKSTEP_CLOCK, "lockstep"}, {ev4wd_REALTIME_CLOCK, "realtime"}}};
+  return named(kClocks, clock, "clock");
 }
 
 std::string mode_name(ev4wd_CommandMode mode) {
-  switch (mode) {
-    case ev4wd_MODE_TORQUE:
-      return "torque";
-    case ev4wd_MODE_VOLTAGE:
-      return "voltage";
-    case ev4wd_MODE_SAFE:
-      return "safe";
-  }
-  return fmt::format("mode {}", static_cast<int>(mode));
+  return named(svc::kCommandModeNames, mode, "mode");
 }
 
 std::string liveliness_name(const dds::WriterInfo& writer) {
