@@ -4,10 +4,12 @@
 // function. No allocation, never throws.
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 
 #include "control/wheel_unit.hpp"
+#include "core/names.hpp"
 #include "dds/topics.hpp"
 #include "model/vehicle.hpp"
 #include "sim/record_assembler.hpp"
@@ -20,6 +22,10 @@ struct AllocationOutput;  // alloc/strategy.hpp (a plain struct: the runtime lin
 namespace ev4wd::svc {
 
 // --- commands: allocator -> wheel ---
+
+/// The command modes' names (--command-modes, the spy): "torque", "voltage", "safe".
+inline constexpr std::array<NamedValue<ev4wd_CommandMode>, 3> kCommandModeNames{
+    {{ev4wd_MODE_TORQUE, "torque"}, {ev4wd_MODE_VOLTAGE, "voltage"}, {ev4wd_MODE_SAFE, "safe"}}};
 
 [[nodiscard]] ev4wd_CommandMode to_idl(WheelMode m);
 /// TORQUE and VOLTAGE as such, anything else safe state.
@@ -43,6 +49,15 @@ namespace ev4wd::svc {
 
 // --- plant -> the others ---
 
+/// VehicleState(step): the measurement `m` of the state at the start of `step` (the state, the quasi-static loads,
+/// the last step's tire quantities; stage::measure), at t = `t_s`, with the steering `steer_rad` the plant was last
+/// given. The caller's: stamp_ns.
+[[nodiscard]] ev4wd_VehicleState to_idl(const stage::VehicleMeasurement& m, std::uint64_t step, double t_s,
+                                        double steer_rad);
+/// PlantStep(step): what the plant's step `p` did (tire forces and slips as applied, energies), with the kinetic
+/// energy after it and at the start of the run. The caller's: stamp_ns.
+[[nodiscard]] ev4wd_PlantStep to_idl(const VehicleStepResult& p, std::uint64_t step, double kinetic_after_j,
+                                     double kinetic_start_j);
 [[nodiscard]] VehicleState to_model(const ev4wd_VehicleState& s);
 /// The allocator's view of VehicleState: the state, the vertical loads and the last step's tire quantities.
 [[nodiscard]] stage::VehicleMeasurement to_measurement(const ev4wd_VehicleState& s);
@@ -51,6 +66,8 @@ namespace ev4wd::svc {
 
 /// The part of MotionDemand the allocator uses (the demanded force and moment, the steering) and the references.
 [[nodiscard]] MotionDemandOut to_demand(const ev4wd_MotionDemand& m);
+/// MotionDemand(step): motion's demand `d`; `finished` on the run's last step. The caller's: stamp_ns.
+[[nodiscard]] ev4wd_MotionDemand to_idl(const MotionDemandOut& d, std::uint64_t step, bool finished);
 
 // --- wheel -> allocator ---
 
