@@ -1,5 +1,6 @@
 """Helpers of the install and deployment tests: unit files, summaries, processes reaped by PID."""
 
+import contextlib
 import fcntl
 import json
 import os
@@ -8,6 +9,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 
 SKIP = 77  # ctest SKIP_RETURN_CODE of these tests
@@ -291,3 +293,21 @@ def finish_temp(tmp, ok):
         shutil.rmtree(tmp, ignore_errors=True)
     else:
         log(f"left for inspection: {tmp}")
+
+
+@contextlib.contextmanager
+def workspace(prefix):
+    """A test's temporary folder: after a pass it is removed (finish_temp) and PASS is logged; after a skip (exit
+    SKIP) it is removed, there being nothing to inspect; after a failure (fail, check, any exception) it is left and
+    named. The exit or exception goes on."""
+    tmp = tempfile.mkdtemp(prefix=prefix)
+    try:
+        yield tmp
+    except SystemExit as e:
+        finish_temp(tmp, e.code == SKIP)
+        raise
+    except BaseException:
+        finish_temp(tmp, False)
+        raise
+    finish_temp(tmp, True)
+    log("PASS")

@@ -16,12 +16,11 @@ import re
 import subprocess
 import sys
 import tarfile
-import tempfile
 
 sys.dont_write_bytecode = True  # nothing written into the source tree
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from common import (SKIP, check, copy_systemd_units, finish_temp, in_unit_dir, log,  # noqa: E402
-                    provide_host_commands, run, unit_dir, unit_files, unit_names, verify_units)
+from common import (SKIP, check, copy_systemd_units, in_unit_dir, log,  # noqa: E402
+                    provide_host_commands, run, unit_dir, unit_files, unit_names, verify_units, workspace)
 
 EXECUTABLES = ("ev4wd-allocator", "ev4wd-motion", "ev4wd-plant", "ev4wd-recorder", "ev4wd-wheel", "ev4wd-launch",
                "ev4wd-spy", "ev4wd-sim", "ev4wd-effmap", "ev4wd-optref", "ev4wd-make-pki")
@@ -56,21 +55,14 @@ def dpkg_root(deb, tmp, units_dir):
 def main():
     build, source = os.path.abspath(sys.argv[1]), os.path.abspath(sys.argv[2])
     units_dir = unit_dir(build)
-    tmp = tempfile.mkdtemp(prefix="ev4wd-deb-")
-    ok = False
-    try:
+    with workspace("ev4wd-deb-") as tmp:
         r = run(["cpack", "--config", os.path.join(build, "CPackConfig.cmake"), "-B", tmp], 600)
         check(r.returncode == 0, f"cpack failed:\n{r.stdout}\n{r.stderr}")
         debs = glob.glob(os.path.join(tmp, "*.deb"))
         check(len(debs) == 1, f"cpack made {debs}, expected one .deb")
         deb = debs[0]
         if "--dpkg-root" in sys.argv:
-            try:
-                dpkg_root(deb, tmp, units_dir)
-            except SystemExit as e:
-                ok = e.code == SKIP  # nothing to inspect after a skip
-                raise
-            ok = True
+            dpkg_root(deb, tmp, units_dir)
             return
         arch = run(["dpkg", "--print-architecture"], 30).stdout.strip()
         # Built for the release it is built on (its Depends are that release's library packages, from shlibdeps):
@@ -149,10 +141,6 @@ def main():
         rc, text = verify_units(root, names, units_dir)
         check(rc == 0 and text == "", f"systemd-analyze verify --root={root}: rc {rc}\n{text}")
         log(f"extracted package: {len(names)} units verify with it as root")
-        ok = True
-    finally:
-        finish_temp(tmp, ok)
-    log("PASS")
 
 
 if __name__ == "__main__":

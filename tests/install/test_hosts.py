@@ -15,12 +15,11 @@ import filecmp
 import os
 import shutil
 import sys
-import tempfile
 
 sys.dont_write_bytecode = True  # nothing written into the source tree
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from common import (finish_temp, check, copy_systemd_units, in_unit_dir, log, run, unit_dir, unit_names,  # noqa: E402
-                    verify_units)
+from common import (check, copy_systemd_units, in_unit_dir, log, run, unit_dir, unit_names,  # noqa: E402
+                    verify_units, workspace)
 
 WHEELS = [f"ev4wd-wheel@{w}.service" for w in ("fl", "fr", "rl", "rr")]
 HOSTS = {
@@ -42,9 +41,7 @@ def systemctl(root, *args):
 def main():
     build, source = os.path.abspath(sys.argv[1]), os.path.abspath(sys.argv[2])
     units_dir = unit_dir(build)
-    tmp = tempfile.mkdtemp(prefix="ev4wd-hosts-")
-    ok = False
-    try:
+    with workspace("ev4wd-hosts-") as tmp:
         # Every unit of the seven services of the three hosts is one this installation has.
         for host, units in HOSTS.items():
             root = os.path.join(tmp, host)
@@ -83,10 +80,6 @@ def main():
             check(rc == 0 and text == "", f"{host}: systemd-analyze verify: rc {rc}\n{text}")
             log(f"{host}: the drop-in reaches all {len(ALL)} units; {', '.join(units)} and ev4wd.target verify; "
                 f"{len(others)} others masked; ev4wd.target enabled")
-        ok = True
-    finally:
-        finish_temp(tmp, ok)
-    log("PASS")
 
 
 if __name__ == "__main__":

@@ -19,12 +19,11 @@ import glob
 import os
 import re
 import sys
-import tempfile
 
 sys.dont_write_bytecode = True  # nothing written into the source tree
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from common import (SKIP, check, environment, fail, finish_temp, log, read_unit, run, split_command,  # noqa: E402
-                    unit_dir, unit_files, unit_values)
+from common import (SKIP, check, environment, fail, log, read_unit, run, split_command,  # noqa: E402
+                    unit_dir, unit_files, unit_values, workspace)
 
 # The default layout's folders (cmake/Install.cmake): a prefix install must leave them as they were.
 DEFAULT_PREFIX = "/opt/ev4wd"
@@ -192,21 +191,11 @@ def main():
     if len(sys.argv) < 3:
         fail(__doc__.strip().splitlines()[-1])
     build, source = os.path.abspath(sys.argv[1]), os.path.abspath(sys.argv[2])
-    tmp = tempfile.mkdtemp(prefix="ev4wd-prefix-")
-    ok = False
-    try:
+    with workspace("ev4wd-prefix-") as tmp:
         if "--destdir" in sys.argv:
-            try:
-                destdir_install(build, source, tmp)
-            except SystemExit as e:
-                ok = e.code == SKIP
-                raise
+            destdir_install(build, source, tmp)
         else:
             prefix_install(build, source, tmp)
-        ok = True
-    finally:
-        finish_temp(tmp, ok)
-    log("PASS")
 
 
 if __name__ == "__main__":
