@@ -3,6 +3,7 @@
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <cstdint>
 
 #include "alloc/mpca_slip.hpp"
 #include "alloc/twuo.hpp"
@@ -28,10 +29,10 @@ AllocationInput cornering_input(const VehicleParams& v) {
   return in;
 }
 
-// Every iteration is an MPC sample (step advanced by 10 control steps).
-void BM_MpcaSlipStrategySample(benchmark::State& state) {
-  const VehicleParams v = vehicle_b();
-  MpcaSlipStrategy s(StrategyContext{v, 1e-3}, MpcaSlipStrategy::Mode::kCgmres);
+/// One strategy step per iteration on the cornering input, its yaw demand varying in time; `stride` control steps
+/// between iterations.
+template <typename Strategy>
+void run_steps(benchmark::State& state, Strategy& s, const VehicleParams& v, std::uint64_t stride) {
   AllocationInput in = cornering_input(v);
   std::uint64_t k = 0;
   for (auto _ : state) {
@@ -39,23 +40,22 @@ void BM_MpcaSlipStrategySample(benchmark::State& state) {
     in.t_s = 1e-3 * static_cast<double>(k);
     in.mz_demand_nm = 600.0 + 200.0 * std::sin(in.t_s * 2.0);
     benchmark::DoNotOptimize(s.allocate(in));
-    k += 10;
+    k += stride;
   }
+}
+
+// Every iteration is an MPC sample (step advanced by 10 control steps).
+void BM_MpcaSlipStrategySample(benchmark::State& state) {
+  const VehicleParams v = vehicle_b();
+  MpcaSlipStrategy s(StrategyContext{v, 1e-3}, MpcaSlipStrategy::Mode::kCgmres);
+  run_steps(state, s, v, 10);
 }
 BENCHMARK(BM_MpcaSlipStrategySample);
 
 void BM_TwuoStrategyStep(benchmark::State& state) {
   const VehicleParams v = vehicle_b();
   TwuoStrategy s(StrategyContext{v, 1e-3});
-  AllocationInput in = cornering_input(v);
-  std::uint64_t k = 0;
-  for (auto _ : state) {
-    in.step = k;
-    in.t_s = 1e-3 * static_cast<double>(k);
-    in.mz_demand_nm = 600.0 + 200.0 * std::sin(in.t_s * 2.0);
-    benchmark::DoNotOptimize(s.allocate(in));
-    ++k;
-  }
+  run_steps(state, s, v, 1);
 }
 BENCHMARK(BM_TwuoStrategyStep);
 
