@@ -41,22 +41,57 @@ double thread_cpu_s() {
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
-void report(benchmark::State& state, const std::vector<double>& ours_s, const std::vector<double>& ours_cpu_s,
-            const std::vector<double>& ipopt_s, double iterations, double max_obj_diff) {
-  const double median = percentile_us(ours_s, 0.5);
-  state.counters["cpu_median_us"] = percentile_us(ours_cpu_s, 0.5);
-  state.counters["cpu_p99_us"] = percentile_us(ours_cpu_s, 0.99);
-  state.counters["median_us"] = median;
-  state.counters["p99_us"] = percentile_us(ours_s, 0.99);
-  state.counters["max_us"] = percentile_us(ours_s, 1.0);
-  state.counters["iters_mean"] = iterations / static_cast<double>(ours_s.size());
-  if (!ipopt_s.empty()) {
-    const double ipopt_median = percentile_us(ipopt_s, 0.5);
-    state.counters["ipopt_median_us"] = ipopt_median;
-    state.counters["ipopt_over_ours"] = ipopt_median / median;
-    state.counters["max_obj_rel_diff"] = max_obj_diff;
+/// What a benchmark's solves measured: our wall and CPU time per solve, Ipopt's on the sampled problems, and how
+/// far our objective was from Ipopt's.
+struct Timings {
+  std::vector<double> ours_s;
+  std::vector<double> ours_cpu_s;
+  std::vector<double> ipopt_s;
+  double iterations = 0.0;
+  double max_obj_diff = 0.0;
+
+  /// One timed solve (the benchmark's manual time); false, with the benchmark skipped, if it did not solve.
+  bool solve(benchmark::State& state, Solver& solver, const Problem& p, const WarmStart& ws) {
+    const double cpu_start = thread_cpu_s();
+    const auto start = Clock::now();
+    const Error e = solver.solve(p, ws);
+    const double t = seconds_since(start);
+    ours_cpu_s.push_back(thread_cpu_s() - cpu_start);
+    state.SetIterationTime(t);
+    if (e != Error::kOk || solver.info().status != Status::kSolved) {
+      state.SkipWithError("solve failed");
+      return false;
+    }
+    ours_s.push_back(t);
+    iterations += solver.info().iterations;
+    return true;
   }
-}
+
+  /// The same problem solved by Ipopt (timed), its objective against ours.
+  void compare_with_ipopt(const Problem& p, double our_objective) {
+    const auto ipopt_start = Clock::now();
+    const testing::IpoptResult ref = testing::solve_with_ipopt(p, 1e-8);
+    ipopt_s.push_back(seconds_since(ipopt_start));
+    const double diff = std::abs(ref.objective - our_objective) / std::max(1.0, std::abs(ref.objective));
+    max_obj_diff = std::max(max_obj_diff, diff);
+  }
+
+  void report(benchmark::State& state) const {
+    const double median = percentile_us(ours_s, 0.5);
+    state.counters["cpu_median_us"] = percentile_us(ours_cpu_s, 0.5);
+    state.counters["cpu_p99_us"] = percentile_us(ours_cpu_s, 0.99);
+    state.counters["median_us"] = median;
+    state.counters["p99_us"] = percentile_us(ours_s, 0.99);
+    state.counters["max_us"] = percentile_us(ours_s, 1.0);
+    state.counters["iters_mean"] = iterations / static_cast<double>(ours_s.size());
+    if (!ipopt_s.empty()) {
+      const double ipopt_median = percentile_us(ipopt_s, 0.5);
+      state.counters["ipopt_median_us"] = ipopt_median;
+      state.counters["ipopt_over_ours"] = ipopt_median / median;
+      state.counters["max_obj_rel_diff"] = max_obj_diff;
+    }
+  }
+};
 
 // The MPC loop: each step the family moves on, the warm start is the shifted previous solution (or none).
 void run_mpc(benchmark::State& state, bool warm, bool check_data = true) {
@@ -74,44 +109,27 @@ void run_mpc(benchmark::State& state, bool warm, bool check_data = true) {
   Eigen::VectorXd warm_x = Eigen::VectorXd::Zero(n);
   std::vector<ActiveState> warm_bounds(static_cast<std::size_t>(n), ActiveState::kInactive);
   std::vector<ActiveState> warm_rows(static_cast<std::size_t>(m), ActiveState::kInactive);
-  std::vector<double> ours_s;
-  std::vector<double> ours_cpu_s;
-  std::vector<double> ipopt_s;
-  ours_s.reserve(kMpcSteps);
-  double iterations = 0.0;
-  double max_obj_diff = 0.0;
+  Timings timings;
+  timings.ours_s.reserve(kMpcSteps);
   double active = 0.0;
   int step = 0;
   bool have_previous = false;
   for (auto _ : state) {
     const WarmStart ws = (warm && have_previous) ? WarmStart{&warm_x, warm_bounds, warm_rows} : WarmStart{};
-    const double cpu_start = thread_cpu_s();
-    const auto start = Clock::now();
-    const Error e = solver.solve(family.problem(), ws);
-    const double t = seconds_since(start);
-    ours_cpu_s.push_back(thread_cpu_s() - cpu_start);
-    state.SetIterationTime(t);
-    if (e != Error::kOk || solver.info().status != Status::kSolved) {
-      state.SkipWithError("solve failed");
+    if (!timings.solve(state, solver, family.problem(), ws)) {
       return;
     }
-    ours_s.push_back(t);
-    iterations += solver.info().iterations;
     active += solver.info().active_constraints;
     if (step % kIpoptEvery == 0) {
-      const auto ipopt_start = Clock::now();
-      const testing::IpoptResult ref = testing::solve_with_ipopt(family.problem(), 1e-8);
-      ipopt_s.push_back(seconds_since(ipopt_start));
-      const double diff = std::abs(ref.objective - solver.info().objective) / std::max(1.0, std::abs(ref.objective));
-      max_obj_diff = std::max(max_obj_diff, diff);
+      timings.compare_with_ipopt(family.problem(), solver.info().objective);
     }
     family.shift(solver.solution(), &warm_x, &warm_bounds, &warm_rows);
     have_previous = true;
     family.step(solver.solution().x.head(MpcQpFamily::kInputs));
     ++step;
   }
-  report(state, ours_s, ours_cpu_s, ipopt_s, iterations, max_obj_diff);
-  state.counters["active_mean"] = active / static_cast<double>(ours_s.size());
+  timings.report(state);
+  state.counters["active_mean"] = active / static_cast<double>(timings.ours_s.size());
   state.counters["m"] = static_cast<double>(m);
 }
 
@@ -144,39 +162,22 @@ void run_random(benchmark::State& state, bool warm) {
     state.SkipWithError("setup failed");
     return;
   }
-  std::vector<double> ours_s;
-  std::vector<double> ours_cpu_s;
-  std::vector<double> ipopt_s;
-  double iterations = 0.0;
-  double max_obj_diff = 0.0;
+  Timings timings;
   std::size_t i = 0;
   for (auto _ : state) {
     const std::size_t k = i % problems.size();
     if (warm) solver.solve(problems[k]);
     const Problem& p = warm ? neighbours[k] : problems[k];
     const WarmStart ws = warm ? solver.warm_start_from_last() : WarmStart{};
-    const double cpu_start = thread_cpu_s();
-    const auto start = Clock::now();
-    const Error e = solver.solve(p, ws);
-    const double t = seconds_since(start);
-    ours_cpu_s.push_back(thread_cpu_s() - cpu_start);
-    state.SetIterationTime(t);
-    if (e != Error::kOk || solver.info().status != Status::kSolved) {
-      state.SkipWithError("solve failed");
+    if (!timings.solve(state, solver, p, ws)) {
       return;
     }
-    ours_s.push_back(t);
-    iterations += solver.info().iterations;
     if (i < 40 && !warm) {
-      const auto ipopt_start = Clock::now();
-      const testing::IpoptResult ref = testing::solve_with_ipopt(p, 1e-8);
-      ipopt_s.push_back(seconds_since(ipopt_start));
-      const double diff = std::abs(ref.objective - solver.info().objective) / std::max(1.0, std::abs(ref.objective));
-      max_obj_diff = std::max(max_obj_diff, diff);
+      timings.compare_with_ipopt(p, solver.info().objective);
     }
     ++i;
   }
-  report(state, ours_s, ours_cpu_s, ipopt_s, iterations, max_obj_diff);
+  timings.report(state);
 }
 
 void BM_RandomCold(benchmark::State& state) {
