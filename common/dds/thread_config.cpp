@@ -185,6 +185,11 @@ std::vector<std::string> thread_setting_problems(const std::vector<CycloneThread
   const int fifo_min = sched_get_priority_min(SCHED_FIFO);
   const int fifo_max = sched_get_priority_max(SCHED_FIFO);
   for (const CycloneThreadSetting& s : settings) {
+    // Cyclone expands environment variables ($X, ${X}, ${X:-default}) in its configuration's values when it reads
+    // them; a setting that names one is its to judge, never refused here on the unexpanded text.
+    if ((s.name + s.sched_class + s.priority).find('$') != std::string::npos) {
+      continue;
+    }
     const std::string where = s.source + ": Threads/Thread[@Name=\"" + s.name + "\"]: ";
     const auto& names = configurable_cyclone_threads();
     if (std::find(names.begin(), names.end(), s.name) == names.end()) {

@@ -42,6 +42,7 @@ bool fifo_thread_permitted(int priority);
 /// One line per setting Cyclone 0.10 would refuse or abort on, each naming the source and the thread:
 /// an unknown name; a priority that is not a whole number; "default" or "timeshare" with a priority other than 0
 /// (Linux's SCHED_OTHER has only 0); "realtime" without a priority, out of SCHED_FIFO's range, or not permitted.
+/// A setting whose name, class or priority names an environment variable ($) is left to Cyclone, which expands it.
 std::vector<std::string> thread_setting_problems(const std::vector<CycloneThreadSetting>& settings,
                                                  const std::function<bool(int)>& fifo_permitted);
 

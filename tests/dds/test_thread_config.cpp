@@ -118,6 +118,18 @@ TEST_F(ThreadConfig, ARealtimeThreadThisProcessMayNotCreateIsRefusedAndAPermitte
   EXPECT_NE(p[0].find("SCHED_FIFO 20 is not permitted to this process"), std::string::npos) << p[0];
 }
 
+// Cyclone expands environment variables in its configuration's values: a priority given as ${X} is valid XML whose
+// value only Cyclone knows, never refused on its unexpanded text.
+TEST_F(ThreadConfig, ASettingNamingAnEnvironmentVariableIsLeftToCyclone) {
+  const std::string file =
+      write("e.xml", "<CycloneDDS><Domain><Threads>" + thread_xml("dq.user", "realtime", "${EV4WD_TEST_DQ_PRIORITY}") +
+                         thread_xml("${EV4WD_TEST_THREAD}", "realtime", "20") +
+                         thread_xml("tev", "$EV4WD_TEST_CLASS", "5") + "</Threads></Domain></CycloneDDS>");
+  const auto settings = cyclone_thread_settings(file, 0);
+  ASSERT_EQ(settings.size(), 3U);
+  EXPECT_TRUE(thread_setting_problems(settings, always).empty());
+}
+
 std::string name_of(pid_t tid) {
   for (const ProcessThread& t : process_threads()) {
     if (t.tid == tid) {
